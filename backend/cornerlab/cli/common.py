@@ -1,0 +1,74 @@
+"""Helpers shared by the command modules: ranges, JSON output, errors."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+class CliError(Exception):
+    """Bad input on the command line; the message names the field."""
+
+
+def parse_range(text: str, field: str) -> np.ndarray:
+    """A value `V` or an inclusive range `start:stop:count` (`-8:8:17`) as a 1-D array."""
+    parts = text.split(":")
+    try:
+        if len(parts) == 1:
+            values = np.array([float(parts[0])])
+        elif len(parts) == 3:
+            start, stop = float(parts[0]), float(parts[1])
+            count = int(parts[2])
+            if count < 1:
+                raise CliError(f"{field} count must be >= 1 (got {count})")
+            values = np.linspace(start, stop, count)
+        else:
+            raise CliError(f"{field} must be a number or start:stop:count (got {text!r})")
+    except ValueError as exc:
+        raise CliError(f"{field} must be a number or start:stop:count (got {text!r})") from exc
+    if not np.all(np.isfinite(values)):
+        raise CliError(f"{field} must be finite (got {text!r})")
+    return values
+
+
+def parse_list(text: str, field: str) -> np.ndarray:
+    """A comma-separated list of numbers (`60,100,160`)."""
+    try:
+        values = np.array([float(v) for v in text.split(",") if v.strip()])
+    except ValueError as exc:
+        raise CliError(f"{field} must be a comma-separated list of numbers (got {text!r})") from exc
+    if values.size == 0 or not np.all(np.isfinite(values)):
+        raise CliError(f"{field} must be a comma-separated list of finite numbers (got {text!r})")
+    return values
+
+
+def to_jsonable(value: Any) -> Any:
+    """Numpy arrays and scalars to plain JSON values; NaN and inf become null."""
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        f = float(value)
+        return f if math.isfinite(f) else None
+    return value
+
+
+def write_json(result: dict[str, Any], out: str | None) -> None:
+    """Write a result as JSON to `out` (a path) or to stdout."""
+    text = json.dumps(to_jsonable(result), allow_nan=False)
+    if out:
+        Path(out).write_text(text + "\n", encoding="utf-8")
+    else:
+        sys.stdout.write(text + "\n")
