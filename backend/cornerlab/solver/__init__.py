@@ -1,0 +1,208 @@
+"""Steady-state cornering solver (SPEC §5), after Pucheta et al. (IMSD 2016).
+
+`solve_points` broadcasts its inputs (speed, body slip, steer, throttle or tangential
+acceleration) and solves every point at once; each point reports `converged`, its `status`, the
+iteration count and its largest residual. A point without equilibrium is NaN with a status,
+never an exception.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from cornerlab.solver.core import (
+    CONVERGED,
+    MAX_ITERATIONS,
+    NOT_FINITE,
+    STALLED,
+    STATUS_NAMES,
+    THROTTLE_LIMIT,
+    TIPPED,
+    WHEEL_SPIN,
+    Method,
+    solve_flat,
+)
+from cornerlab.solver.model import PointInputs, VehicleModel
+from cornerlab.vehicle import GRAVITY, Vehicle
+
+__all__ = [
+    "CONVERGED",
+    "MAX_ITERATIONS",
+    "NOT_FINITE",
+    "STALLED",
+    "STATUS_NAMES",
+    "THROTTLE_LIMIT",
+    "TIPPED",
+    "WHEEL_SPIN",
+    "OperatingPoints",
+    "solve_points",
+]
+
+
+@dataclass(frozen=True)
+class OperatingPoints:
+    """Solved operating points; point arrays have the broadcast input shape S, wheel arrays
+    S + (4,) in the order FL, FR, RL, RR. Non-converged points are NaN."""
+
+    speed: np.ndarray
+    """CG speed V [m/s]."""
+    beta: np.ndarray
+    """Body slip angle [rad]."""
+    steer: np.ndarray
+    """Mean front road-wheel angle [rad]."""
+    converged: np.ndarray
+    status: np.ndarray
+    """Status code per point (see STATUS_NAMES)."""
+    iterations: np.ndarray
+    residual: np.ndarray
+    """Largest scaled residual [-]."""
+    yaw_rate: np.ndarray
+    """Yaw rate r [rad/s]."""
+    lateral_accel: np.ndarray
+    """ay = V r, perpendicular to the velocity [m/s^2]."""
+    tangential_accel: np.ndarray
+    """a_t along the velocity [m/s^2]."""
+    ax_vehicle: np.ndarray
+    """CG acceleration along the vehicle x axis [m/s^2]."""
+    ay_vehicle: np.ndarray
+    """CG acceleration along the vehicle y axis [m/s^2]."""
+    throttle: np.ndarray
+    """Throttle/brake command u [-]."""
+    yaw_moment: np.ndarray
+    """Yaw moment about the CG N [N m]."""
+    roll: np.ndarray
+    """Body roll, ISO (positive = leaning right) [rad]."""
+    heave_front: np.ndarray
+    """Front ride-height change [m]."""
+    heave_rear: np.ndarray
+    """Rear ride-height change [m]."""
+    fz: np.ndarray
+    """Wheel loads [N]."""
+    fx: np.ndarray
+    """Tyre longitudinal forces in vehicle axes [N]."""
+    fy: np.ndarray
+    """Tyre lateral forces in vehicle axes [N]."""
+    mz: np.ndarray
+    """Aligning moments [N m]."""
+    alpha: np.ndarray
+    """Slip angles, ISO-W [rad]."""
+    kappa: np.ndarray
+    """Longitudinal slip ratios [-]."""
+    gamma: np.ndarray
+    """Inclination angles, ISO-W [rad]."""
+    theta: np.ndarray
+    """Total wheel angles (steer, Ackermann, toe) [rad]."""
+    wheel_torque: np.ndarray
+    """Drive (+) torque each wheel receives from its differential [N m]."""
+    wheel_lift: np.ndarray
+    """True per wheel where it carries no load."""
+    diff_state: np.ndarray
+    """Differential state per axle (front, rear): 0 open, 1 locked, 2/3 slipping."""
+
+    @property
+    def lateral_accel_g(self) -> np.ndarray:
+        return self.lateral_accel / GRAVITY
+
+
+def _as_float(value: ArrayLike | None) -> np.ndarray:
+    return np.asarray(np.nan if value is None else value, dtype=float)
+
+
+def solve_points(
+    vehicle: Vehicle | VehicleModel,
+    speed: ArrayLike,
+    beta: ArrayLike,
+    steer: ArrayLike,
+    *,
+    throttle: ArrayLike | None = None,
+    tangential_accel: ArrayLike | None = None,
+    method: Method = "fast",
+) -> OperatingPoints:
+    """Solve steady-state operating points.
+
+    Parameters
+    ----------
+    vehicle : The vehicle (or a prepared VehicleModel).
+    speed : CG speed V [m/s], > 0.
+    beta : Body slip angle [rad].
+    steer : Mean front road-wheel angle [rad].
+    throttle : Fixed command u in [-1, 1] [-]; a_t is solved.
+    tangential_accel : Target a_t [m/s^2]; u is solved. Exactly one of the two.
+    method : "fast" (vectorised Newton) or "reference" (one point at a time, scipy).
+
+    Returns
+    -------
+    OperatingPoints with the broadcast shape of the inputs.
+    """
+    if (throttle is None) == (tangential_accel is None):
+        raise ValueError("give exactly one of throttle and tangential_accel")
+    if method not in ("fast", "reference"):
+        raise ValueError(f"method must be 'fast' or 'reference' (got {method!r})")
+    model = vehicle if isinstance(vehicle, VehicleModel) else VehicleModel(vehicle)
+    arrays = np.broadcast_arrays(
+        _as_float(speed), _as_float(beta), _as_float(steer), _as_float(throttle),
+        _as_float(tangential_accel),
+    )
+    shape = arrays[0].shape
+    flat = [np.ascontiguousarray(a).reshape(-1) for a in arrays]
+    sp, be, de, u, at = flat
+    if np.any(~np.isfinite(sp)) or np.any(sp <= 0):
+        raise ValueError("speed must be finite and > 0 m/s")
+    for name, arr in (("beta", be), ("steer", de)):
+        if np.any(~np.isfinite(arr)) or np.any(np.abs(arr) >= np.pi / 2):
+            raise ValueError(f"{name} must be finite and within +-90 deg")
+    target_accel = tangential_accel is not None
+    if target_accel:
+        if np.any(~np.isfinite(at)):
+            raise ValueError("tangential_accel must be finite")
+    elif np.any(~np.isfinite(u)) or np.any(np.abs(u) > 1):
+        raise ValueError("throttle must be within [-1, 1]")
+    inputs = PointInputs(sp, be, de, u, at, target_accel)
+    sol, ev = solve_flat(model, inputs, method)
+
+    ok = sol.converged
+    bad = ~ok
+
+    def point(a: np.ndarray) -> np.ndarray:
+        a = np.where(bad, np.nan, a.astype(float))
+        return a.reshape(shape)
+
+    def wheel(a: np.ndarray) -> np.ndarray:
+        a = np.where(bad[:, None], np.nan, a.astype(float))
+        return a.reshape((*shape, 4))
+
+    mv = model
+    yaw = (mv.x * ev.fy - mv.y * ev.fx).sum(axis=1) + ev.mz.sum(axis=1)
+    return OperatingPoints(
+        speed=sp.reshape(shape),
+        beta=be.reshape(shape),
+        steer=de.reshape(shape),
+        converged=ok.reshape(shape),
+        status=sol.status.reshape(shape),
+        iterations=sol.iterations.reshape(shape),
+        residual=sol.residual.reshape(shape),
+        yaw_rate=point(ev.yaw_rate),
+        lateral_accel=point(sp * ev.yaw_rate),
+        tangential_accel=point(ev.tangential_accel),
+        ax_vehicle=point(ev.ax),
+        ay_vehicle=point(ev.ay),
+        throttle=point(ev.throttle),
+        yaw_moment=point(yaw),
+        roll=point(ev.loads.roll),
+        heave_front=point(ev.loads.heave_front),
+        heave_rear=point(ev.loads.heave_rear),
+        fz=wheel(ev.loads.fz),
+        fx=wheel(ev.fx),
+        fy=wheel(ev.fy),
+        mz=wheel(ev.mz),
+        alpha=wheel(ev.alpha),
+        kappa=wheel(ev.kappa),
+        gamma=wheel(ev.gamma),
+        theta=wheel(ev.theta),
+        wheel_torque=wheel(ev.wheel_torque),
+        wheel_lift=(ev.loads.wheel_lift & ok[:, None]).reshape((*shape, 4)),
+        diff_state=sol.diff_state.reshape((*shape, 2)),
+    )

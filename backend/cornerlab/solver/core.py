@@ -1,0 +1,305 @@
+"""Vectorised Newton solve of the steady-state equations, and the per-point reference path.
+
+The fast path runs a damped Newton iteration on every unconverged point at once. Its Jacobian
+(6 x 6 per point) costs four evaluations of the equations: the base point, a yaw-rate step, a
+q step and one step of all four slip ratios together — a wheel's forces depend on its own slip
+ratio only (the loads depend on the accelerations, not on kappa), so one perturbation yields all
+four kappa columns. The reference path solves the same residuals one point at a time with
+MINPACK's hybrid method (scipy.optimize.root) and must agree with the fast path.
+
+Limited-slip differentials follow the paper's two stages: solve with the axle locked; where the
+locked torque difference exceeds the locking limit, solve again with the clutch slipping at the
+limit, in the direction of the locked torque difference.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import scipy.optimize
+
+from cornerlab import driveline
+from cornerlab.solver.model import N_UNKNOWNS, Evaluation, PointInputs, VehicleModel
+
+Method = Literal["fast", "reference"]
+
+# Status codes per point (0 = converged; anything else: NaN state, not a valid point).
+CONVERGED = 0
+MAX_ITERATIONS = 1
+NOT_FINITE = 2
+THROTTLE_LIMIT = 3
+"""The target tangential acceleration needs |u| > 1."""
+WHEEL_SPIN = 4
+"""A wheel sits beyond the peak of its longitudinal force (spinning up or locking)."""
+TIPPED = 5
+"""Both inner wheels would lift: no roll equilibrium on the tyres."""
+STALLED = 6
+"""The residual stopped decreasing: no equilibrium near this point (beyond the grip limit)."""
+
+STATUS_NAMES = {
+    CONVERGED: "converged",
+    MAX_ITERATIONS: "max_iterations",
+    NOT_FINITE: "not_finite",
+    THROTTLE_LIMIT: "throttle_limit",
+    WHEEL_SPIN: "wheel_spin",
+    TIPPED: "tipped",
+    STALLED: "stalled",
+}
+
+TOLERANCE = 1e-10
+"""Convergence: largest scaled residual (forces / m g, torques / (m g R_0 / 4))."""
+MAX_ITER = 60
+STALL_WINDOW = 8
+"""Iterations over which a point must reduce its residual tenfold, or it is given up as stalled."""
+
+
+@dataclass
+class RawSolution:
+    """Per-point results of a solve on flat inputs (M,)."""
+
+    x: np.ndarray
+    diff_state: np.ndarray
+    converged: np.ndarray
+    status: np.ndarray
+    iterations: np.ndarray
+    residual: np.ndarray
+
+
+def _norm(res: np.ndarray) -> np.ndarray:
+    with np.errstate(invalid="ignore"):
+        n = np.max(np.abs(res), axis=1)
+    return np.where(np.isfinite(n), n, np.inf)
+
+
+def _jacobian(
+    model: VehicleModel, x: np.ndarray, inputs: PointInputs, state: np.ndarray, ev0: Evaluation
+) -> np.ndarray:
+    m = x.shape[0]
+    jac = np.empty((m, N_UNKNOWNS, N_UNKNOWNS))
+    for col, scale in ((0, 1e-7), (1, 1e-7)):
+        h = scale * np.maximum(1.0, np.abs(x[:, col]))
+        xp = x.copy()
+        xp[:, col] += h
+        ev = model.evaluate(xp, inputs, state)
+        jac[:, :, col] = (ev.residual - ev0.residual) / h[:, None]
+    hk = 1e-8
+    xp = x.copy()
+    xp[:, 2:] += hk
+    ev = model.evaluate(xp, inputs, state, cached=(ev0.ax, ev0.ay, ev0.drag, ev0.loads))
+    d_perp = (ev.f_perp - ev0.f_perp) / hk
+    d_tan = (ev.f_tan - ev0.f_tan) / hk
+    d_torque = (ev.wheel_torque - ev0.wheel_torque) / hk
+    d_omega = (ev.omega - ev0.omega) / hk
+    zero = np.zeros(m)
+    for wheel in range(4):
+        e = np.zeros(4)
+        e[wheel] = 1.0
+        jac[:, :, 2 + wheel] = model.residuals(
+            d_perp * e, d_tan * e, d_torque * e, d_omega * e,
+            zero, zero, zero, inputs.speed, zero, zero, state, linear_only=True,
+        )
+    return jac
+
+
+def _solve_linear(jac: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    try:
+        return np.linalg.solve(jac, rhs[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        out = np.full_like(rhs, np.nan)
+        for k in range(jac.shape[0]):
+            try:
+                out[k] = np.linalg.solve(jac[k], rhs[k])
+            except np.linalg.LinAlgError:
+                out[k] = np.linalg.lstsq(jac[k], rhs[k], rcond=None)[0]
+        return out
+
+
+def _step_limits(inputs: PointInputs) -> np.ndarray:
+    """Largest Newton step per unknown: 3 m/s^2 of V r, 3 m/s^2 or 0.3 of q, 0.05 of kappa."""
+    m = inputs.speed.size
+    lim = np.empty((m, N_UNKNOWNS))
+    lim[:, 0] = 3.0 / np.maximum(inputs.speed, 0.1)
+    lim[:, 1] = 0.3 if inputs.target_accel else 3.0
+    lim[:, 2:] = 0.05
+    return lim
+
+
+def newton(
+    model: VehicleModel,
+    inputs: PointInputs,
+    x0: np.ndarray,
+    state: np.ndarray,
+    *,
+    tol: float = TOLERANCE,
+    max_iter: int = MAX_ITER,
+) -> RawSolution:
+    """Damped Newton iteration on all points at once (flat inputs)."""
+    m = x0.shape[0]
+    x = x0.copy()
+    converged = np.zeros(m, dtype=bool)
+    iterations = np.zeros(m, dtype=int)
+    residual = np.full(m, np.inf)
+    limits = _step_limits(inputs)
+    active = np.arange(m)
+    history = np.full((m, STALL_WINDOW), np.inf)
+    stalled = np.zeros(m, dtype=bool)
+    for it in range(max_iter + 1):
+        if active.size == 0:
+            break
+        sub = inputs.take(active)
+        st = state[active]
+        ev = model.evaluate(x[active], sub, st)
+        norm = _norm(ev.residual)
+        residual[active] = norm
+        iterations[active] = it
+        done = norm < tol
+        converged[active[done]] = True
+        oldest = history[active, it % STALL_WINDOW]
+        stuck = ~done & (it >= STALL_WINDOW) & (norm > 0.1 * oldest)
+        stalled[active[stuck]] = True
+        history[active, it % STALL_WINDOW] = norm
+        keep = ~done & ~stuck
+        if it == max_iter or not np.any(keep):
+            break
+        active, sub, st, norm = active[keep], sub.take(np.flatnonzero(keep)), st[keep], norm[keep]
+        ev_k = _subset_evaluation(ev, keep)
+        xa = x[active]
+        jac = _jacobian(model, xa, sub, st, ev_k)
+        with np.errstate(invalid="ignore", over="ignore"):
+            dx = _solve_linear(jac, -ev_k.residual)
+            ratio = np.max(np.abs(dx) / limits[active], axis=1)
+        factor = np.where(np.isfinite(ratio), np.minimum(1.0, 1.0 / np.maximum(ratio, 1e-300)), 0.0)
+        dx = np.where(np.isfinite(dx), dx, 0.0) * factor[:, None]
+        # Backtracking: halve the step where the residual did not decrease.
+        lam = np.ones(active.size)
+        trial = np.arange(active.size)
+        for _ in range(6):
+            xt = xa[trial] + lam[trial, None] * dx[trial]
+            ev_t = model.evaluate(xt, sub.take(trial), st[trial])
+            better = _norm(ev_t.residual) < norm[trial]
+            trial = trial[~better]
+            if trial.size == 0:
+                break
+            lam[trial] *= 0.5
+        x[active] = xa + lam[:, None] * dx
+    residual[~np.isfinite(residual)] = np.nan
+    status = np.where(converged, CONVERGED, np.where(stalled, STALLED, MAX_ITERATIONS))
+    status = np.where(np.isnan(residual), NOT_FINITE, status)
+    return RawSolution(x, state.copy(), converged, status, iterations, residual)
+
+
+def _subset_evaluation(ev: Evaluation, keep: np.ndarray) -> Evaluation:
+    """The evaluation restricted to the points in `keep` (only what the Jacobian reads)."""
+    import dataclasses
+
+    loads = dataclasses.replace(
+        ev.loads, **{f.name: getattr(ev.loads, f.name)[keep] for f in dataclasses.fields(ev.loads)}
+    )
+    fields = {}
+    for f in dataclasses.fields(ev):
+        value = getattr(ev, f.name)
+        fields[f.name] = loads if f.name == "loads" else value[keep]
+    return Evaluation(**fields)
+
+
+def reference(
+    model: VehicleModel,
+    inputs: PointInputs,
+    x0: np.ndarray,
+    state: np.ndarray,
+    *,
+    tol: float = TOLERANCE,
+) -> RawSolution:
+    """Solve each point on its own with scipy.optimize.root (MINPACK hybrd)."""
+    m = x0.shape[0]
+    x = x0.copy()
+    converged = np.zeros(m, dtype=bool)
+    iterations = np.zeros(m, dtype=int)
+    residual = np.full(m, np.nan)
+    for k in range(m):
+        one = inputs.take(np.array([k]))
+        st = state[k : k + 1]
+
+        def fun(z: np.ndarray, one: PointInputs = one, st: np.ndarray = st) -> np.ndarray:
+            return model.evaluate(z[None, :], one, st).residual[0]
+
+        with np.errstate(all="ignore"):
+            sol = scipy.optimize.root(fun, x0[k], method="hybr", options={"xtol": 1e-13})
+        res = fun(sol.x)
+        norm = float(np.max(np.abs(res))) if np.all(np.isfinite(res)) else np.nan
+        x[k] = sol.x
+        residual[k] = norm
+        iterations[k] = int(sol.nfev)
+        converged[k] = bool(np.isfinite(norm) and norm < tol)
+    status = np.where(converged, CONVERGED, MAX_ITERATIONS)
+    status = np.where(np.isnan(residual), NOT_FINITE, status)
+    return RawSolution(x, state.copy(), converged, status, iterations, residual)
+
+
+def _lsd_violations(
+    model: VehicleModel, ev: Evaluation, state: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """New differential states for locked LSD axles whose torque difference exceeds the limit."""
+    new_state = state.copy()
+    changed = np.zeros(state.shape[0], dtype=bool)
+    for axle, drive in enumerate((ev.drive_front, ev.drive_rear)):
+        diff = model.diffs[axle]
+        if diff is None or diff.type != "lsd" or not model.driven[axle]:
+            continue
+        i, j = 2 * axle, 2 * axle + 1
+        dt = ev.wheel_torque[:, i] - ev.wheel_torque[:, j]
+        limit = driveline.locking_limit(diff, drive)
+        over = (state[:, axle] == driveline.LOCKED) & (np.abs(dt) > limit)
+        new_state[over, axle] = np.where(dt[over] > 0, driveline.SLIP_POSITIVE, driveline.SLIP_NEGATIVE)
+        changed |= over
+    return new_state, changed
+
+
+def solve_flat(
+    model: VehicleModel, inputs: PointInputs, method: Method = "fast"
+) -> tuple[RawSolution, Evaluation]:
+    """Solve flat inputs; returns the solution and a final evaluation (with moments)."""
+    m = inputs.speed.size
+    x0 = model.initial_guess(inputs)
+    state = np.zeros((m, 2), dtype=int)
+    for axle in range(2):
+        state[:, axle] = driveline.initial_state(model.diffs[axle] if model.driven[axle] else None)
+    run = newton if method == "fast" else reference
+    sol = run(model, inputs, x0, state)
+    ev = model.evaluate(sol.x, inputs, sol.diff_state)
+    new_state, changed = _lsd_violations(model, ev, sol.diff_state)
+    changed &= sol.converged
+    if np.any(changed):
+        idx = np.flatnonzero(changed)
+        second = run(model, inputs.take(idx), sol.x[idx], new_state[idx])
+        for name in ("x", "diff_state", "converged", "status", "iterations", "residual"):
+            getattr(sol, name)[idx] = getattr(second, name)
+        sol.iterations[idx] += 0
+    final = model.evaluate(sol.x, inputs, sol.diff_state, moments=True)
+    _final_checks(model, inputs, sol, final)
+    return sol, final
+
+
+def _final_checks(model: VehicleModel, inputs: PointInputs, sol: RawSolution, ev: Evaluation) -> None:
+    """Flag converged points that are not physical equilibria."""
+    ok = sol.converged
+    if inputs.target_accel:
+        over = ok & (np.abs(ev.throttle) > 1.0 + 1e-9)
+        sol.status[over] = THROTTLE_LIMIT
+        ok &= ~over
+    tipped = ok & ev.loads.tipped
+    sol.status[tipped] = TIPPED
+    ok &= ~tipped
+    # A loaded wheel whose torque falls as its slip grows sits past the Fx peak: unstable.
+    hk = 1e-6
+    xp = sol.x.copy()
+    xp[:, 2:] += hk
+    evp = model.evaluate(xp, inputs, sol.diff_state, cached=(ev.ax, ev.ay, ev.drag, ev.loads))
+    slope = (evp.wheel_torque - ev.wheel_torque) / hk
+    loaded = ev.loads.fz > 0.0
+    spin = ok & np.any(loaded & (slope <= 0.0), axis=1)
+    sol.status[spin] = WHEEL_SPIN
+    ok &= ~spin
+    sol.converged = ok

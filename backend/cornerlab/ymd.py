@@ -1,0 +1,292 @@
+"""Yaw moment diagram (Milliken Moment Method): a beta x steer grid at one speed, and its metrics.
+
+Metrics describe the left-turn half (ay > 0); the right-turn values carry a `_right` suffix and
+keep their sign (negative ay). With ISO signs a negative yaw moment at the limit of a left turn
+means the car pushes (limit understeer).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from cornerlab import SOLVER_VERSION
+from cornerlab.solver import STATUS_NAMES, OperatingPoints, solve_points
+from cornerlab.solver.core import Method
+from cornerlab.vehicle import GRAVITY, Vehicle
+
+LINEAR_RANGE_SHARE = 0.5
+"""Trim points below this share of the maximum trimmed ay count as the linear range."""
+
+
+@dataclass(frozen=True)
+class TrimPoint:
+    steer: float
+    """Mean road-wheel angle [rad]."""
+    beta: float
+    """Body slip at N = 0 [rad]."""
+    lateral_accel: float
+    """ay at the trim point [m/s^2]."""
+    stability: float
+    """dN/d(beta) there [N m/rad]."""
+    control: float
+    """dN/d(delta) there [N m/rad]."""
+
+
+@dataclass
+class YmdMetrics:
+    trim_line: list[TrimPoint] = field(default_factory=list)
+    max_trim_ay: float = np.nan
+    max_trim_ay_right: float = np.nan
+    max_ay: float = np.nan
+    max_ay_right: float = np.nan
+    limit_yaw_moment: float = np.nan
+    limit_yaw_moment_right: float = np.nan
+    understeer_gradient: float = np.nan
+    """K = d(delta)/d(ay) - L/V^2 along the trim line at low ay [rad/(m/s^2)]."""
+    stability_zero_ay: float = np.nan
+    control_zero_ay: float = np.nan
+    stability_limit: float = np.nan
+    control_limit: float = np.nan
+    stability_limit_right: float = np.nan
+    control_limit_right: float = np.nan
+
+
+def _gradient(values: np.ndarray, coords: np.ndarray, axis: int) -> np.ndarray:
+    """Finite-difference derivative along an axis; NaN where a neighbour is missing."""
+    if values.shape[axis] < 2:
+        return np.full(values.shape, np.nan)
+    return np.gradient(values, coords, axis=axis)
+
+
+def trim_line(
+    beta: np.ndarray, steer: np.ndarray, ay: np.ndarray, yaw_moment: np.ndarray
+) -> list[TrimPoint]:
+    """Points of N = 0 on every iso-steer line, by linear interpolation in beta.
+
+    Parameters
+    ----------
+    beta : Body slip grid axis (nb,) [rad].
+    steer : Steer grid axis (ns,) [rad].
+    ay, yaw_moment : Grids (nb, ns) [m/s^2], [N m]; NaN where not converged.
+    """
+    dn_db = _gradient(yaw_moment, beta, axis=0)
+    dn_dd = _gradient(yaw_moment, steer, axis=1)
+    points: list[TrimPoint] = []
+    for j in range(steer.size):
+        n = yaw_moment[:, j]
+        for i in range(beta.size - 1):
+            n0, n1 = n[i], n[i + 1]
+            if not (np.isfinite(n0) and np.isfinite(n1)):
+                continue
+            if n0 == 0.0 or (n0 < 0.0) != (n1 < 0.0):
+                if n1 == 0.0 and n0 != 0.0:
+                    continue  # counted as the next segment's start
+                w = 0.0 if n0 == n1 else n0 / (n0 - n1)
+                lerp = lambda a, i=i, w=w: (1 - w) * a[i] + w * a[i + 1]  # noqa: E731
+                stab = lerp(dn_db[:, j])
+                if not np.isfinite(stab):
+                    stab = (n1 - n0) / (beta[i + 1] - beta[i])
+                points.append(
+                    TrimPoint(
+                        steer=float(steer[j]),
+                        beta=float(lerp(beta)),
+                        lateral_accel=float(lerp(ay[:, j])),
+                        stability=float(stab),
+                        control=float(lerp(dn_dd[:, j])),
+                    )
+                )
+    return points
+
+
+def ymd_metrics(
+    beta: np.ndarray,
+    steer: np.ndarray,
+    points: OperatingPoints,
+    vehicle: Vehicle,
+    speed: float,
+) -> YmdMetrics:
+    """Trim line, grip limits, limit balance, stability/control derivatives, understeer gradient."""
+    ay = points.lateral_accel
+    n = points.yaw_moment
+    out = YmdMetrics(trim_line=trim_line(beta, steer, ay, n))
+    valid = np.isfinite(ay) & np.isfinite(n)
+    if np.any(valid & (ay > 0)):
+        k = np.nanargmax(np.where(valid, ay, -np.inf))
+        out.max_ay = float(ay.flat[k])
+        out.limit_yaw_moment = float(n.flat[k])
+    if np.any(valid & (ay < 0)):
+        k = np.nanargmin(np.where(valid, ay, np.inf))
+        out.max_ay_right = float(ay.flat[k])
+        out.limit_yaw_moment_right = float(n.flat[k])
+    trims = out.trim_line
+    if not trims:
+        return out
+    t_ay = np.array([t.lateral_accel for t in trims])
+    left = t_ay > 0
+    if np.any(left):
+        best = trims[int(np.argmax(np.where(left, t_ay, -np.inf)))]
+        out.max_trim_ay = best.lateral_accel
+        out.stability_limit = best.stability
+        out.control_limit = best.control
+    if np.any(t_ay < 0):
+        best = trims[int(np.argmin(np.where(t_ay < 0, t_ay, np.inf)))]
+        out.max_trim_ay_right = best.lateral_accel
+        out.stability_limit_right = best.stability
+        out.control_limit_right = best.control
+    zero = trims[int(np.argmin(np.abs(t_ay)))]
+    out.stability_zero_ay = zero.stability
+    out.control_zero_ay = zero.control
+
+    # Understeer gradient: slope of steer against ay through the low-ay trim points.
+    limit = np.nanmax(np.abs(t_ay))
+    order = np.argsort(np.abs(t_ay))
+    chosen = [i for i in order if abs(t_ay[i]) <= LINEAR_RANGE_SHARE * limit]
+    if len(chosen) < 2:
+        chosen = list(order[: min(3, order.size)])
+    a = t_ay[chosen]
+    d = np.array([trims[i].steer for i in chosen])
+    if len(chosen) >= 2 and np.ptp(a) > 0:
+        slope = np.polyfit(a, d, 1)[0]
+        out.understeer_gradient = float(slope - vehicle.wheelbase / speed**2)
+    return out
+
+
+def yaw_moment_diagram(
+    vehicle: Vehicle,
+    speed: float,
+    beta: ArrayLike,
+    steer: ArrayLike,
+    *,
+    throttle: float | None = None,
+    tangential_accel: float | None = None,
+    method: Method = "fast",
+) -> tuple[OperatingPoints, YmdMetrics]:
+    """Solve the beta x steer grid [rad] at one speed [m/s] and compute its metrics."""
+    b = np.asarray(beta, dtype=float).reshape(-1)
+    d = np.asarray(steer, dtype=float).reshape(-1)
+    pts = solve_points(
+        vehicle, speed, b[:, None], d[None, :],
+        throttle=throttle, tangential_accel=tangential_accel, method=method,
+    )
+    return pts, ymd_metrics(b, d, pts, vehicle, speed)
+
+
+DEG = 180.0 / np.pi
+
+
+def _per_deg(value: float) -> float:
+    return value / DEG
+
+
+def metrics_json(metrics: YmdMetrics) -> dict[str, Any]:
+    """Metrics with units in their names (SPEC §7)."""
+    m = metrics
+    return {
+        "max_trim_ay_mps2": m.max_trim_ay,
+        "max_trim_ay_g": m.max_trim_ay / GRAVITY,
+        "max_ay_mps2": m.max_ay,
+        "limit_yaw_moment_Nm": m.limit_yaw_moment,
+        "understeer_gradient_deg_per_g": m.understeer_gradient * DEG * GRAVITY,
+        "stability_Nm_per_deg": _per_deg(m.stability_zero_ay),
+        "control_Nm_per_deg": _per_deg(m.control_zero_ay),
+        "stability_limit_Nm_per_deg": _per_deg(m.stability_limit),
+        "control_limit_Nm_per_deg": _per_deg(m.control_limit),
+        "max_trim_ay_right_mps2": m.max_trim_ay_right,
+        "max_ay_right_mps2": m.max_ay_right,
+        "limit_yaw_moment_right_Nm": m.limit_yaw_moment_right,
+        "stability_limit_right_Nm_per_deg": _per_deg(m.stability_limit_right),
+        "control_limit_right_Nm_per_deg": _per_deg(m.control_limit_right),
+        "trim_line": {
+            "steer_deg": [t.steer * DEG for t in m.trim_line],
+            "beta_deg": [t.beta * DEG for t in m.trim_line],
+            "ay_mps2": [t.lateral_accel for t in m.trim_line],
+        },
+    }
+
+
+def points_json(vehicle: Vehicle, pts: OperatingPoints) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The `points` and `wheels` blocks of a result (SPEC §7)."""
+    length = vehicle.wheelbase
+    weight = vehicle.mass.total * GRAVITY
+    points = {
+        "ay_mps2": pts.lateral_accel,
+        "ax_mps2": pts.tangential_accel,
+        "ay_g": pts.lateral_accel / GRAVITY,
+        "yaw_moment_Nm": pts.yaw_moment,
+        "yaw_moment_coefficient": pts.yaw_moment / (weight * length),
+        "yaw_rate_radps": pts.yaw_rate,
+        "roll_deg": pts.roll * DEG,
+        "heave_front_m": pts.heave_front,
+        "heave_rear_m": pts.heave_rear,
+        "ax_vehicle_mps2": pts.ax_vehicle,
+        "ay_vehicle_mps2": pts.ay_vehicle,
+        "throttle": pts.throttle,
+        "converged": pts.converged,
+        "status": np.vectorize(STATUS_NAMES.get, otypes=[object])(pts.status)
+        if pts.status.size
+        else pts.status,
+        "iterations": pts.iterations,
+        "residual": pts.residual,
+        "wheel_lift": np.any(pts.wheel_lift, axis=-1),
+    }
+    wheels = {
+        "fz_N": pts.fz,
+        "fx_N": pts.fx,
+        "fy_N": pts.fy,
+        "mz_Nm": pts.mz,
+        "alpha_deg": pts.alpha * DEG,
+        "kappa": pts.kappa,
+        "gamma_deg": pts.gamma * DEG,
+        "steer_deg": pts.theta * DEG,
+        "torque_Nm": pts.wheel_torque,
+        "lifted": pts.wheel_lift,
+    }
+    return points, wheels
+
+
+def ymd_result(
+    vehicle: Vehicle,
+    speed: float,
+    beta_deg: ArrayLike,
+    steer_deg: ArrayLike,
+    *,
+    throttle: float | None = None,
+    tangential_accel: float | None = None,
+    method: Method = "fast",
+    setup_name: str = "",
+    setup_sha256: str = "",
+) -> dict[str, Any]:
+    """The YMD result JSON of SPEC §7 (numpy arrays inside; see cli.common.to_jsonable)."""
+    b = np.asarray(beta_deg, dtype=float).reshape(-1)
+    d = np.asarray(steer_deg, dtype=float).reshape(-1)
+    pts, metrics = yaw_moment_diagram(
+        vehicle, speed, b / DEG, d / DEG,
+        throttle=throttle, tangential_accel=tangential_accel, method=method,
+    )
+    points, wheels = points_json(vehicle, pts)
+    return {
+        "kind": "ymd",
+        "solver_version": SOLVER_VERSION,
+        "setup": {"name": setup_name or vehicle.name, "sha256": setup_sha256,
+                  "tyre_sha256": list(vehicle.tyre_hashes)},
+        "grid": {
+            "speed_mps": speed,
+            "beta_deg": b,
+            "steer_deg": d,
+            "throttle": throttle,
+            "tangential_accel_mps2": tangential_accel,
+            "method": method,
+        },
+        "points": points,
+        "wheels": wheels,
+        "metrics": metrics_json(metrics),
+        "summary": {
+            "points": int(pts.converged.size),
+            "converged": int(np.count_nonzero(pts.converged)),
+            "converged_share": float(np.mean(pts.converged)) if pts.converged.size else 0.0,
+        },
+    }
