@@ -14,10 +14,15 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cornerlab import SOLVER_VERSION
+from cornerlab.progress import Cancelled, Progress, check_cancelled
 from cornerlab.solver import STATUS_NAMES, OperatingPoints, solve_points
 from cornerlab.solver.core import Method
+from cornerlab.solver.model import VehicleModel
 from cornerlab.vehicle import GRAVITY, Vehicle
 
+CHUNK_POINTS = 600
+"""Grid points solved per vectorised call: large enough to amortise numpy's per-call overhead,
+small enough to report progress and honour cancellation on big grids."""
 LINEAR_RANGE_SHARE = 0.5
 """Trim points below this share of the maximum trimmed ay count as the linear range."""
 
@@ -164,15 +169,39 @@ def yaw_moment_diagram(
     throttle: float | None = None,
     tangential_accel: float | None = None,
     method: Method = "fast",
+    progress: Progress | None = None,
+    cancelled: Cancelled | None = None,
 ) -> tuple[OperatingPoints, YmdMetrics]:
     """Solve the beta x steer grid [rad] at one speed [m/s] and compute its metrics."""
     b = np.asarray(beta, dtype=float).reshape(-1)
     d = np.asarray(steer, dtype=float).reshape(-1)
-    pts = solve_points(
-        vehicle, speed, b[:, None], d[None, :],
-        throttle=throttle, tangential_accel=tangential_accel, method=method,
-    )
+    model = VehicleModel(vehicle)
+    rows = max(1, CHUNK_POINTS // max(d.size, 1))
+    parts: list[OperatingPoints] = []
+    for start in range(0, b.size, rows):
+        check_cancelled(cancelled)
+        parts.append(
+            solve_points(
+                model, speed, b[start : start + rows, None], d[None, :],
+                throttle=throttle, tangential_accel=tangential_accel, method=method,
+            )
+        )
+        if progress is not None:
+            progress(min(start + rows, b.size) / b.size * 0.99)
+    pts = concatenate_points(parts) if len(parts) > 1 else parts[0]
     return pts, ymd_metrics(b, d, pts, vehicle, speed)
+
+
+def concatenate_points(parts: list[OperatingPoints]) -> OperatingPoints:
+    """Join operating points solved in chunks along the first axis."""
+    import dataclasses
+
+    return OperatingPoints(
+        **{
+            f.name: np.concatenate([getattr(p, f.name) for p in parts], axis=0)
+            for f in dataclasses.fields(OperatingPoints)
+        }
+    )
 
 
 DEG = 180.0 / np.pi
@@ -259,6 +288,8 @@ def ymd_result(
     method: Method = "fast",
     setup_name: str = "",
     setup_sha256: str = "",
+    progress: Progress | None = None,
+    cancelled: Cancelled | None = None,
 ) -> dict[str, Any]:
     """The YMD result JSON of SPEC §7 (numpy arrays inside; see cli.common.to_jsonable)."""
     b = np.asarray(beta_deg, dtype=float).reshape(-1)
@@ -266,6 +297,7 @@ def ymd_result(
     pts, metrics = yaw_moment_diagram(
         vehicle, speed, b / DEG, d / DEG,
         throttle=throttle, tangential_accel=tangential_accel, method=method,
+        progress=progress, cancelled=cancelled,
     )
     points, wheels = points_json(vehicle, pts)
     return {
