@@ -1,0 +1,254 @@
+// g-g and g-g-V envelope figures, and the measured-data overlay with driver usage (SPEC §6).
+
+import { STANDARD_GRAVITY_MPS2, fmt } from "../units.js";
+import { escapeForPlotly } from "./ymd.js";
+
+const LIMIT_SYMBOLS = ["circle", "square", "diamond", "triangle-up", "cross", "x", "star", "hexagon"];
+
+/** A colour per speed from slow (blue) to fast (red). */
+export function speedColor(index, count) {
+  const hue = 230 - (210 * index) / Math.max(1, count - 1);
+  return `hsl(${hue}, 75%, 42%)`;
+}
+
+/**
+ * 2-D overlay of the envelopes of one g-g result: ay [g] across, ax [g] up.
+ * @param {Object} result g-g result JSON (`envelopes`).
+ * @param {Object} options `label`, `color` (one colour for all speeds, for comparisons),
+ *   `dash`, `legendgroup`, `showLimits` (markers per limit type, default true).
+ */
+export function ggTraces(result, options = {}) {
+  const g = STANDARD_GRAVITY_MPS2;
+  const label = escapeForPlotly(options.label ?? result.setup?.name ?? "g-g");
+  const envelopes = result.envelopes ?? [];
+  const traces = [];
+  envelopes.forEach((envelope, k) => {
+    const color = options.color ?? speedColor(k, envelopes.length);
+    const x = envelope.ay_mps2.map((a) => (a === null ? null : a / g));
+    const y = envelope.ax_mps2.map((a) => (a === null ? null : a / g));
+    traces.push({
+      type: "scatter",
+      mode: "lines",
+      name: `${label} ${fmt(envelope.speed_mps * 3.6, 4)} km/h`,
+      x,
+      y,
+      customdata: envelope.ay_mps2.map((_, i) => [envelope.speed_mps * 3.6, envelope.limit?.[i] ?? ""]),
+      meta: { columns: ["speed_kph", "limit"] },
+      hovertemplate: `${label} %{customdata[0]:.0f} km/h<br>ay %{x:.3f} g, ax %{y:.3f} g<br>limit: %{customdata[1]}<extra></extra>`,
+      line: { color, width: 2, dash: options.dash ?? "solid" },
+      legendgroup: options.legendgroup ?? label,
+    });
+  });
+  if (options.showLimits === false) return traces;
+  const limitTypes = [...new Set(envelopes.flatMap((e) => e.limit ?? []).filter((v) => v !== null && v !== undefined))];
+  limitTypes.forEach((limitType, t) => {
+    const x = [];
+    const y = [];
+    const colors = [];
+    const customdata = [];
+    envelopes.forEach((envelope, k) => {
+      (envelope.limit ?? []).forEach((value, i) => {
+        if (value !== limitType || envelope.ay_mps2[i] === null) return;
+        x.push(envelope.ay_mps2[i] / g);
+        y.push(envelope.ax_mps2[i] / g);
+        colors.push(options.color ?? speedColor(k, envelopes.length));
+        customdata.push([envelope.speed_mps * 3.6, String(limitType)]);
+      });
+    });
+    traces.push({
+      type: "scatter",
+      mode: "markers",
+      name: `${label} limit: ${escapeForPlotly(limitType)}`,
+      x,
+      y,
+      customdata,
+      meta: { columns: ["speed_kph", "limit"] },
+      hovertemplate: `%{customdata[0]:.0f} km/h, limit %{customdata[1]}<br>ay %{x:.3f} g, ax %{y:.3f} g<extra></extra>`,
+      marker: { symbol: LIMIT_SYMBOLS[t % LIMIT_SYMBOLS.length], size: 7, color: colors, line: { color: "#222", width: 0.5 } },
+      legendgroup: `limit-${limitType}`,
+    });
+  });
+  return traces;
+}
+
+export function ggLayout(title = "") {
+  return {
+    title: title ? { text: escapeForPlotly(title) } : undefined,
+    xaxis: { title: { text: "ay [g]" }, zeroline: true, scaleanchor: "y", scaleratio: 1 },
+    yaxis: { title: { text: "ax [g]" }, zeroline: true },
+    hovermode: "closest",
+    legend: { font: { size: 10 } },
+  };
+}
+
+/**
+ * 3-D g-g-V figure: each envelope as a line at its speed, and a surface through them when all
+ * envelopes have the same number of points (the solver samples the same ax levels per speed).
+ */
+export function ggvFigure(result, options = {}) {
+  const g = STANDARD_GRAVITY_MPS2;
+  const envelopes = result.envelopes ?? [];
+  const data = envelopes.map((envelope, k) => ({
+    type: "scatter3d",
+    mode: "lines",
+    name: `${fmt(envelope.speed_mps * 3.6, 4)} km/h`,
+    x: envelope.ay_mps2.map((a) => (a === null ? null : a / g)),
+    y: envelope.ax_mps2.map((a) => (a === null ? null : a / g)),
+    z: envelope.ay_mps2.map(() => envelope.speed_mps * 3.6),
+    line: { color: options.color ?? speedColor(k, envelopes.length), width: 5 },
+  }));
+  const lengths = new Set(envelopes.map((e) => e.ay_mps2.length));
+  if (envelopes.length >= 2 && lengths.size === 1) {
+    data.push({
+      type: "surface",
+      name: "g-g-V surface",
+      x: envelopes.map((e) => e.ay_mps2.map((a) => (a === null ? null : a / g))),
+      y: envelopes.map((e) => e.ax_mps2.map((a) => (a === null ? null : a / g))),
+      z: envelopes.map((e) => e.ay_mps2.map(() => e.speed_mps * 3.6)),
+      opacity: 0.6,
+      showscale: false,
+      colorscale: "Viridis",
+      surfacecolor: envelopes.map((e) => e.ay_mps2.map(() => e.speed_mps * 3.6)),
+    });
+  }
+  return {
+    data,
+    layout: {
+      scene: {
+        xaxis: { title: { text: "ay [g]" } },
+        yaxis: { title: { text: "ax [g]" } },
+        zaxis: { title: { text: "V [km/h]" } },
+      },
+      margin: { l: 0, r: 0, t: 30, b: 0 },
+    },
+  };
+}
+
+/**
+ * Parse a logged CSV of ax, ay and speed into SI arrays.
+ *
+ * Column names are matched case-insensitively: `ax`/`ay` with an optional unit suffix
+ * (`_mps2` default, `_g`), speed as `speed`/`v` with `_mps` (default), `_kph` or `_kmh`.
+ * @returns {{ax_mps2: number[], ay_mps2: number[], speed_mps: number[]}}
+ */
+export function parseMeasuredCsv(text) {
+  const lines = text.split(/\r?\n/).filter((line) => line.trim() !== "");
+  if (lines.length < 2) throw new Error("measured CSV: needs a header line and at least one row");
+  const headers = lines[0].split(/[,;\t]/).map((h) => h.trim().toLowerCase());
+  const find = (stems) => {
+    const index = headers.findIndex((h) => stems.some((stem) => h === stem || h.startsWith(`${stem}_`) || h.startsWith(`${stem} `)));
+    return index;
+  };
+  const columns = { ax: find(["ax", "long_accel", "accel_x"]), ay: find(["ay", "lat_accel", "accel_y"]), v: find(["speed", "v", "velocity"]) };
+  for (const [name, index] of Object.entries(columns)) {
+    if (index < 0) throw new Error(`measured CSV: no ${name === "v" ? "speed" : name} column in header "${lines[0]}"`);
+  }
+  const accelFactor = (h) => (/(^|_|\s|\[)g\]?$/.test(h) ? STANDARD_GRAVITY_MPS2 : 1);
+  const speedFactor = (h) => (/(kph|kmh|km\/h)/.test(h) ? 1 / 3.6 : 1);
+  const fx = accelFactor(headers[columns.ax]);
+  const fy = accelFactor(headers[columns.ay]);
+  const fv = speedFactor(headers[columns.v]);
+  const out = { ax_mps2: [], ay_mps2: [], speed_mps: [] };
+  lines.slice(1).forEach((line, row) => {
+    const cells = line.split(/[,;\t]/);
+    const ax = Number(cells[columns.ax]);
+    const ay = Number(cells[columns.ay]);
+    const v = Number(cells[columns.v]);
+    if (![ax, ay, v].every(Number.isFinite)) throw new Error(`measured CSV: row ${row + 2} is not numeric`);
+    out.ax_mps2.push(ax * fx);
+    out.ay_mps2.push(ay * fy);
+    out.speed_mps.push(v * fv);
+  });
+  return out;
+}
+
+/** Largest distance from the origin to the closed polygon (x, y) along direction θ (null if none). */
+export function rayRadius(xs, ys, theta) {
+  const dx = Math.cos(theta);
+  const dy = Math.sin(theta);
+  let best = null;
+  const n = xs.length;
+  for (let i = 0; i < n; i += 1) {
+    const x0 = xs[i];
+    const y0 = ys[i];
+    const x1 = xs[(i + 1) % n];
+    const y1 = ys[(i + 1) % n];
+    if ([x0, y0, x1, y1].some((v) => v === null || !Number.isFinite(v))) continue;
+    const ex = x1 - x0;
+    const ey = y1 - y0;
+    const det = ex * dy - ey * dx;
+    if (Math.abs(det) < 1e-12) continue;
+    // Solve t·d = p0 + s·e for t (ray length) and s (position on the edge).
+    const t = (ex * y0 - ey * x0) / det;
+    const s = (dx * y0 - dy * x0) / det;
+    if (t > 0 && s >= -1e-9 && s <= 1 + 1e-9 && (best === null || t > best)) best = t;
+  }
+  return best;
+}
+
+/**
+ * Driver usage of the envelope: per sample |a| / R(θ, V) where R is the envelope radius in the
+ * sample's direction, interpolated linearly in speed between the bracketing envelopes (clamped
+ * outside them). Envelopes that cover only left turns (ay ≥ 0) are used mirrored for right turns.
+ * @returns {{usage: number[], mean: number, p95: number}} usage as fractions (1 = on the envelope).
+ */
+export function envelopeUsage(result, measured) {
+  const envelopes = [...(result.envelopes ?? [])].sort((a, b) => a.speed_mps - b.speed_mps);
+  if (!envelopes.length) throw new Error("no envelopes in the g-g result");
+  const halfOnly = envelopes.every((e) => e.ay_mps2.every((a) => a === null || a >= -1e-9));
+  const radiusAt = (envelope, ax, ay) => {
+    const lateral = halfOnly ? Math.abs(ay) : ay;
+    let xs = envelope.ay_mps2;
+    let ys = envelope.ax_mps2;
+    if (halfOnly) {
+      // Close the half envelope along the ax axis so the ray always meets an edge.
+      xs = [0, ...xs, 0];
+      ys = [ys[0], ...ys, ys[ys.length - 1]];
+    }
+    return rayRadius(xs, ys, Math.atan2(ax, lateral));
+  };
+  const usage = measured.ax_mps2.map((ax, k) => {
+    const ay = measured.ay_mps2[k];
+    const v = measured.speed_mps[k];
+    const magnitude = Math.hypot(ax, ay);
+    let upper = envelopes.findIndex((e) => e.speed_mps >= v);
+    if (upper < 0) upper = envelopes.length - 1;
+    const lower = Math.max(0, envelopes[upper].speed_mps > v ? upper - 1 : upper);
+    const r0 = radiusAt(envelopes[lower], ax, ay);
+    const r1 = radiusAt(envelopes[upper], ax, ay);
+    let radius = r0 ?? r1;
+    if (r0 !== null && r1 !== null && upper !== lower) {
+      const t = Math.min(1, Math.max(0, (v - envelopes[lower].speed_mps) / (envelopes[upper].speed_mps - envelopes[lower].speed_mps)));
+      radius = r0 + t * (r1 - r0);
+    }
+    return radius ? magnitude / radius : null;
+  });
+  const valid = usage.filter((u) => u !== null).sort((a, b) => a - b);
+  const mean = valid.reduce((sum, u) => sum + u, 0) / Math.max(1, valid.length);
+  const p95 = valid.length ? valid[Math.min(valid.length - 1, Math.floor(0.95 * valid.length))] : null;
+  return { usage, mean, p95 };
+}
+
+/** The measured overlay trace, coloured by usage of the envelope. */
+export function measuredTrace(measured, usage) {
+  const g = STANDARD_GRAVITY_MPS2;
+  return {
+    type: "scatter",
+    mode: "markers",
+    name: "measured",
+    x: measured.ay_mps2.map((a) => a / g),
+    y: measured.ax_mps2.map((a) => a / g),
+    customdata: measured.speed_mps.map((v, k) => [v * 3.6, usage[k] === null ? null : 100 * usage[k]]),
+    meta: { columns: ["speed_kph", "usage_percent"] },
+    hovertemplate: "measured %{customdata[0]:.0f} km/h<br>ay %{x:.3f} g, ax %{y:.3f} g<br>usage %{customdata[1]:.0f} %<extra></extra>",
+    marker: {
+      size: 5,
+      color: usage.map((u) => (u === null ? 0 : 100 * u)),
+      colorscale: "YlOrRd",
+      cmin: 0,
+      cmax: 100,
+      colorbar: { title: { text: "usage [%]" }, x: 1.15 },
+      opacity: 0.7,
+    },
+  };
+}

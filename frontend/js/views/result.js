@@ -1,0 +1,169 @@
+// Result viewers: YMD, g-g-V (with measured overlay) and weight transfer.
+
+import { api } from "../api.js";
+import { clear, el, table } from "../dom.js";
+import { scalarMetrics } from "../metrics.js";
+import { plotPanel } from "../plot-panel.js";
+import { envelopeUsage, ggLayout, ggTraces, ggvFigure, measuredTrace, parseMeasuredCsv } from "../plots/gg.js";
+import { breakdowns, planViewFigure, transferBarsFigure } from "../plots/wt.js";
+import { ymdFigure } from "../plots/ymd.js";
+import { STANDARD_GRAVITY_MPS2, fmt } from "../units.js";
+
+/** Metrics as a table in engineering units. */
+export function metricsTable(metrics, testid = "metrics") {
+  const rows = scalarMetrics(metrics).map((m) => [m.label, el("span", { class: "num" }, fmt(m.value)), m.unit]);
+  return table(["Metric", "Value", "Unit"], rows, { class: "grid metrics", "data-testid": testid });
+}
+
+function provenance(job, result, setupName) {
+  return el(
+    "p",
+    { class: "muted" },
+    "Setup ",
+    el("a", { href: `#/setups/${job.setup_id}` }, setupName ?? `#${job.setup_id}`),
+    ` r${job.revision} · job #${job.id} · solver ${result.solver_version ?? "?"} · `,
+    el("a", { href: `/api/jobs/${job.id}/result?format=csv`, download: `result-${job.id}.csv` }, "full result CSV"),
+    " · ",
+    el("a", { href: `/api/jobs/${job.id}/result`, download: `result-${job.id}.json` }, "JSON"),
+  );
+}
+
+function renderYmd(container, result, setup, name) {
+  const holder = el("div");
+  const axis = el(
+    "select",
+    { id: "ymd-yaxis" },
+    el("option", { value: "cn" }, "C_N (N / m·g·L)"),
+    el("option", { value: "n" }, "N [N·m]"),
+  );
+  const draw = () => {
+    const figure = ymdFigure(result, { setup, label: name, yAxis: axis.value });
+    clear(holder).append(plotPanel(`YMD — ${name}`, figure, `ymd-${name}`, { height: 640, testid: "ymd-plot" }));
+  };
+  axis.addEventListener("change", draw);
+  const converged = (result.points.converged ?? []).flat();
+  const failed = converged.filter((c) => !c).length;
+  container.append(
+    el("div", { class: "toolbar" }, el("label", { for: axis.id }, "Yaw moment axis "), axis),
+    holder,
+    el(
+      "section",
+      { class: "panel" },
+      el("h3", {}, "Metrics (left turn; _right: right turn)"),
+      metricsTable(result.metrics),
+      el("p", { class: "muted" }, `${converged.length - failed} of ${converged.length} grid points converged${failed ? "; the others are left out of the lines (legend: not converged)" : ""}.`),
+    ),
+  );
+  draw();
+}
+
+function renderGg(container, result, name) {
+  const holder2d = el("div");
+  const usageText = el("p", { "data-testid": "usage", "aria-live": "polite" });
+  let measured = null;
+  const draw2d = () => {
+    const data = ggTraces(result, { label: name });
+    if (measured) {
+      const usage = envelopeUsage(result, measured);
+      data.push(measuredTrace(measured, usage.usage));
+      usageText.textContent = `Driver usage of the envelope: mean ${fmt(100 * usage.mean, 3)} %, 95th percentile ${fmt(100 * usage.p95, 3)} % over ${measured.ax_mps2.length} samples.`;
+    }
+    clear(holder2d).append(plotPanel(`g-g envelopes — ${name}`, { data, layout: ggLayout() }, `gg-${name}`, { height: 620, testid: "gg-plot" }));
+  };
+  const upload = el("input", { type: "file", accept: ".csv,text/csv", id: "measured-csv" });
+  const uploadError = el("p", { class: "field-error", role: "alert", hidden: true });
+  upload.addEventListener("change", async () => {
+    uploadError.hidden = true;
+    if (!upload.files.length) return;
+    try {
+      measured = parseMeasuredCsv(await upload.files[0].text());
+      draw2d();
+    } catch (error) {
+      uploadError.textContent = error.message;
+      uploadError.hidden = false;
+    }
+  });
+  container.append(
+    el(
+      "section",
+      { class: "panel" },
+      el("label", { for: upload.id }, "Measured g-g overlay (CSV with ax, ay, speed columns; units from the suffix: _mps2 or _g, _mps or _kph) "),
+      upload,
+      uploadError,
+      usageText,
+    ),
+    holder2d,
+    plotPanel(`g-g-V surface — ${name}`, ggvFigure(result), `ggv-${name}`, { height: 620, testid: "ggv-plot" }),
+    envelopeTable(result),
+  );
+  draw2d();
+}
+
+function envelopeTable(result) {
+  const g = STANDARD_GRAVITY_MPS2;
+  const rows = (result.envelopes ?? []).map((e) => {
+    const ay = e.ay_mps2.filter((v) => v !== null);
+    const ax = e.ax_mps2.filter((v) => v !== null);
+    return [fmt(e.speed_mps * 3.6, 4), fmt(Math.max(...ay) / g), fmt(Math.max(...ax) / g), fmt(Math.min(...ax) / g)];
+  });
+  return el(
+    "section",
+    { class: "panel" },
+    el("h3", {}, "Envelope extremes"),
+    table(["V [km/h]", "max ay [g]", "max ax [g]", "min ax [g]"], rows, { class: "grid", "data-testid": "envelope-table" }),
+  );
+}
+
+function renderWt(container, result, setup, name) {
+  const g = STANDARD_GRAVITY_MPS2;
+  const cases = breakdowns(result);
+  const line = (label, pick, unit) => [label, ...cases.map(([, B]) => fmt(pick(B))), unit];
+  const rows = [
+    line("LLTD (front share)", (B) => B.lltd_front, ""),
+    line("Roll angle", (B) => B.roll_deg, "deg"),
+    line("Roll gradient", (B) => B.roll_gradient_deg_per_g, "deg/g"),
+    line("Longitudinal transfer", (B) => B.longitudinal_transfer_N, "N"),
+    ...["front", "rear"].flatMap((axle) =>
+      ["unsprung_N", "geometric_N", "elastic_N", "total_N"].map((key) => line(`${axle} ${key.replace("_N", "")}`, (B) => B[axle]?.[key], "N")),
+    ),
+    ...["FL", "FR", "RL", "RR"].map((wheel, w) => line(`Fz ${wheel}`, (B) => B.wheel_loads_N?.[w], "N")),
+  ];
+  const params = result.params ?? result.conditions ?? {};
+  container.append(
+    typeof params.ay_mps2 === "number" ? el("p", {}, `At ay ${fmt(params.ay_mps2 / g, 3)} g`) : null,
+    plotPanel(`Lateral load transfer per axle — ${name}`, transferBarsFigure(result), `wt-bars-${name}`, { height: 460, testid: "wt-bars" }),
+    el(
+      "section",
+      { class: "panel" },
+      el("h3", {}, "Breakdown"),
+      table(["Quantity", ...cases.map(([key]) => key), "Unit"], rows, { class: "grid", "data-testid": "wt-table" }),
+    ),
+    plotPanel(`Wheel loads — ${name}`, planViewFigure(result, setup), `wt-plan-${name}`, { height: 560, testid: "wt-plan" }),
+  );
+}
+
+/** #/results/:jobId */
+export async function renderResult(view, jobId) {
+  const job = await api.get(`/api/jobs/${jobId}`);
+  if (job.status !== "done") {
+    clear(view).append(el("section", { class: "panel" }, el("h2", {}, `Job #${jobId}: ${job.status}`), job.error ? el("p", { class: "error" }, job.error) : null));
+    return;
+  }
+  const [result, revision] = await Promise.all([
+    api.get(`/api/jobs/${jobId}/result`),
+    api.get(`/api/setups/${job.setup_id}/revisions/${job.revision}`),
+  ]);
+  const setup = revision.setup;
+  const name = `${revision.name ?? setup?.name ?? "setup"} r${job.revision}`;
+  const kind = result.kind ?? job.kind;
+  const titles = { ymd: "Yaw moment diagram", gg: "g-g-V envelopes", wt: "Weight transfer" };
+  const body = el("div", { "data-testid": `result-${kind}` });
+  clear(view).append(
+    el("section", { class: "panel" }, el("h2", {}, `${titles[kind] ?? kind} — `, el("span", {}, name)), provenance(job, result, revision.name)),
+    body,
+  );
+  if (kind === "ymd") renderYmd(body, result, setup, name);
+  else if (kind === "gg") renderGg(body, result, name);
+  else if (kind === "wt") renderWt(body, result, setup, name);
+  else body.append(el("pre", {}, JSON.stringify(result, null, 1)));
+}

@@ -1,0 +1,281 @@
+// Run panel: start YMD, g-g-V and weight-transfer jobs; live progress; cancel. Job tables.
+
+import { ApiError, api } from "../api.js";
+import { clear, el, formatTime, setStatus, table } from "../dom.js";
+import { STANDARD_GRAVITY_MPS2, fmt } from "../units.js";
+
+const TERMINAL = new Set(["done", "failed", "cancelled"]);
+
+function numberField(id, label, value, unit, attrs = {}) {
+  const input = el("input", { type: "number", step: "any", id, value: String(value), ...attrs });
+  return {
+    input,
+    row: el("div", { class: "field" }, el("label", { for: id }, label), el("div", { class: "control" }, input, unit ? el("span", { class: "unit" }, unit) : null)),
+  };
+}
+
+function rangeFields(prefix, label, start, stop, count) {
+  const s = numberField(`${prefix}-start`, `${label} from`, start, "deg");
+  const e = numberField(`${prefix}-stop`, "to", stop, "deg");
+  const c = numberField(`${prefix}-count`, "points", count, "", { step: "1", min: "1" });
+  return {
+    rows: el("div", { class: "range" }, s.row, e.row, c.row),
+    value: () => ({ start: s.input.valueAsNumber, stop: e.input.valueAsNumber, count: c.input.valueAsNumber }),
+  };
+}
+
+/** The parameter form of each job kind; `params()` returns the SI job parameters. */
+function kindForm(kind) {
+  if (kind === "ymd") {
+    const speed = numberField("ymd-speed", "Speed", 100, "km/h");
+    const beta = rangeFields("ymd-beta", "β", -8, 8, 17);
+    const steer = rangeFields("ymd-steer", "Steer δ", -8, 8, 17);
+    const mode = el(
+      "select",
+      { id: "ymd-long-mode" },
+      el("option", { value: "accel" }, "tangential acceleration"),
+      el("option", { value: "throttle" }, "fixed throttle/brake u"),
+    );
+    const longitudinal = numberField("ymd-long", "value", 0, "");
+    const unit = longitudinal.row.querySelector(".unit") ?? el("span", { class: "unit" });
+    longitudinal.row.querySelector(".control").append(unit);
+    const syncUnit = () => {
+      unit.textContent = mode.value === "accel" ? "g" : "(−1..1)";
+    };
+    mode.addEventListener("change", syncUnit);
+    syncUnit();
+    return {
+      node: el(
+        "div",
+        {},
+        speed.row,
+        beta.rows,
+        steer.rows,
+        el("div", { class: "field" }, el("label", { for: mode.id }, "Longitudinal"), el("div", { class: "control" }, mode)),
+        longitudinal.row,
+      ),
+      params: () => {
+        const params = { speed_kph: speed.input.valueAsNumber, beta_deg: beta.value(), steer_deg: steer.value() };
+        if (mode.value === "accel") params.tangential_accel_mps2 = longitudinal.input.valueAsNumber * STANDARD_GRAVITY_MPS2;
+        else params.throttle = longitudinal.input.valueAsNumber;
+        return params;
+      },
+    };
+  }
+  if (kind === "gg") {
+    const speeds = el("input", { type: "text", id: "gg-speeds", value: "60, 100, 160" });
+    const levels = numberField("gg-levels", "ax levels", 9, "", { step: "1", min: "2" });
+    return {
+      node: el(
+        "div",
+        {},
+        el("div", { class: "field" }, el("label", { for: speeds.id }, "Speeds (comma separated)"), el("div", { class: "control" }, speeds, el("span", { class: "unit" }, "km/h"))),
+        levels.row,
+      ),
+      params: () => ({
+        speed_kph: speeds.value.split(",").map((s) => s.trim()).filter((s) => s !== "").map(Number),
+        ax_levels: levels.input.valueAsNumber,
+      }),
+    };
+  }
+  const speed = numberField("wt-speed", "Speed", 100, "km/h");
+  const ay = numberField("wt-ay", "Lateral acceleration ay", 1.0, "g");
+  const ax = numberField("wt-ax", "Longitudinal acceleration ax", 0, "g");
+  return {
+    node: el("div", {}, speed.row, ay.row, ax.row),
+    params: () => ({
+      speed_kph: speed.input.valueAsNumber,
+      ay_mps2: ay.input.valueAsNumber * STANDARD_GRAVITY_MPS2,
+      ax_mps2: ax.input.valueAsNumber * STANDARD_GRAVITY_MPS2,
+    }),
+  };
+}
+
+/**
+ * Follow a job until it ends, calling `onUpdate(job)` on each change.
+ * Uses the server-sent event stream when the service offers it, else polls.
+ * @returns {{stop: () => void}}
+ */
+export function followJob(jobId, onUpdate) {
+  let stopped = false;
+  let timer = null;
+  const poll = async () => {
+    if (stopped) return;
+    try {
+      const job = await api.get(`/api/jobs/${jobId}`);
+      onUpdate(job);
+      if (TERMINAL.has(job.status)) return;
+    } catch (error) {
+      onUpdate({ id: jobId, status: "failed", progress: 0, error: String(error.message ?? error) });
+      return;
+    }
+    timer = setTimeout(poll, 400);
+  };
+  poll();
+  return {
+    stop: () => {
+      stopped = true;
+      clearTimeout(timer);
+    },
+  };
+}
+
+function progressView(job) {
+  const percent = Math.round(100 * (job.progress ?? 0));
+  return el(
+    "div",
+    { class: "job-progress", "data-status": job.status },
+    el("progress", { max: "100", value: String(percent), "aria-label": `job ${job.id} progress` }),
+    el("span", { class: "status", "data-testid": "job-status" }, `${job.status} ${percent} %`),
+    job.error ? el("span", { class: "error" }, job.error) : null,
+  );
+}
+
+/** The run panel of a setup (latest revision). */
+export function runPanel(detail, onFinished) {
+  const kinds = [
+    ["ymd", "Yaw moment diagram"],
+    ["gg", "g-g-V envelopes"],
+    ["wt", "Weight transfer"],
+  ];
+  const kindSelect = el("select", { id: "run-kind" }, kinds.map(([value, label]) => el("option", { value }, label)));
+  const paramsHolder = el("div", { class: "params" });
+  let form = kindForm("ymd");
+  paramsHolder.append(form.node);
+  kindSelect.addEventListener("change", () => {
+    form = kindForm(kindSelect.value);
+    clear(paramsHolder).append(form.node);
+  });
+  const errors = el("p", { class: "field-error", role: "alert", hidden: true, id: "run-errors" });
+  const live = el("div", { class: "live", "aria-live": "polite", "data-testid": "run-live" });
+  const start = el("button", { type: "submit", class: "primary", id: "run-start" }, "Start");
+  const panel = el(
+    "form",
+    { class: "panel run-panel", "data-testid": "run-panel", novalidate: true },
+    el("h3", {}, `Run on r${detail.revision}`),
+    el("div", { class: "field" }, el("label", { for: kindSelect.id }, "Computation"), el("div", { class: "control" }, kindSelect)),
+    paramsHolder,
+    errors,
+    el("div", { class: "toolbar" }, start),
+    live,
+  );
+  panel.addEventListener("submit", async (event) => {
+    event.preventDefault();
+    errors.hidden = true;
+    let job;
+    try {
+      job = await api.post("/api/jobs", { setup_id: detail.id, revision: detail.revision, kind: kindSelect.value, params: form.params() });
+    } catch (error) {
+      errors.textContent = error instanceof ApiError ? error.message : String(error);
+      errors.hidden = false;
+      return;
+    }
+    const row = el("div", { class: "job-row", "data-job-id": job.id });
+    const cancel = el(
+      "button",
+      {
+        type: "button",
+        onclick: async () => {
+          await api.post(`/api/jobs/${job.id}/cancel`);
+          setStatus(`Cancel requested for job ${job.id}`);
+        },
+      },
+      "Cancel",
+    );
+    const statusHolder = el("div", {}, progressView(job));
+    row.append(el("strong", {}, `Job ${job.id} (${kindSelect.value})`), statusHolder, cancel);
+    live.prepend(row);
+    followJob(job.id, (update) => {
+      clear(statusHolder).append(progressView(update));
+      if (TERMINAL.has(update.status)) {
+        cancel.remove();
+        if (update.status === "done") {
+          row.append(el("a", { href: `#/results/${job.id}`, class: "button primary", "data-testid": "open-result" }, "Open result"));
+          setStatus(`Job ${job.id} done`);
+        }
+        onFinished?.(update);
+      }
+    });
+  });
+  return panel;
+}
+
+function paramSummary(job) {
+  const p = job.params ?? {};
+  const parts = [];
+  if (p.speed_kph !== undefined) parts.push(`${Array.isArray(p.speed_kph) ? p.speed_kph.join("/") : fmt(p.speed_kph)} km/h`);
+  if (p.beta_deg?.count) parts.push(`β ${p.beta_deg.start}..${p.beta_deg.stop} (${p.beta_deg.count})`);
+  if (p.steer_deg?.count) parts.push(`δ ${p.steer_deg.start}..${p.steer_deg.stop} (${p.steer_deg.count})`);
+  if (typeof p.ay_mps2 === "number") parts.push(`ay ${fmt(p.ay_mps2 / STANDARD_GRAVITY_MPS2, 3)} g`);
+  if (typeof p.tangential_accel_mps2 === "number" && p.tangential_accel_mps2 !== 0) parts.push(`at ${fmt(p.tangential_accel_mps2 / STANDARD_GRAVITY_MPS2, 3)} g`);
+  if (typeof p.throttle === "number" && p.throttle !== 0) parts.push(`u ${p.throttle}`);
+  return parts.join(", ");
+}
+
+/**
+ * A table of jobs with links to their results; with `compare`, checkboxes and a Compare button.
+ * @param {Object[]} jobs JobPublic bodies.
+ * @param {Object} options `compare` (bool), `names` (setup id -> name).
+ */
+export function jobsTable(jobs, options = {}) {
+  if (!jobs.length) return el("p", { class: "muted" }, "No results yet: start a computation.");
+  const sorted = jobs.slice().sort((a, b) => b.id - a.id);
+  const compareButton = el("button", { type: "button", class: "primary", disabled: true, "data-testid": "compare-selected" }, "Compare selected");
+  const checked = new Set();
+  const rows = sorted.map((job) => {
+    const box = el("input", {
+      type: "checkbox",
+      "aria-label": `select job ${job.id} for comparison`,
+      disabled: job.status !== "done",
+      "data-job-id": job.id,
+      onchange: (event) => {
+        if (event.target.checked) checked.add(job.id);
+        else checked.delete(job.id);
+        compareButton.disabled = checked.size < 2;
+      },
+    });
+    return el(
+      "tr",
+      { "data-job-id": job.id },
+      options.compare ? el("td", {}, box) : null,
+      el("td", { class: "num" }, job.status === "done" ? el("a", { href: `#/results/${job.id}` }, `#${job.id}`) : `#${job.id}`),
+      el("td", {}, job.kind),
+      options.names ? el("td", {}, el("a", { href: `#/setups/${job.setup_id}` }, options.names.get(job.setup_id) ?? `setup ${job.setup_id}`)) : null,
+      el("td", { class: "num" }, `r${job.revision}`),
+      el("td", {}, paramSummary(job)),
+      el("td", {}, job.status, job.error ? el("div", { class: "error" }, job.error) : null),
+      el("td", {}, job.author ?? ""),
+      el("td", {}, formatTime(job.finished_at ?? job.created_at)),
+    );
+  });
+  compareButton.addEventListener("click", () => {
+    location.hash = `#/compare?jobs=${[...checked].sort((a, b) => a - b).join(",")}`;
+  });
+  const headers = [
+    ...(options.compare ? ["Pick"] : []),
+    "Job",
+    "Kind",
+    ...(options.names ? ["Setup"] : []),
+    "Rev",
+    "Parameters",
+    "Status",
+    "Author",
+    "Finished",
+  ];
+  return el("div", {}, table(headers, rows, { class: "grid", "data-testid": "jobs-table" }), options.compare ? el("div", { class: "toolbar" }, compareButton) : null);
+}
+
+/** #/results — every job of every setup; pick results to compare. */
+export async function renderResults(view) {
+  const [jobs, setups] = await Promise.all([api.get("/api/jobs"), api.get("/api/setups?archived=true")]);
+  const names = new Map((setups.data ?? setups).map((s) => [s.id, s.name]));
+  clear(view).append(
+    el(
+      "section",
+      { class: "panel" },
+      el("h2", {}, "Results"),
+      el("p", { class: "muted" }, "Tick two or more finished results of the same kind (different setups or revisions) and press “Compare selected”."),
+      jobsTable(jobs.data ?? jobs, { compare: true, names }),
+    ),
+  );
+}
