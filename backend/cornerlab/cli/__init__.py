@@ -18,6 +18,8 @@ COMMAND_MODULES = (
     "validate",
     "tyre",
     "solve",
+    "serve",
+    "token",
 )
 
 

@@ -1,0 +1,143 @@
+"""The FastAPI application: REST under `/api`, OpenAPI at `/docs`, the dashboard at `/`."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.responses import JSONResponse
+from fastapi.staticfiles import StaticFiles
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from cornerlab import SOLVER_VERSION
+from cornerlab.service.db import make_engine, make_session_factory
+from cornerlab.service.errors import AuthenticationError, InvalidInputError, ServiceError
+from cornerlab.service.jobs import JobFunction, execute
+from cornerlab.service.routes import api_router
+from cornerlab.service.runner import Runner, make_runner
+from cornerlab.service.settings import Settings, get_settings
+from cornerlab.service.supervisor import Supervisor
+
+log = logging.getLogger("cornerlab.service")
+
+
+class BodySizeLimit:
+    """Answer 413 to a request whose body is larger than `max_bytes`, before the route runs.
+
+    Checks Content-Length when given and counts the bytes of chunked bodies as they arrive.
+    """
+
+    def __init__(self, app: ASGIApp, max_bytes: int) -> None:
+        self.app = app
+        self.max_bytes = max_bytes
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        headers = dict(scope.get("headers") or [])
+        length = headers.get(b"content-length")
+        if length is not None and length.isdigit() and int(length) > self.max_bytes:
+            await self._reject(scope, receive, send)
+            return
+        # Buffer the body up to the limit so a chunked upload cannot bypass it.
+        chunks: list[bytes] = []
+        size = 0
+        more = True
+        while more:
+            message = await receive()
+            if message["type"] == "http.disconnect":
+                return
+            chunk = message.get("body", b"")
+            size += len(chunk)
+            if size > self.max_bytes:
+                await self._reject(scope, receive, send)
+                return
+            chunks.append(chunk)
+            more = bool(message.get("more_body", False))
+        body = b"".join(chunks)
+        replayed = False
+
+        async def replay() -> Message:
+            nonlocal replayed
+            if not replayed:
+                replayed = True
+                return {"type": "http.request", "body": body, "more_body": False}
+            return await receive()
+
+        await self.app(scope, replay, send)
+
+    async def _reject(self, scope: Scope, receive: Receive, send: Send) -> None:
+        response = JSONResponse(
+            {"detail": f"request body larger than {self.max_bytes} bytes"}, status_code=413
+        )
+        await response(scope, receive, send)
+
+
+def _service_error(_request: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, ServiceError)
+    if isinstance(exc, InvalidInputError):
+        return JSONResponse({"detail": exc.errors}, status_code=422)
+    headers = {"WWW-Authenticate": "Bearer"} if isinstance(exc, AuthenticationError) else None
+    return JSONResponse({"detail": str(exc)}, status_code=exc.status_code, headers=headers)
+
+
+def create_app(
+    settings: Settings | None = None,
+    *,
+    runner: Runner | None = None,
+    job_function: JobFunction = execute,
+) -> FastAPI:
+    """The service app; its lifespan opens the database and runs the job supervisor.
+
+    The database must already be migrated (`cornerlab serve` does it, or `alembic upgrade head`).
+    """
+    settings = settings or get_settings()
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        engine = make_engine(settings.database_url, busy_timeout_ms=settings.sqlite_busy_timeout_ms)
+        app.state.sessions = make_session_factory(engine)
+        job_runner = runner or make_runner(
+            dask_scheduler=settings.dask_scheduler,
+            workers=settings.workers,
+            job_function=job_function,
+        )
+        supervisor = Supervisor(
+            app.state.sessions,
+            job_runner,
+            poll_interval_s=settings.poll_interval_s,
+            progress_write_interval_s=settings.progress_write_interval_s,
+            cancel_grace_s=settings.cancel_grace_s,
+        )
+        app.state.supervisor = supervisor
+        supervisor.start()
+        log.info("cornerlab service up: runner %s, database %s", job_runner.name, engine.url)
+        try:
+            yield
+        finally:
+            supervisor.stop()
+            engine.dispose()
+
+    app = FastAPI(
+        title="cornerlab",
+        version=SOLVER_VERSION,
+        summary="Steady-state cornering solver and setup library (SPEC §7).",
+        lifespan=lifespan,
+    )
+    app.state.settings = settings
+    app.add_exception_handler(ServiceError, _service_error)
+    app.include_router(api_router)
+    app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
+    frontend = settings.frontend_dir
+    if frontend.is_dir():
+        app.mount("/", StaticFiles(directory=frontend, html=True), name="frontend")
+    return app
+
+
+def app_factory() -> Any:
+    """`uvicorn --factory cornerlab.service.app:app_factory` entry point."""
+    return create_app()

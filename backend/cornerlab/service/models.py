@@ -1,0 +1,161 @@
+"""Database models (SQLAlchemy 2, portable column types only).
+
+Setups are a chain of immutable revisions; tyre files are stored once under their sha256; a
+result keeps everything needed to reproduce it (setup revision, tyre hashes, solver version,
+normalised job parameters) and its body as zlib-compressed JSON.
+"""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+from typing import Any
+
+from sqlalchemy import (
+    JSON,
+    Boolean,
+    DateTime,
+    Float,
+    ForeignKey,
+    Integer,
+    LargeBinary,
+    String,
+    Text,
+    UniqueConstraint,
+)
+from sqlalchemy.orm import Mapped, mapped_column, relationship
+
+from cornerlab.service.db import Base
+
+JOB_STATUSES = ("queued", "running", "done", "failed", "cancelled")
+TERMINAL_STATUSES = frozenset({"done", "failed", "cancelled"})
+
+
+def utcnow() -> datetime:
+    """The current time, timezone-aware UTC."""
+    return datetime.now(UTC)
+
+
+class Setup(Base):
+    """A named setup: the head of a chain of revisions. Archived, never deleted."""
+
+    __tablename__ = "setups"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(200))
+    author: Mapped[str] = mapped_column(String(200))
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    archived: Mapped[bool] = mapped_column(Boolean, default=False)
+    archived_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+    latest_revision: Mapped[int] = mapped_column(Integer, default=1)
+
+    revisions: Mapped[list[SetupRevision]] = relationship(
+        back_populates="setup", order_by="SetupRevision.revision"
+    )
+
+
+class SetupRevision(Base):
+    """One immutable state of a setup: its JSON body, who wrote it, why, and its parent."""
+
+    __tablename__ = "setup_revisions"
+    __table_args__ = (UniqueConstraint("setup_id", "revision", name="uq_setup_revision"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    setup_id: Mapped[int] = mapped_column(ForeignKey("setups.id"), index=True)
+    revision: Mapped[int] = mapped_column(Integer)
+    parent_revision: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    author: Mapped[str] = mapped_column(String(200))
+    note: Mapped[str] = mapped_column(Text, default="")
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    name: Mapped[str] = mapped_column(String(200))
+    sha256: Mapped[str] = mapped_column(String(64), index=True)
+    body: Mapped[dict[str, Any]] = mapped_column(JSON)
+
+    setup: Mapped[Setup] = relationship(back_populates="revisions")
+    tyres: Mapped[list[SetupRevisionTyre]] = relationship(
+        back_populates="setup_revision", order_by="SetupRevisionTyre.position"
+    )
+
+
+class Tyre(Base):
+    """A tyre property file (.tir), content-addressed by the sha256 of its text."""
+
+    __tablename__ = "tyres"
+
+    sha256: Mapped[str] = mapped_column(String(64), primary_key=True)
+    filename: Mapped[str] = mapped_column(String(300))
+    size_bytes: Mapped[int] = mapped_column(Integer)
+    fittyp: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    author: Mapped[str] = mapped_column(String(200))
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    text: Mapped[str] = mapped_column(Text)
+
+
+class SetupRevisionTyre(Base):
+    """Which stored tyre file a setup revision uses at which axle."""
+
+    __tablename__ = "setup_revision_tyres"
+
+    setup_revision_id: Mapped[int] = mapped_column(
+        ForeignKey("setup_revisions.id"), primary_key=True
+    )
+    position: Mapped[str] = mapped_column(String(20), primary_key=True)
+    tyre_sha256: Mapped[str] = mapped_column(ForeignKey("tyres.sha256"), index=True)
+
+    setup_revision: Mapped[SetupRevision] = relationship(back_populates="tyres")
+
+
+class Job(Base):
+    """A computation on one setup revision; persisted before it runs."""
+
+    __tablename__ = "jobs"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    setup_revision_id: Mapped[int] = mapped_column(ForeignKey("setup_revisions.id"), index=True)
+    kind: Mapped[str] = mapped_column(String(20))
+    params: Mapped[dict[str, Any]] = mapped_column(JSON)
+    grid_points: Mapped[int] = mapped_column(Integer)
+    status: Mapped[str] = mapped_column(String(20), default="queued", index=True)
+    progress: Mapped[float] = mapped_column(Float, default=0.0)
+    error: Mapped[str | None] = mapped_column(Text, nullable=True)
+    runner: Mapped[str | None] = mapped_column(String(20), nullable=True)
+    attempts: Mapped[int] = mapped_column(Integer, default=0)
+    cancel_requested: Mapped[bool] = mapped_column(Boolean, default=False)
+    author: Mapped[str] = mapped_column(String(200))
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    started_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+    finished_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+
+    setup_revision: Mapped[SetupRevision] = relationship()
+    result: Mapped[Result | None] = relationship(back_populates="job", uselist=False)
+
+
+class Result(Base):
+    """The output of a finished job with its provenance; the body is zlib-compressed JSON."""
+
+    __tablename__ = "results"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    job_id: Mapped[int] = mapped_column(ForeignKey("jobs.id"), unique=True)
+    setup_revision_id: Mapped[int] = mapped_column(ForeignKey("setup_revisions.id"), index=True)
+    kind: Mapped[str] = mapped_column(String(20))
+    solver_version: Mapped[str] = mapped_column(String(50))
+    tyre_sha256: Mapped[list[str]] = mapped_column(JSON)
+    params: Mapped[dict[str, Any]] = mapped_column(JSON)
+    metrics: Mapped[dict[str, Any]] = mapped_column(JSON)
+    size_bytes: Mapped[int] = mapped_column(Integer)
+    body_zlib: Mapped[bytes] = mapped_column(LargeBinary)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+    job: Mapped[Job] = relationship(back_populates="result")
+    setup_revision: Mapped[SetupRevision] = relationship()
+
+
+class ApiToken(Base):
+    """A team member's API token; only its sha256 is stored."""
+
+    __tablename__ = "api_tokens"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(200))
+    token_sha256: Mapped[str] = mapped_column(String(64), unique=True)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)

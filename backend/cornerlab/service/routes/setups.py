@@ -1,0 +1,96 @@
+"""Setups and their immutable revisions; archive instead of delete."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter, status
+
+from cornerlab.service import store
+from cornerlab.service.deps import SessionDep, WriterDep, author_name
+from cornerlab.service.schemas import (
+    SetupCreate,
+    SetupPublic,
+    SetupRevisionCreate,
+    SetupRevisionPublic,
+    SetupRevisionsPublic,
+    SetupsPublic,
+)
+from cornerlab.service.views import revision_public, revision_summary, setup_public, setup_summary
+
+router = APIRouter(prefix="/setups", tags=["setups"])
+
+_NOT_FOUND: dict[int | str, dict[str, Any]] = {404: {"description": "No such setup or revision."}}
+_INVALID: dict[int | str, dict[str, Any]] = {
+    422: {"description": "The setup breaks a rule; `detail[].loc` names the field."}
+}
+
+
+@router.post(
+    "", status_code=status.HTTP_201_CREATED, response_model=SetupPublic, responses=_INVALID
+)
+def create_setup(body: SetupCreate, session: SessionDep, writer: WriterDep) -> SetupPublic:
+    """Store a new setup as revision 1."""
+    setup = store.create_setup(
+        session, body.setup, author=author_name(writer, body.author), note=body.note
+    )
+    return setup_public(setup, store.get_revision(session, setup.id))
+
+
+@router.get("", response_model=SetupsPublic)
+def list_setups(session: SessionDep, include_archived: bool = False) -> SetupsPublic:
+    """The setup library (archived setups only when asked)."""
+    rows = store.list_setups(session, include_archived=include_archived)
+    return SetupsPublic(data=[setup_summary(r) for r in rows], count=len(rows))
+
+
+@router.get("/{setup_id}", response_model=SetupPublic, responses=_NOT_FOUND)
+def get_setup(setup_id: int, session: SessionDep) -> SetupPublic:
+    """A setup with its latest revision."""
+    setup = store.get_setup(session, setup_id)
+    return setup_public(setup, store.get_revision(session, setup_id))
+
+
+@router.post(
+    "/{setup_id}/revisions",
+    status_code=status.HTTP_201_CREATED,
+    response_model=SetupRevisionPublic,
+    responses={**_NOT_FOUND, **_INVALID},
+)
+def create_revision(
+    setup_id: int, body: SetupRevisionCreate, session: SessionDep, writer: WriterDep
+) -> SetupRevisionPublic:
+    """A new revision on top of the latest; earlier revisions never change."""
+    row = store.add_revision(
+        session, setup_id, body.setup, author=author_name(writer, body.author), note=body.note
+    )
+    return revision_public(row)
+
+
+@router.get("/{setup_id}/revisions", response_model=SetupRevisionsPublic, responses=_NOT_FOUND)
+def list_revisions(setup_id: int, session: SessionDep) -> SetupRevisionsPublic:
+    """The history of a setup, oldest first (without bodies)."""
+    rows = store.list_revisions(session, setup_id)
+    return SetupRevisionsPublic(data=[revision_summary(r) for r in rows], count=len(rows))
+
+
+@router.get(
+    "/{setup_id}/revisions/{revision}", response_model=SetupRevisionPublic, responses=_NOT_FOUND
+)
+def get_revision(setup_id: int, revision: int, session: SessionDep) -> SetupRevisionPublic:
+    """One revision with its body."""
+    return revision_public(store.get_revision(session, setup_id, revision))
+
+
+@router.post("/{setup_id}/archive", response_model=SetupPublic, responses=_NOT_FOUND)
+def archive_setup(setup_id: int, session: SessionDep, writer: WriterDep) -> SetupPublic:
+    """Hide a setup from the library listing; its revisions and results stay."""
+    setup = store.set_archived(session, setup_id, True)
+    return setup_public(setup, store.get_revision(session, setup_id))
+
+
+@router.post("/{setup_id}/restore", response_model=SetupPublic, responses=_NOT_FOUND)
+def restore_setup(setup_id: int, session: SessionDep, writer: WriterDep) -> SetupPublic:
+    """Bring an archived setup back into the listing."""
+    setup = store.set_archived(session, setup_id, False)
+    return setup_public(setup, store.get_revision(session, setup_id))

@@ -1,0 +1,51 @@
+"""Loading the reference setups (`examples/setups/*.json`) and their tyres into a new database."""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+from typing import Any
+
+from sqlalchemy.orm import Session
+
+from cornerlab.service import store
+from cornerlab.service.db import count_rows
+from cornerlab.service.models import Setup
+
+log = logging.getLogger("cornerlab.service")
+
+AUTHOR = "cornerlab examples"
+
+
+def library_body(path: Path, session: Session) -> dict[str, Any]:
+    """The setup at `path` with each `tir_file` uploaded to the library and replaced by its hash."""
+    body: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
+    tyres = body.get("tyres") or {}
+    for position in store.TYRE_POSITIONS:
+        spec = tyres.get(position)
+        if isinstance(spec, dict) and "tir_file" in spec:
+            tir_path = (path.parent / spec.pop("tir_file")).resolve()
+            tyre, _ = store.store_tyre(
+                session, tir_path.read_text(encoding="utf-8"), tir_path.name, author=AUTHOR
+            )
+            spec["tir_sha256"] = tyre.sha256
+    return body
+
+
+def load_examples(session: Session, setups_dir: Path) -> list[int]:
+    """Store every `*.json` setup in `setups_dir` when the database has no setup yet.
+
+    Returns the new setup ids (none when the database already had setups).
+    """
+    if count_rows(session, Setup) > 0:
+        return []
+    ids: list[int] = []
+    for path in sorted(setups_dir.glob("*.json")):
+        body = library_body(path, session)
+        setup = store.create_setup(
+            session, body, author=AUTHOR, note=f"reference setup loaded from {path.name}"
+        )
+        ids.append(setup.id)
+        log.info("loaded %s as setup %d", path.name, setup.id)
+    return ids

@@ -1,0 +1,306 @@
+"""Storage logic behind the thin routes: setups and their revisions, tyre files, results.
+
+Setup bodies are checked here exactly as the command line checks a setup file
+(`cornerlab.setup.parse_setup` then `to_vehicle`), with tyre files taken from the library by
+sha256. Errors are raised as `InvalidInputError` whose `loc` is the field's path in the body.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import zlib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from pydantic import ValidationError
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from cornerlab.service.errors import InvalidInputError, NotFoundError
+from cornerlab.service.models import (
+    Job,
+    Result,
+    Setup,
+    SetupRevision,
+    SetupRevisionTyre,
+    Tyre,
+    utcnow,
+)
+
+TYRE_POSITIONS = ("front", "rear")
+SETUP_LOC = ("body", "setup")
+
+
+# --- setups -----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CheckedSetup:
+    """A setup body that passed every check, with what the database records about it."""
+
+    body: dict[str, Any]
+    name: str
+    sha256: str
+    tyre_sha256: dict[str, str]
+
+
+def _pydantic_errors(exc: ValidationError, prefix: Sequence[str]) -> list[dict[str, Any]]:
+    return [
+        {"loc": [*prefix, *err["loc"]], "msg": err["msg"], "type": err["type"]}
+        for err in exc.errors(include_url=False)
+    ]
+
+
+def _tyre_references(session: Session, body: dict[str, Any]) -> dict[str, str]:
+    """Axle -> sha256 of each library tyre file the body uses; file paths are refused."""
+    tyres = body.get("tyres")
+    refs: dict[str, str] = {}
+    if not isinstance(tyres, dict):
+        return refs
+    for position in TYRE_POSITIONS:
+        spec = tyres.get(position)
+        if not isinstance(spec, dict):
+            continue
+        loc = (*SETUP_LOC, "tyres", position)
+        if "tir_file" in spec:
+            raise InvalidInputError.single(
+                (*loc, "tir_file"),
+                "the service reads tyre files from its library only: upload the .tir file to "
+                "POST /api/tyres and give its tir_sha256 instead of tir_file",
+            )
+        sha = spec.get("tir_sha256")
+        if sha is None:
+            continue
+        if not isinstance(sha, str) or session.get(Tyre, sha.lower()) is None:
+            raise InvalidInputError.single(
+                (*loc, "tir_sha256"),
+                f"no tyre file with sha256 {sha!r} in the library (upload it to POST /api/tyres)",
+            )
+        refs[position] = sha.lower()
+    return refs
+
+
+def tyre_texts(session: Session, hashes: Sequence[str]) -> dict[str, str]:
+    """The text of each stored tyre file, by sha256."""
+    rows = session.scalars(select(Tyre).where(Tyre.sha256.in_(list(hashes)))).all()
+    return {row.sha256: row.text for row in rows}
+
+
+def check_setup(session: Session, body: dict[str, Any]) -> CheckedSetup:
+    """Check a setup body as the command line does; `InvalidInputError` names the field."""
+    from cornerlab.setup import SetupError, parse_setup, setup_sha256, to_vehicle
+
+    try:
+        setup = parse_setup(body)
+    except ValidationError as exc:
+        raise InvalidInputError(_pydantic_errors(exc, SETUP_LOC)) from exc
+    refs = _tyre_references(session, body)
+    texts = tyre_texts(session, list(refs.values()))
+
+    def tyre_text(sha256: str) -> str:
+        try:
+            return texts[sha256.lower()]
+        except KeyError as exc:
+            raise SetupError(f"no tyre file with sha256 {sha256!r} in the library") from exc
+
+    try:
+        to_vehicle(setup, tyre_text=tyre_text)
+    except SetupError as exc:
+        field = str(getattr(exc, "field", "") or "")
+        loc = [*SETUP_LOC, *[p for p in field.split(".") if p]]
+        raise InvalidInputError([{"loc": loc, "msg": str(exc), "type": "value_error"}]) from exc
+    return CheckedSetup(
+        body=copy.deepcopy(body),
+        name=str(getattr(setup, "name", None) or body.get("name") or "unnamed"),
+        sha256=setup_sha256(setup),
+        tyre_sha256=refs,
+    )
+
+
+def _add_revision(
+    session: Session,
+    setup: Setup,
+    checked: CheckedSetup,
+    *,
+    revision: int,
+    parent: int | None,
+    author: str,
+    note: str,
+) -> SetupRevision:
+    row = SetupRevision(
+        setup_id=setup.id,
+        revision=revision,
+        parent_revision=parent,
+        author=author,
+        note=note,
+        created_at=utcnow(),
+        name=checked.name,
+        sha256=checked.sha256,
+        body=checked.body,
+    )
+    session.add(row)
+    session.flush()
+    for position, sha in checked.tyre_sha256.items():
+        session.add(SetupRevisionTyre(setup_revision_id=row.id, position=position, tyre_sha256=sha))
+    setup.latest_revision = revision
+    setup.name = checked.name
+    session.flush()
+    session.refresh(row)
+    return row
+
+
+def create_setup(session: Session, body: dict[str, Any], *, author: str, note: str) -> Setup:
+    """A new setup with `body` as revision 1."""
+    checked = check_setup(session, body)
+    setup = Setup(name=checked.name, author=author, created_at=utcnow(), latest_revision=1)
+    session.add(setup)
+    session.flush()
+    _add_revision(session, setup, checked, revision=1, parent=None, author=author, note=note)
+    return setup
+
+
+def add_revision(
+    session: Session, setup_id: int, body: dict[str, Any], *, author: str, note: str
+) -> SetupRevision:
+    """A new revision on top of the latest one of setup `setup_id`."""
+    # Row lock where the database has one, so two writers cannot take the same number.
+    setup = session.scalar(select(Setup).where(Setup.id == setup_id).with_for_update())
+    if setup is None:
+        raise NotFoundError(f"setup {setup_id} not found")
+    checked = check_setup(session, body)
+    latest = setup.latest_revision
+    return _add_revision(
+        session, setup, checked, revision=latest + 1, parent=latest, author=author, note=note
+    )
+
+
+def get_setup(session: Session, setup_id: int) -> Setup:
+    setup = session.get(Setup, setup_id)
+    if setup is None:
+        raise NotFoundError(f"setup {setup_id} not found")
+    return setup
+
+
+def get_revision(session: Session, setup_id: int, revision: int | None = None) -> SetupRevision:
+    """Revision `revision` of a setup (the latest when None)."""
+    setup = get_setup(session, setup_id)
+    number = setup.latest_revision if revision is None else revision
+    row = session.scalar(
+        select(SetupRevision).where(
+            SetupRevision.setup_id == setup_id, SetupRevision.revision == number
+        )
+    )
+    if row is None:
+        raise NotFoundError(f"setup {setup_id} has no revision {number}")
+    return row
+
+
+def list_setups(session: Session, *, include_archived: bool) -> list[Setup]:
+    query = select(Setup).order_by(Setup.id)
+    if not include_archived:
+        query = query.where(Setup.archived.is_(False))
+    return list(session.scalars(query))
+
+
+def list_revisions(session: Session, setup_id: int) -> list[SetupRevision]:
+    get_setup(session, setup_id)
+    return list(
+        session.scalars(
+            select(SetupRevision)
+            .where(SetupRevision.setup_id == setup_id)
+            .order_by(SetupRevision.revision)
+        )
+    )
+
+
+def set_archived(session: Session, setup_id: int, archived: bool) -> Setup:
+    """Archive (hide from the listing) or restore a setup; nothing is ever deleted."""
+    setup = get_setup(session, setup_id)
+    setup.archived = archived
+    setup.archived_at = utcnow() if archived else None
+    session.flush()
+    return setup
+
+
+def revision_tyres(revision: SetupRevision) -> dict[str, str]:
+    return {link.position: link.tyre_sha256 for link in revision.tyres}
+
+
+# --- tyres ------------------------------------------------------------------------------------
+
+
+def check_tyre_text(text: str, filename: str) -> int | None:
+    """Parse a .tir file as the solver will; return its FITTYP. Raise `InvalidInputError`."""
+    from cornerlab.tyre import MagicFormulaTyre
+
+    try:
+        tyre = MagicFormulaTyre.from_text(text, source=filename)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise InvalidInputError.single(("body", "file"), f"not a usable .tir file: {exc}") from exc
+    fittyp = getattr(tyre, "fittyp", None)
+    if fittyp is None:
+        fittyp = getattr(getattr(tyre, "params", None), "fittyp", None)
+    return int(fittyp) if isinstance(fittyp, int | float) else None
+
+
+def store_tyre(session: Session, text: str, filename: str, *, author: str) -> tuple[Tyre, bool]:
+    """Store a tyre file once under its sha256; return it and whether it was new."""
+    from cornerlab.tyre import sha256_of_text
+
+    sha = sha256_of_text(text)
+    existing = session.get(Tyre, sha)
+    if existing is not None:
+        return existing, False
+    fittyp = check_tyre_text(text, filename)
+    tyre = Tyre(
+        sha256=sha,
+        filename=filename[:300],
+        size_bytes=len(text.encode("utf-8")),
+        fittyp=fittyp,
+        author=author,
+        created_at=utcnow(),
+        text=text,
+    )
+    session.add(tyre)
+    session.flush()
+    return tyre, True
+
+
+def get_tyre(session: Session, sha256: str) -> Tyre:
+    tyre = session.get(Tyre, sha256.lower())
+    if tyre is None:
+        raise NotFoundError(f"tyre {sha256} not found")
+    return tyre
+
+
+def list_tyres(session: Session) -> list[Tyre]:
+    return list(session.scalars(select(Tyre).order_by(Tyre.created_at, Tyre.sha256)))
+
+
+# --- results ----------------------------------------------------------------------------------
+
+
+def result_bytes(result: Result) -> bytes:
+    """The stored result JSON, as the UTF-8 bytes it was written with."""
+    return zlib.decompress(result.body_zlib)
+
+
+def result_body(result: Result) -> dict[str, Any]:
+    body: dict[str, Any] = json.loads(result_bytes(result))
+    return body
+
+
+def get_job(session: Session, job_id: int) -> Job:
+    job = session.get(Job, job_id)
+    if job is None:
+        raise NotFoundError(f"job {job_id} not found")
+    return job
+
+
+def get_result(session: Session, result_id: int) -> Result:
+    result = session.get(Result, result_id)
+    if result is None:
+        raise NotFoundError(f"result {result_id} not found")
+    return result

@@ -1,0 +1,101 @@
+"""Database rows to response bodies."""
+
+from __future__ import annotations
+
+from cornerlab.service.models import Job, Result, Setup, SetupRevision, Tyre
+from cornerlab.service.schemas import (
+    JobPublic,
+    ResultPublic,
+    SetupPublic,
+    SetupRevisionPublic,
+    SetupRevisionSummary,
+    SetupSummary,
+    TyrePublic,
+)
+from cornerlab.service.store import revision_tyres
+
+
+def revision_summary(row: SetupRevision) -> SetupRevisionSummary:
+    return SetupRevisionSummary(
+        setup_id=row.setup_id,
+        revision=row.revision,
+        parent_revision=row.parent_revision,
+        author=row.author,
+        note=row.note,
+        created_at=row.created_at,
+        name=row.name,
+        sha256=row.sha256,
+        tyre_sha256=revision_tyres(row),
+    )
+
+
+def revision_public(row: SetupRevision) -> SetupRevisionPublic:
+    return SetupRevisionPublic(**revision_summary(row).model_dump(), setup=row.body)
+
+
+def setup_summary(row: Setup) -> SetupSummary:
+    return SetupSummary(
+        id=row.id,
+        name=row.name,
+        author=row.author,
+        created_at=row.created_at,
+        archived=row.archived,
+        archived_at=row.archived_at,
+        revision=row.latest_revision,
+    )
+
+
+def setup_public(row: Setup, latest: SetupRevision) -> SetupPublic:
+    return SetupPublic(**setup_summary(row).model_dump(), latest=revision_public(latest))
+
+
+def tyre_public(row: Tyre) -> TyrePublic:
+    return TyrePublic(
+        sha256=row.sha256,
+        filename=row.filename,
+        size_bytes=row.size_bytes,
+        fittyp=row.fittyp,
+        author=row.author,
+        created_at=row.created_at,
+    )
+
+
+def result_public(row: Result) -> ResultPublic:
+    revision = row.setup_revision
+    return ResultPublic(
+        id=row.id,
+        job_id=row.job_id,
+        kind=row.kind,
+        setup_id=revision.setup_id,
+        revision=revision.revision,
+        setup_sha256=revision.sha256,
+        solver_version=row.solver_version,
+        tyre_sha256=list(row.tyre_sha256),
+        params=row.params,
+        metrics=row.metrics,
+        size_bytes=row.size_bytes,
+        stored_bytes=len(row.body_zlib),
+        created_at=row.created_at,
+    )
+
+
+def job_public(row: Job) -> JobPublic:
+    revision = row.setup_revision
+    return JobPublic(
+        id=row.id,
+        status=row.status,
+        progress=row.progress,
+        error=row.error,
+        runner=row.runner,
+        kind=row.kind,
+        setup_id=revision.setup_id,
+        revision=revision.revision,
+        params=row.params,
+        grid_points=row.grid_points,
+        author=row.author,
+        attempts=row.attempts,
+        created_at=row.created_at,
+        started_at=row.started_at,
+        finished_at=row.finished_at,
+        result=result_public(row.result) if row.result is not None else None,
+    )
