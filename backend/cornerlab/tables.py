@@ -6,6 +6,9 @@ flag a point instead of extrapolating silently.
 
 from __future__ import annotations
 
+import csv
+import io
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -93,3 +96,168 @@ class Table2D:
             + tx * ty * z[i + 1, j + 1]
         )
         return value, out
+
+
+# --- CSV form -------------------------------------------------------------------------------
+#
+# 1-D: a header row naming the axis and the value columns (`wheel_travel_mm,force_N`), then one
+# row per breakpoint. 2-D: one matrix block per value; the block's first cell is
+# `value[first_axis][second_axis]` (`steer_deg[wheel_travel_mm][rack_travel_mm]`), the rest of
+# the first row holds the second axis, the first column the first axis. Blocks of one file share
+# the axes and are separated by an empty row. Numbers are written with repr(), so a table read
+# back is bit-identical.
+
+_BLOCK_HEADER = re.compile(r"^\s*([A-Za-z_]\w*)\[([A-Za-z_]\w*)\]\[([A-Za-z_]\w*)\]\s*$")
+
+
+@dataclass(frozen=True)
+class TableData:
+    """Named breakpoints and values of a 1-D or 2-D table, as stored in CSV or JSON.
+
+    `axes` maps each axis name to its breakpoints (one or two axes); `values` maps each value name
+    to an array of shape (len(first axis),) or (len(first axis), len(second axis)).
+    """
+
+    axes: dict[str, np.ndarray]
+    values: dict[str, np.ndarray]
+
+    def __post_init__(self) -> None:
+        axes = {k: np.asarray(v, dtype=float) for k, v in self.axes.items()}
+        values = {k: np.asarray(v, dtype=float) for k, v in self.values.items()}
+        if len(axes) not in (1, 2) or any(a.ndim != 1 for a in axes.values()):
+            raise ValueError("a table has one or two 1-D axes")
+        if not values:
+            raise ValueError("a table needs at least one value array")
+        shape = tuple(a.size for a in axes.values())
+        for key, val in values.items():
+            if val.shape != shape:
+                raise ValueError(f"{key} must have shape {shape} like the axes (got {val.shape})")
+        object.__setattr__(self, "axes", axes)
+        object.__setattr__(self, "values", values)
+
+
+def _number(cell: str, source: str, row: int, column: int) -> float:
+    try:
+        return float(cell)
+    except ValueError:
+        raise ValueError(
+            f"{source}: row {row}, column {column}: {cell.strip()!r} is not a number"
+        ) from None
+
+
+def table_to_csv(data: TableData) -> str:
+    """CSV text of a table (format in the module comment); floats are written with repr()."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    names = list(data.axes)
+    if len(names) == 1:
+        writer.writerow([names[0], *data.values])
+        columns = [data.axes[names[0]], *data.values.values()]
+        for row in zip(*columns, strict=True):
+            writer.writerow([repr(float(v)) for v in row])
+        return buffer.getvalue()
+    first, second = data.axes[names[0]], data.axes[names[1]]
+    for k, (key, matrix) in enumerate(data.values.items()):
+        if k:
+            writer.writerow([])
+        writer.writerow([f"{key}[{names[0]}][{names[1]}]", *(repr(float(v)) for v in second)])
+        for x, row in zip(first, matrix, strict=True):
+            writer.writerow([repr(float(x)), *(repr(float(v)) for v in row)])
+    return buffer.getvalue()
+
+
+def table_from_csv(text: str, *, source: str = "table") -> TableData:
+    """Read CSV text written by `table_to_csv` (or by hand in the same format).
+
+    Raises ValueError naming `source`, the row and the column (1-based) of a bad cell.
+    """
+    rows = list(csv.reader(io.StringIO(text)))
+    numbered = [(i + 1, [c.strip() for c in r]) for i, r in enumerate(rows)]
+    # A trailing empty cell (a spreadsheet's trailing comma) carries no data.
+    numbered = [(i, r[:-1] if len(r) > 1 and r[-1] == "" else r) for i, r in numbered]
+    if not numbered or not any(c for c in numbered[0][1]):
+        raise ValueError(f"{source}: the first row must be a header")
+    if _BLOCK_HEADER.match(numbered[0][1][0]):
+        return _read_2d(numbered, source)
+    return _read_1d(numbered, source)
+
+
+def _read_1d(rows: list[tuple[int, list[str]]], source: str) -> TableData:
+    header = rows[0][1]
+    if len(header) < 2 or not all(header):
+        raise ValueError(f"{source}: row 1: the header must name the axis and the value columns")
+    if len(set(header)) != len(header):
+        raise ValueError(f"{source}: row 1: column names must be unique")
+    data: list[list[float]] = []
+    for number, cells in rows[1:]:
+        if not any(cells):
+            continue
+        if len(cells) != len(header):
+            raise ValueError(
+                f"{source}: row {number} has {len(cells)} cells, the header {len(header)}"
+            )
+        data.append([_number(c, source, number, j + 1) for j, c in enumerate(cells)])
+    if not data:
+        raise ValueError(f"{source}: no data rows after the header")
+    columns = np.array(data, dtype=float).T
+    return TableData(
+        axes={header[0]: columns[0]}, values=dict(zip(header[1:], columns[1:], strict=True))
+    )
+
+
+def _read_2d(rows: list[tuple[int, list[str]]], source: str) -> TableData:
+    blocks: list[list[tuple[int, list[str]]]] = [[]]
+    for number, cells in rows:
+        if any(cells):
+            blocks[-1].append((number, cells))
+        elif blocks[-1]:
+            blocks.append([])
+    blocks = [b for b in blocks if b]
+    axis_names: tuple[str, str] | None = None
+    first_axis: np.ndarray | None = None
+    second_axis: np.ndarray | None = None
+    values: dict[str, np.ndarray] = {}
+    for block in blocks:
+        number, header = block[0]
+        match = _BLOCK_HEADER.match(header[0])
+        if match is None:
+            raise ValueError(
+                f"{source}: row {number}, column 1: a matrix block must start with "
+                f"'value[first_axis][second_axis]' (got {header[0]!r})"
+            )
+        key, name_1, name_2 = match.groups()
+        if axis_names is not None and (name_1, name_2) != axis_names:
+            raise ValueError(
+                f"{source}: row {number}: block {key} has axes {name_1}, {name_2}; "
+                f"the first block has {axis_names[0]}, {axis_names[1]}"
+            )
+        if key in values:
+            raise ValueError(f"{source}: row {number}: value {key} appears twice")
+        second = np.array(
+            [_number(c, source, number, j + 2) for j, c in enumerate(header[1:])], dtype=float
+        )
+        first_list: list[float] = []
+        matrix: list[list[float]] = []
+        for row_number, cells in block[1:]:
+            if len(cells) != second.size + 1:
+                raise ValueError(
+                    f"{source}: row {row_number} has {len(cells)} cells, "
+                    f"expected {second.size + 1} (breakpoint + one per column)"
+                )
+            first_list.append(_number(cells[0], source, row_number, 1))
+            matrix.append(
+                [_number(c, source, row_number, j + 2) for j, c in enumerate(cells[1:])]
+            )
+        first = np.array(first_list, dtype=float)
+        if first.size == 0 or second.size == 0:
+            raise ValueError(f"{source}: row {number}: block {key} has no data")
+        if first_axis is not None and second_axis is not None and not (
+            np.array_equal(first, first_axis) and np.array_equal(second, second_axis)
+        ):
+            raise ValueError(
+                f"{source}: row {number}: block {key} has other breakpoints than the first block"
+            )
+        axis_names, first_axis, second_axis = (name_1, name_2), first, second
+        values[key] = np.array(matrix, dtype=float)
+    assert axis_names is not None and first_axis is not None and second_axis is not None
+    return TableData(axes={axis_names[0]: first_axis, axis_names[1]: second_axis}, values=values)
