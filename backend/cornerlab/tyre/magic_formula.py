@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cornerlab.tyre._common import check_side, unloaded_to_zero
 from cornerlab.tyre.base import Side, TyreForces
 from cornerlab.tyre.tir import TirError, TirFile, load_tir, parse_tir, sha256_of_text
 
@@ -394,7 +395,7 @@ def _sign(x: np.ndarray) -> np.ndarray:
     return np.where(x >= 0.0, 1.0, -1.0)
 
 
-def _weighting(b: np.ndarray, c: float, e: np.ndarray, x: np.ndarray) -> np.ndarray:
+def _weighting(b: np.ndarray, c: float, e: np.ndarray, x: np.ndarray | float) -> np.ndarray:
     """cos(C atan(B x - E (B x - atan(B x)))): the combined-slip weighting shape."""
     bx = b * x
     return np.cos(c * np.arctan(bx - e * (bx - np.arctan(bx))))
@@ -782,8 +783,7 @@ class MagicFormulaTyre:
         side : Side the wheel is on; the other side than the file's is mirrored.
         moments : False skips Mz and Mx (zeros).
         """
-        if side not in ("left", "right"):
-            raise ValueError(f"side must be 'left' or 'right' (got {side!r})")
+        check_side(side)
         fz_a = np.asarray(fz, dtype=float)
         kappa_a = np.asarray(kappa, dtype=float)
         alpha_a = np.asarray(alpha, dtype=float)
@@ -817,14 +817,9 @@ class MagicFormulaTyre:
         )
         if mirror:
             fy, mz, mx = -fy, -mz, -mx
-        zero = 0.0
-        return TyreForces(
-            fx=np.where(loaded, fx, zero),
-            fy=np.where(loaded, fy, zero),
-            mz=np.where(loaded, mz, zero),
-            my=np.where(loaded, my, zero),
-            mx=np.where(loaded, mx, zero) if self._has_mx else np.zeros_like(fx),
-        )
+        if not self._has_mx:
+            mx = np.zeros_like(fx)
+        return unloaded_to_zero(loaded, fx, fy, mz, my, mx)
 
 
 __all__ = [
