@@ -117,10 +117,10 @@ def _solve_linear(jac: np.ndarray, rhs: np.ndarray) -> np.ndarray:
 
 
 def _step_limits(inputs: PointInputs) -> np.ndarray:
-    """Largest Newton step per unknown: 3 m/s^2 of V r, 3 m/s^2 or 0.3 of q, 0.05 of kappa."""
+    """Largest Newton step per unknown: 5 m/s^2 of V r, 3 m/s^2 or 0.3 of q, 0.05 of kappa."""
     m = inputs.speed.size
     lim = np.empty((m, N_UNKNOWNS))
-    lim[:, 0] = 3.0 / np.maximum(inputs.speed, 0.1)
+    lim[:, 0] = 5.0 / np.maximum(inputs.speed, 0.1)
     lim[:, 1] = 0.3 if inputs.target_accel else 3.0
     lim[:, 2:] = 0.05
     return lim
@@ -238,6 +238,46 @@ def reference(
     return RawSolution(x, state.copy(), converged, status, iterations, residual)
 
 
+def scan_yaw_rate(model: VehicleModel, inputs: PointInputs, x: np.ndarray) -> np.ndarray:
+    """A second initial guess: the yaw rate where the lateral balance changes sign.
+
+    Used for points the first solve could not converge from the kinematic guess (typically a
+    saturated axle, where Newton's steps in r are too short to cross the plateau). Scans
+    V r = -2.5 g .. 2.5 g with free-rolling wheels and keeps the sign change nearest to the
+    first guess.
+    """
+    from cornerlab.vehicle import GRAVITY
+
+    v = np.maximum(inputs.speed, 0.1)
+    candidates = np.linspace(-2.5, 2.5, 26)[None, :] * GRAVITY / v[:, None]
+    lateral = np.empty_like(candidates)
+    base = x.copy()
+    base[:, 2:] = 0.0
+    for k in range(candidates.shape[1]):
+        xk = base.copy()
+        xk[:, 0] = candidates[:, k]
+        lateral[:, k] = model.evaluate(xk, inputs, np.zeros((x.shape[0], 2), dtype=int)
+                                       + model_states(model)).residual[:, 0]
+    out = base
+    r0 = x[:, 0]
+    lo, hi = lateral[:, :-1], lateral[:, 1:]
+    change = np.isfinite(lo) & np.isfinite(hi) & ((lo > 0) != (hi > 0))
+    w = np.where(change, lo / np.where(change, lo - hi, 1.0), 0.0)
+    roots = candidates[:, :-1] + w * (candidates[:, 1:] - candidates[:, :-1])
+    distance = np.where(change, np.abs(roots - r0[:, None]), np.inf)
+    k = np.argmin(distance, axis=1)
+    found = np.isfinite(distance[np.arange(k.size), k])
+    out[:, 0] = np.where(found, roots[np.arange(k.size), k], r0)
+    return out
+
+
+def model_states(model: VehicleModel) -> np.ndarray:
+    """First-stage differential states of the two axles, shape (2,)."""
+    return np.array(
+        [driveline.initial_state(model.diffs[a] if model.driven[a] else None) for a in range(2)]
+    )
+
+
 def _lsd_violations(
     model: VehicleModel, ev: Evaluation, state: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -263,11 +303,17 @@ def solve_flat(
     """Solve flat inputs; returns the solution and a final evaluation (with moments)."""
     m = inputs.speed.size
     x0 = model.initial_guess(inputs)
-    state = np.zeros((m, 2), dtype=int)
-    for axle in range(2):
-        state[:, axle] = driveline.initial_state(model.diffs[axle] if model.driven[axle] else None)
+    state = np.zeros((m, 2), dtype=int) + model_states(model)
     run = newton if method == "fast" else reference
     sol = run(model, inputs, x0, state)
+    if not np.all(sol.converged):
+        idx = np.flatnonzero(~sol.converged)
+        sub = inputs.take(idx)
+        retry = run(model, sub, scan_yaw_rate(model, sub, x0[idx]), state[idx])
+        better = retry.converged
+        take = idx[better]
+        for name in ("x", "diff_state", "converged", "status", "iterations", "residual"):
+            getattr(sol, name)[take] = getattr(retry, name)[better]
     ev = model.evaluate(sol.x, inputs, sol.diff_state)
     new_state, changed = _lsd_violations(model, ev, sol.diff_state)
     changed &= sol.converged
@@ -276,7 +322,6 @@ def solve_flat(
         second = run(model, inputs.take(idx), sol.x[idx], new_state[idx])
         for name in ("x", "diff_state", "converged", "status", "iterations", "residual"):
             getattr(sol, name)[idx] = getattr(second, name)
-        sol.iterations[idx] += 0
     final = model.evaluate(sol.x, inputs, sol.diff_state, moments=True)
     _final_checks(model, inputs, sol, final)
     return sol, final
