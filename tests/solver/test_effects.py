@@ -1,0 +1,70 @@
+"""Effects a race engineer knows, reproduced by the solver (GT car, MF 6.1 tyres)."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cornerlab.solver import solve_points
+from cornerlab.tyre import MagicFormulaTyre
+from cornerlab.vehicle import Differential, Vehicle
+from cornerlab.ymd import yaw_moment_diagram
+
+from .conftest import DEG, linear_car
+
+TIR = Path(__file__).resolve().parents[2] / "examples" / "tyres" / "mfeval" / "MagicFormula61_Parameters.tir"
+GRID = np.linspace(-8, 8, 33) * DEG
+
+
+@pytest.fixture(scope="module")
+def gt_car() -> Vehicle:
+    car = linear_car(MagicFormulaTyre.from_file(TIR), diff="lsd")
+    return dataclasses.replace(car, aero=dataclasses.replace(car.aero, downforce_area=2.2, drag_area=0.85))
+
+
+def with_front_arb(car: Vehicle, nm_per_deg: float) -> Vehicle:
+    return dataclasses.replace(car, front=dataclasses.replace(car.front, arb_roll_stiffness=nm_per_deg / DEG))
+
+
+def test_stiffer_front_bar_moves_the_trim_line_toward_understeer(gt_car: Vehicle) -> None:
+    soft = yaw_moment_diagram(with_front_arb(gt_car, 900), 100 / 3.6, GRID, GRID, tangential_accel=0.0)[1]
+    stiff = yaw_moment_diagram(with_front_arb(gt_car, 3000), 100 / 3.6, GRID, GRID, tangential_accel=0.0)[1]
+    # More front lateral load transfer costs front grip (load sensitivity): a larger understeer
+    # gradient, a more negative (pushing) yaw moment at the limit and a lower trimmed limit.
+    assert stiff.understeer_gradient > soft.understeer_gradient
+    assert stiff.limit_yaw_moment < soft.limit_yaw_moment - 100.0
+    assert stiff.max_trim_ay < soft.max_trim_ay
+
+
+def test_downforce_raises_the_trimmed_limit_at_speed(gt_car: Vehicle) -> None:
+    no_wing = dataclasses.replace(gt_car, aero=dataclasses.replace(gt_car.aero, downforce_area=0.0))
+    with_wing = yaw_moment_diagram(gt_car, 200 / 3.6, GRID, GRID, tangential_accel=0.0)[1]
+    without = yaw_moment_diagram(no_wing, 200 / 3.6, GRID, GRID, tangential_accel=0.0)[1]
+    # 2.2 m^2 of C_L A at 200 km/h adds ~ 4 kN (a third of the car's weight): expect well
+    # over 1 m/s^2 more trimmed grip even after load sensitivity.
+    assert with_wing.max_trim_ay > without.max_trim_ay + 1.0
+
+
+def test_locked_rear_adds_an_understeering_moment_under_power(gt_car: Vehicle) -> None:
+    results = {}
+    for name, diff in {
+        "open": Differential("open"),
+        "lsd": Differential("lsd", preload=20.0, ramp_coefficient=0.1),
+        "locked": Differential("locked"),
+    }.items():
+        car = dataclasses.replace(gt_car, differential_rear=diff)
+        results[name] = solve_points(car, 60 / 3.6, -2 * DEG, 2 * DEG, tangential_accel=2.0)
+    for pts in results.values():
+        assert pts.converged
+        # Moderate ay (0.8 g) under power.
+        assert 6.0 < pts.lateral_accel < 9.0
+    n = {k: float(v.yaw_moment) for k, v in results.items()}
+    # Equal spin makes the slower inner wheel drive harder: a negative (understeering)
+    # moment of several hundred N m against the open differential; the clutch LSD slips at its
+    # limit and sits between the two.
+    assert n["locked"] < n["lsd"] < n["open"]
+    assert n["open"] - n["locked"] > 200.0
+    assert int(results["lsd"].diff_state[1]) in (2, 3)  # slipping, the paper's second stage
