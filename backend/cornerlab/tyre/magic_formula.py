@@ -14,7 +14,6 @@ sin(gamma), combined slip, no turn slip.
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -24,7 +23,7 @@ from numpy.typing import ArrayLike
 
 from cornerlab.tyre._common import check_side, unloaded_to_zero
 from cornerlab.tyre.base import Side, TyreForces
-from cornerlab.tyre.tir import TirError, TirFile, load_tir, parse_tir, sha256_of_text
+from cornerlab.tyre.tir import TirError, TirFile, parse_tir, read_tir_text, sha256_of_text
 
 DEFAULT_USE_MODE = 221
 """MFeval useMode used when none is given (the mode of the validation data)."""
@@ -726,10 +725,11 @@ class MagicFormulaTyre:
         scaling: Mapping[str, float] | None = None,
         use_mode: int = DEFAULT_USE_MODE,
     ) -> MagicFormulaTyre:
-        """Read a `.tir` file (TirError with the line number when malformed)."""
-        tir = load_tir(path)
-        digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
-        return cls(tir, scaling=scaling, use_mode=use_mode, sha256=digest)
+        """Read a `.tir` file (TirError with the line number when malformed); `sha256` is that
+        of the text, as `sha256_of_text` (the service's key for the same file)."""
+        text = read_tir_text(path)
+        tir = parse_tir(text, source=str(path))
+        return cls(tir, scaling=scaling, use_mode=use_mode, sha256=sha256_of_text(text))
 
     @classmethod
     def from_text(

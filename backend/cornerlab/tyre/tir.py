@@ -205,12 +205,15 @@ def parse_tir(text: str, source: str = "<tir>") -> TirFile:
     return TirFile(source=source, sections=sections, line_numbers=line_numbers, tables=tables)
 
 
-def load_tir(path: str | Path) -> TirFile:
-    """Read and parse a `.tir` file (UTF-8, falling back to Latin-1 for old files)."""
-    file_path = Path(path)
-    data = file_path.read_bytes()
+def read_tir_text(path: str | Path) -> str:
+    """Text of a `.tir` file, line endings kept (UTF-8, falling back to Latin-1 for old files)."""
+    data = Path(path).read_bytes()
     try:
-        text = data.decode("utf-8")
+        return data.decode("utf-8")
     except UnicodeDecodeError:
-        text = data.decode("latin-1")
-    return parse_tir(text, source=str(file_path))
+        return data.decode("latin-1")
+
+
+def load_tir(path: str | Path) -> TirFile:
+    """Read and parse a `.tir` file (see `read_tir_text` and `parse_tir`)."""
+    return parse_tir(read_tir_text(path), source=str(path))
