@@ -9,10 +9,11 @@ from pydantic import BaseModel, ConfigDict, Field
 
 JobStatus = Literal["queued", "running", "done", "failed", "cancelled"]
 
-# A complete reference setup (SPEC §3) as the OpenAPI example; tyres by library hash.
+# The RWD GT reference setup (SPEC §3) as the OpenAPI example; its tyre is
+# examples/tyres/mfeval/MagicFormula61_Parameters.tir by library hash.
 _EXAMPLE_TYRE = {
     "model": "mf",
-    "tir_sha256": "5f0c2f0bd4f6c8f1f3a0f0f0e2b1d7c9a8e6f5d4c3b2a1908f7e6d5c4b3a2910",
+    "tir_sha256": "4d3cd2fbd17456dcaf6f4cd060d897d0d5a89344cf475fba3265920968b7789e",
 }
 EXAMPLE_SETUP: dict[str, Any] = {
     "schema_version": 1,

@@ -18,9 +18,31 @@ log = logging.getLogger("cornerlab.service")
 AUTHOR = "cornerlab examples"
 
 
+def _inline_csv_tables(raw: Any, parsed: Any) -> Any:
+    """`raw` with every `{"csv": path}` table replaced by its parsed form from `parsed`."""
+    if isinstance(raw, dict):
+        if set(raw) == {"csv"}:
+            return parsed
+        return {
+            k: _inline_csv_tables(v, parsed.get(k) if isinstance(parsed, dict) else None)
+            for k, v in raw.items()
+        }
+    if isinstance(raw, list) and isinstance(parsed, list) and len(raw) == len(parsed):
+        return [_inline_csv_tables(r, p) for r, p in zip(raw, parsed, strict=True)]
+    return raw
+
+
 def library_body(path: Path, session: Session) -> dict[str, Any]:
-    """The setup at `path` with each `tir_file` uploaded to the library and replaced by its hash."""
+    """The setup at `path` as the service stores it: self-contained.
+
+    Each `tir_file` is uploaded to the tyre library and replaced by its `tir_sha256`; each CSV
+    table reference is replaced by the table it names.
+    """
+    from cornerlab.setup import parse_setup
+
     body: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
+    parsed = parse_setup(body, base_dir=path.parent).model_dump(mode="json")
+    body = _inline_csv_tables(body, parsed)
     tyres = body.get("tyres") or {}
     for position in store.TYRE_POSITIONS:
         spec = tyres.get(position)

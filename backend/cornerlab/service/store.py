@@ -100,10 +100,7 @@ def check_setup(session: Session, body: dict[str, Any]) -> CheckedSetup:
     texts = tyre_texts(session, list(refs.values()))
 
     def tyre_text(sha256: str) -> str:
-        try:
-            return texts[sha256.lower()]
-        except KeyError as exc:
-            raise SetupError(f"no tyre file with sha256 {sha256!r} in the library") from exc
+        return texts[sha256.lower()]  # KeyError: to_vehicle reports the field
 
     try:
         to_vehicle(setup, tyre_text=tyre_text)

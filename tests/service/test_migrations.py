@@ -1,0 +1,59 @@
+"""Alembic migrations: they build exactly the models' schema, and nothing in them is SQLite-only."""
+
+from __future__ import annotations
+
+import io
+from contextlib import redirect_stdout
+from pathlib import Path
+
+from alembic import command
+from alembic.autogenerate import compare_metadata
+from alembic.migration import MigrationContext
+from sqlalchemy import inspect
+
+from cornerlab.service.db import Base, alembic_config, make_engine, migrate
+from tests.service.conftest import ALEMBIC_DIR
+
+TABLES = {
+    "setups", "setup_revisions", "setup_revision_tyres", "tyres", "jobs", "results", "api_tokens",
+}
+
+
+def test_upgrade_creates_the_models_schema(database_url: str) -> None:
+    engine = make_engine(database_url)
+    try:
+        assert TABLES <= set(inspect(engine).get_table_names())
+        with engine.connect() as connection:
+            context = MigrationContext.configure(connection, opts={"compare_type": True})
+            # Autogenerate finds nothing to add: the migration and the models agree.
+            assert compare_metadata(context, Base.metadata) == []
+            journal = connection.exec_driver_sql("PRAGMA journal_mode").scalar()
+            assert journal == "wal"
+    finally:
+        engine.dispose()
+
+
+def test_upgrade_is_idempotent_and_downgrade_removes_everything(tmp_path: Path) -> None:
+    url = f"sqlite:///{tmp_path / 'm.db'}"
+    migrate(url, ALEMBIC_DIR)
+    migrate(url, ALEMBIC_DIR)
+    command.downgrade(alembic_config(url, ALEMBIC_DIR), "base")
+    engine = make_engine(url)
+    try:
+        assert set(inspect(engine).get_table_names()) == {"alembic_version"}
+    finally:
+        engine.dispose()
+
+
+def test_migrations_render_for_postgresql() -> None:
+    # Offline mode compiles every operation for the PostgreSQL dialect without a server.
+    out = io.StringIO()
+    with redirect_stdout(out):
+        command.upgrade(
+            alembic_config("postgresql://user@localhost/cornerlab", ALEMBIC_DIR), "head", sql=True
+        )
+    sql = out.getvalue()
+    for table in TABLES:
+        assert f"CREATE TABLE {table} (" in sql
+    assert "BYTEA" in sql and "TIMESTAMP WITH TIME ZONE" in sql and "JSON" in sql
+    assert "AUTOINCREMENT" not in sql and "PRAGMA" not in sql
