@@ -431,4 +431,3 @@ __all__ = [
     "to_vehicle",
     "vehicle_from_file",
 ]
-

@@ -144,6 +144,9 @@ class SimpleMagicFormulaTyreSetup(BaseModel):
     curvature_factor_y: Annotated[float, Bound(ge=-10.0, le=1.0)] = 0.0
 
 
+POSITIVE_SCALING = frozenset({"LFZO", "LMUX", "LMUY", "LKX", "LKY", "LCX", "LCY"})
+"""Scaling factors that divide or set the peak and slope: a zero would remove the force."""
+
 ScalingName = Annotated[str, StringConstraints(pattern=r"^L[A-Z0-9_]+$")]
 Sha256 = Annotated[str, StringConstraints(pattern=r"^[0-9a-f]{64}$")]
 
@@ -157,10 +160,24 @@ class MagicFormulaTyreSetup(BaseModel):
     model: Literal["mf"]
     tir_file: Annotated[str, StringConstraints(min_length=1)] | None = None
     tir_sha256: Sha256 | None = None
-    scaling: dict[ScalingName, Positive] | None = None
-    """Overrides of the file's scaling factors, e.g. {"LMUY": 0.9} [-]."""
+    scaling: dict[ScalingName, NonNegative] | None = None
+    """Overrides of the file's scaling factors, e.g. {"LMUY": 0.9}; >= 0 (0 switches a term
+    off), and > 0 for the friction, stiffness and shape factors listed in
+    `POSITIVE_SCALING` [-]."""
     use_mode: Annotated[int, Field(ge=100, le=999)] | None = None
     """MFeval useMode digits (e.g. 221); None = the tyre package's default."""
+
+    @model_validator(mode="after")
+    def _positive_scaling(self) -> MagicFormulaTyreSetup:
+        raise_errors(
+            "MagicFormulaTyreSetup",
+            [
+                (("scaling", name), "out_of_bounds", f"must be > 0 (got {fmt(value)})", value)
+                for name, value in (self.scaling or {}).items()
+                if name in POSITIVE_SCALING and not value > 0.0
+            ],
+        )
+        return self
 
     @model_validator(mode="after")
     def _one_source(self) -> MagicFormulaTyreSetup:
@@ -172,7 +189,7 @@ class MagicFormulaTyreSetup(BaseModel):
                     (
                         ("tir_file",),
                         "tyre_source",
-                        f"or tir_sha256: give exactly one ({given})",
+                        f"or tir_sha256: give one ({given})",
                         None,
                     )
                 ],
@@ -237,7 +254,7 @@ class PowertrainSetup(BaseModel):
         if fixed is None and share is None:
             raise_errors(
                 "PowertrainSetup",
-                [(("awd_front_share",), "missing", "is required for layout AWD", None)],
+                [(("awd_front_share",), "required", "is required for layout AWD", None)],
             )
         if fixed is not None and share is not None and share != fixed:
             raise_errors(
@@ -425,7 +442,7 @@ class Setup(BaseModel):
                 errors.append(
                     (
                         ("differential", axle),
-                        "missing",
+                        "required",
                         f"is required: layout {self.powertrain.layout} drives the {axle} axle",
                         None,
                     )
@@ -456,7 +473,7 @@ class Setup(BaseModel):
                 errors.append(
                     (
                         ("geometry", f"static_ride_height_{end}_m"),
-                        "missing",
+                        "required",
                         "is required when aero.map is given",
                         None,
                     )
