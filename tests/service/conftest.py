@@ -18,7 +18,6 @@ import pytest
 from sqlalchemy.orm import Session, sessionmaker
 
 from cornerlab.service.db import make_engine, make_session_factory, migrate
-from cornerlab.service.settings import Settings
 
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLES = REPO / "examples" / "setups"

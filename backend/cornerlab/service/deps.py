@@ -18,15 +18,12 @@ _bearer = HTTPBearer(auto_error=False, description="A team member's token (corne
 
 
 def get_session(request: Request) -> Iterator[Session]:
-    """A session per request, committed when the route returns without error."""
+    """A session per request; write routes commit before they answer, the rest is rolled back."""
     session: Session = request.app.state.sessions()
     try:
         yield session
-        session.commit()
-    except BaseException:
-        session.rollback()
-        raise
     finally:
+        session.rollback()
         session.close()
 
 

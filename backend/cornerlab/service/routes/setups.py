@@ -34,6 +34,7 @@ def create_setup(body: SetupCreate, session: SessionDep, writer: WriterDep) -> S
     setup = store.create_setup(
         session, body.setup, author=author_name(writer, body.author), note=body.note
     )
+    session.commit()
     return setup_public(setup, store.get_revision(session, setup.id))
 
 
@@ -64,6 +65,7 @@ def create_revision(
     row = store.add_revision(
         session, setup_id, body.setup, author=author_name(writer, body.author), note=body.note
     )
+    session.commit()
     return revision_public(row)
 
 
@@ -86,6 +88,7 @@ def get_revision(setup_id: int, revision: int, session: SessionDep) -> SetupRevi
 def archive_setup(setup_id: int, session: SessionDep, writer: WriterDep) -> SetupPublic:
     """Hide a setup from the library listing; its revisions and results stay."""
     setup = store.set_archived(session, setup_id, True)
+    session.commit()
     return setup_public(setup, store.get_revision(session, setup_id))
 
 
@@ -93,4 +96,5 @@ def archive_setup(setup_id: int, session: SessionDep, writer: WriterDep) -> Setu
 def restore_setup(setup_id: int, session: SessionDep, writer: WriterDep) -> SetupPublic:
     """Bring an archived setup back into the listing."""
     setup = store.set_archived(session, setup_id, False)
+    session.commit()
     return setup_public(setup, store.get_revision(session, setup_id))

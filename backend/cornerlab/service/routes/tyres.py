@@ -42,6 +42,7 @@ def upload_tyre(
     tyre, created = store.store_tyre(
         session, text, file.filename or "upload.tir", author=author_name(writer, None)
     )
+    session.commit()
     if not created:
         response.status_code = status.HTTP_200_OK
     return tyre_public(tyre)
