@@ -30,16 +30,13 @@ def register(sub: Any) -> None:
 def tyre_directory_lookup(directory: Path) -> Callable[[str], str]:
     """Look-up of .tir text by sha256 among the `*.tir` files of `directory` (recursive)."""
     from cornerlab.tyre import sha256_of_text
+    from cornerlab.tyre.tir import read_tir_text
 
     if not directory.is_dir():
         raise CliError(f"--tyre-dir {directory} is not a directory")
     texts: dict[str, str] = {}
     for path in sorted(directory.rglob("*.tir")):
-        data = path.read_bytes()
-        try:
-            text = data.decode("utf-8")
-        except UnicodeDecodeError:
-            text = data.decode("latin-1")
+        text = read_tir_text(path)
         texts[sha256_of_text(text)] = text
     return lambda sha256: texts[sha256.lower()]
 

@@ -26,7 +26,7 @@ from cornerlab.setup.schema import (
 from cornerlab.setup.table_schema import FrontAxleTables, RearAxleTables
 from cornerlab.tyre import TyreModel
 from cornerlab.tyre.magic_formula import UseMode
-from cornerlab.tyre.tir import TirError
+from cornerlab.tyre.tir import TirError, read_tir_text
 from cornerlab.vehicle import (
     Aero,
     AeroMap,
@@ -114,14 +114,9 @@ def setup_sha256(setup: Setup) -> str:
 
 def _read_tir_text(path: Path, field: str) -> str:
     try:
-        data = path.read_bytes()
+        return read_tir_text(path)
     except OSError as exc:
         raise SetupError(field, f"cannot read {path}: {exc.strerror}") from exc
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError:
-        # Old property files are often Latin-1; tyre.tir.load_tir reads them the same way.
-        return data.decode("latin-1")
 
 
 def _mf_tyre(
