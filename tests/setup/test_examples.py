@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from cornerlab.setup import Setup, load_setup, parse_setup, setup_sha256, to_vehicle
-from cornerlab.tyre import LinearTyre, MagicFormulaTyre
+from cornerlab.tyre import LinearTyre, MagicFormulaTyre, SimpleMagicFormulaTyre
 from cornerlab.vehicle import Vehicle
 from tests.setup.conftest import EXAMPLES, SETUPS, example_data, example_path, set_path
 
@@ -141,6 +141,23 @@ def test_linear_and_simple_mf_tyres_convert(gt_car: dict) -> None:
     assert float(v.tyres.front.forces(4000.0, 0.0, 0.01, 0.0).fy) == pytest.approx(-800.0)
     # Only the rear's property file is recorded.
     assert len(v.tyre_hashes) == 1
+    simple = {
+        "model": "simple_mf",
+        "nominal_load_N": 4000.0,
+        "mu_x": 1.5,
+        "mu_y": 1.4,
+        "load_sensitivity": -0.2,
+        "cornering_stiffness_N_per_rad": 90000.0,
+        "longitudinal_stiffness_N": 160000.0,
+    }
+    v = to_vehicle(parse_setup(set_path(data, "tyres.rear", simple)), base_dir=SETUPS)
+    assert isinstance(v.tyres.rear, SimpleMagicFormulaTyre)
+    assert v.tyres.rear.shape_factor_y == 1.3 and v.tyres.rear.curvature_factor_x == 0.0
+    assert v.tyre_hashes == ()
+    # At the nominal load the peak friction is mu_y; at twice the load it drops by 20 %.
+    mu_x, mu_y = v.tyres.rear.friction(np.array([4000.0, 8000.0]))
+    np.testing.assert_allclose(mu_x, [1.5, 1.2], rtol=1e-12)
+    np.testing.assert_allclose(mu_y, [1.4, 1.12], rtol=1e-12)
 
 
 def test_sha256_lookup_for_stored_setups(gt_car: dict) -> None:

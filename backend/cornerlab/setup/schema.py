@@ -133,8 +133,9 @@ class SimpleMagicFormulaTyreSetup(BaseModel):
     """Peak longitudinal friction coefficient at the nominal load [-]."""
     mu_y: Annotated[float, Bound(gt=0.0, le=5.0)]
     """Peak lateral friction coefficient at the nominal load [-]."""
-    load_sensitivity: Annotated[float, Bound(ge=0.0, lt=1.0)]
-    """Fractional drop of the friction coefficients per nominal load of extra load [-]."""
+    load_sensitivity: Annotated[float, Bound(ge=-1.0, le=1.0)]
+    """lambda in mu = mu0 (1 + lambda (Fz - Fz0) / Fz0); negative = grip falls with load, the
+    usual case (about -0.1 to -0.3) [-]."""
     cornering_stiffness_N_per_rad: Positive
     longitudinal_stiffness_N: Positive
     camber_stiffness_N_per_rad: NonNegative | None = None
