@@ -46,7 +46,10 @@ class FrontKinematicTables:
     """Front off-line kinematics: wheel travel [m] x rack travel [m] -> angle [rad].
 
     Tables describe the left wheel; the right wheel uses the mirror image unless its own tables are
-    given. Positive wheel travel is bump (wheel moves up relative to the body).
+    given: right(travel, rack) = left(travel, -rack), with the steer angle negated. Positive wheel
+    travel is bump (wheel moves up relative to the body); positive rack travel steers left.
+    Camber and toe tables include the static value (they read static_camber / static_toe at zero
+    travel and zero rack); the steer table reads 0 there.
     """
 
     steer_left: Table2D | None = None
@@ -65,16 +68,18 @@ class AxleTables:
     """Optional nonlinear characteristics of one axle; each overrides a linear coefficient."""
 
     camber: Table1D | None = None
-    """Wheel travel [m] -> chassis-convention camber relative to the body [rad] (rear axle)."""
+    """Wheel travel [m] -> chassis-convention camber relative to the body [rad] (rear axle);
+    static camber included (reads static_camber at zero travel)."""
     toe: Table1D | None = None
-    """Wheel travel [m] -> toe, positive toe-in [rad] (rear axle)."""
+    """Wheel travel [m] -> toe, positive toe-in [rad] (rear axle); static toe included."""
     spring_force: Table1D | None = None
     """Wheel travel [m] -> vertical force at the wheel from spring and bump stop [N], zero at
     static, positive in bump (wheel-rate basis, motion ratio included)."""
     arb_moment: Table1D | None = None
-    """Axle roll angle [rad] -> anti-roll-bar moment [N m]."""
+    """Axle roll angle [rad] -> anti-roll-bar moment [N m], same sign as the roll, 0 at 0."""
     roll_centre_height: Table1D | None = None
-    """Axle heave, positive in bump [m] -> roll-centre height [m]."""
+    """Axle heave, positive in bump [m] -> roll-centre height [m] (reads roll_centre_height at
+    zero heave)."""
     kinematics: FrontKinematicTables | None = None
     """Front axle: wheel travel x rack travel tables."""
 
