@@ -57,6 +57,7 @@ class ServiceProcess:
         self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.process: subprocess.Popen[bytes] | None = None
+        self.dead_groups: list[int] = []
 
     def start(self, *extra: str, timeout: float = 60.0) -> None:
         self.port = free_port()
@@ -83,13 +84,22 @@ class ServiceProcess:
             time.sleep(0.2)
         raise RuntimeError(f"serve did not come up:\n{self.log_path.read_text()}")
 
-    def kill_hard(self) -> None:
-        """kill -9 the service process and everything in its session (workers too)."""
+    def kill_hard(self) -> int:
+        """kill -9 the service process alone (its workers are left to notice); returns its pid."""
         assert self.process is not None
-        os.killpg(self.process.pid, signal.SIGKILL)
+        pid = self.process.pid
+        self.process.kill()
         self.process.wait(timeout=30)
+        self.process = None
+        self.dead_groups.append(pid)
+        return pid
 
     def stop(self) -> None:
+        for group in self.dead_groups:
+            try:
+                os.killpg(group, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
         if self.process is not None and self.process.poll() is None:
             self.process.send_signal(signal.SIGINT)
             try:

@@ -46,9 +46,25 @@ class CheckedSetup:
     tyre_sha256: dict[str, str]
 
 
+def _json_loc(loc: Sequence[str | int]) -> list[str | int]:
+    """A pydantic error location as a path in the JSON: without the tyre-model union tag."""
+    from cornerlab.setup.errors import TYRE_MODEL_TAGS
+
+    return [
+        item
+        for k, item in enumerate(loc)
+        if not (
+            item in TYRE_MODEL_TAGS
+            and k >= 2
+            and loc[k - 2] == "tyres"
+            and loc[k - 1] in TYRE_POSITIONS
+        )
+    ]
+
+
 def _pydantic_errors(exc: ValidationError, prefix: Sequence[str]) -> list[dict[str, Any]]:
     return [
-        {"loc": [*prefix, *err["loc"]], "msg": err["msg"], "type": err["type"]}
+        {"loc": [*prefix, *_json_loc(err["loc"])], "msg": err["msg"], "type": err["type"]}
         for err in exc.errors(include_url=False)
     ]
 
@@ -190,7 +206,7 @@ def get_revision(session: Session, setup_id: int, revision: int | None = None) -
         )
     )
     if row is None:
-        raise NotFoundError(f"setup {setup_id} has no revision {number}")
+        raise NotFoundError(f"revision {number} of setup {setup_id} not found")
     return row
 
 

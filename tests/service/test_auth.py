@@ -1,0 +1,88 @@
+"""API tokens (`cornerlab token create`) and the loopback rule of `cornerlab serve`."""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import httpx
+from sqlalchemy import select
+
+from cornerlab.service.db import make_engine, make_session_factory
+from cornerlab.service.models import ApiToken
+from cornerlab.service.tokens import hash_token
+from tests.service.conftest import CORNERLAB, EXAMPLES
+
+TYRE = EXAMPLES.parent / "tyres" / "mfeval" / "MagicFormula61_Parameters.tir"
+
+
+def _create_token(database_url: str, name: str) -> str:
+    done = subprocess.run(
+        [str(CORNERLAB), "token", "create", "--name", name, "--database-url", database_url],
+        capture_output=True, text=True, timeout=120, check=True,
+    )
+    return done.stdout.strip().splitlines()[-1]
+
+
+def test_serve_refuses_a_public_host_without_tokens(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [str(CORNERLAB), "serve", "--host", "0.0.0.0", "--port", "1",
+         "--database-url", f"sqlite:///{tmp_path / 'x.db'}"],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert done.returncode == 2
+    assert "--host 0.0.0.0" in done.stderr and "cornerlab token create" in done.stderr
+
+
+def test_tokens_are_stored_hashed_and_required_once_they_exist(service_factory: Any) -> None:
+    service = service_factory()
+    service.start()
+    with httpx.Client(base_url=service.url, timeout=30) as client:
+        # No token yet: writes are open and take the body's author.
+        open_upload = client.post("/api/tyres", files={"file": (TYRE.name, TYRE.read_bytes())})
+        assert open_upload.status_code == 201
+        assert open_upload.json()["author"] == "anonymous"
+
+        token = _create_token(service.database_url, "jo")
+        assert token.startswith("cl_") and len(token) > 40
+        engine = make_engine(service.database_url)
+        with make_session_factory(engine)() as session:
+            rows = list(session.scalars(select(ApiToken)))
+        engine.dispose()
+        assert [(r.name, r.token_sha256) for r in rows] == [("jo", hash_token(token))]
+        assert token not in {r.token_sha256 for r in rows}
+
+        assert client.get("/api/health").json()["auth"] is True
+        body = {"setup": {"name": "x"}, "author": "someone else"}
+        refused = client.post("/api/setups", json=body)
+        assert refused.status_code == 401 and refused.headers["www-authenticate"] == "Bearer"
+        wrong = client.post("/api/setups", json=body, headers={"Authorization": "Bearer nope"})
+        assert wrong.status_code == 401
+        assert client.post("/api/jobs/1/cancel").status_code == 401
+        # Reads stay open.
+        assert client.get("/api/tyres").status_code == 200
+
+        auth = {"Authorization": f"Bearer {token}"}
+        sha = open_upload.json()["sha256"]
+        setup = __import__("json").loads((EXAMPLES / "rwd-gt-car.json").read_text())
+        for axle in ("front", "rear"):
+            setup["tyres"][axle] = {"model": "mf", "tir_sha256": sha}
+        created = client.post("/api/setups", json={"setup": setup, "author": "someone else"},
+                              headers=auth)
+        assert created.status_code == 201, created.text
+        # The author is the token's owner, whatever the body claims.
+        assert created.json()["author"] == "jo" and created.json()["latest"]["author"] == "jo"
+        job = client.post("/api/jobs", headers=auth, json={
+            "setup_id": created.json()["id"], "kind": "ymd",
+            "params": {"speed_kph": 80, "beta_deg": 0, "steer_deg": 1}})
+        assert job.status_code == 202 and job.json()["author"] == "jo"
+
+
+def test_token_create_rejects_an_empty_name(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [str(CORNERLAB), "token", "create", "--name", " ",
+         "--database-url", f"sqlite:///{tmp_path / 't.db'}"],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert done.returncode == 2 and "--name" in done.stderr
