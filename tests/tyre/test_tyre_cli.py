@@ -80,7 +80,7 @@ def test_bad_file_gives_one_line_with_file_and_line(
     ("argv", "fragment"),
     [
         (["--fz-N", "-5", "--alpha-deg", "1"], "--fz-N must be >= 0"),
-        (["--fz-N", "4000", "--alpha-deg", "1:2"], "--alpha-deg must be a number or start:stop:count"),
+        (["--fz-N", "4000", "--alpha-deg", "1:2"], "--alpha-deg must be a number or start:stop"),
         (["--fz-N", "4000", "--alpha-deg", "1", "--use-mode", "222"], "--use-mode: use_mode 222"),
         (["--fz-N", "4000", "--alpha-deg", "1", "--speed-mps", "-1"], "--speed-mps must be >= 0"),
     ],

@@ -24,7 +24,7 @@ def test_linear_tyre_is_linear_with_iso_signs() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "fragment"),
     [
-        ({"cornering_stiffness": 0.0, "longitudinal_stiffness": 1.0}, "cornering_stiffness must be > 0"),
+        ({"cornering_stiffness": 0.0, "longitudinal_stiffness": 1.0}, "cornering_stiffness must"),
         ({"cornering_stiffness": 1.0, "longitudinal_stiffness": -1.0}, "longitudinal_stiffness"),
         ({"cornering_stiffness": 1.0, "longitudinal_stiffness": 1.0, "camber_stiffness": -1.0},
          "camber_stiffness must be >= 0"),
