@@ -47,9 +47,12 @@ def bound_text(
 
 
 def custom_error(kind: str, message: str, **context: Any) -> PydanticCustomError:
-    """A pydantic error whose message is `message` verbatim (braces are escaped)."""
-    template = message.replace("{", "{{").replace("}", "}}")
-    return PydanticCustomError(kind, template, context or None)
+    """A pydantic error whose message is `message` verbatim.
+
+    pydantic-core substitutes only `{key}` for the keys of `context` and leaves other braces
+    alone, so the message needs no escaping; context values must be JSON-serialisable.
+    """
+    return PydanticCustomError(kind, message, context or None)
 
 
 Problem = tuple[tuple[str | int, ...], str, str, Any]
@@ -105,7 +108,7 @@ class Bound:
     def _check(self, value: float) -> float:
         problem = self.problem(value)
         if problem is not None:
-            raise custom_error(problem[0], problem[1], bound=self.describe(), got=value)
+            raise custom_error(problem[0], problem[1], bound=self.describe())
         return value
 
     def describe(self) -> str:
