@@ -20,7 +20,15 @@ from cornerlab.vehicle import Vehicle
 KINDS = ("ymd", "solve")
 MAX_ANGLE_DEG = 45.0
 MAX_SPEED_KPH = 500.0
-__all__ = ["KINDS", "JobCancelled", "ParamError", "check_params", "grid_points", "result_to_csv", "run"]
+__all__ = [
+    "KINDS",
+    "JobCancelled",
+    "ParamError",
+    "check_params",
+    "grid_points",
+    "result_to_csv",
+    "run",
+]
 
 
 class ParamError(ValueError):
@@ -32,8 +40,15 @@ class ParamError(ValueError):
         self.message = message
 
 
-def _number(params: dict[str, Any], key: str, lo: float, hi: float, *, default: Any = None,
-            required: bool = True) -> float | None:
+def _number(
+    params: dict[str, Any],
+    key: str,
+    lo: float,
+    hi: float,
+    *,
+    default: Any = None,
+    required: bool = True,
+) -> float | None:
     if key not in params or params[key] is None:
         if required and default is None:
             raise ParamError(key, "is required")
@@ -47,7 +62,9 @@ def _number(params: dict[str, Any], key: str, lo: float, hi: float, *, default: 
     return value
 
 
-def _range(params: dict[str, Any], key: str, lo: float, hi: float, max_count: int = 401) -> dict[str, Any]:
+def _range(
+    params: dict[str, Any], key: str, lo: float, hi: float, max_count: int = 401
+) -> dict[str, Any]:
     spec = params.get(key)
     if spec is None:
         raise ParamError(key, "is required")
@@ -62,7 +79,9 @@ def _range(params: dict[str, Any], key: str, lo: float, hi: float, max_count: in
     stop = _number(spec, "stop", lo, hi)
     count = spec.get("count")
     if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= max_count:
-        raise ParamError(f"{key}.count", f"must be an integer within [1, {max_count}] (got {count!r})")
+        raise ParamError(
+            f"{key}.count", f"must be an integer within [1, {max_count}] (got {count!r})"
+        )
     if count == 1 and start != stop:
         raise ParamError(f"{key}.count", "must be >= 2 when start != stop")
     return {"start": start, "stop": stop, "count": count}
@@ -135,16 +154,29 @@ def run(
     check_cancelled(cancelled)
     if kind == "ymd":
         result = ymd_result(
-            vehicle, speed, _axis(p["beta_deg"]), _axis(p["steer_deg"]),
-            throttle=p["throttle"], tangential_accel=p["tangential_accel_mps2"],
-            method=p["method"], setup_name=setup_name, setup_sha256=setup_sha256,
-            progress=progress, cancelled=cancelled,
+            vehicle,
+            speed,
+            _axis(p["beta_deg"]),
+            _axis(p["steer_deg"]),
+            throttle=p["throttle"],
+            tangential_accel=p["tangential_accel_mps2"],
+            method=p["method"],
+            setup_name=setup_name,
+            setup_sha256=setup_sha256,
+            progress=progress,
+            cancelled=cancelled,
         )
     else:
         result = solve_result(
-            vehicle, speed, p["beta_deg"], p["steer_deg"],
-            throttle=p["throttle"], tangential_accel=p["tangential_accel_mps2"],
-            method=p["method"], setup_name=setup_name, setup_sha256=setup_sha256,
+            vehicle,
+            speed,
+            p["beta_deg"],
+            p["steer_deg"],
+            throttle=p["throttle"],
+            tangential_accel=p["tangential_accel_mps2"],
+            method=p["method"],
+            setup_name=setup_name,
+            setup_sha256=setup_sha256,
         )
     result["params"] = p
     if progress is not None:

@@ -73,7 +73,11 @@ def locking_limit(diff: Differential, axle_torque: ArrayLike) -> np.ndarray:
         return np.zeros_like(t)
     if diff.type == "locked":
         return np.full_like(t, np.inf)
-    coast = diff.ramp_coefficient if diff.coast_ramp_coefficient is None else diff.coast_ramp_coefficient
+    coast = (
+        diff.ramp_coefficient
+        if diff.coast_ramp_coefficient is None
+        else diff.coast_ramp_coefficient
+    )
     ramp = np.where(t >= 0, diff.ramp_coefficient, coast)
     return diff.preload + ramp * np.abs(t)
 

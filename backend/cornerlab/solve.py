@@ -26,15 +26,23 @@ def solve_result(
 ) -> dict[str, Any]:
     """Solve one point [m/s, deg, deg] and return the result JSON of SPEC §7."""
     pts = solve_points(
-        vehicle, speed, beta_deg / DEG, steer_deg / DEG,
-        throttle=throttle, tangential_accel=tangential_accel, method=method,
+        vehicle,
+        speed,
+        beta_deg / DEG,
+        steer_deg / DEG,
+        throttle=throttle,
+        tangential_accel=tangential_accel,
+        method=method,
     )
     points, wheels = points_json(vehicle, pts)
     return {
         "kind": "solve",
         "solver_version": SOLVER_VERSION,
-        "setup": {"name": setup_name or vehicle.name, "sha256": setup_sha256,
-                  "tyre_sha256": list(vehicle.tyre_hashes)},
+        "setup": {
+            "name": setup_name or vehicle.name,
+            "sha256": setup_sha256,
+            "tyre_sha256": list(vehicle.tyre_hashes),
+        },
         "point": {
             "speed_mps": speed,
             "beta_deg": beta_deg,

@@ -34,7 +34,10 @@ def ackermann_angles(
     spread = (
         0.5
         * (ackermann_percent / 100.0)
-        * (np.arctan(wheelbase * tan_d / (wheelbase - half)) - np.arctan(wheelbase * tan_d / (wheelbase + half)))
+        * (
+            np.arctan(wheelbase * tan_d / (wheelbase - half))
+            - np.arctan(wheelbase * tan_d / (wheelbase + half))
+        )
     )
     return delta + spread, delta - spread
 

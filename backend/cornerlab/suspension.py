@@ -246,8 +246,12 @@ def wheel_loads(
     # Ride heights: each axle's load change over its corner stiffness to the ground.
     static_f = m.total * GRAVITY * b / length
     static_r = m.total * GRAVITY * a / length
-    heave_f = -(fz_front - static_f) / (2.0 * _ground_stiffness(vehicle, vehicle.front, tyre_compliance))
-    heave_r = -(fz_rear - static_r) / (2.0 * _ground_stiffness(vehicle, vehicle.rear, tyre_compliance))
+    heave_f = -(fz_front - static_f) / (
+        2.0 * _ground_stiffness(vehicle, vehicle.front, tyre_compliance)
+    )
+    heave_r = -(fz_rear - static_r) / (
+        2.0 * _ground_stiffness(vehicle, vehicle.rear, tyre_compliance)
+    )
     # Suspension deflection relative to the axles (for kinematics): the elastic roll moment
     # over the springs' own roll stiffness, and the axle load change over the wheel rate.
     sroll_f = elastic_f * tf / k.suspension_front

@@ -182,8 +182,13 @@ def yaw_moment_diagram(
         check_cancelled(cancelled)
         parts.append(
             solve_points(
-                model, speed, b[start : start + rows, None], d[None, :],
-                throttle=throttle, tangential_accel=tangential_accel, method=method,
+                model,
+                speed,
+                b[start : start + rows, None],
+                d[None, :],
+                throttle=throttle,
+                tangential_accel=tangential_accel,
+                method=method,
             )
         )
         if progress is not None:
@@ -261,6 +266,7 @@ def points_json(vehicle: Vehicle, pts: OperatingPoints) -> tuple[dict[str, Any],
         "iterations": pts.iterations,
         "residual": pts.residual,
         "wheel_lift": np.any(pts.wheel_lift, axis=-1),
+        "tyre_warning": pts.tyre_warning,
     }
     wheels = {
         "fz_N": pts.fz,
@@ -295,16 +301,25 @@ def ymd_result(
     b = np.asarray(beta_deg, dtype=float).reshape(-1)
     d = np.asarray(steer_deg, dtype=float).reshape(-1)
     pts, metrics = yaw_moment_diagram(
-        vehicle, speed, b / DEG, d / DEG,
-        throttle=throttle, tangential_accel=tangential_accel, method=method,
-        progress=progress, cancelled=cancelled,
+        vehicle,
+        speed,
+        b / DEG,
+        d / DEG,
+        throttle=throttle,
+        tangential_accel=tangential_accel,
+        method=method,
+        progress=progress,
+        cancelled=cancelled,
     )
     points, wheels = points_json(vehicle, pts)
     return {
         "kind": "ymd",
         "solver_version": SOLVER_VERSION,
-        "setup": {"name": setup_name or vehicle.name, "sha256": setup_sha256,
-                  "tyre_sha256": list(vehicle.tyre_hashes)},
+        "setup": {
+            "name": setup_name or vehicle.name,
+            "sha256": setup_sha256,
+            "tyre_sha256": list(vehicle.tyre_hashes),
+        },
         "grid": {
             "speed_mps": speed,
             "beta_deg": b,

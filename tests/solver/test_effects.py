@@ -15,23 +15,37 @@ from cornerlab.ymd import yaw_moment_diagram
 
 from .conftest import DEG, linear_car
 
-TIR = Path(__file__).resolve().parents[2] / "examples" / "tyres" / "mfeval" / "MagicFormula61_Parameters.tir"
+TIR = (
+    Path(__file__).resolve().parents[2]
+    / "examples"
+    / "tyres"
+    / "mfeval"
+    / "MagicFormula61_Parameters.tir"
+)
 GRID = np.linspace(-8, 8, 33) * DEG
 
 
 @pytest.fixture(scope="module")
 def gt_car() -> Vehicle:
     car = linear_car(MagicFormulaTyre.from_file(TIR), diff="lsd")
-    return dataclasses.replace(car, aero=dataclasses.replace(car.aero, downforce_area=2.2, drag_area=0.85))
+    return dataclasses.replace(
+        car, aero=dataclasses.replace(car.aero, downforce_area=2.2, drag_area=0.85)
+    )
 
 
 def with_front_arb(car: Vehicle, nm_per_deg: float) -> Vehicle:
-    return dataclasses.replace(car, front=dataclasses.replace(car.front, arb_roll_stiffness=nm_per_deg / DEG))
+    return dataclasses.replace(
+        car, front=dataclasses.replace(car.front, arb_roll_stiffness=nm_per_deg / DEG)
+    )
 
 
 def test_stiffer_front_bar_moves_the_trim_line_toward_understeer(gt_car: Vehicle) -> None:
-    soft = yaw_moment_diagram(with_front_arb(gt_car, 900), 100 / 3.6, GRID, GRID, tangential_accel=0.0)[1]
-    stiff = yaw_moment_diagram(with_front_arb(gt_car, 3000), 100 / 3.6, GRID, GRID, tangential_accel=0.0)[1]
+    soft = yaw_moment_diagram(
+        with_front_arb(gt_car, 900), 100 / 3.6, GRID, GRID, tangential_accel=0.0
+    )[1]
+    stiff = yaw_moment_diagram(
+        with_front_arb(gt_car, 3000), 100 / 3.6, GRID, GRID, tangential_accel=0.0
+    )[1]
     # More front lateral load transfer costs front grip (load sensitivity): a larger understeer
     # gradient, a more negative (pushing) yaw moment at the limit and a lower trimmed limit.
     assert stiff.understeer_gradient > soft.understeer_gradient

@@ -14,7 +14,13 @@ from cornerlab.vehicle import GRAVITY, Vehicle
 
 from .conftest import DEG, linear_car
 
-TIR = Path(__file__).resolve().parents[2] / "examples" / "tyres" / "mfeval" / "MagicFormula61_Parameters.tir"
+TIR = (
+    Path(__file__).resolve().parents[2]
+    / "examples"
+    / "tyres"
+    / "mfeval"
+    / "MagicFormula61_Parameters.tir"
+)
 
 
 @pytest.fixture(scope="module")
@@ -24,10 +30,12 @@ def gt_car() -> Vehicle:
     return dataclasses.replace(
         car,
         aero=dataclasses.replace(car.aero, downforce_area=2.2, drag_area=0.85),
-        front=dataclasses.replace(car.front, static_camber=-3.8 * DEG, static_toe=-0.05 * DEG,
-                                  camber_per_roll=0.6),
-        rear=dataclasses.replace(car.rear, static_camber=-3.0 * DEG, static_toe=0.15 * DEG,
-                                 camber_per_roll=0.7),
+        front=dataclasses.replace(
+            car.front, static_camber=-3.8 * DEG, static_toe=-0.05 * DEG, camber_per_roll=0.6
+        ),
+        rear=dataclasses.replace(
+            car.rear, static_camber=-3.0 * DEG, static_toe=0.15 * DEG, camber_per_roll=0.7
+        ),
         steering=dataclasses.replace(car.steering, ackermann_percent=10.0),
     )
 

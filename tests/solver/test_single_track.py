@@ -14,8 +14,16 @@ C_TYRE = 80_000.0  # [N/rad] per tyre
 SPEED = 27.78  # [m/s]
 
 
-def single_track(beta: np.ndarray, delta: np.ndarray, c_f: float, c_r: float, a: float, b: float,
-                 m: float, v: float) -> tuple[np.ndarray, np.ndarray]:
+def single_track(
+    beta: np.ndarray,
+    delta: np.ndarray,
+    c_f: float,
+    c_r: float,
+    a: float,
+    b: float,
+    m: float,
+    v: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """Linear single-track ay and yaw moment with ISO slip angles (Fy = -C alpha)."""
     r = (c_f * delta - (c_f + c_r) * beta) / (m * v + (a * c_f - b * c_r) / v)
     fy_f = -c_f * (beta + a * r / v - delta)
@@ -30,8 +38,9 @@ def test_ymd_matches_single_track_point_by_point() -> None:
     pts = solve_points(car, SPEED, beta[:, None], delta[None, :], throttle=0.0)
     assert pts.converged.all()
     a, b = car.mass.cg_to_front_axle, car.cg_to_rear_axle
-    ay, n = single_track(beta[:, None], delta[None, :], 2 * C_TYRE, 2 * C_TYRE, a, b,
-                         car.mass.total, SPEED)
+    ay, n = single_track(
+        beta[:, None], delta[None, :], 2 * C_TYRE, 2 * C_TYRE, a, b, car.mass.total, SPEED
+    )
     # Below 0.5 deg the four-wheel model differs from the single track only by second-order
     # terms: cos/atan of the angles (~(0.01 rad)^2 = 1e-4) and the r*y/V spread between left and
     # right wheels, which cancels to first order; 1e-3 of the largest value bounds both.

@@ -15,7 +15,9 @@ def _longitudinal(parser: argparse.ArgumentParser) -> None:
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--throttle", type=float, help="fixed throttle/brake command u in [-1, 1]")
     group.add_argument(
-        "--tangential-accel-mps2", type=float, dest="tangential_accel",
+        "--tangential-accel-mps2",
+        type=float,
+        dest="tangential_accel",
         help="target tangential acceleration [m/s^2] (default 0: constant speed)",
     )
 
@@ -49,7 +51,9 @@ def _params(args: argparse.Namespace) -> dict[str, Any]:
     if args.throttle is not None:
         params["throttle"] = args.throttle
     else:
-        params["tangential_accel_mps2"] = args.tangential_accel if args.tangential_accel is not None else 0.0
+        params["tangential_accel_mps2"] = (
+            args.tangential_accel if args.tangential_accel is not None else 0.0
+        )
     return params
 
 
@@ -112,7 +116,8 @@ def _print_ymd_summary(result: dict[str, Any], out: str) -> None:
     lines = [
         f"YMD of {result['setup']['name']} at {g['speed_mps'] * 3.6:.0f} km/h: "
         f"{s['converged']}/{s['points']} points converged ({100 * s['converged_share']:.1f} %)",
-        f"  max trimmed ay      {_fmt(m['max_trim_ay_mps2'])} m/s^2 ({_fmt(m['max_trim_ay_g'], 3)} g)",
+        f"  max trimmed ay      {_fmt(m['max_trim_ay_mps2'])} m/s^2 "
+        f"({_fmt(m['max_trim_ay_g'], 3)} g)",
         f"  max ay              {_fmt(m['max_ay_mps2'])} m/s^2",
         f"  limit yaw moment    {_fmt(m['limit_yaw_moment_Nm'], 0)} N m",
         f"  understeer gradient {_fmt(m['understeer_gradient_deg_per_g'], 3)} deg/g",

@@ -101,6 +101,9 @@ class OperatingPoints:
     """True per wheel where it carries no load."""
     diff_state: np.ndarray
     """Differential state per axle (front, rear): 0 open, 1 locked, 2/3 slipping."""
+    tyre_warning: np.ndarray
+    """True where a loaded tyre's longitudinal slip stiffness is <= 0 at free rolling: the
+    tyre data are used outside their valid range."""
 
     @property
     def lateral_accel_g(self) -> np.ndarray:
@@ -143,7 +146,10 @@ def solve_points(
         raise ValueError(f"method must be 'fast' or 'reference' (got {method!r})")
     model = vehicle if isinstance(vehicle, VehicleModel) else VehicleModel(vehicle)
     arrays = np.broadcast_arrays(
-        _as_float(speed), _as_float(beta), _as_float(steer), _as_float(throttle),
+        _as_float(speed),
+        _as_float(beta),
+        _as_float(steer),
+        _as_float(throttle),
         _as_float(tangential_accel),
     )
     shape = arrays[0].shape
@@ -205,4 +211,7 @@ def solve_points(
         wheel_torque=wheel(ev.wheel_torque),
         wheel_lift=(ev.loads.wheel_lift & ok[:, None]).reshape((*shape, 4)),
         diff_state=sol.diff_state.reshape((*shape, 2)),
+        tyre_warning=(
+            sol.tyre_warning if sol.tyre_warning is not None else np.zeros(sp.size, dtype=bool)
+        ).reshape(shape),
     )

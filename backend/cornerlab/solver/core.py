@@ -15,7 +15,7 @@ limit, in the direction of the locked torque difference.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import scipy.optimize
@@ -65,6 +65,9 @@ class RawSolution:
     status: np.ndarray
     iterations: np.ndarray
     residual: np.ndarray
+    tyre_warning: np.ndarray | None = None
+    """True where a loaded tyre has non-positive longitudinal slip stiffness at free rolling
+    (its data are outside their valid range there); the point is still an equilibrium."""
 
 
 def _norm(res: np.ndarray) -> np.ndarray:
@@ -97,8 +100,18 @@ def _jacobian(
         e = np.zeros(4)
         e[wheel] = 1.0
         jac[:, :, 2 + wheel] = model.residuals(
-            d_perp * e, d_tan * e, d_torque * e, d_omega * e,
-            zero, zero, zero, inputs.speed, zero, zero, state, linear_only=True,
+            d_perp * e,
+            d_tan * e,
+            d_torque * e,
+            d_omega * e,
+            zero,
+            zero,
+            zero,
+            inputs.speed,
+            zero,
+            zero,
+            state,
+            linear_only=True,
         )
     return jac
 
@@ -197,7 +210,7 @@ def _subset_evaluation(ev: Evaluation, keep: np.ndarray) -> Evaluation:
     loads = dataclasses.replace(
         ev.loads, **{f.name: getattr(ev.loads, f.name)[keep] for f in dataclasses.fields(ev.loads)}
     )
-    fields = {}
+    fields: dict[str, Any] = {}
     for f in dataclasses.fields(ev):
         value = getattr(ev, f.name)
         fields[f.name] = loads if f.name == "loads" else value[keep]
@@ -256,8 +269,9 @@ def scan_yaw_rate(model: VehicleModel, inputs: PointInputs, x: np.ndarray) -> np
     for k in range(candidates.shape[1]):
         xk = base.copy()
         xk[:, 0] = candidates[:, k]
-        lateral[:, k] = model.evaluate(xk, inputs, np.zeros((x.shape[0], 2), dtype=int)
-                                       + model_states(model)).residual[:, 0]
+        lateral[:, k] = model.evaluate(
+            xk, inputs, np.zeros((x.shape[0], 2), dtype=int) + model_states(model)
+        ).residual[:, 0]
     out = base
     r0 = x[:, 0]
     lo, hi = lateral[:, :-1], lateral[:, 1:]
@@ -292,15 +306,39 @@ def _lsd_violations(
         dt = ev.wheel_torque[:, i] - ev.wheel_torque[:, j]
         limit = driveline.locking_limit(diff, drive)
         over = (state[:, axle] == driveline.LOCKED) & (np.abs(dt) > limit)
-        new_state[over, axle] = np.where(dt[over] > 0, driveline.SLIP_POSITIVE, driveline.SLIP_NEGATIVE)
+        new_state[over, axle] = np.where(
+            dt[over] > 0, driveline.SLIP_POSITIVE, driveline.SLIP_NEGATIVE
+        )
         changed |= over
     return new_state, changed
+
+
+_FIELDS = ("x", "diff_state", "converged", "status", "iterations", "residual")
+
+
+def _merge(sol: RawSolution, idx: np.ndarray, part: RawSolution, *, only_converged: bool) -> None:
+    """Copy the points of `part` (solved at indices `idx`) into `sol`."""
+    keep = part.converged if only_converged else np.ones(idx.size, dtype=bool)
+    for name in _FIELDS:
+        getattr(sol, name)[idx[keep]] = getattr(part, name)[keep]
+
+
+def _free_rolling(x: np.ndarray) -> np.ndarray:
+    start = x.copy()
+    start[:, 2:] = 0.0
+    return start
 
 
 def solve_flat(
     model: VehicleModel, inputs: PointInputs, method: Method = "fast"
 ) -> tuple[RawSolution, Evaluation]:
-    """Solve flat inputs; returns the solution and a final evaluation (with moments)."""
+    """Solve flat inputs; returns the solution and a final evaluation (with moments).
+
+    Stages: (1) every point from the kinematic guess with LSDs locked; (2) unconverged points
+    again from a yaw-rate scan; (3) LSD second stage where the locked torque difference exceeds
+    the locking limit; (4) for LSD points that found no locked equilibrium at all, the two
+    slipping states.
+    """
     m = inputs.speed.size
     x0 = model.initial_guess(inputs)
     state = np.zeros((m, 2), dtype=int) + model_states(model)
@@ -309,25 +347,46 @@ def solve_flat(
     if not np.all(sol.converged):
         idx = np.flatnonzero(~sol.converged)
         sub = inputs.take(idx)
-        retry = run(model, sub, scan_yaw_rate(model, sub, x0[idx]), state[idx])
-        better = retry.converged
-        take = idx[better]
-        for name in ("x", "diff_state", "converged", "status", "iterations", "residual"):
-            getattr(sol, name)[take] = getattr(retry, name)[better]
+        _merge(
+            sol,
+            idx,
+            run(model, sub, scan_yaw_rate(model, sub, x0[idx]), state[idx]),
+            only_converged=True,
+        )
     ev = model.evaluate(sol.x, inputs, sol.diff_state)
     new_state, changed = _lsd_violations(model, ev, sol.diff_state)
     changed &= sol.converged
     if np.any(changed):
         idx = np.flatnonzero(changed)
-        second = run(model, inputs.take(idx), sol.x[idx], new_state[idx])
-        for name in ("x", "diff_state", "converged", "status", "iterations", "residual"):
-            getattr(sol, name)[idx] = getattr(second, name)
+        # Start the slipping stage from free-rolling wheels: a locked inner wheel may sit past
+        # its force peak, where Newton would walk further down the falling branch.
+        _merge(
+            sol,
+            idx,
+            run(model, inputs.take(idx), _free_rolling(sol.x[idx]), new_state[idx]),
+            only_converged=False,
+        )
+    for axle in range(2):
+        diff = model.diffs[axle]
+        if diff is None or diff.type != "lsd" or not model.driven[axle]:
+            continue
+        for slip in (driveline.SLIP_POSITIVE, driveline.SLIP_NEGATIVE):
+            idx = np.flatnonzero(~sol.converged & (sol.diff_state[:, axle] == driveline.LOCKED))
+            if idx.size == 0:
+                break
+            st = sol.diff_state[idx].copy()
+            st[:, axle] = slip
+            sub = inputs.take(idx)
+            part = run(model, sub, _free_rolling(scan_yaw_rate(model, sub, x0[idx])), st)
+            _merge(sol, idx, part, only_converged=True)
     final = model.evaluate(sol.x, inputs, sol.diff_state, moments=True)
     _final_checks(model, inputs, sol, final)
     return sol, final
 
 
-def _final_checks(model: VehicleModel, inputs: PointInputs, sol: RawSolution, ev: Evaluation) -> None:
+def _final_checks(
+    model: VehicleModel, inputs: PointInputs, sol: RawSolution, ev: Evaluation
+) -> None:
     """Flag converged points that are not physical equilibria."""
     ok = sol.converged
     if inputs.target_accel:
@@ -338,13 +397,31 @@ def _final_checks(model: VehicleModel, inputs: PointInputs, sol: RawSolution, ev
     sol.status[tipped] = TIPPED
     ok &= ~tipped
     # A loaded wheel whose torque falls as its slip grows sits past the Fx peak: unstable.
+    # Past the peak means a falling torque on a tyre whose slip stiffness is positive at free
+    # rolling; a tyre file whose stiffness is already negative there (e.g. PKX2 pulling Kx
+    # below zero at high load) is outside its valid range: flagged, not wheel spin.
     hk = 1e-6
-    xp = sol.x.copy()
-    xp[:, 2:] += hk
-    evp = model.evaluate(xp, inputs, sol.diff_state, cached=(ev.ax, ev.ay, ev.drag, ev.loads))
-    slope = (evp.wheel_torque - ev.wheel_torque) / hk
+    cache = (ev.ax, ev.ay, ev.drag, ev.loads)
+
+    def torque_slope(x: np.ndarray) -> np.ndarray:
+        base = model.evaluate(x, inputs, sol.diff_state, cached=cache).wheel_torque
+        xp = x.copy()
+        xp[:, 2:] += hk
+        return (model.evaluate(xp, inputs, sol.diff_state, cached=cache).wheel_torque - base) / hk
+
+    slope = torque_slope(sol.x)
     loaded = ev.loads.fz > 0.0
-    spin = ok & np.any(loaded & (slope <= 0.0), axis=1)
+    bad_tyre = loaded & (torque_slope(_free_rolling(sol.x)) <= 0.0)
+    sol.tyre_warning = ok & np.any(bad_tyre, axis=1)
+    unstable = loaded & (slope <= 0.0) & ~bad_tyre
+    # A locked axle spins as one: only the pair's combined slope decides its stability.
+    for axle in range(2):
+        pair = slice(2 * axle, 2 * axle + 2)
+        locked = sol.diff_state[:, axle] == driveline.LOCKED
+        if model.driven[axle] and np.any(locked):
+            combined = (slope[:, pair].sum(axis=1) <= 0.0) & ~np.any(bad_tyre[:, pair], axis=1)
+            unstable[:, pair] = np.where(locked[:, None], combined[:, None], unstable[:, pair])
+    spin = ok & np.any(unstable, axis=1)
     sol.status[spin] = WHEEL_SPIN
     ok &= ~spin
     sol.converged = ok

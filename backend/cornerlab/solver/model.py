@@ -127,7 +127,9 @@ class VehicleModel:
     def steer_angles(self, steer: np.ndarray) -> np.ndarray:
         """Total wheel angles theta_i (steer, Ackermann, toe) [rad], shape (M, 4)."""
         v = self.vehicle
-        left, right = ackermann_angles(steer, v.wheelbase, v.front.track, v.steering.ackermann_percent)
+        left, right = ackermann_angles(
+            steer, v.wheelbase, v.front.track, v.steering.ackermann_percent
+        )
         toe_fl, toe_fr = toe_angles(v.front.static_toe)
         toe_rl, toe_rr = toe_angles(v.rear.static_toe)
         zero = np.zeros_like(left)
@@ -156,9 +158,7 @@ class VehicleModel:
         ax = a_t * cb - ay_perp * sb
         ay = a_t * sb + ay_perp * cb
         aero = aero_loads(v.aero, speed)
-        loads = wheel_loads(
-            v, ax, ay, aero.downforce_front, aero.downforce_rear, aero.drag * cb
-        )
+        loads = wheel_loads(v, ax, ay, aero.downforce_front, aero.downforce_rear, aero.drag * cb)
         return ax, ay, aero.drag, loads
 
     def evaluate(
@@ -201,7 +201,8 @@ class VehicleModel:
         if not (v.tyres.front.has_rolling_resistance and v.tyres.rear.has_rolling_resistance):
             rr = -v.tyres.rolling_resistance_coefficient * fz * r_loaded * np.sign(vsx)
             has = np.array(
-                [v.tyres.front.has_rolling_resistance] * 2 + [v.tyres.rear.has_rolling_resistance] * 2
+                [v.tyres.front.has_rolling_resistance] * 2
+                + [v.tyres.rear.has_rolling_resistance] * 2
             )
             myw = np.where(has, myw, rr)
         torque_needed = fxw * r_loaded - myw
