@@ -186,3 +186,14 @@ def test_pac2002_load_sensitivity_uses_lfzo() -> None:
     unscaled = MagicFormulaTyre.from_file(SEDAN_REFERENCE_TIR, scaling={"LFZO": 1.0})
     load = 0.81 * 4850.0
     assert tyre.forces(load, 0.0, 0.1, 0.0).fy != unscaled.forces(load, 0.0, 0.1, 0.0).fy
+
+
+def test_rolling_resistance_fades_for_a_locked_wheel_and_at_standstill() -> None:
+    tyre = MagicFormulaTyre.from_file(MF61_REFERENCE_TIR)
+    rolling = tyre.forces(6752.0, 0.0, 0.0, 0.0, speed=20.0).my
+    locked = tyre.forces(6752.0, -1.0, 0.0, 0.0, speed=20.0).my
+    still = tyre.forces(6752.0, 0.0, 0.0, 0.0, speed=0.0).my
+    # QSY1 = 0.01: My ~ -0.01 R0 Fz0 ~ -27 N m when rolling; a wheel that does not turn
+    # (kappa = -1) or a car at rest has none (MFeval's low-speed handling), exactly.
+    assert -40.0 < rolling < -20.0
+    assert abs(locked) < 1e-12 and still == 0.0

@@ -165,6 +165,8 @@ def test_scaling_overrides() -> None:
 def test_unknown_or_bad_scaling_is_rejected_naming_the_key() -> None:
     with pytest.raises(ValueError, match="unknown scaling factor 'LMUZ'"):
         MagicFormulaTyre.from_file(MF61_REFERENCE_TIR, scaling={"LMUZ": 1.0})
+    with pytest.raises(ValueError, match="'LSGKP' scales a transient"):
+        MagicFormulaTyre.from_file(MF61_REFERENCE_TIR, scaling={"LSGKP": 2.0})
     with pytest.raises(ValueError, match="LMUY must be > 0"):
         MagicFormulaTyre.from_file(MF61_REFERENCE_TIR, scaling={"LMUY": 0.0})
     with pytest.raises(ValueError, match="LFZO must be finite"):

@@ -42,7 +42,7 @@ def register(sub: Any) -> None:
         ),
     )
     # Let "-5:5:11" and "-3" be values (the parser has no option that looks like a number).
-    parser._negative_number_matcher = _NEGATIVE_VALUE  # type: ignore[attr-defined]
+    parser._negative_number_matcher = _NEGATIVE_VALUE
     parser.add_argument("tir_file", metavar="FILE.tir", help="tyre property file")
     for flag, dest, _key, text in _INPUTS:
         required = dest in _REQUIRED

@@ -4,8 +4,10 @@ Steady-state pure and combined slip Fx, Fy, Mz, rolling resistance My and overtu
 load, camber and inflation-pressure dependence and every scaling factor, after Pacejka (2012)
 "Tyre and Vehicle Dynamics", 3rd ed., Section 4.3.2 and Appendix 3, in the variant implemented by
 MFeval (Marco Furlan Tassara) and its Julia port MFeval.jl, against which it is validated
-(`tests/tyre/test_mf_reference.py`, figures in `docs/tyres.md`). Turn slip and transient terms
-are not modelled (steady state). Axes are ISO-W (TYDEX-W), as in the `.tir` files.
+(`tests/tyre/test_tyre_reference.py`, figures in `docs/tyres.md`). Turn slip and transient
+terms are not modelled (steady state). MF 6.2 differs from 6.1 only in the loaded and effective
+rolling radius and contact-patch equations, none of which enter these steady-state forces, so
+both use the same equations here. Axes are ISO-W (TYDEX-W), as in the `.tir` files.
 
 Use modes follow MFeval's `useMode` digits (see `UseMode`); the default 221 is the mode of the
 reference outputs: no limit checks or low-speed reduction, alpha* = tan(alpha), gamma* =
@@ -50,6 +52,12 @@ _PRESSURE_TERMS = (
     "PPX1", "PPX2", "PPX3", "PPX4", "PPY1", "PPY2", "PPY3", "PPY4", "PPY5",
     "PPZ1", "PPZ2", "PPMX1", "QSY8",
 )  # fmt: skip
+
+# TNO scaling factors of terms this steady-state model does not have (rejected as overrides so
+# that nobody expects them to change the forces).
+_NO_STEADY_STATE_EFFECT = frozenset(
+    {"LSGKP", "LSGAL", "LCZ", "LMP", "LGYR", "LMUV", "LGAX", "LTRZ", "LSGGA"}
+)
 
 # MF 5.2 camber scaling names and the MF 6 factor each stands for.
 _MF52_ALIASES = {"LGAY": "LKYC", "LGAZ": "LKZC"}
@@ -375,6 +383,11 @@ def extract_coefficients(
             raise TirError(f"{tir.source}:{line}: {name} must be > 0 (got {values[name]:g})")
     for name, value in (scaling or {}).items():
         key = _MF52_ALIASES.get(name.upper(), name.upper())
+        if key in _NO_STEADY_STATE_EFFECT:
+            raise ValueError(
+                f"scaling: {name!r} scales a transient, turn-slip or radius term and has no "
+                "effect on the steady-state forces"
+            )
         if key not in _SCALING_NAMES:
             raise ValueError(
                 f"scaling: unknown scaling factor {name!r} "
@@ -557,13 +570,17 @@ def evaluate(
                 * (fz_my / fz0) ** c.QSY7
                 * (pressure / c.NOMPRES) ** c.QSY8
             )
-        with np.errstate(divide="ignore", invalid="ignore"):
+        # Near-locked or reversed spin (kappa <= VXLOW / Vx - 1, includes Vx = 0): MFeval
+        # fades My to zero at kappa = -1 and reverses it beyond; skipped when no element is there.
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             high = c.VXLOW / speed - 1.0
-            low_limit = -1.0 - c.VXLOW - high
-            in_band = (raw_kappa >= low_limit) & (raw_kappa <= high)
-            reduction = np.sin(0.5 * np.pi * (raw_kappa + 1.0) / (high + 1.0))
-        my = np.where(in_band, my * reduction, np.where(raw_kappa < low_limit, -my, my))
-        my = np.where(speed == 0.0, 0.0, my)
+            special = raw_kappa <= high
+            if np.any(special):
+                low_limit = -1.0 - c.VXLOW - high
+                in_band = special & (raw_kappa >= low_limit)
+                reduction = np.sin(0.5 * np.pi * (raw_kappa + 1.0) / (high + 1.0))
+                my = np.where(in_band, my * reduction, np.where(raw_kappa < low_limit, -my, my))
+                my = np.where(speed == 0.0, 0.0, my)
     else:
         my = np.zeros_like(fx)
 
