@@ -481,6 +481,12 @@ def test_unknown_sha256_names_the_field() -> None:
     with pytest.raises(SetupError) as info:
         to_vehicle(parse_setup(data), base_dir=SETUPS)
     assert info.value.field == "tyres.front.tir_sha256"
+    # A library answering with some other text is caught by the hash.
+    tir = (SETUPS / "../tyres/mfeval/MagicFormula61_Parameters.tir").read_text(encoding="utf-8")
+    with pytest.raises(SetupError) as info:
+        to_vehicle(parse_setup(data), base_dir=SETUPS, tyre_text=lambda sha256: tir)
+    assert info.value.field == "tyres.front.tir_sha256"
+    assert "resolved to a text whose sha256 is " in str(info.value)
 
 
 def test_unknown_scaling_factor_names_the_field() -> None:

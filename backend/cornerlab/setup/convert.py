@@ -155,11 +155,16 @@ def _mf_tyre(
             raise SetupError(f"{prefix}.use_mode", str(exc).removeprefix("use_mode ")) from exc
         options["use_mode"] = spec.use_mode
     try:
-        return tyre_models.MagicFormulaTyre.from_text(text, scaling=spec.scaling, **options)
+        model = tyre_models.MagicFormulaTyre.from_text(text, scaling=spec.scaling, **options)
     except TirError as exc:
         raise SetupError(field, f"is not a usable tyre property file: {exc}") from exc
     except ValueError as exc:
         raise SetupError(f"{prefix}.scaling", str(exc).removeprefix("scaling: ")) from exc
+    if spec.tir_sha256 is not None and model.sha256 != spec.tir_sha256:
+        # Results record the hash as the tyre's identity: a library returning other text
+        # would make them irreproducible.
+        raise SetupError(field, f"resolved to a text whose sha256 is {model.sha256}")
+    return model
 
 
 def _tyre(
