@@ -16,10 +16,13 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+# `make run`: migrate the database, load the reference setups into an empty one, serve the
+# dashboard and REST API on http://$(HOST):$(PORT)/ (the URL is printed once it is up).
+DATABASE_URL ?= sqlite:///cornerlab.db
+
 run: $(STAMP)
-	$(BIN)/cornerlab ymd examples/setups/rwd-gt-car.json --speed-kph 100 \
-		--beta-deg=-8:8:17 --steer-deg=-8:8:17 --out ymd-rwd-gt-car.json
-	@echo "YMD of examples/setups/rwd-gt-car.json written to ymd-rwd-gt-car.json"
+	$(BIN)/cornerlab serve --host $(HOST) --port $(PORT) --database-url '$(DATABASE_URL)' \
+		--load-examples examples/setups
 
 # Debian packages the browser tests need (Chromium); installed only when missing.
 system-deps:

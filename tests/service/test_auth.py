@@ -86,3 +86,17 @@ def test_token_create_rejects_an_empty_name(tmp_path: Path) -> None:
         capture_output=True, text=True, timeout=120,
     )
     assert done.returncode == 2 and "--name" in done.stderr
+
+
+def test_token_create_if_none_makes_only_the_first(tmp_path: Path) -> None:
+    url = f"sqlite:///{tmp_path / 'once.db'}"
+    command = [str(CORNERLAB), "token", "create", "--name", "admin", "--if-none",
+               "--database-url", url]
+    first = subprocess.run(command, capture_output=True, text=True, timeout=120, check=True)
+    second = subprocess.run(command, capture_output=True, text=True, timeout=120, check=True)
+    assert first.stdout.strip().splitlines()[-1].startswith("cl_")
+    assert second.stdout == "" and "exists already" in second.stderr
+    engine = make_engine(url)
+    with make_session_factory(engine)() as session:
+        assert len(list(session.scalars(select(ApiToken)))) == 1
+    engine.dispose()

@@ -60,6 +60,10 @@ def test_setup_errors_name_the_field(client: httpx.Client, library_setup: dict[s
     broken = client.post("/api/setups", content=b"{not json", headers={"content-type":
                                                                         "application/json"})
     assert broken.status_code == 422
+    assert ["body", "setup", "mass", "total_kg"] in _locs(
+        client.post("/api/setups/validate", json={"setup": bad}))
+    checked = client.post("/api/setups/validate", json={"setup": library_setup})
+    assert checked.status_code == 200 and checked.json()["valid"] is True
     assert client.post("/api/setups/9999/revisions",
                        json={"setup": library_setup}).status_code == 404
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any
 
 from cornerlab.cli.common import CliError
@@ -18,13 +19,18 @@ def register(sub: Any) -> None:
     create.add_argument(
         "--database-url", default=None, help="SQLAlchemy URL (default: CORNERLAB_DATABASE_URL)"
     )
+    create.add_argument(
+        "--if-none",
+        action="store_true",
+        help="only when no token exists yet (first start of a deployment); else print nothing",
+    )
     create.set_defaults(handler=_create)
 
 
 def _create(args: argparse.Namespace) -> int:
     from cornerlab.service.db import make_engine, make_session_factory, migrate, session_scope
     from cornerlab.service.settings import Settings
-    from cornerlab.service.tokens import create_token
+    from cornerlab.service.tokens import create_token, tokens_exist
 
     overrides = {"database_url": args.database_url} if args.database_url else {}
     settings = Settings(**overrides)
@@ -37,6 +43,9 @@ def _create(args: argparse.Namespace) -> int:
     engine = make_engine(settings.database_url)
     try:
         with session_scope(make_session_factory(engine)) as session:
+            if args.if_none and tokens_exist(session):
+                print("a token exists already; none created", file=sys.stderr)
+                return 0
             token = create_token(session, name)
     finally:
         engine.dispose()

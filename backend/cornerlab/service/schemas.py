@@ -119,6 +119,21 @@ class SetupRevisionCreate(SetupBase):
     )
 
 
+class SetupCheck(BaseModel):
+    """Body of `POST /api/setups/validate`: a setup to check without storing it."""
+
+    setup: dict[str, Any] = Field(description="The setup JSON (SPEC §3); tyres by `tir_sha256`.")
+
+
+class SetupCheckPublic(BaseModel):
+    """A setup that passed every check, as it would be stored."""
+
+    valid: Literal[True]
+    name: str
+    sha256: str
+    tyre_sha256: dict[str, str]
+
+
 class SetupRevisionSummary(BaseModel):
     """A revision without its body."""
 

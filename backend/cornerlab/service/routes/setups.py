@@ -9,6 +9,8 @@ from fastapi import APIRouter, status
 from cornerlab.service import store
 from cornerlab.service.deps import SessionDep, WriterDep, author_name
 from cornerlab.service.schemas import (
+    SetupCheck,
+    SetupCheckPublic,
     SetupCreate,
     SetupPublic,
     SetupRevisionCreate,
@@ -36,6 +38,15 @@ def create_setup(body: SetupCreate, session: SessionDep, writer: WriterDep) -> S
     )
     session.commit()
     return setup_public(setup, store.get_revision(session, setup.id))
+
+
+@router.post("/validate", response_model=SetupCheckPublic, responses=_INVALID)
+def validate_setup(body: SetupCheck, session: SessionDep) -> SetupCheckPublic:
+    """Check a setup exactly as `POST /api/setups` would, without storing anything."""
+    checked = store.check_setup(session, body.setup)
+    return SetupCheckPublic(
+        valid=True, name=checked.name, sha256=checked.sha256, tyre_sha256=checked.tyre_sha256
+    )
 
 
 @router.get("", response_model=SetupsPublic)
