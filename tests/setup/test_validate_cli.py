@@ -52,7 +52,12 @@ def test_summary_of_the_gt_car(capsys: pytest.CaptureFixture[str]) -> None:
 def test_summary_lists_the_tables(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run(capsys, str(example_path("gt-car-tabled")))
     assert code == 0
-    assert "suspension.front.tables.steer" in out[-1] and "aero.map" in out[-1]
+    assert "suspension.front.tables.steer" in out[-2] and "aero.map" in out[-2]
+    # The map is built to match the scalar aero values at the static ride heights.
+    assert out[-1] == (
+        "aero map at the static ride heights 55/75 mm: C_L A 2.199 m^2, balance 0.420 "
+        "(scalar 2.2, 0.42)"
+    )
 
 
 def test_one_line_per_problem(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:

@@ -93,6 +93,20 @@ def summary_lines(setup: Any, vehicle: Any, sha256: str) -> list[str]:
     ]
     tables = _table_paths(setup)
     lines.append("tables: " + (", ".join(tables) if tables else "none"))
+    aero_map = vehicle.aero.map
+    if aero_map is not None:
+        # The closed-form analyses use the scalar values; show how far the map is from them.
+        front, rear = (
+            vehicle.geometry.static_ride_height_front,
+            vehicle.geometry.static_ride_height_rear,
+        )
+        downforce = float(aero_map.downforce_area(front, rear)[0])
+        balance = float(aero_map.balance_front(front, rear)[0])
+        lines.append(
+            f"aero map at the static ride heights {1000 * front:g}/{1000 * rear:g} mm: "
+            f"C_L A {downforce:.3f} m^2, balance {balance:.3f} "
+            f"(scalar {setup.aero.downforce_area_m2:g}, {setup.aero.balance_front:g})"
+        )
     return lines
 
 
