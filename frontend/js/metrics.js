@@ -16,6 +16,7 @@ const SUFFIXES = [
   ["_N", "N", 1],
   ["_m", "mm", 1000],
   ["_W", "kW", 1e-3],
+  ["_g", "g", 1],
 ];
 
 const LABELS = {
@@ -29,27 +30,34 @@ const LABELS = {
 
 /**
  * Describe one metric for display.
- * @param {string} key SI-suffixed name, e.g. `max_trim_ay_mps2`, `stability_limit_Nm_per_deg_right`.
+ * @param {string} key SI-suffixed name, e.g. `max_trim_ay_mps2`, `stability_limit_Nm_per_deg`,
+ *   `max_ay_right_mps2` (`right`: the right-turn value of an asymmetric car).
  * @param {number} value SI value.
  * @returns {{label: string, unit: string, value: number}} engineering-unit value.
  */
 export function describeMetric(key, value) {
-  let base = key;
-  let side = "";
-  if (base.endsWith("_right")) {
-    base = base.slice(0, -"_right".length);
-    side = " (right turn)";
-  }
-  for (const [suffix, unit, factor] of SUFFIXES) {
-    const at = base.indexOf(suffix);
-    if (at > 0 && (at + suffix.length === base.length || base[at + suffix.length] === "_")) {
-      const stem = base.slice(0, at);
-      const qualifier = base.slice(at + suffix.length).replaceAll("_", " ").trim();
-      const label = (LABELS[stem] ?? humanise(stem)) + (qualifier ? ` (${qualifier})` : "") + side;
-      return { label, unit, value: typeof value === "number" ? value * factor : value };
+  let stem = key;
+  let unit = "";
+  let factor = 1;
+  for (const [suffix, displayUnit, scale] of SUFFIXES) {
+    if (stem.length > suffix.length && stem.endsWith(suffix)) {
+      stem = stem.slice(0, -suffix.length);
+      unit = displayUnit;
+      factor = scale;
+      break;
     }
   }
-  return { label: (LABELS[base] ?? humanise(base)) + side, unit: "", value };
+  const qualifiers = [];
+  if (stem.endsWith("_right")) {
+    stem = stem.slice(0, -"_right".length);
+    qualifiers.push("right turn");
+  }
+  if (stem.endsWith("_limit") && stem !== "limit") {
+    stem = stem.slice(0, -"_limit".length);
+    qualifiers.unshift("at the limit");
+  } else if (stem === "stability" || stem === "control") qualifiers.unshift("at zero ay");
+  const label = (LABELS[stem] ?? humanise(stem)) + (qualifiers.length ? ` (${qualifiers.join(", ")})` : "");
+  return { label, unit, value: typeof value === "number" ? value * factor : value };
 }
 
 function humanise(stem) {
@@ -67,11 +75,15 @@ export function scalarMetrics(metrics) {
   };
   return Object.entries(metrics)
     .filter(([, value]) => typeof value === "number" || value === null)
-    .sort(([a], [b]) => rank(a) - rank(b) || a.localeCompare(b))
+    // `x_g` duplicates `x_mps2`, which is shown in g already.
+    .filter(([key]) => !(key.endsWith("_g") && `${key.slice(0, -2)}_mps2` in metrics))
+    .sort(([a], [b]) => rank(a) - rank(b) || (a < b ? -1 : a > b ? 1 : 0))
     .map(([key, value]) => ({ key, ...describeMetric(key, value) }));
 }
 
-/** "Max trimmed ay: 1.234 g" lines for a plot annotation. */
+/** "Max trimmed ay: 1.234 g" lines for a plot annotation (left-turn metrics). */
 export function metricLines(metrics) {
-  return scalarMetrics(metrics).map((m) => `${m.label}: ${fmt(m.value)}${m.unit ? ` ${m.unit}` : ""}`);
+  return scalarMetrics(metrics)
+    .filter((m) => !m.key.includes("_right"))
+    .map((m) => `${m.label}: ${fmt(m.value)}${m.unit ? ` ${m.unit}` : ""}`);
 }

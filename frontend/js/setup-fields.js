@@ -25,8 +25,7 @@ export const FIELD_GROUPS = [
     title: "Setup",
     fields: [
       { path: "name", label: "Name", kind: "text" },
-      { path: "notes", label: "Notes", kind: "textarea" },
-      { path: "tags", label: "Tags (comma separated)", kind: "tags" },
+      { path: "notes", label: "Notes (#words become tags)", kind: "textarea" },
     ],
   },
   {
@@ -65,6 +64,7 @@ export const FIELD_GROUPS = [
   },
   {
     title: "Tyres",
+    wide: true,
     fields: [
       tyre("front"),
       tyre("rear"),

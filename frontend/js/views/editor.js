@@ -15,10 +15,13 @@ import { fromDisplay, toDisplay } from "../units.js";
 
 const MF_SCALING_KEYS = ["LMUX", "LMUY", "LKY", "LKX"];
 
-/** Tags of a setup body (`tags`: a list of strings). */
+/**
+ * Tags of a setup: the `#words` of its notes (the setup schema has no tag field, and notes
+ * travel with every revision, so tags are versioned with the setup).
+ */
 export function tagsOf(setup) {
-  const tags = setup?.tags;
-  return Array.isArray(tags) ? tags.map(String) : [];
+  const notes = typeof setup?.notes === "string" ? setup.notes : "";
+  return [...new Set([...notes.matchAll(/(?:^|\s)#([\p{L}\p{N}_-]+)/gu)].map((m) => m[1]))];
 }
 
 function inputId(path) {
@@ -83,13 +86,9 @@ function textControl(state, field, onchange) {
   const attrs = { id: inputId(field.path), name: field.path, "data-path": field.path };
   const control =
     field.kind === "textarea" ? el("textarea", { ...attrs, rows: 2 }) : el("input", { ...attrs, type: "text" });
-  control.value = field.kind === "tags" ? tagsOf(state.setup).join(", ") : String(value);
+  control.value = String(value);
   control.addEventListener("input", () => {
-    if (field.kind === "tags") {
-      const tags = control.value.split(",").map((t) => t.trim()).filter(Boolean);
-      if (tags.length) setPath(state.setup, field.path, tags);
-      else deletePath(state.setup, field.path);
-    } else setPath(state.setup, field.path, control.value);
+    setPath(state.setup, field.path, control.value);
     onchange();
   });
   return control;
@@ -131,7 +130,7 @@ function tyreControl(state, field, tyres, onchange) {
       render();
       onchange();
     });
-    box.append(el("label", { for: modelSelect.id }, "Model "), modelSelect);
+    box.append(el("div", { class: "row" }, el("label", { for: modelSelect.id }, "Model "), modelSelect));
     if (tyre.model === "mf") {
       const library = el(
         "select",
@@ -182,14 +181,14 @@ function tyreControl(state, field, tyres, onchange) {
         }),
       );
       box.append(
-        el("div", {}, el("label", { for: library.id }, "Property file "), library),
-        el("div", {}, el("label", { for: upload.id }, "or upload .tir "), upload),
-        el("div", {}, "Scaling ", scaling),
+        el("div", { class: "row" }, el("label", { for: library.id }, "Property file "), library),
+        el("div", { class: "row" }, el("label", { for: upload.id }, "or upload .tir "), upload),
+        el("div", { class: "row" }, el("span", {}, "Scaling "), scaling),
       );
     } else if (tyre.model === "linear") {
       for (const param of TYRE_MODEL_FIELDS.linear) {
         const input = numberInput(state, `${path}.${param.key}`, param.unit, { nullable: param.nullable, onchange });
-        box.append(el("div", { class: "control" }, el("label", { for: input.id }, `${param.label} `), input, el("span", { class: "unit" }, param.unit)));
+        box.append(el("div", { class: "row" }, el("label", { for: input.id }, `${param.label} `), input, el("span", { class: "unit" }, param.unit)));
       }
     } else {
       const json = el("textarea", { rows: 4, id: `${inputId(path)}-json`, "aria-label": `${field.label} parameters (JSON)` });
@@ -202,7 +201,7 @@ function tyreControl(state, field, tyres, onchange) {
           showErrors(state, [{ path, message: `not valid JSON: ${error.message}` }]);
         }
       });
-      box.append(el("div", {}, el("label", { for: json.id }, "Parameters (JSON, SI) "), json));
+      box.append(el("div", { class: "row" }, el("label", { for: json.id }, "Parameters (JSON, SI) "), json));
     }
   };
   render();
@@ -224,9 +223,6 @@ function differentialControl(state, field, onchange) {
     type.addEventListener("change", () => {
       if (!type.value) deletePath(state.setup, path);
       else setPath(state.setup, path, { preload_Nm: 0, ramp_coefficient: 0, ...diff, type: type.value });
-      if (getPath(state.setup, "differential") && !Object.keys(getPath(state.setup, "differential")).length) {
-        deletePath(state.setup, "differential");
-      }
       render();
       onchange();
     });
@@ -343,10 +339,10 @@ export async function renderEditor(view, id, query) {
 
   const form = el("form", { class: "editor", "data-testid": "setup-editor", novalidate: true });
   for (const group of FIELD_GROUPS) {
-    const fieldset = el("fieldset", {}, el("legend", {}, group.title));
+    const fieldset = el("fieldset", { class: group.wide ? "wide" : "" }, el("legend", {}, group.title));
     for (const field of group.fields) {
       let control;
-      if (field.kind === "text" || field.kind === "textarea" || field.kind === "tags") control = textControl(state, field, validateSoon);
+      if (field.kind === "text" || field.kind === "textarea") control = textControl(state, field, validateSoon);
       else if (field.kind === "select") control = selectControl(state, field, validateSoon);
       else if (field.kind === "tyre") control = tyreControl(state, field, tyres, validateSoon);
       else if (field.kind === "differential") control = differentialControl(state, field, validateSoon);

@@ -11,7 +11,7 @@ import { tagsOf } from "./editor.js";
 /** #/setups — the library listing. */
 export async function renderLibrary(view, query) {
   const showArchived = query.get("archived") === "1";
-  const listing = await api.get(`/api/setups${showArchived ? "?archived=true" : ""}`);
+  const listing = await api.get(`/api/setups${showArchived ? "?include_archived=true" : ""}`);
   const setups = listing.data ?? listing;
   // The listing has no bodies; fetch the latest revisions for notes and tags.
   const details = await Promise.all(setups.map((s) => api.get(`/api/setups/${s.id}`)));
@@ -108,13 +108,13 @@ export async function renderSetup(view, id) {
     {
       type: "button",
       onclick: async () => {
-        const action = detail.archived ? "unarchive" : "archive";
+        const action = detail.archived ? "restore" : "archive";
         await api.post(`/api/setups/${id}/${action}`);
-        setStatus(`${detail.name} ${action}d`);
+        setStatus(`${detail.name} ${detail.archived ? "restored" : "archived"}`);
         renderSetup(view, id);
       },
     },
-    detail.archived ? "Unarchive" : "Archive",
+    detail.archived ? "Restore" : "Archive",
   );
 
   const history = el("div", { class: "history", "data-testid": "revision-history" });
@@ -169,7 +169,12 @@ export async function renderSetup(view, id) {
     );
   }
 
-  const results = jobsTable(jobs.data ?? jobs, { compare: true });
+  const results = el("div", {}, jobsTable(jobs.data ?? jobs, { compare: true }));
+  // A finished job refreshes the result history only: the run panel keeps its live rows.
+  const refreshResults = async () => {
+    const latestJobs = await api.get(`/api/jobs?setup_id=${id}`);
+    clear(results).append(jobsTable(latestJobs.data ?? latestJobs, { compare: true }));
+  };
   view.append(
     el(
       "section",
@@ -196,7 +201,7 @@ export async function renderSetup(view, id) {
       ),
       tagsOf(latest.setup).map((tag) => el("span", { class: "tag" }, tag)),
     ),
-    runPanel(detail, () => renderSetup(view, id)),
+    runPanel(detail, refreshResults),
     el("section", { class: "panel" }, el("h3", {}, "Results of this setup"), results),
     el("section", { class: "panel" }, el("h3", {}, "Revision history"), history),
   );

@@ -267,7 +267,7 @@ export function jobsTable(jobs, options = {}) {
 
 /** #/results — every job of every setup; pick results to compare. */
 export async function renderResults(view) {
-  const [jobs, setups] = await Promise.all([api.get("/api/jobs"), api.get("/api/setups?archived=true")]);
+  const [jobs, setups] = await Promise.all([api.get("/api/jobs"), api.get("/api/setups?include_archived=true")]);
   const names = new Map((setups.data ?? setups).map((s) => [s.id, s.name]));
   clear(view).append(
     el(

@@ -1,0 +1,185 @@
+"""The dashboard in a real Chromium against a real `cornerlab serve` (issue 7).
+
+Each test saves a screenshot under test-output/screenshots/.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+from playwright.sync_api import Page, expect
+
+from tests.browser.conftest import ConsoleLog, ServedApp, screenshot
+
+pytestmark = pytest.mark.browser
+
+GRAVITY_MPS2 = 9.80665
+# A 9 x 9 grid keeps each YMD job well under a second on the shared 2-core machine.
+SMALL_GRID = "9"
+
+
+def plot_data(page: Page, testid: str) -> list[dict[str, Any]]:
+    """The traces plotly drew in a plot (its `data`), once it is drawn."""
+    locator = page.locator(f'[data-testid="{testid}"][data-ready="true"]')
+    expect(locator).to_have_count(1, timeout=60_000)
+    data: list[dict[str, Any]] = locator.evaluate(
+        "node => node.data.map(t => ({name: t.name, x: t.x, y: t.y, type: t.type,"
+        " customdata: t.customdata, color: t.line && t.line.color, mode: t.mode,"
+        " dash: t.line && t.line.dash}))"
+    )
+    return data
+
+
+def test_library_lists_reference_setups_and_is_keyboard_reachable(
+    page: Page, served_app: ServedApp
+) -> None:
+    page.goto("/")
+    table = page.get_by_test_id("setup-table")
+    for name in ("Formula Student car", "FWD touring car", "RWD GT car"):
+        expect(table.get_by_role("link", name=name, exact=True)).to_be_visible()
+    # Keyboard only: Tab from the top of the page reaches the first setup and Enter opens it.
+    page.locator("body").focus()
+    reached = None
+    for _ in range(20):
+        page.keyboard.press("Tab")
+        reached = page.evaluate("document.activeElement.textContent")
+        if reached == "Formula Student car":
+            break
+    assert reached == "Formula Student car"
+    page.keyboard.press("Enter")
+    expect(page.get_by_role("heading", name="Formula Student car")).to_be_visible()
+    expect(page.get_by_test_id("run-panel")).to_be_visible()
+    screenshot(page, "01-library-setup")
+    page.goto("/#/setups")
+    expect(page.get_by_test_id("setup-table")).to_be_visible()
+    screenshot(page, "01-library")
+
+
+def test_create_setup_shows_validation_error_then_saves_si(
+    page: Page, served_app: ServedApp, console: ConsoleLog
+) -> None:
+    # The browser logs the service's 422 answer as a failed resource: that one is the test.
+    console.expected.append("status of 422")
+    source = served_app.setup_id("RWD GT car")
+    page.goto(f"/#/edit/new?from={source}")
+    editor = page.get_by_test_id("setup-editor")
+    expect(editor).to_be_visible()
+    name = "Wet <b>setup</b> <img src=x onerror=alert(1)>"
+    page.locator("#field-name").fill(name)
+    page.locator("#field-notes").fill("Softer front for the rain #wet #qualifying")
+    # Engineering units on screen: 175 N/mm is stored as 175000 N/m, 45 mm as 0.045 m.
+    page.locator("#field-suspension-front-spring_rate_N_per_m").fill("175")
+    page.locator("#field-suspension-front-roll_centre_height_m").fill("45")
+    page.locator("#field-suspension-front-motion_ratio").fill("0")
+    page.locator("#save-author").fill("browser test")
+    page.locator("#save-note").fill("rain setup")
+    page.locator("#save-setup").click()
+
+    error = page.locator("#field-suspension-front-motion_ratio-error")
+    expect(error).to_be_visible()
+    expect(error).to_contain_text("must be > 0 (got 0)")
+    expect(page.locator("#field-suspension-front-motion_ratio")).to_have_attribute("aria-invalid", "true")
+    expect(page.locator("#editor-errors")).to_contain_text("suspension.front.motion_ratio")
+    screenshot(page, "02-editor-validation-error")
+
+    page.locator("#field-suspension-front-motion_ratio").fill("0.85")
+    page.locator("#save-setup").click()
+    heading = page.get_by_role("heading", level=2)
+    expect(heading).to_contain_text("Wet <b>setup</b>")
+    # Rendered as text: no element came out of the user's markup.
+    assert page.locator("main img, main h2 b").count() == 0
+    expect(page.locator(".tag", has_text="wet")).to_be_visible()
+    screenshot(page, "02-setup-created")
+
+    stored = served_app.get(f"/api/setups/{served_app.setup_id(name)}")
+    front = stored["latest"]["setup"]["suspension"]["front"]
+    # Display -> SI is one division, so these are the nearest doubles: compare tightly.
+    assert front["spring_rate_N_per_m"] == pytest.approx(175_000.0, rel=1e-12)
+    assert front["roll_centre_height_m"] == pytest.approx(0.045, rel=1e-12)
+    assert front["motion_ratio"] == pytest.approx(0.85, rel=1e-12)
+    # Untouched fields keep their SI value bit for bit.
+    original = served_app.get(f"/api/setups/{source}")["latest"]["setup"]
+    assert stored["latest"]["setup"]["mass"] == original["mass"]
+    assert stored["latest"]["author"] == "browser test"
+
+
+def test_run_ymd_and_see_plot_with_traces(page: Page, served_app: ServedApp) -> None:
+    setup_id = served_app.setup_id("RWD GT car")
+    page.goto(f"/#/setups/{setup_id}")
+    page.locator("#ymd-speed").fill("100")
+    page.locator("#ymd-beta-count").fill(SMALL_GRID)
+    page.locator("#ymd-steer-count").fill(SMALL_GRID)
+    page.locator("#run-start").click()
+    expect(page.get_by_test_id("job-status").first).to_contain_text("done", timeout=120_000)
+    page.get_by_test_id("open-result").first.click()
+
+    traces = plot_data(page, "ymd-plot")
+    names = [t["name"] for t in traces]
+    iso_beta = [t for t in traces if "β =" in t["name"]]
+    iso_steer = [t for t in traces if "δ =" in t["name"]]
+    assert len(iso_beta) == 9 and len(iso_steer) == 9
+    assert any("trim line" in n for n in names)
+    assert any("max trimmed ay" in n for n in names)
+
+    job_id = int(page.url.rsplit("/", 1)[1])
+    result = served_app.get(f"/api/jobs/{job_id}/result")
+    # Iso-β line k plots ay/g of grid row k against the steer angles; same numbers to 1e-12.
+    for k, trace in enumerate(iso_beta):
+        expected = [a / GRAVITY_MPS2 for a in result["points"]["ay_mps2"][k]]
+        assert trace["x"] == pytest.approx(expected, rel=1e-12, abs=1e-15)
+        assert trace["y"] == pytest.approx(result["points"]["yaw_moment_coefficient"][k], rel=1e-12)
+    # Hover state: β, δ, ay, N and Fz, α, κ of the four wheels.
+    first = iso_beta[0]["customdata"][0]
+    assert len(first) == 4 + 3 * 4
+    assert first[4:8] == pytest.approx(result["wheels"]["fz_N"][0][0], rel=1e-12)
+
+    annotation = page.locator('[data-testid="ymd-plot"] .annotation-text').first.text_content()
+    assert annotation is not None and "Max trimmed ay" in annotation
+    max_trim_g = result["metrics"]["max_trim_ay_mps2"] / GRAVITY_MPS2
+    # Shown to 4 significant digits.
+    assert f"{max_trim_g:.4g}" in annotation
+    expect(page.get_by_test_id("metrics")).to_contain_text("Understeer gradient")
+    screenshot(page, "03-ymd-viewer")
+
+    with page.expect_download() as download_info:
+        page.locator(".plot-panel", has=page.get_by_test_id("ymd-plot")).get_by_role(
+            "button", name="Export CSV"
+        ).click()
+    csv_text = open(download_info.value.path(), encoding="utf-8").read()
+    header, *rows = csv_text.strip().split("\n")
+    assert header.startswith("trace,ay [g],C_N")
+    assert "fz_N_FL" in header
+    # 9 iso-β + 9 iso-steer lines of 9 converged points each, plus trim and metric markers.
+    assert len([r for r in rows if "β =" in r or "δ =" in r]) == 2 * 9 * 9
+
+
+def test_compare_two_reference_setups(page: Page, served_app: ServedApp) -> None:
+    page.goto("/#/compare")
+    form = page.get_by_test_id("run-and-compare")
+    fs = served_app.setup_id("Formula Student car")
+    gt = served_app.setup_id("RWD GT car")
+    for box in form.locator("input[type=checkbox]").all():
+        box.set_checked(int(box.get_attribute("data-setup-id") or 0) in (fs, gt))
+    page.locator("#rc-count").fill(SMALL_GRID)
+    page.locator("#rc-start").click()
+    page.wait_for_url("**/#/compare?jobs=*", timeout=120_000)
+
+    traces = plot_data(page, "compare-ymd")
+    line_colours = {t["color"] for t in traces if t["mode"] == "lines+markers" and "trim" not in t["name"]}
+    assert len(line_colours) == 2, "each result is drawn in its own colour"
+
+    job_ids = page.url.split("jobs=")[1]
+    compare = served_app.get(f"/api/compare?jobs={job_ids}")
+    deltas = page.get_by_test_id("metric-deltas")
+    row = deltas.locator("tr", has=page.get_by_role("rowheader", name="Max trimmed ay", exact=True))
+    cells = row.locator("td").all_text_contents()
+    delta_g = compare["metrics"]["max_trim_ay_mps2"]["deltas"][1] / GRAVITY_MPS2
+    # Values and delta shown in g to 4 significant digits.
+    assert float(cells[2]) == pytest.approx(delta_g, rel=1e-3)
+
+    diff = page.get_by_test_id("param-diff")
+    mass_row = diff.locator("tr", has=page.get_by_role("rowheader", name="mass.total_kg", exact=True))
+    expect(mass_row.locator("td.diff")).to_have_text("1300 kg")
+    expect(mass_row.locator("td").first).to_have_text("290 kg")
+    screenshot(page, "04-compare-ymd")
