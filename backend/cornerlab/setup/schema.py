@@ -21,7 +21,6 @@ from pydantic import (
 
 from cornerlab.setup.fields import (
     Bound,
-    Finite,
     Fraction,
     NonNegative,
     Positive,
@@ -491,6 +490,3 @@ class Setup(BaseModel):
                     )
                 )
         return errors
-
-
-Finite_ = Finite  # re-exported for users composing their own bounded fields
