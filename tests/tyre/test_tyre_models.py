@@ -197,3 +197,10 @@ def test_rolling_resistance_fades_for_a_locked_wheel_and_at_standstill() -> None
     # (kappa = -1) or a car at rest has none (MFeval's low-speed handling), exactly.
     assert -40.0 < rolling < -20.0
     assert abs(locked) < 1e-12 and still == 0.0
+
+
+def test_with_scaling_merges_overrides() -> None:
+    base = MagicFormulaTyre.from_file(MF61_REFERENCE_TIR, scaling={"LMUX": 0.8})
+    both = base.with_scaling({"LMUY": 0.9})
+    assert (both.coefficients.LMUX, both.coefficients.LMUY) == (0.8, 0.9)
+    assert base.coefficients.LMUY == 1.0  # the original is unchanged

@@ -689,12 +689,16 @@ class MagicFormulaTyre:
 
     Attributes
     ----------
-    unloaded_radius : R0 [m]. nominal_load : FNOMIN [N]. nominal_pressure : NOMPRES [Pa]
-    (None when the file has none). inflation_pressure : INFLPRES (else NOMPRES) [Pa], used when
-    `forces` gets no pressure. reference_speed : LONGVL [m/s], used when `forces` gets no speed.
-    side : "left" / "right" from TYRESIDE (left when absent). fittyp : FITTYP (6 for a PAC2002
-    file without one). version : "5.2", "6.1" or "6.2". vertical_stiffness : VERTICAL_STIFFNESS
-    [N/m] or None.
+    unloaded_radius : Unloaded radius R0 (UNLOADED_RADIUS) [m].
+    nominal_load : Nominal load FNOMIN [N].
+    nominal_pressure : Nominal inflation pressure NOMPRES [Pa]; None when the file has none.
+    inflation_pressure : INFLPRES (else NOMPRES) [Pa]; used when `forces` gets no pressure.
+    reference_speed : LONGVL [m/s]; used when `forces` gets no speed.
+    side : "left" or "right" from TYRESIDE (left when absent).
+    fittyp : FITTYP (6 for a PAC2002 file without one).
+    version : "5.2", "6.1" or "6.2".
+    vertical_stiffness : VERTICAL_STIFFNESS [N/m]; None when absent.
+    coefficients : The `MagicFormulaCoefficients` the equations read.
     """
 
     def __init__(
