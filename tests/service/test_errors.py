@@ -130,6 +130,16 @@ def test_unknown_ids_are_404(client: httpx.Client, path: str) -> None:
     assert "not found" in response.json()["detail"]
 
 
+def test_ids_beyond_an_integer_column_are_422(client: httpx.Client) -> None:
+    huge = 10**20
+    assert _locs(client.get(f"/api/setups/{huge}")) == [["path", "setup_id"]]
+    assert _locs(client.get(f"/api/jobs/{huge}/result")) == [["path", "job_id"]]
+    assert _locs(client.get("/api/jobs", params={"setup_id": huge})) == [["query", "setup_id"]]
+    response = client.post("/api/jobs", json={"setup_id": huge, "kind": "ymd", "params": YMD})
+    assert _locs(response) == [["body", "setup_id"]]
+    assert _locs(client.get("/api/compare", params={"jobs": f"1,{huge}"})) == [["query", "jobs"]]
+
+
 def test_unknown_ids_in_writes_are_404(client: httpx.Client) -> None:
     assert client.post("/api/jobs/9999/cancel").status_code == 404
     assert client.post("/api/setups/9999/archive").status_code == 404

@@ -215,8 +215,10 @@ class JobCreate(BaseModel):
         }
     )
 
-    setup_id: int = Field(ge=1)
-    revision: int | None = Field(default=None, ge=1, description="Default: the latest revision.")
+    setup_id: int = Field(ge=1, le=2_147_483_647)
+    revision: int | None = Field(
+        default=None, ge=1, le=2_147_483_647, description="Default: the latest revision."
+    )
     kind: str = Field(description="One of cornerlab.compute.KINDS: ymd, gg, wt (sweep later).")
     params: dict[str, Any] = Field(default_factory=dict, description="Parameters of the kind.")
 

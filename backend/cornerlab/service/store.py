@@ -124,6 +124,10 @@ def check_setup(session: Session, body: dict[str, Any]) -> CheckedSetup:
         field = str(getattr(exc, "field", "") or "")
         loc = [*SETUP_LOC, *[p for p in field.split(".") if p]]
         raise InvalidInputError([{"loc": loc, "msg": str(exc), "type": "value_error"}]) from exc
+    except (ValueError, TypeError, ArithmeticError) as exc:
+        # A combination the schema let through but the vehicle model cannot take: still the
+        # client's input, so a 422 rather than a 500.
+        raise InvalidInputError.single(SETUP_LOC, f"cannot build a vehicle: {exc}") from exc
     return CheckedSetup(
         body=copy.deepcopy(body),
         name=str(getattr(setup, "name", None) or body.get("name") or "unnamed"),

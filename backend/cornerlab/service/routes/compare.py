@@ -8,7 +8,7 @@ from fastapi import APIRouter, Query
 
 from cornerlab.service import store
 from cornerlab.service.compare import metric_deltas, parameter_diff
-from cornerlab.service.deps import SessionDep
+from cornerlab.service.deps import MAX_ID, SessionDep
 from cornerlab.service.errors import ConflictError, InvalidInputError
 from cornerlab.service.schemas import CompareJob, ComparePublic, MetricComparison
 
@@ -22,6 +22,10 @@ def _job_ids(text: str) -> list[int]:
         raise InvalidInputError.single(
             ("query", "jobs"), f"jobs must be comma-separated job ids (got {text!r})"
         ) from exc
+    if any(not 1 <= i <= MAX_ID for i in ids):
+        raise InvalidInputError.single(
+            ("query", "jobs"), f"job ids must be within [1, {MAX_ID}] (got {text!r})"
+        )
     if len(ids) < 2 or len(ids) > 50:
         raise InvalidInputError.single(
             ("query", "jobs"), f"compare takes 2 to 50 job ids (got {len(ids)})"

@@ -14,7 +14,15 @@ from starlette.concurrency import run_in_threadpool
 
 from cornerlab.service import store
 from cornerlab.service.db import session_scope
-from cornerlab.service.deps import SessionDep, SettingsDep, SupervisorDep, WriterDep, author_name
+from cornerlab.service.deps import (
+    IdPath,
+    IdQuery,
+    SessionDep,
+    SettingsDep,
+    SupervisorDep,
+    WriterDep,
+    author_name,
+)
 from cornerlab.service.errors import ConflictError, InvalidInputError
 from cornerlab.service.models import TERMINAL_STATUSES, Job, SetupRevision
 from cornerlab.service.schemas import JobCreate, JobPublic, JobsPublic, JobStatus
@@ -80,7 +88,7 @@ def submit_job(
 @router.get("", response_model=JobsPublic)
 def list_jobs(
     session: SessionDep,
-    setup_id: int | None = None,
+    setup_id: IdQuery = None,
     status_: Annotated[JobStatus | None, Query(alias="status")] = None,
     limit: Annotated[int, Query(ge=1, le=1000)] = 100,
 ) -> JobsPublic:
@@ -95,7 +103,7 @@ def list_jobs(
 
 
 @router.get("/{job_id}", response_model=JobPublic, responses=_NOT_FOUND)
-def get_job(job_id: int, session: SessionDep) -> JobPublic:
+def get_job(job_id: IdPath, session: SessionDep) -> JobPublic:
     """A job's status, progress (0..1), error and, when done, its result's provenance."""
     return job_public(store.get_job(session, job_id))
 
@@ -106,7 +114,7 @@ def get_job(job_id: int, session: SessionDep) -> JobPublic:
     responses={**_NOT_FOUND, 409: {"description": "The job has already finished."}},
 )
 def cancel_job(
-    job_id: int, session: SessionDep, supervisor: SupervisorDep, writer: WriterDep
+    job_id: IdPath, session: SessionDep, supervisor: SupervisorDep, writer: WriterDep
 ) -> JobPublic:
     """Cancel a queued job, or ask a running one to stop."""
     supervisor.cancel(job_id)
@@ -127,7 +135,7 @@ def _event_state(request: Request, job_id: int) -> dict[str, object] | None:
     response_class=StreamingResponse,
 )
 def job_events(
-    job_id: int, request: Request, session: SessionDep, settings: SettingsDep
+    job_id: IdPath, request: Request, session: SessionDep, settings: SettingsDep
 ) -> Response:
     """Server-sent events: `progress` on every change, then one `end` with the final status."""
     store.get_job(session, job_id)
@@ -186,7 +194,7 @@ def result_response(job: Job, fmt: str) -> Response:
     response_class=Response,
 )
 def get_result(
-    job_id: int, session: SessionDep, format: Literal["json", "csv"] = "json"
+    job_id: IdPath, session: SessionDep, format: Literal["json", "csv"] = "json"
 ) -> Response:
     """The result JSON of SPEC §7 (the same body the command line writes), or `?format=csv`."""
     return result_response(store.get_job(session, job_id), format)

@@ -9,7 +9,7 @@ from fastapi.responses import Response
 from sqlalchemy import select
 
 from cornerlab.service import store
-from cornerlab.service.deps import SessionDep
+from cornerlab.service.deps import IdPath, IdQuery, SessionDep
 from cornerlab.service.models import Result, SetupRevision
 from cornerlab.service.routes.jobs import result_response
 from cornerlab.service.schemas import ResultPublic, ResultsPublic
@@ -23,7 +23,7 @@ _NOT_FOUND: dict[int | str, dict[str, Any]] = {404: {"description": "No such res
 @router.get("", response_model=ResultsPublic)
 def list_results(
     session: SessionDep,
-    setup_id: int | None = None,
+    setup_id: IdQuery = None,
     kind: str | None = None,
     limit: Annotated[int, Query(ge=1, le=1000)] = 100,
 ) -> ResultsPublic:
@@ -38,7 +38,7 @@ def list_results(
 
 
 @router.get("/{result_id}", response_model=ResultPublic, responses=_NOT_FOUND)
-def get_result(result_id: int, session: SessionDep) -> ResultPublic:
+def get_result(result_id: IdPath, session: SessionDep) -> ResultPublic:
     """One result's provenance and metrics."""
     return result_public(store.get_result(session, result_id))
 
@@ -49,7 +49,7 @@ def get_result(result_id: int, session: SessionDep) -> ResultPublic:
     response_class=Response,
 )
 def export_result(
-    result_id: int, session: SessionDep, format: Literal["json", "csv"] = "json"
+    result_id: IdPath, session: SessionDep, format: Literal["json", "csv"] = "json"
 ) -> Response:
     """The result body as JSON or CSV."""
     result = store.get_result(session, result_id)

@@ -7,7 +7,7 @@ from typing import Any
 from fastapi import APIRouter, status
 
 from cornerlab.service import store
-from cornerlab.service.deps import SessionDep, WriterDep, author_name
+from cornerlab.service.deps import IdPath, SessionDep, WriterDep, author_name
 from cornerlab.service.schemas import (
     SetupCheck,
     SetupCheckPublic,
@@ -57,7 +57,7 @@ def list_setups(session: SessionDep, include_archived: bool = False) -> SetupsPu
 
 
 @router.get("/{setup_id}", response_model=SetupPublic, responses=_NOT_FOUND)
-def get_setup(setup_id: int, session: SessionDep) -> SetupPublic:
+def get_setup(setup_id: IdPath, session: SessionDep) -> SetupPublic:
     """A setup with its latest revision."""
     setup = store.get_setup(session, setup_id)
     return setup_public(setup, store.get_revision(session, setup_id))
@@ -70,7 +70,7 @@ def get_setup(setup_id: int, session: SessionDep) -> SetupPublic:
     responses={**_NOT_FOUND, **_INVALID},
 )
 def create_revision(
-    setup_id: int, body: SetupRevisionCreate, session: SessionDep, writer: WriterDep
+    setup_id: IdPath, body: SetupRevisionCreate, session: SessionDep, writer: WriterDep
 ) -> SetupRevisionPublic:
     """A new revision on top of the latest; earlier revisions never change."""
     row = store.add_revision(
@@ -81,7 +81,7 @@ def create_revision(
 
 
 @router.get("/{setup_id}/revisions", response_model=SetupRevisionsPublic, responses=_NOT_FOUND)
-def list_revisions(setup_id: int, session: SessionDep) -> SetupRevisionsPublic:
+def list_revisions(setup_id: IdPath, session: SessionDep) -> SetupRevisionsPublic:
     """The history of a setup, oldest first (without bodies)."""
     rows = store.list_revisions(session, setup_id)
     return SetupRevisionsPublic(data=[revision_summary(r) for r in rows], count=len(rows))
@@ -90,13 +90,13 @@ def list_revisions(setup_id: int, session: SessionDep) -> SetupRevisionsPublic:
 @router.get(
     "/{setup_id}/revisions/{revision}", response_model=SetupRevisionPublic, responses=_NOT_FOUND
 )
-def get_revision(setup_id: int, revision: int, session: SessionDep) -> SetupRevisionPublic:
+def get_revision(setup_id: IdPath, revision: IdPath, session: SessionDep) -> SetupRevisionPublic:
     """One revision with its body."""
     return revision_public(store.get_revision(session, setup_id, revision))
 
 
 @router.post("/{setup_id}/archive", response_model=SetupPublic, responses=_NOT_FOUND)
-def archive_setup(setup_id: int, session: SessionDep, writer: WriterDep) -> SetupPublic:
+def archive_setup(setup_id: IdPath, session: SessionDep, writer: WriterDep) -> SetupPublic:
     """Hide a setup from the library listing; its revisions and results stay."""
     setup = store.set_archived(session, setup_id, True)
     session.commit()
@@ -104,7 +104,7 @@ def archive_setup(setup_id: int, session: SessionDep, writer: WriterDep) -> Setu
 
 
 @router.post("/{setup_id}/restore", response_model=SetupPublic, responses=_NOT_FOUND)
-def restore_setup(setup_id: int, session: SessionDep, writer: WriterDep) -> SetupPublic:
+def restore_setup(setup_id: IdPath, session: SessionDep, writer: WriterDep) -> SetupPublic:
     """Bring an archived setup back into the listing."""
     setup = store.set_archived(session, setup_id, False)
     session.commit()
