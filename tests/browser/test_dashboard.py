@@ -5,6 +5,7 @@ Each test saves a screenshot under test-output/screenshots/.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import pytest
@@ -72,14 +73,20 @@ def test_create_setup_shows_validation_error_then_saves_si(
     page.locator("#field-suspension-front-spring_rate_N_per_m").fill("175")
     page.locator("#field-suspension-front-roll_centre_height_m").fill("45")
     page.locator("#field-suspension-front-motion_ratio").fill("0")
+    # Immediate: the service's check runs while typing, before any save.
+    error = page.locator("#field-suspension-front-motion_ratio-error")
+    expect(error).to_contain_text("must be > 0 (got 0)")
     page.locator("#save-author").fill("browser test")
     page.locator("#save-note").fill("rain setup")
     page.locator("#save-setup").click()
-
-    error = page.locator("#field-suspension-front-motion_ratio-error")
+    # The save is refused too and the editor stays open with the message beside the field.
+    expect(page.locator("#status")).to_contain_text("rejected")
+    assert "#/edit/new" in page.url
     expect(error).to_be_visible()
     expect(error).to_contain_text("must be > 0 (got 0)")
-    expect(page.locator("#field-suspension-front-motion_ratio")).to_have_attribute("aria-invalid", "true")
+    expect(page.locator("#field-suspension-front-motion_ratio")).to_have_attribute(
+        "aria-invalid", "true"
+    )
     expect(page.locator("#editor-errors")).to_contain_text("suspension.front.motion_ratio")
     screenshot(page, "02-editor-validation-error")
 
@@ -166,20 +173,76 @@ def test_compare_two_reference_setups(page: Page, served_app: ServedApp) -> None
     page.wait_for_url("**/#/compare?jobs=*", timeout=120_000)
 
     traces = plot_data(page, "compare-ymd")
-    line_colours = {t["color"] for t in traces if t["mode"] == "lines+markers" and "trim" not in t["name"]}
+    line_colours = {
+        t["color"] for t in traces if t["mode"] == "lines+markers" and "trim" not in t["name"]
+    }
     assert len(line_colours) == 2, "each result is drawn in its own colour"
 
     job_ids = page.url.split("jobs=")[1]
     compare = served_app.get(f"/api/compare?jobs={job_ids}")
     deltas = page.get_by_test_id("metric-deltas")
     row = deltas.locator("tr", has=page.get_by_role("rowheader", name="Max trimmed ay", exact=True))
+    expect(row).to_have_count(1)
     cells = row.locator("td").all_text_contents()
     delta_g = compare["metrics"]["max_trim_ay_mps2"]["deltas"][1] / GRAVITY_MPS2
     # Values and delta shown in g to 4 significant digits.
     assert float(cells[2]) == pytest.approx(delta_g, rel=1e-3)
 
     diff = page.get_by_test_id("param-diff")
-    mass_row = diff.locator("tr", has=page.get_by_role("rowheader", name="mass.total_kg", exact=True))
+    mass_row = diff.locator(
+        "tr", has=page.get_by_role("rowheader", name="mass.total_kg", exact=True)
+    )
     expect(mass_row.locator("td.diff")).to_have_text("1300 kg")
     expect(mass_row.locator("td").first).to_have_text("290 kg")
     screenshot(page, "04-compare-ymd")
+
+
+def test_envelope_usage_of_measured_data(page: Page) -> None:
+    """The driver-usage figure of the g-g overlay, computed in the page's own module."""
+    page.goto("/")
+    expect(page.get_by_test_id("setup-table")).to_be_visible()
+    usage = page.evaluate(
+        """async () => {
+        const gg = await import('/js/plots/gg.js');
+        // Circular envelopes: radius 10 m/s² at 20 m/s and 14 m/s² at 40 m/s, 5° apart.
+        const circle = (r, v, half) => {
+          const n = half ? 37 : 72;
+          const first = half ? -Math.PI / 2 : 0;
+          const t = Array.from({length: n}, (_, k) => first + k * 5 * Math.PI / 180);
+          return {
+            speed_mps: v,
+            ay_mps2: t.map(a => r * Math.cos(a)),
+            ax_mps2: t.map(a => r * Math.sin(a)),
+          };
+        };
+        const full = {envelopes: [circle(10, 20, false), circle(14, 40, false)]};
+        const half = {envelopes: [circle(10, 20, true), circle(14, 40, true)]};
+        const csv = 'time,ax_g,ay_g,speed_kph\\n0,0,0.5,72\\n1,0.2,0,108\\n';
+        const measured = gg.parseMeasuredCsv(csv);
+        // Sample 2 lies at 47.5°, half way between two vertices, at half the radius.
+        const mid = 47.5 * Math.PI / 180;
+        const samples = {
+          ax_mps2: [0, 0, 7 * Math.sin(mid), 0],
+          ay_mps2: [5, 12, 7 * Math.cos(mid), -5],
+          speed_mps: [20, 30, 40, 20],
+        };
+        return {
+          measured,
+          full: gg.envelopeUsage(full, samples).usage,
+          half: gg.envelopeUsage(half, samples).usage,
+        };
+    }"""
+    )
+    # CSV units from the column suffix: g -> m/s², km/h -> m/s.
+    assert usage["measured"]["ay_mps2"] == pytest.approx([0.5 * GRAVITY_MPS2, 0.0], rel=1e-12)
+    assert usage["measured"]["ax_mps2"] == pytest.approx([0.0, 0.2 * GRAVITY_MPS2], rel=1e-12)
+    assert usage["measured"]["speed_mps"] == pytest.approx([20.0, 30.0], rel=1e-12)
+    # On a vertex the polygon radius is the circle's; half way between two vertices 5° apart
+    # the edge is at R·cos(2.5°). Midway in speed the radius is interpolated (12 m/s²).
+    # Closed forms, so only rounding separates the numbers.
+    for result in (usage["full"], usage["half"]):
+        assert result[0] == pytest.approx(0.5, rel=1e-12)
+        assert result[1] == pytest.approx(1.0, rel=1e-12)
+        assert result[2] == pytest.approx(0.5 / math.cos(math.radians(2.5)), rel=1e-12)
+        # A right turn (ay < 0) on a left-turn half envelope is read mirrored.
+        assert result[3] == pytest.approx(0.5, rel=1e-12)

@@ -16,7 +16,11 @@ export const COMPARE_COLORS = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69
 const DASHES = ["solid", "dash", "dot", "dashdot", "longdash"];
 
 function metricDeltaTable(compare, labels) {
-  const entries = Object.entries(compare.metrics ?? {}).filter(([, m]) => m.values.some((v) => typeof v === "number"));
+  const all = compare.metrics ?? {};
+  const entries = Object.entries(all)
+    .filter(([, m]) => m.values.some((v) => typeof v === "number"))
+    // `x_g` repeats `x_mps2`, which is shown in g already.
+    .filter(([key]) => !(key.endsWith("_g") && `${key.slice(0, -2)}_mps2` in all));
   const headers = ["Metric", ...labels.map((l, k) => (k === 0 ? `${l} (reference)` : l)), ...labels.slice(1).map((l) => `Δ ${l}`), "Unit"];
   const rows = entries.map(([key, m]) => {
     const { label, unit } = describeMetric(key, 0);
