@@ -23,7 +23,7 @@ from cornerlab.service.deps import (
     WriterDep,
     author_name,
 )
-from cornerlab.service.errors import ConflictError, InvalidInputError
+from cornerlab.service.errors import ConflictError, InvalidInputError, NotFoundError
 from cornerlab.service.models import TERMINAL_STATUSES, Job, SetupRevision
 from cornerlab.service.schemas import JobCreate, JobPublic, JobsPublic, JobStatus
 from cornerlab.service.views import job_public
@@ -134,11 +134,11 @@ def _event_state(request: Request, job_id: int) -> dict[str, object] | None:
     responses={200: {"content": {"text/event-stream": {}}}, **_NOT_FOUND},
     response_class=StreamingResponse,
 )
-def job_events(
-    job_id: IdPath, request: Request, session: SessionDep, settings: SettingsDep
-) -> Response:
+def job_events(job_id: IdPath, request: Request, settings: SettingsDep) -> Response:
     """Server-sent events: `progress` on every change, then one `end` with the final status."""
-    store.get_job(session, job_id)
+    # Each poll opens its own short session: a stream must not hold a transaction open.
+    if _event_state(request, job_id) is None:
+        raise NotFoundError(f"job {job_id} not found")
     interval = settings.poll_interval_s
 
     async def stream() -> AsyncIterator[str]:
