@@ -11,7 +11,7 @@ from typing import Any
 import pytest
 from playwright.sync_api import Page, expect
 
-from tests.browser.conftest import ConsoleLog, ServedApp, screenshot
+from tests.browser.conftest import REPO, ConsoleLog, ServedApp, screenshot
 
 pytestmark = pytest.mark.browser
 
@@ -160,6 +160,15 @@ def test_run_ymd_and_see_plot_with_traces(page: Page, served_app: ServedApp) -> 
     # 9 iso-β + 9 iso-steer lines of 9 converged points each, plus trim and metric markers.
     assert len([r for r in rows if "β =" in r or "δ =" in r]) == 2 * 9 * 9
 
+    with page.expect_download() as png_info:
+        page.locator(".plot-panel", has=page.get_by_test_id("ymd-plot")).get_by_role(
+            "button", name="Export PNG"
+        ).click()
+    png = png_info.value
+    assert png.suggested_filename.endswith(".png")
+    with open(png.path(), "rb") as handle:
+        assert handle.read(8) == b"\x89PNG\r\n\x1a\n"
+
 
 def test_compare_two_reference_setups(page: Page, served_app: ServedApp) -> None:
     page.goto("/#/compare")
@@ -246,3 +255,65 @@ def test_envelope_usage_of_measured_data(page: Page) -> None:
         assert result[2] == pytest.approx(0.5 / math.cos(math.radians(2.5)), rel=1e-12)
         # A right turn (ay < 0) on a left-turn half envelope is read mirrored.
         assert result[3] == pytest.approx(0.5, rel=1e-12)
+
+
+def test_revision_with_tyre_upload_history_diff_and_archive(
+    page: Page, served_app: ServedApp
+) -> None:
+    source = served_app.get(f"/api/setups/{served_app.setup_id('FWD touring car')}")
+    created = served_app.post(
+        "/api/setups",
+        {"setup": {**source["latest"]["setup"], "name": "History car"}, "note": "baseline"},
+    )
+    setup_id = created["id"]
+    page.goto(f"/#/edit/{setup_id}")
+    page.locator("#field-suspension-rear-arb_roll_stiffness_Nm_per_deg").fill("420")
+    tir = REPO / "examples" / "tyres" / "mfeval" / "MagicFormula62_Parameters.tir"
+    page.locator("#field-tyres-rear-upload").set_input_files(str(tir))
+    expect(page.locator("#status")).to_contain_text("Uploaded MagicFormula62_Parameters.tir")
+    page.locator("#save-note").fill("stiffer rear bar, MF 6.2 rear tyre")
+    page.locator("#save-setup").click()
+    expect(page.get_by_test_id("revision-history")).to_contain_text("stiffer rear bar")
+
+    tyres = served_app.get("/api/tyres")["data"]
+    uploaded = next(t for t in tyres if t["filename"] == "MagicFormula62_Parameters.tir")
+    latest = served_app.get(f"/api/setups/{setup_id}")["latest"]
+    assert latest["revision"] == 2
+    assert latest["setup"]["tyres"]["rear"]["tir_sha256"] == uploaded["sha256"]
+    assert latest["setup"]["suspension"]["rear"]["arb_roll_stiffness_Nm_per_deg"] == 420.0
+
+    page.get_by_role("button", name="Diff to r1").click()
+    diff = page.get_by_test_id("diff-r2")
+    arb = diff.locator(
+        "tr",
+        has=page.get_by_role("rowheader", name="suspension.rear.arb_roll_stiffness_Nm_per_deg"),
+    )
+    expect(arb.locator("td")).to_have_text(["350 N·m/deg", "420 N·m/deg"])
+    expect(arb.locator("td.diff")).to_have_text("420 N·m/deg")
+    # Only what changed: the bar and the rear tyre reference.
+    expect(diff.locator("tbody tr")).to_have_count(2)
+    screenshot(page, "05-revision-history-diff")
+
+    page.get_by_role("button", name="Archive").click()
+    expect(page.get_by_role("button", name="Restore")).to_be_visible()
+    page.goto("/#/setups")
+    table = page.get_by_test_id("setup-table")
+    expect(table.get_by_role("link", name="History car", exact=True)).to_have_count(0)
+    page.get_by_label("show archived").check()
+    expect(table.locator("tr.archived", has_text="History car")).to_have_count(1)
+
+
+def test_run_panel_cancels_a_job(page: Page, served_app: ServedApp) -> None:
+    setup_id = served_app.setup_id("RWD GT car")
+    page.goto(f"/#/setups/{setup_id}")
+    # The largest grid the service accepts (141² < 20 000 points): seconds of work, so the
+    # cancel lands while the job is queued or running.
+    page.locator("#ymd-beta-count").fill("141")
+    page.locator("#ymd-steer-count").fill("141")
+    page.locator("#run-start").click()
+    row = page.locator(".job-row").first
+    row.get_by_role("button", name="Cancel").click()
+    expect(row.get_by_test_id("job-status")).to_contain_text("cancelled", timeout=60_000)
+    expect(row.get_by_test_id("open-result")).to_have_count(0)
+    job_id = int(row.get_attribute("data-job-id") or 0)
+    assert served_app.get(f"/api/jobs/{job_id}")["status"] == "cancelled"
