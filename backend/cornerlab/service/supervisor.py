@@ -25,6 +25,8 @@ from cornerlab.service.store import revision_tyres, tyre_texts
 
 log = logging.getLogger("cornerlab.service")
 
+_LOOK_INTERVAL_S = 5.0
+
 
 class Supervisor:
     """Owns the job lifecycle: queued -> running -> done | failed | cancelled."""
@@ -47,6 +49,7 @@ class Supervisor:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._look_for_work = True
+        self._last_look = 0.0
         self._running: set[int] = set()
         self._cancel_deadlines: dict[int, float] = {}
         self._pending_progress: dict[int, float] = {}
@@ -151,11 +154,18 @@ class Supervisor:
             except Exception:
                 # A database hiccup must not stop the supervisor; the next turn retries.
                 log.exception("supervisor turn failed")
+                self._look_for_work = True
                 time.sleep(self._poll_interval)
 
     def _dispatch(self) -> None:
+        now = time.monotonic()
+        # Besides the wake-ups from submit and finished jobs, look now and then anyway, for
+        # jobs another process (a migration, an operator) put in the table.
+        if now - self._last_look >= _LOOK_INTERVAL_S:
+            self._look_for_work = True
         if not self._look_for_work or self.runner.free_slots() <= 0:
             return
+        self._last_look = now
         self._look_for_work = False
         while self.runner.free_slots() > 0:
             started = self._start_next()
