@@ -1,0 +1,618 @@
+"""g-g and g-g-V envelopes: the (a_t, ay) a car holds in yaw-moment equilibrium, per speed.
+
+For each speed the envelope is built as SPEC §6 asks: the pure drive and pure braking limits at
+ay = 0 (the largest |a_t| with a trim at zero lateral acceleration), then a family of yaw moment
+diagrams at target tangential accelerations between them, each giving its maximum trimmed ay on
+both sides. The maximum trimmed ay of a level is found exactly as `cornerlab.ymd` defines it (the
+largest ay on the N = 0 line of a beta x steer grid), on a grid that is refined around the limit:
+a coarse grid locates the limit, a fine window around it gives the value. Every envelope records
+the grid of each level, so the same YMD reproduces the same number.
+
+Each envelope point reports what limited it: the tyres (with the axle nearer saturation), the
+powertrain (|u| = 1 on drive) or the brakes (|u| = 1 on braking).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from cornerlab import SOLVER_VERSION
+from cornerlab.progress import Cancelled, Progress, check_cancelled
+from cornerlab.solver import THROTTLE_LIMIT, OperatingPoints, solve_points
+from cornerlab.solver.model import VehicleModel
+from cornerlab.trim import trim
+from cornerlab.vehicle import GRAVITY, Vehicle
+from cornerlab.ymd import TrimPoint, ymd_metrics
+
+DEG = 180.0 / np.pi
+MAX_LONGITUDINAL_G = 3.5
+"""Largest |a_t| searched for the pure longitudinal limits [g]."""
+COARSE_BETA_DEG = np.linspace(-18.0, 18.0, 13)
+"""Coarse body-slip axis [deg]: wide enough for the trim points of drifting limits."""
+COARSE_STEER_COUNT = 15
+"""Coarse steer values, spaced quadratically: dense near zero, where the trims of the levels
+next to the longitudinal limits (small ay) lie."""
+FINE_COUNT = 9
+"""Steer values of a fine window (one coarse step either side of the coarse limit)."""
+FINE_BETA_HALF_WIDTH_DEG = 3.0
+FINE_BETA_COUNT = 13
+"""Body-slip values of a fine window (0.5 deg apart)."""
+MIN_SHRINK = 0.1
+"""Smallest scale of the coarse grid next to a longitudinal limit."""
+MAX_RECENTRE = 1
+"""Times a fine window is moved when its limit lies on its edge."""
+FULL_COMMAND = 0.97
+"""|u| above which a limit counts as the powertrain's or the brakes' (not the tyres'): the
+envelope point is interpolated between grid points, so u at the point sits a little below 1
+when the neighbouring points beyond it fail with THROTTLE_LIMIT."""
+SATURATION_STEP = 0.02
+"""Relative slip increase used for the axle saturation measure."""
+
+
+# -- axle saturation ------------------------------------------------------------------------------
+def axle_saturation(vehicle: Vehicle, points: OperatingPoints) -> tuple[np.ndarray, np.ndarray]:
+    """How close each axle's tyres are to their force peak, 0 (linear) .. 1 (at the peak).
+
+    Per wheel, 1 - d ln|F(s) - F(0)| / d ln s along the wheel's own slip direction (alpha and
+    kappa scaled together, load and inclination held): a tyre in its linear range grows its force
+    in proportion to its slip (0), a tyre at its peak no longer grows it (1), past the peak the
+    measure exceeds 1. Each axle averages its two wheels weighted by their slip force.
+
+    Returns
+    -------
+    (front, rear) arrays of the points' shape [-].
+    """
+    fz = points.fz
+    alpha = np.nan_to_num(points.alpha)
+    kappa = np.nan_to_num(points.kappa)
+    gamma = np.nan_to_num(points.gamma)
+    speed = np.broadcast_to(points.speed[..., None], fz.shape)
+    load = np.nan_to_num(fz)
+    mirror = np.array([1.0, -1.0])
+    out = []
+    for axle, model in enumerate((vehicle.tyres.front, vehicle.tyres.rear)):
+        cols = slice(2 * axle, 2 * axle + 2)
+
+        def force(scale: float, cols: slice = cols, model: Any = model) -> np.ndarray:
+            f = model.forces(load[..., cols], scale * kappa[..., cols],
+                             scale * alpha[..., cols] * mirror, gamma[..., cols] * mirror,
+                             speed=speed[..., cols], side="left", moments=False)
+            return np.stack([f.fx, f.fy], axis=-1)
+
+        f_zero = force(0.0)
+        slip_force = np.linalg.norm(force(1.0) - f_zero, axis=-1)
+        more = np.linalg.norm(force(1.0 + SATURATION_STEP) - f_zero, axis=-1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            growth = np.log(more / slip_force) / np.log1p(SATURATION_STEP)
+            sat = np.where(slip_force > 0, 1.0 - growth, 0.0)
+            weight = np.sum(slip_force, axis=-1)
+            value = np.where(weight > 0, np.sum(sat * slip_force, axis=-1) / weight, 0.0)
+        out.append(np.where(np.isfinite(fz[..., 0]), value, np.nan))
+    return out[0], out[1]
+
+
+def limiting_axle(front: ArrayLike, rear: ArrayLike) -> list[str | None]:
+    """"front" or "rear": the axle nearer saturation (None where undefined)."""
+    f = np.atleast_1d(np.asarray(front, dtype=float))
+    r = np.atleast_1d(np.asarray(rear, dtype=float))
+    return [None if not (np.isfinite(a) and np.isfinite(b)) else ("front" if a >= b else "rear")
+            for a, b in zip(f, r, strict=True)]
+
+
+# -- pure longitudinal limits ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class LongitudinalLimit:
+    """The largest |a_t| held with a trim at ay = 0, per speed."""
+
+    tangential_accel: np.ndarray
+    """Limit a_t [m/s^2] (positive for drive, negative for braking; NaN if none)."""
+    limit: list[str | None]
+    """"tyres", "powertrain" or "brakes"."""
+    axle: list[str | None]
+    """Axle nearer saturation at the limit."""
+    saturation_front: np.ndarray
+    saturation_rear: np.ndarray
+    throttle: np.ndarray
+    """Command u at the limit [-]."""
+    beta: np.ndarray
+    """Body slip at the limit [rad]."""
+    steer: np.ndarray
+    """Steer at the limit [rad]."""
+
+
+SEARCH_CANDIDATES = 16
+SEARCH_PASSES = 3
+"""A tyre-limited longitudinal limit is bracketed by SEARCH_PASSES passes of SEARCH_CANDIDATES
+a_t values each over [0, MAX_LONGITUDINAL_G], one batched solve per pass (3.5 g / 16^3, 1e-3 g);
+a solve costs about the same for 3 points as for 50, most of it spent on the failing ones."""
+
+
+def longitudinal_limits(
+    vehicle: Vehicle | VehicleModel, speed: ArrayLike
+) -> tuple[LongitudinalLimit, LongitudinalLimit]:
+    """Pure drive and pure braking limits at ay = 0 (trimmed, N = 0), per speed [m/s].
+
+    Full command first: where u = +1 (or -1) has an equilibrium, its a_t is the powertrain's
+    (brakes') limit. Elsewhere the limit is the tyres': the largest a_t with an equilibrium,
+    bracketed to about 1e-3 g. The search runs on the straight-line point (beta = 0,
+    steer = 0), the trim at ay = 0 of a left-right symmetric car; the limit is then trimmed at
+    ay = 0 so an asymmetric car is held with N = 0 too.
+
+    Returns
+    -------
+    (drive, braking) limits.
+    """
+    model = vehicle if isinstance(vehicle, VehicleModel) else VehicleModel(vehicle)
+    v = np.atleast_1d(np.asarray(speed, dtype=float))
+    n = v.size
+    sign = np.array([1.0, -1.0])[:, None]
+    speeds = np.broadcast_to(v, (2, n))
+    full = solve_points(model, speeds, 0.0, 0.0, throttle=sign)
+    by_command = full.converged & (sign * full.tangential_accel > 0)
+    lo = np.zeros((2, n))
+    hi = np.full((2, n), MAX_LONGITUDINAL_G * GRAVITY)
+    fail_status = np.full((2, n), THROTTLE_LIMIT)
+    search = ~by_command
+    if np.any(search):
+        frac = np.linspace(0.0, 1.0, SEARCH_CANDIDATES + 1)[1:]
+        sl, sh = lo[search], hi[search]
+        sv, ss = speeds[search], np.broadcast_to(sign, (2, n))[search]
+        status = np.full(sl.size, -1)
+        for _ in range(SEARCH_PASSES):
+            cand = sl[:, None] + (sh - sl)[:, None] * frac[None, :]
+            pts = solve_points(model, sv[:, None], 0.0, 0.0, tangential_accel=ss[:, None] * cand)
+            ok = pts.converged
+            first_fail = np.where(np.any(~ok, axis=1), np.argmax(~ok, axis=1), frac.size)
+            rows = np.arange(sl.size)
+            failed = first_fail < frac.size
+            k_fail = np.minimum(first_fail, frac.size - 1)
+            status = np.where(failed, pts.status[rows, k_fail], status)
+            new_lo = np.where(first_fail > 0, cand[rows, np.maximum(first_fail - 1, 0)], sl)
+            sh = np.where(failed, cand[rows, k_fail], sh)
+            sl = new_lo
+        lo[search] = sl
+        fail_status[search] = status
+    limit_at = np.where(by_command, np.abs(full.tangential_accel), lo)
+    res = trim(model, speeds, 0.0, tangential_accel=sign * limit_at)
+    found = res.converged & (limit_at > 0)
+    pts = res.points
+    sat_f, sat_r = axle_saturation(model.vehicle, pts)
+    out = []
+    for side, command in enumerate(("powertrain", "brakes")):
+        limit: list[str | None] = [
+            None if not f else (command if s == THROTTLE_LIMIT else "tyres")
+            for f, s in zip(found[side], fail_status[side], strict=True)
+        ]
+        axle = limiting_axle(sat_f[side], sat_r[side])
+        axle = [a if lim == "tyres" else None for a, lim in zip(axle, limit, strict=True)]
+        out.append(LongitudinalLimit(
+            tangential_accel=np.where(found[side], sign[side] * limit_at[side], np.nan),
+            limit=limit, axle=axle, saturation_front=sat_f[side], saturation_rear=sat_r[side],
+            throttle=pts.throttle[side], beta=res.beta[side], steer=res.steer[side],
+        ))
+    return out[0], out[1]
+
+
+def _spacing(count: int) -> np.ndarray:
+    """Fractions 0 < f < 1 of a half range: half linear, half sine (denser toward 1)."""
+    x = np.arange(1, count + 1) / (count + 1)
+    return 0.5 * x + 0.5 * np.sin(0.5 * np.pi * x)
+
+
+def tangential_levels(braking: float, drive: float, count: int) -> np.ndarray:
+    """`count` target a_t levels strictly between the braking and drive limits [m/s^2].
+
+    Zero is a level whenever it lies inside (the pure-lateral point); the others are spread on
+    either side in proportion to the range, denser toward the limits (sine spacing) where the
+    envelope turns fastest, but not so close to them that the tyres have no lateral force left.
+    """
+    if not (np.isfinite(braking) and np.isfinite(drive)) or drive <= braking or count < 1:
+        return np.array([])
+    centre = 0.0 if braking < 0.0 < drive else 0.5 * (braking + drive)
+    rest = count - 1
+    share = (centre - braking) / (drive - braking)
+    n_brake = min(rest, max(1 if rest >= 2 else 0, round(rest * share)))
+    if rest >= 2:
+        n_brake = min(n_brake, rest - 1)
+    n_drive = rest - n_brake
+    brake = centre + (braking - centre) * _spacing(n_brake)[::-1]
+    drive_side = centre + (drive - centre) * _spacing(n_drive)
+    return np.concatenate([brake, [centre], drive_side])
+
+
+# -- lateral limits per level ---------------------------------------------------------------------
+@dataclass
+class LevelLimit:
+    """Maximum trimmed ay of one tangential level on one side, and the grid that gave it."""
+
+    speed: float
+    tangential_accel: float
+    side: str
+    """"left" (ay > 0) or "right" (ay < 0)."""
+    beta_axis: np.ndarray
+    """Grid body-slip axis [rad]."""
+    steer_axis: np.ndarray
+    """Grid steer axis [rad]."""
+    trim: TrimPoint | None = None
+    points: OperatingPoints | None = None
+    """The grid's solved points (beta, steer)."""
+    refinements: int = 0
+
+    @property
+    def lateral_accel(self) -> float:
+        return np.nan if self.trim is None else self.trim.lateral_accel
+
+
+def _slice(points: OperatingPoints, index: tuple) -> OperatingPoints:
+    return OperatingPoints(**{k: getattr(points, k)[index] for k in points.__dataclass_fields__})
+
+
+def _best_trim(
+    beta: np.ndarray, steer: np.ndarray, points: OperatingPoints, vehicle: Vehicle, speed: float,
+    side: str,
+) -> TrimPoint | None:
+    """The trim point of the YMD's maximum trimmed ay on one side (as `ymd_metrics` finds it)."""
+    metrics = ymd_metrics(beta, steer, points, vehicle, speed)
+    value = metrics.max_trim_ay if side == "left" else metrics.max_trim_ay_right
+    if not np.isfinite(value):
+        return None
+    return next(t for t in metrics.trim_line if t.lateral_accel == value)
+
+
+def _window(centre: float, half: float, count: int) -> np.ndarray:
+    return np.linspace(centre - half, centre + half, count)
+
+
+def _solve_windows(model: VehicleModel, windows: list[LevelLimit]) -> None:
+    """Solve every window's beta x steer grid in one batched call."""
+    if not windows:
+        return
+    beta = np.stack([w.beta_axis for w in windows])[:, :, None]
+    steer = np.stack([w.steer_axis for w in windows])[:, None, :]
+    speed = np.array([w.speed for w in windows])[:, None, None]
+    accel = np.array([w.tangential_accel for w in windows])[:, None, None]
+    pts = solve_points(model, speed, beta, steer, tangential_accel=accel)
+    for k, w in enumerate(windows):
+        w.points = _slice(pts, (k,))
+
+
+def coarse_steer_axis(vehicle: Vehicle, speed: float) -> np.ndarray:
+    """Coarse steer axis [rad]: the kinematic steer of 2.5 g plus 10 deg of slip either side."""
+    half = np.degrees(np.arctan(vehicle.wheelbase * 2.5 * GRAVITY / speed**2)) + 10.0
+    half = float(np.clip(half, 6.0, 40.0))
+    x = np.linspace(-1.0, 1.0, COARSE_STEER_COUNT)
+    return np.radians(half * np.sign(x) * x**2)
+
+
+def lateral_limits(
+    model: VehicleModel,
+    speeds: np.ndarray,
+    levels: list[np.ndarray],
+    braking_limit: np.ndarray,
+    drive_limit: np.ndarray,
+    *,
+    progress: Progress | None = None,
+    cancelled: Cancelled | None = None,
+) -> list[list[tuple[LevelLimit, LevelLimit]]]:
+    """Maximum trimmed ay, left and right, of every level at every speed.
+
+    Parameters
+    ----------
+    model : The prepared vehicle.
+    speeds : Speeds (n,) [m/s].
+    levels : Tangential levels per speed [m/s^2].
+    braking_limit, drive_limit : Pure longitudinal limits per speed [m/s^2].
+    """
+    vehicle = model.vehicle
+    out: list[list[tuple[LevelLimit, LevelLimit]]] = []
+    windows: list[LevelLimit] = []
+    for k, v in enumerate(speeds):
+        check_cancelled(cancelled)
+        row: list[tuple[LevelLimit, LevelLimit]] = []
+        lv = levels[k]
+        if not lv.size:
+            out.append(row)
+            continue
+        # Near a longitudinal limit the tyres have little lateral force left, and the trims
+        # shrink toward beta = steer = 0: scale the coarse grid by the friction-ellipse share.
+        a_lim = np.where(lv < 0, braking_limit[k], drive_limit[k])
+        shrink = np.sqrt(np.clip(1.0 - (lv / a_lim) ** 2, MIN_SHRINK**2, 1.0))
+        steer_c = coarse_steer_axis(vehicle, float(v))[None, :] * shrink[:, None]
+        beta_c = np.radians(COARSE_BETA_DEG)[None, :] * shrink[:, None]
+        pts = solve_points(model, float(v), beta_c[:, :, None], steer_c[:, None, :],
+                           tangential_accel=lv[:, None, None])
+        for n, at in enumerate(lv):
+            sides = []
+            grid = _slice(pts, (n,))
+            for side in ("left", "right"):
+                coarse = LevelLimit(float(v), float(at), side, beta_c[n], steer_c[n], points=grid)
+                coarse.trim = _best_trim(beta_c[n], steer_c[n], grid, vehicle, float(v), side)
+                sides.append(coarse)
+                if coarse.trim is not None:
+                    j = int(np.argmin(np.abs(steer_c[n] - coarse.trim.steer)))
+                    step = float(np.max(np.diff(steer_c[n])[max(j - 1, 0): j + 1]))
+                    half_beta = np.radians(FINE_BETA_HALF_WIDTH_DEG) * shrink[n]
+                    windows.append(LevelLimit(
+                        float(v), float(at), side,
+                        _window(coarse.trim.beta, half_beta, FINE_BETA_COUNT),
+                        _window(coarse.trim.steer, step, FINE_COUNT),
+                    ))
+            row.append((sides[0], sides[1]))
+        out.append(row)
+        if progress is not None:
+            progress(0.1 + 0.4 * (k + 1) / len(speeds))
+
+    # Fine windows: keep a window's result when it finds a trim at least as high as the coarse
+    # grid; move it (up to MAX_RECENTRE times) when its limit sits on its steer edge.
+    pending = windows
+    for attempt in range(MAX_RECENTRE + 1):
+        check_cancelled(cancelled)
+        _solve_windows(model, pending)
+        moved: list[LevelLimit] = []
+        for w in pending:
+            assert w.points is not None
+            w.trim = _best_trim(w.beta_axis, w.steer_axis, w.points, vehicle, w.speed, w.side)
+            k = int(np.flatnonzero(speeds == w.speed)[0])
+            n = int(np.flatnonzero(levels[k] == w.tangential_accel)[0])
+            pair = out[k][n]
+            current = pair[0] if w.side == "left" else pair[1]
+            if w.trim is None or abs(w.trim.lateral_accel) < abs(current.lateral_accel):
+                continue
+            w.refinements = current.refinements + 1
+            out[k][n] = (w, pair[1]) if w.side == "left" else (pair[0], w)
+            j = int(np.argmin(np.abs(w.steer_axis - w.trim.steer)))
+            if attempt < MAX_RECENTRE and j in (0, w.steer_axis.size - 1):
+                half = 0.5 * (w.steer_axis[-1] - w.steer_axis[0])
+                half_beta = 0.5 * (w.beta_axis[-1] - w.beta_axis[0])
+                moved.append(LevelLimit(
+                    w.speed, w.tangential_accel, w.side,
+                    _window(w.trim.beta, half_beta, FINE_BETA_COUNT),
+                    _window(w.trim.steer, half, FINE_COUNT),
+                ))
+        pending = moved
+        if progress is not None:
+            progress(0.5 + 0.4 * (attempt + 1) / (MAX_RECENTRE + 1))
+        if not pending:
+            break
+    return out
+
+
+def state_at_trim(limit: LevelLimit) -> OperatingPoints | None:
+    """The grid state at a level's trim point, interpolated in beta as the trim line is."""
+    t, pts = limit.trim, limit.points
+    if t is None or pts is None:
+        return None
+    j = int(np.argmin(np.abs(limit.steer_axis - t.steer)))
+    b = limit.beta_axis
+    i = int(np.clip(np.searchsorted(b, t.beta) - 1, 0, b.size - 2))
+    w = float(np.clip((t.beta - b[i]) / (b[i + 1] - b[i]), 0.0, 1.0))
+    values: dict[str, Any] = {}
+    for k in pts.__dataclass_fields__:
+        a = getattr(pts, k)
+        values[k] = (1 - w) * a[i, j] + w * a[i + 1, j] if a.dtype.kind == "f" else a[i, j]
+    return OperatingPoints(**values)
+
+
+# -- envelopes ------------------------------------------------------------------------------------
+@dataclass
+class Envelope:
+    """One speed's g-g envelope as a closed loop: pure braking, the left side from braking to
+    drive, pure drive, the right side back to braking."""
+
+    speed: float
+    """CG speed V [m/s]."""
+    tangential_accel: np.ndarray
+    """a_t of each envelope point [m/s^2]."""
+    lateral_accel: np.ndarray
+    """ay = V r of each envelope point [m/s^2]."""
+    side: list[str]
+    """"braking", "left", "drive" or "right"."""
+    limit: list[str | None]
+    """"tyres", "powertrain" or "brakes" (None where the level has no trim)."""
+    axle: list[str | None]
+    """Axle nearer saturation where the tyres limit."""
+    saturation_front: np.ndarray
+    saturation_rear: np.ndarray
+    throttle: np.ndarray
+    beta: np.ndarray
+    """Body slip at the envelope point [rad]."""
+    steer: np.ndarray
+    """Steer at the envelope point [rad]."""
+    stability: np.ndarray
+    """dN/d(beta) at the envelope point [N m/rad]."""
+    drive_limit: float
+    """Pure drive limit at ay = 0 [m/s^2] (NaN if none)."""
+    braking_limit: float
+    """Pure braking limit at ay = 0 [m/s^2] (negative; NaN if none)."""
+    levels: np.ndarray
+    """The tangential levels [m/s^2]."""
+    level_limits: list[tuple[LevelLimit, LevelLimit]] = field(default_factory=list)
+
+    def level_index(self, tangential_accel: float) -> int | None:
+        hits = np.flatnonzero(self.levels == tangential_accel)
+        return int(hits[0]) if hits.size else None
+
+
+def _limit_type(throttle: float) -> str:
+    if throttle >= FULL_COMMAND:
+        return "powertrain"
+    if throttle <= -FULL_COMMAND:
+        return "brakes"
+    return "tyres"
+
+
+def gg_envelopes(
+    vehicle: Vehicle,
+    speed: ArrayLike,
+    *,
+    ax_levels: int = 9,
+    progress: Progress | None = None,
+    cancelled: Cancelled | None = None,
+) -> list[Envelope]:
+    """g-g envelopes at each speed [m/s] with `ax_levels` tangential levels (zero included)."""
+    speeds = np.atleast_1d(np.asarray(speed, dtype=float))
+    if speeds.ndim != 1 or np.any(~np.isfinite(speeds)) or np.any(speeds <= 0):
+        raise ValueError("speed must be finite and > 0 m/s")
+    if ax_levels < 1:
+        raise ValueError("ax_levels must be >= 1")
+    model = VehicleModel(vehicle)
+    check_cancelled(cancelled)
+    drive, braking = longitudinal_limits(model, speeds)
+    if progress is not None:
+        progress(0.1)
+    levels = [
+        tangential_levels(float(b), float(d), ax_levels)
+        for b, d in zip(braking.tangential_accel, drive.tangential_accel, strict=True)
+    ]
+    lateral = lateral_limits(model, speeds, levels, braking.tangential_accel,
+                             drive.tangential_accel, progress=progress, cancelled=cancelled)
+
+    envelopes = []
+    for k, v in enumerate(speeds):
+        pts_at: list[OperatingPoints | None] = []
+        rows: list[tuple[str, float, float, LevelLimit | None]] = []
+        rows.append(("braking", float(braking.tangential_accel[k]), 0.0, None))
+        for pair in lateral[k]:
+            rows.append(("left", pair[0].tangential_accel, pair[0].lateral_accel, pair[0]))
+        rows.append(("drive", float(drive.tangential_accel[k]), 0.0, None))
+        for pair in reversed(lateral[k]):
+            rows.append(("right", pair[1].tangential_accel, pair[1].lateral_accel, pair[1]))
+        n = len(rows)
+        sat_f = np.full(n, np.nan)
+        sat_r = np.full(n, np.nan)
+        throttle = np.full(n, np.nan)
+        beta = np.full(n, np.nan)
+        steer = np.full(n, np.nan)
+        stability = np.full(n, np.nan)
+        limit: list[str | None] = []
+        for m, (side, _, _, lev) in enumerate(rows):
+            if lev is None:
+                lim = drive if side == "drive" else braking
+                sat_f[m], sat_r[m] = lim.saturation_front[k], lim.saturation_rear[k]
+                throttle[m], beta[m], steer[m] = lim.throttle[k], lim.beta[k], lim.steer[k]
+                limit.append(lim.limit[k])
+                pts_at.append(None)
+                continue
+            state = state_at_trim(lev)
+            pts_at.append(state)
+            if state is None or lev.trim is None:
+                limit.append(None)
+                continue
+            throttle[m] = float(state.throttle)
+            beta[m], steer[m], stability[m] = lev.trim.beta, lev.trim.steer, lev.trim.stability
+            limit.append(_limit_type(throttle[m]))
+        states = [p for p in pts_at if p is not None]
+        if states:
+            stacked = OperatingPoints(**{
+                f: np.stack([np.asarray(getattr(p, f)) for p in states])
+                for f in OperatingPoints.__dataclass_fields__
+            })
+            f_sat, r_sat = axle_saturation(vehicle, stacked)
+            where = [m for m, p in enumerate(pts_at) if p is not None]
+            sat_f[where], sat_r[where] = f_sat, r_sat
+        axle = limiting_axle(sat_f, sat_r)
+        axle = [a if lim == "tyres" else None for a, lim in zip(axle, limit, strict=True)]
+        envelopes.append(Envelope(
+            speed=float(v),
+            tangential_accel=np.array([r[1] for r in rows]),
+            lateral_accel=np.array([r[2] for r in rows]),
+            side=[r[0] for r in rows],
+            limit=limit, axle=axle,
+            saturation_front=sat_f, saturation_rear=sat_r,
+            throttle=throttle, beta=beta, steer=steer, stability=stability,
+            drive_limit=float(drive.tangential_accel[k]),
+            braking_limit=float(braking.tangential_accel[k]),
+            levels=levels[k], level_limits=lateral[k],
+        ))
+    if progress is not None:
+        progress(1.0)
+    return envelopes
+
+
+def _grid_json(limit: LevelLimit) -> dict[str, Any]:
+    def axis(a: np.ndarray) -> dict[str, Any]:
+        return {"start": float(a[0] * DEG), "stop": float(a[-1] * DEG), "count": int(a.size)}
+
+    return {"beta_deg": axis(limit.beta_axis), "steer_deg": axis(limit.steer_axis)}
+
+
+def envelope_json(envelope: Envelope) -> dict[str, Any]:
+    """One envelope as the `envelopes` item of the g-g result (SPEC §7, extended)."""
+    e = envelope
+    k = e.level_index(0.0)
+    pure = e.level_limits[k] if k is not None else None
+    return {
+        "speed_mps": e.speed,
+        "speed_kph": e.speed * 3.6,
+        "ax_mps2": e.tangential_accel,
+        "ay_mps2": e.lateral_accel,
+        "ax_g": e.tangential_accel / GRAVITY,
+        "ay_g": e.lateral_accel / GRAVITY,
+        "side": e.side,
+        "limit": e.limit,
+        "limit_axle": e.axle,
+        "saturation_front": e.saturation_front,
+        "saturation_rear": e.saturation_rear,
+        "throttle": e.throttle,
+        "beta_deg": e.beta * DEG,
+        "steer_deg": e.steer * DEG,
+        "stability_Nm_per_deg": e.stability / DEG,
+        "lateral_limit_mps2": pure[0].lateral_accel if pure else None,
+        "lateral_limit_right_mps2": pure[1].lateral_accel if pure else None,
+        "drive_limit_mps2": e.drive_limit,
+        "braking_limit_mps2": e.braking_limit,
+        "drive_limit": e.limit[e.side.index("drive")],
+        "braking_limit": e.limit[e.side.index("braking")],
+        "levels": [
+            {
+                "tangential_accel_mps2": left.tangential_accel,
+                "left": {**_grid_json(left), "ay_mps2": left.lateral_accel},
+                "right": {**_grid_json(right), "ay_mps2": right.lateral_accel},
+            }
+            for left, right in e.level_limits
+        ],
+    }
+
+
+def _speed_key(speed: float) -> str:
+    return f"{speed * 3.6:g}".replace(".", "_") + "kph"
+
+
+def gg_metrics(envelopes: list[Envelope]) -> dict[str, Any]:
+    """Flat scalar metrics per speed, for comparisons of results."""
+    out: dict[str, Any] = {}
+    for e in envelopes:
+        key = _speed_key(e.speed)
+        k = e.level_index(0.0)
+        lateral = e.level_limits[k][0].lateral_accel if k is not None else np.nan
+        out[f"lateral_limit_{key}_mps2"] = lateral
+        out[f"drive_limit_{key}_mps2"] = e.drive_limit
+        out[f"braking_limit_{key}_mps2"] = e.braking_limit
+    return out
+
+
+def gg_result(
+    vehicle: Vehicle,
+    speed: ArrayLike,
+    *,
+    ax_levels: int = 9,
+    setup_name: str = "",
+    setup_sha256: str = "",
+    progress: Progress | None = None,
+    cancelled: Cancelled | None = None,
+) -> dict[str, Any]:
+    """The g-g result JSON of SPEC §7 (numpy inside; see cli.common.to_jsonable)."""
+    envelopes = gg_envelopes(vehicle, speed, ax_levels=ax_levels, progress=progress,
+                             cancelled=cancelled)
+    return {
+        "kind": "gg",
+        "solver_version": SOLVER_VERSION,
+        "setup": {"name": setup_name or vehicle.name, "sha256": setup_sha256,
+                  "tyre_sha256": list(vehicle.tyre_hashes)},
+        "envelopes": [envelope_json(e) for e in envelopes],
+        "metrics": gg_metrics(envelopes),
+    }
