@@ -24,17 +24,26 @@ export function ggTraces(result, options = {}) {
   const traces = [];
   envelopes.forEach((envelope, k) => {
     const color = options.color ?? speedColor(k, envelopes.length);
-    const x = envelope.ay_mps2.map((a) => (a === null ? null : a / g));
-    const y = envelope.ax_mps2.map((a) => (a === null ? null : a / g));
+    // Close the loop: the envelope is one closed curve from full braking round to full drive.
+    const closed = (values) => (values.length > 2 ? [...values, values[0]] : values);
+    const x = closed(envelope.ay_mps2.map((a) => (a === null ? null : a / g)));
+    const y = closed(envelope.ax_mps2.map((a) => (a === null ? null : a / g)));
+    const state = closed(
+      envelope.ay_mps2.map((_, i) => [
+        envelope.speed_mps * 3.6,
+        envelope.limit?.[i] ?? "",
+        envelope.axle?.[i] ?? "",
+      ]),
+    );
     traces.push({
       type: "scatter",
       mode: "lines",
       name: `${label} ${fmt(envelope.speed_mps * 3.6, 4)} km/h`,
       x,
       y,
-      customdata: envelope.ay_mps2.map((_, i) => [envelope.speed_mps * 3.6, envelope.limit?.[i] ?? ""]),
-      meta: { columns: ["speed_kph", "limit"] },
-      hovertemplate: `${label} %{customdata[0]:.0f} km/h<br>ay %{x:.3f} g, ax %{y:.3f} g<br>limit: %{customdata[1]}<extra></extra>`,
+      customdata: state,
+      meta: { columns: ["speed_kph", "limit", "limiting_axle"] },
+      hovertemplate: `${label} %{customdata[0]:.0f} km/h<br>ay %{x:.3f} g, ax %{y:.3f} g<br>limit: %{customdata[1]} %{customdata[2]}<extra></extra>`,
       line: { color, width: 2, dash: options.dash ?? "solid" },
       legendgroup: options.legendgroup ?? label,
     });
@@ -52,7 +61,7 @@ export function ggTraces(result, options = {}) {
         x.push(envelope.ay_mps2[i] / g);
         y.push(envelope.ax_mps2[i] / g);
         colors.push(options.color ?? speedColor(k, envelopes.length));
-        customdata.push([envelope.speed_mps * 3.6, String(limitType)]);
+        customdata.push([envelope.speed_mps * 3.6, String(limitType), envelope.axle?.[i] ?? ""]);
       });
     });
     traces.push({
@@ -62,8 +71,8 @@ export function ggTraces(result, options = {}) {
       x,
       y,
       customdata,
-      meta: { columns: ["speed_kph", "limit"] },
-      hovertemplate: `%{customdata[0]:.0f} km/h, limit %{customdata[1]}<br>ay %{x:.3f} g, ax %{y:.3f} g<extra></extra>`,
+      meta: { columns: ["speed_kph", "limit", "limiting_axle"] },
+      hovertemplate: `%{customdata[0]:.0f} km/h, limit %{customdata[1]} %{customdata[2]}<br>ay %{x:.3f} g, ax %{y:.3f} g<extra></extra>`,
       marker: { symbol: LIMIT_SYMBOLS[t % LIMIT_SYMBOLS.length], size: 7, color: colors, line: { color: "#222", width: 0.5 } },
       legendgroup: `limit-${limitType}`,
     });
@@ -88,27 +97,30 @@ export function ggLayout(title = "") {
 export function ggvFigure(result, options = {}) {
   const g = STANDARD_GRAVITY_MPS2;
   const envelopes = result.envelopes ?? [];
+  const closed = (values) => (values.length > 2 ? [...values, values[0]] : values);
+  const inG = (values) => closed(values.map((a) => (a === null ? null : a / g)));
   const data = envelopes.map((envelope, k) => ({
     type: "scatter3d",
     mode: "lines",
     name: `${fmt(envelope.speed_mps * 3.6, 4)} km/h`,
-    x: envelope.ay_mps2.map((a) => (a === null ? null : a / g)),
-    y: envelope.ax_mps2.map((a) => (a === null ? null : a / g)),
-    z: envelope.ay_mps2.map(() => envelope.speed_mps * 3.6),
+    x: inG(envelope.ay_mps2),
+    y: inG(envelope.ax_mps2),
+    z: closed(envelope.ay_mps2.map(() => envelope.speed_mps * 3.6)),
     line: { color: options.color ?? speedColor(k, envelopes.length), width: 5 },
   }));
   const lengths = new Set(envelopes.map((e) => e.ay_mps2.length));
   if (envelopes.length >= 2 && lengths.size === 1) {
+    const speedsKph = envelopes.map((e) => closed(e.ay_mps2.map(() => e.speed_mps * 3.6)));
     data.push({
       type: "surface",
       name: "g-g-V surface",
-      x: envelopes.map((e) => e.ay_mps2.map((a) => (a === null ? null : a / g))),
-      y: envelopes.map((e) => e.ax_mps2.map((a) => (a === null ? null : a / g))),
-      z: envelopes.map((e) => e.ay_mps2.map(() => e.speed_mps * 3.6)),
+      x: envelopes.map((e) => inG(e.ay_mps2)),
+      y: envelopes.map((e) => inG(e.ax_mps2)),
+      z: speedsKph,
+      surfacecolor: speedsKph,
       opacity: 0.6,
       showscale: false,
       colorscale: "Viridis",
-      surfacecolor: envelopes.map((e) => e.ay_mps2.map(() => e.speed_mps * 3.6)),
     });
   }
   return {

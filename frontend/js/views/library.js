@@ -60,6 +60,13 @@ export async function renderLibrary(view, query) {
         el("h2", {}, "Setup library"),
         el("div", { class: "toolbar" }, toggle, el("a", { href: "#/edit/new", class: "button primary" }, "New setup")),
       ),
+      el(
+        "p",
+        { class: "muted" },
+        "Open a setup to run a yaw moment diagram, g-g-V envelopes or a weight-transfer breakdown. To compare setups, go to ",
+        el("a", { href: "#/compare" }, "Compare"),
+        ", tick them and press “Run and compare”.",
+      ),
       rows.length
         ? table(["Name", "Rev", "Author", "Time", "Tags", "Notes", ""], rows, { class: "grid", "data-testid": "setup-table" })
         : el("p", {}, "No setups yet. Create one with “New setup”."),

@@ -99,6 +99,7 @@ function kindForm(kind) {
 export function followJob(jobId, onUpdate) {
   let stopped = false;
   let timer = null;
+  let source = null;
   const poll = async () => {
     if (stopped) return;
     try {
@@ -111,10 +112,29 @@ export function followJob(jobId, onUpdate) {
     }
     timer = setTimeout(poll, 400);
   };
-  poll();
+  if (typeof EventSource === "function" && !localStorage.getItem("cornerlab.token")) {
+    // The stream sends `progress` on each change and one `end`; a dropped stream falls back
+    // to polling. (EventSource cannot send a bearer token, so authenticated sessions poll.)
+    source = new EventSource(`/api/jobs/${jobId}/events`);
+    const handle = (event) => {
+      const state = JSON.parse(event.data);
+      onUpdate(state);
+      if (event.type === "end" || TERMINAL.has(state.status)) {
+        source.close();
+        stopped = true;
+      }
+    };
+    source.addEventListener("progress", handle);
+    source.addEventListener("end", handle);
+    source.onerror = () => {
+      source.close();
+      if (!stopped) poll();
+    };
+  } else poll();
   return {
     stop: () => {
       stopped = true;
+      source?.close();
       clearTimeout(timer);
     },
   };
