@@ -61,7 +61,10 @@ export function describeMetric(key, value) {
 }
 
 function humanise(stem) {
-  const text = stem.replaceAll("_", " ");
+  // `lateral_limit_100kph` -> "Lateral limit at 100 km/h" (a decimal point is written `_`).
+  const text = stem
+    .replace(/_(\d+)(?:_(\d+))?kph$/, (_, whole, fraction) => ` at ${whole}${fraction ? `.${fraction}` : ""} km/h`)
+    .replaceAll("_", " ");
   return text.charAt(0).toUpperCase() + text.slice(1);
 }
 

@@ -32,7 +32,7 @@ export function ggTraces(result, options = {}) {
       envelope.ay_mps2.map((_, i) => [
         envelope.speed_mps * 3.6,
         envelope.limit?.[i] ?? "",
-        envelope.axle?.[i] ?? "",
+        (envelope.limit_axle ?? envelope.axle)?.[i] ?? "",
       ]),
     );
     traces.push({
@@ -61,7 +61,7 @@ export function ggTraces(result, options = {}) {
         x.push(envelope.ay_mps2[i] / g);
         y.push(envelope.ax_mps2[i] / g);
         colors.push(options.color ?? speedColor(k, envelopes.length));
-        customdata.push([envelope.speed_mps * 3.6, String(limitType), envelope.axle?.[i] ?? ""]);
+        customdata.push([envelope.speed_mps * 3.6, String(limitType), (envelope.limit_axle ?? envelope.axle)?.[i] ?? ""]);
       });
     });
     traces.push({
