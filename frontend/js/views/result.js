@@ -162,6 +162,18 @@ export async function renderResult(view, jobId) {
     el("section", { class: "panel" }, el("h2", {}, `${titles[kind] ?? kind} — `, el("span", {}, name)), provenance(job, result, revision.name)),
     body,
   );
+  renderResultBody(body, kind, result, setup, name);
+}
+
+/**
+ * Draw the viewer of one result into `body`.
+ * @param {HTMLElement} body
+ * @param {string} kind "ymd", "gg" or "wt".
+ * @param {Object} result the result JSON (SPEC §7).
+ * @param {Object|null} setup the setup revision's body (C_N, plan view).
+ * @param {string} name label of the result in titles and legends.
+ */
+export function renderResultBody(body, kind, result, setup, name) {
   if (kind === "ymd") renderYmd(body, result, setup, name);
   else if (kind === "gg") renderGg(body, result, name);
   else if (kind === "wt") renderWt(body, result, setup, name);
