@@ -10,7 +10,9 @@ breakdown (rigid tyres) and the solver's wheel loads (tyre vertical compliance i
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -149,6 +151,58 @@ class LoadState:
     """True per wheel where the load would be negative (wheel lifted, load zero), last axis."""
     tipped: np.ndarray
     """True where both inner wheels lift: no roll equilibrium on the tyres."""
+    table_clamped: np.ndarray
+    """True where a spring, anti-roll-bar, roll-centre or aero-map table was read outside its
+    range (clamped)."""
+    downforce_front: np.ndarray
+    """Aero downforce on the front axle [N]."""
+    downforce_rear: np.ndarray
+    """Aero downforce on the rear axle [N]."""
+    drag: np.ndarray
+    """Aero drag along the velocity [N]."""
+    ride_height_front: np.ndarray
+    """Front ride height [m] (NaN when the setup gives no static ride height)."""
+    ride_height_rear: np.ndarray
+    """Rear ride height [m] (NaN when the setup gives no static ride height)."""
+
+
+def _distribute(
+    fz_front: np.ndarray,
+    fz_rear: np.ndarray,
+    total_f: np.ndarray,
+    total_r: np.ndarray,
+    tf: float,
+    tr: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Wheel loads from axle loads and lateral transfers, with wheel lift.
+
+    A lifted inner wheel caps its axle's transfer at half the axle load; with a rigid chassis the
+    rest of the roll moment goes through the other axle (equilibrium on three wheels).
+    """
+    cap_f = 0.5 * np.maximum(fz_front, 0.0)
+    cap_r = 0.5 * np.maximum(fz_rear, 0.0)
+    excess_f = np.sign(total_f) * np.maximum(np.abs(total_f) - cap_f, 0.0)
+    excess_r = np.sign(total_r) * np.maximum(np.abs(total_r) - cap_r, 0.0)
+    total_f = total_f - excess_f + excess_r * tr / tf
+    total_r = total_r - excess_r + excess_f * tf / tr
+    tipped = (np.abs(total_f) > cap_f * (1 + 1e-12)) | (np.abs(total_r) > cap_r * (1 + 1e-12))
+    total_f = np.clip(total_f, -cap_f, cap_f)
+    total_r = np.clip(total_r, -cap_r, cap_r)
+    fz = np.stack(
+        [
+            0.5 * fz_front - total_f,
+            0.5 * fz_front + total_f,
+            0.5 * fz_rear - total_r,
+            0.5 * fz_rear + total_r,
+        ],
+        axis=-1,
+    )
+    lift = np.zeros(fz.shape, dtype=bool)
+    lift[..., 0] = total_f >= cap_f * (1 - 1e-12)
+    lift[..., 1] = total_f <= -cap_f * (1 - 1e-12)
+    lift[..., 2] = total_r >= cap_r * (1 - 1e-12)
+    lift[..., 3] = total_r <= -cap_r * (1 - 1e-12)
+    return np.maximum(fz, 0.0), lift, tipped, total_f, total_r
 
 
 def _ground_stiffness(vehicle: Vehicle, axle: AxleSuspension, tyre_compliance: bool) -> float:
@@ -213,35 +267,14 @@ def wheel_loads(
     elastic_f = k.front * roll / tf
     elastic_r = k.rear * roll / tr
 
-    total_f = unsprung_f + geometric_f + elastic_f
-    total_r = unsprung_r + geometric_r + elastic_r
-    # A lifted inner wheel caps its axle's transfer at half the axle load; with a rigid chassis
-    # the rest of the roll moment goes through the other axle (equilibrium on three wheels).
-    cap_f = 0.5 * np.maximum(fz_front, 0.0)
-    cap_r = 0.5 * np.maximum(fz_rear, 0.0)
-    excess_f = np.sign(total_f) * np.maximum(np.abs(total_f) - cap_f, 0.0)
-    excess_r = np.sign(total_r) * np.maximum(np.abs(total_r) - cap_r, 0.0)
-    total_f = total_f - excess_f + excess_r * tr / tf
-    total_r = total_r - excess_r + excess_f * tf / tr
-    tipped = (np.abs(total_f) > cap_f * (1 + 1e-12)) | (np.abs(total_r) > cap_r * (1 + 1e-12))
-    total_f = np.clip(total_f, -cap_f, cap_f)
-    total_r = np.clip(total_r, -cap_r, cap_r)
-
-    fz = np.stack(
-        [
-            0.5 * fz_front - total_f,
-            0.5 * fz_front + total_f,
-            0.5 * fz_rear - total_r,
-            0.5 * fz_rear + total_r,
-        ],
-        axis=-1,
+    fz, lift, tipped, total_f, total_r = _distribute(
+        fz_front,
+        fz_rear,
+        unsprung_f + geometric_f + elastic_f,
+        unsprung_r + geometric_r + elastic_r,
+        tf,
+        tr,
     )
-    lift = np.zeros(fz.shape, dtype=bool)
-    lift[..., 0] = total_f >= cap_f * (1 - 1e-12)
-    lift[..., 1] = total_f <= -cap_f * (1 - 1e-12)
-    lift[..., 2] = total_r >= cap_r * (1 - 1e-12)
-    lift[..., 3] = total_r <= -cap_r * (1 - 1e-12)
-    fz = np.maximum(fz, 0.0)
 
     # Ride heights: each axle's load change over its corner stiffness to the ground.
     static_f = m.total * GRAVITY * b / length
@@ -286,4 +319,360 @@ def wheel_loads(
         axle_load_rear=fz_rear,
         wheel_lift=lift,
         tipped=tipped,
+        table_clamped=np.zeros(fz_front.shape, dtype=bool),
+        downforce_front=dff,
+        downforce_rear=dfr,
+        drag=np.full(fz_front.shape, np.nan),
+        ride_height_front=np.full(fz_front.shape, np.nan),
+        ride_height_rear=np.full(fz_front.shape, np.nan),
     )
+
+
+def has_suspension_tables(vehicle: Vehicle) -> bool:
+    """True when a spring, anti-roll-bar or roll-centre table replaces a linear coefficient."""
+    for axle in (vehicle.front, vehicle.rear):
+        t = axle.tables
+        if t is not None and (
+            t.spring_force is not None
+            or t.arb_moment is not None
+            or t.roll_centre_height is not None
+        ):
+            return True
+    return False
+
+
+@dataclass(frozen=True)
+class _AxleCharacteristic:
+    """Spring force and anti-roll-bar moment of one axle, linear or from tables."""
+
+    axle: AxleSuspension
+
+    def spring(self, travel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Wheel force relative to static [N], its slope [N/m], clamped mask."""
+        t = self.axle.tables
+        if t is not None and t.spring_force is not None:
+            return t.spring_force.value_and_slope(travel)
+        k = self.axle.wheel_rate
+        return k * travel, np.full_like(travel, k), np.zeros(travel.shape, dtype=bool)
+
+    def arb(self, roll: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Anti-roll-bar moment [N m], its slope [N m/rad], clamped mask."""
+        t = self.axle.tables
+        if t is not None and t.arb_moment is not None:
+            return t.arb_moment.value_and_slope(roll)
+        k = self.axle.arb_roll_stiffness
+        return k * roll, np.full_like(roll, k), np.zeros(roll.shape, dtype=bool)
+
+    def roll_centre(self, heave: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        t = self.axle.tables
+        if t is not None and t.roll_centre_height is not None:
+            return t.roll_centre_height(heave)
+        return np.full_like(heave, self.axle.roll_centre_height), np.zeros(heave.shape, dtype=bool)
+
+
+TABLE_ITERATIONS = 40
+RESIDUAL_TOLERANCE = 1e-9
+"""Chassis equilibrium with tables: Newton steps until every residual is below 1e-9 (N, N m
+or m; a millionth of a newton-level force error on loads of kN)."""
+
+
+def _bilinear(
+    tables: list[Any], x: np.ndarray, y: np.ndarray
+) -> tuple[list[tuple[np.ndarray, np.ndarray, np.ndarray]], np.ndarray]:
+    """Values and partial derivatives of Table2D bilinear interpolants at (x, y), sharing the
+    cell search between tables on the same axes; derivatives are zero across a clamped edge.
+    Returns [(value, d/dx, d/dy)] per table and the clamped mask."""
+    out_mask = np.zeros(x.shape, dtype=bool)
+    results = []
+    cache: dict[tuple[int, int], tuple[Any, ...]] = {}
+    for table in tables:
+        key = (id(table.x), id(table.y))
+        same = [
+            k
+            for k, v in cache.items()
+            if np.array_equal(v[0], table.x) and np.array_equal(v[1], table.y)
+        ]
+        if same:
+            cell = cache[same[0]]
+        else:
+            xc = np.clip(x, table.x[0], table.x[-1])
+            yc = np.clip(y, table.y[0], table.y[-1])
+            i = np.clip(np.searchsorted(table.x, xc) - 1, 0, table.x.size - 2)
+            j = np.clip(np.searchsorted(table.y, yc) - 1, 0, table.y.size - 2)
+            dx = table.x[i + 1] - table.x[i]
+            dy = table.y[j + 1] - table.y[j]
+            inside_x = xc == x
+            inside_y = yc == y
+            cell = (
+                table.x,
+                table.y,
+                i,
+                j,
+                (xc - table.x[i]) / dx,
+                (yc - table.y[j]) / dy,
+                dx,
+                dy,
+                inside_x,
+                inside_y,
+            )
+            cache[key] = cell
+            out_mask |= ~(inside_x & inside_y)
+        _, _, i, j, tx, ty, dx, dy, inside_x, inside_y = cell
+        z = table.z
+        z00, z10, z01, z11 = z[i, j], z[i + 1, j], z[i, j + 1], z[i + 1, j + 1]
+        value = z00 + tx * (z10 - z00) + ty * (z01 - z00) + tx * ty * (z11 - z10 - z01 + z00)
+        dzdx = ((1 - ty) * (z10 - z00) + ty * (z11 - z01)) / dx
+        dzdy = ((1 - tx) * (z01 - z00) + tx * (z11 - z10)) / dy
+        results.append((value, np.where(inside_x, dzdx, 0.0), np.where(inside_y, dzdy, 0.0)))
+    return results, out_mask
+
+
+def chassis_loads(
+    vehicle: Vehicle,
+    ax: np.ndarray,
+    ay: np.ndarray,
+    speed: np.ndarray,
+    cos_beta: np.ndarray,
+    *,
+    tyre_compliance: bool = True,
+    warm: LoadState | None = None,
+) -> LoadState:
+    """The solver's chassis equilibrium: wheel loads, attitude and aero loads at steady
+    accelerations (flat arrays of M points).
+
+    Without tables or an aero map this is the closed form `wheel_loads`. Otherwise (nonlinear
+    springs, anti-roll bars, roll-centre migration, aero map at the solved ride heights) a
+    batched 7 x 7 Newton iteration solves, per axle, the suspension roll phi_s and bump z
+    (S(z - phi_s t/2) + S(z + phi_s t/2) = dF_axle; elastic moment
+    M = (S_R - S_L) t/2 + A(phi_s) through tyres and chassis segment in series,
+    phi = phi_s + c M), the body roll phi (M_F + M_R = m_s ay d + m_s g d phi) and the two ride
+    heights (rh = rh_static - z - dF/(2 k_t), the aero map read at rh). It starts from `warm`
+    (a nearby solution, as in the outer Newton's perturbations) or from the linear solution.
+    """
+    aero = vehicle.aero
+    q = 0.5 * aero.air_density * speed * speed
+    has_map = aero.map is not None
+    if not has_map and not has_suspension_tables(vehicle):
+        drag = q * aero.drag_area
+        dff = q * aero.downforce_area * aero.balance_front
+        dfr = q * aero.downforce_area * (1.0 - aero.balance_front)
+        state = wheel_loads(
+            vehicle, ax, ay, dff, dfr, drag * cos_beta, tyre_compliance=tyre_compliance
+        )
+        return dataclasses.replace(
+            state,
+            downforce_front=dff,
+            downforce_rear=dfr,
+            drag=drag,
+            ride_height_front=_static_plus(
+                vehicle.geometry.static_ride_height_front, state.heave_front
+            ),
+            ride_height_rear=_static_plus(
+                vehicle.geometry.static_ride_height_rear, state.heave_rear
+            ),
+        )
+
+    m = vehicle.mass
+    length = vehicle.wheelbase
+    a = m.cg_to_front_axle
+    b = length - a
+    n = ax.size
+    tf, tr = vehicle.front.track, vehicle.rear.track
+    hp = aero.centre_of_pressure_height
+    static = (m.total * GRAVITY * b / length, m.total * GRAVITY * a / length)
+    kt = vehicle.tyres.vertical_stiffness if tyre_compliance else np.inf
+    g = vehicle.geometry
+    rh_static = (
+        g.static_ride_height_front if g.static_ride_height_front is not None else 0.0,
+        g.static_ride_height_rear if g.static_ride_height_rear is not None else 0.0,
+    )
+    s = sprung_mass(vehicle)
+    ms_axle = (
+        s.mass * (length - s.cg_to_front_axle) / length,
+        s.mass * s.cg_to_front_axle / length,
+    )
+    chars = (_AxleCharacteristic(vehicle.front), _AxleCharacteristic(vehicle.rear))
+    tracks = (tf, tr)
+    compliance = [0.0, 0.0]
+    kc = vehicle.chassis_torsional_stiffness
+    for i, axle in enumerate((vehicle.front, vehicle.rear)):
+        if tyre_compliance:
+            compliance[i] += 1.0 / tyre_roll_stiffness(vehicle.tyres.vertical_stiffness, axle.track)
+        if kc is not None:
+            arm = s.cg_to_front_axle if i == 0 else length - s.cg_to_front_axle
+            compliance[i] += arm / (kc * length)
+    inertia_transfer = m.total * ax * m.cg_height / length
+
+    def aero_at(rh_f: np.ndarray, rh_r: np.ndarray):  # type: ignore[no-untyped-def]
+        """Downforce per axle, drag, their ride-height derivatives, clamped mask."""
+        if not has_map:
+            zero = np.zeros(n)
+            dff = q * aero.downforce_area * aero.balance_front
+            dfr = q * aero.downforce_area * (1.0 - aero.balance_front)
+            return dff, dfr, q * aero.drag_area, (zero,) * 6, np.zeros(n, dtype=bool)
+        amap = aero.map
+        assert amap is not None
+        tables = [amap.downforce_area, amap.balance_front]
+        if amap.drag_area is not None:
+            tables.append(amap.drag_area)
+        looked, out = _bilinear(tables, rh_f, rh_r)
+        cla, dcla = looked[0][0], looked[0][1:]
+        bal, dbal = looked[1][0], looked[1][1:]
+        if amap.drag_area is not None:
+            cda, dcda = looked[2][0], looked[2][1:]
+        else:
+            cda = np.full(n, aero.drag_area)
+            dcda = (np.zeros(n), np.zeros(n))
+        dff = q * cla * bal
+        dfr = q * cla * (1.0 - bal)
+        grads = (
+            tuple(q * (dcla[k] * bal + cla * dbal[k]) for k in range(2))
+            + tuple(q * (dcla[k] * (1.0 - bal) - cla * dbal[k]) for k in range(2))
+            + tuple(q * dcda[k] for k in range(2))
+        )
+        return dff, dfr, q * cda, grads, out
+
+    # Unknowns: [phi, phi_sF, z_F, phi_sR, z_R, rh_F, rh_R].
+    u = np.empty((n, 7))
+    if warm is not None:
+        u[:, 0] = warm.roll
+        u[:, 1] = warm.suspension_roll_front
+        u[:, 2] = warm.wheel_travel[:, :2].mean(axis=1)
+        u[:, 3] = warm.suspension_roll_rear
+        u[:, 4] = warm.wheel_travel[:, 2:].mean(axis=1)
+        u[:, 5] = rh_static[0] + warm.heave_front
+        u[:, 6] = rh_static[1] + warm.heave_rear
+    else:
+        dff, dfr, drag, _, _ = aero_at(np.full(n, rh_static[0]), np.full(n, rh_static[1]))
+        lin = wheel_loads(
+            vehicle, ax, ay, dff, dfr, drag * cos_beta, tyre_compliance=tyre_compliance
+        )
+        u[:, 0] = lin.roll
+        u[:, 1] = lin.suspension_roll_front
+        u[:, 2] = lin.wheel_travel[:, :2].mean(axis=1)
+        u[:, 3] = lin.suspension_roll_rear
+        u[:, 4] = lin.wheel_travel[:, 2:].mean(axis=1)
+        u[:, 5] = rh_static[0] + lin.heave_front
+        u[:, 6] = rh_static[1] + lin.heave_rear
+    h_s = s.cg_height
+    # Converged when forces and moments are within a micro-newton(-metre) and angles and
+    # lengths within 1e-12: far below the outer solver's tolerance (1e-10 m g on forces).
+    tolerance = np.array([1e-6, 1e-6, 1e-12, 1e-6, 1e-12, 1e-12, 1e-12])
+    for iteration in range(TABLE_ITERATIONS + 1):
+        phi = u[:, 0]
+        dff, dfr, drag, grads, aero_out = aero_at(u[:, 5], u[:, 6])
+        long_transfer = inertia_transfer + drag * cos_beta * hp / length
+        change = (dff - long_transfer, dfr + long_transfer)
+        res = np.empty((n, 7))
+        moments = []
+        rc = []
+        clamped = aero_out.copy()
+        partials = []
+        for i in range(2):
+            t = tracks[i]
+            ps, z = u[:, 1 + 2 * i], u[:, 2 + 2 * i]
+            sl, dsl, o1 = chars[i].spring(z - 0.5 * t * ps)
+            sr, dsr, o2 = chars[i].spring(z + 0.5 * t * ps)
+            ab, dab, o3 = chars[i].arb(ps)
+            h_rc, o4 = chars[i].roll_centre(z)
+            clamped |= o1 | o2 | o3 | o4
+            rc.append(h_rc)
+            moment = (sr - sl) * t / 2.0 + ab
+            moments.append(moment)
+            partials.append((dsl, dsr, dab))
+            row = 1 + 2 * i
+            res[:, row] = sl + sr - change[i]
+            res[:, row + 1] = ps + compliance[i] * moment - phi
+            # Ride height: static less suspension bump less tyre deflection.
+            res[:, 5 + i] = u[:, 5 + i] - (rh_static[i] - z - change[i] / (2.0 * kt))
+        h_ra = rc[0] + (rc[1] - rc[0]) * s.cg_to_front_axle / length
+        d = h_s - h_ra
+        res[:, 0] = moments[0] + moments[1] - s.mass * GRAVITY * d * phi - s.mass * ay * d
+        if iteration == TABLE_ITERATIONS or np.all(np.abs(res) < tolerance):
+            break
+        # d(change)/d(rh_F), d(change)/d(rh_R) for each axle.
+        dlong = (grads[4] * cos_beta * hp / length, grads[5] * cos_beta * hp / length)
+        dchange = (
+            (grads[0] - dlong[0], grads[1] - dlong[1]),
+            (grads[2] + dlong[0], grads[3] + dlong[1]),
+        )
+        jac = np.zeros((n, 7, 7))
+        jac[:, 0, 0] = -s.mass * GRAVITY * d
+        for i in range(2):
+            t = tracks[i]
+            dsl, dsr, dab = partials[i]
+            dm_dps = (dsr + dsl) * t * t / 4.0 + dab
+            dm_dz = (dsr - dsl) * t / 2.0
+            row = 1 + 2 * i
+            jac[:, row, 1 + 2 * i] = dm_dz
+            jac[:, row, 2 + 2 * i] = dsl + dsr
+            jac[:, row, 5] = -dchange[i][0]
+            jac[:, row, 6] = -dchange[i][1]
+            jac[:, row + 1, 0] = -1.0
+            jac[:, row + 1, 1 + 2 * i] = 1.0 + compliance[i] * dm_dps
+            jac[:, row + 1, 2 + 2 * i] = compliance[i] * dm_dz
+            jac[:, 5 + i, 5 + i] = 1.0
+            jac[:, 5 + i, 2 + 2 * i] = 1.0
+            jac[:, 5 + i, 5] += dchange[i][0] / (2.0 * kt)
+            jac[:, 5 + i, 6] += dchange[i][1] / (2.0 * kt)
+            jac[:, 0, 1 + 2 * i] = dm_dps
+            jac[:, 0, 2 + 2 * i] = dm_dz
+        u += np.linalg.solve(jac, -res[..., None])[..., 0]
+
+    # Outputs from the last evaluated state (the loop exits before stepping).
+    phi = u[:, 0]
+    fz_axle = (static[0] + change[0], static[1] + change[1])
+    elastic = [moments[0] / tf, moments[1] / tr]
+    unsprung = (
+        m.unsprung_front * ay * m.unsprung_cg_height_front / tf,
+        m.unsprung_rear * ay * m.unsprung_cg_height_rear / tr,
+    )
+    geometric = (ms_axle[0] * ay * rc[0] / tf, ms_axle[1] * ay * rc[1] / tr)
+    fz, lift, tipped, _, _ = _distribute(
+        fz_axle[0],
+        fz_axle[1],
+        unsprung[0] + geometric[0] + elastic[0],
+        unsprung[1] + geometric[1] + elastic[1],
+        tf,
+        tr,
+    )
+    travel = np.stack(
+        [
+            u[:, 2] - 0.5 * tf * u[:, 1],
+            u[:, 2] + 0.5 * tf * u[:, 1],
+            u[:, 4] - 0.5 * tr * u[:, 3],
+            u[:, 4] + 0.5 * tr * u[:, 3],
+        ],
+        axis=-1,
+    )
+    known = g.static_ride_height_front is not None and g.static_ride_height_rear is not None
+    return LoadState(
+        fz=fz,
+        roll=phi,
+        suspension_roll_front=u[:, 1],
+        suspension_roll_rear=u[:, 3],
+        heave_front=u[:, 5] - rh_static[0],
+        heave_rear=u[:, 6] - rh_static[1],
+        wheel_travel=travel,
+        unsprung_front=unsprung[0],
+        unsprung_rear=unsprung[1],
+        geometric_front=geometric[0],
+        geometric_rear=geometric[1],
+        elastic_front=elastic[0],
+        elastic_rear=elastic[1],
+        longitudinal_transfer=long_transfer,
+        axle_load_front=fz_axle[0],
+        axle_load_rear=fz_axle[1],
+        wheel_lift=lift,
+        tipped=tipped,
+        table_clamped=clamped,
+        downforce_front=dff,
+        downforce_rear=dfr,
+        drag=drag,
+        ride_height_front=u[:, 5] if known else np.full(n, np.nan),
+        ride_height_rear=u[:, 6] if known else np.full(n, np.nan),
+    )
+
+
+def _static_plus(static: float | None, change: np.ndarray) -> np.ndarray:
+    return static + change if static is not None else np.full(change.shape, np.nan)

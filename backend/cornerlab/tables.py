@@ -48,6 +48,16 @@ class Table1D:
         out = (xa < self.x[0]) | (xa > self.x[-1])
         return np.interp(xa, self.x, self.y), out
 
+    def value_and_slope(self, x: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Value, segment slope and clamped mask in one pass (one search for all three)."""
+        xa = np.asarray(x, dtype=float)
+        xc = np.clip(xa, self.x[0], self.x[-1])
+        i = np.clip(np.searchsorted(self.x, xc) - 1, 0, self.x.size - 2)
+        x0 = self.x[i]
+        y0 = self.y[i]
+        slope = (self.y[i + 1] - y0) / (self.x[i + 1] - x0)
+        return y0 + slope * (xc - x0), slope, xc != xa
+
     def slope(self, x: ArrayLike) -> np.ndarray:
         """Derivative dy/dx of the segment containing x (clamped to the end segments)."""
         xa = np.asarray(x, dtype=float)
@@ -245,14 +255,14 @@ def _read_2d(rows: list[tuple[int, list[str]]], source: str) -> TableData:
                     f"expected {second.size + 1} (breakpoint + one per column)"
                 )
             first_list.append(_number(cells[0], source, row_number, 1))
-            matrix.append(
-                [_number(c, source, row_number, j + 2) for j, c in enumerate(cells[1:])]
-            )
+            matrix.append([_number(c, source, row_number, j + 2) for j, c in enumerate(cells[1:])])
         first = np.array(first_list, dtype=float)
         if first.size == 0 or second.size == 0:
             raise ValueError(f"{source}: row {number}: block {key} has no data")
-        if first_axis is not None and second_axis is not None and not (
-            np.array_equal(first, first_axis) and np.array_equal(second, second_axis)
+        if (
+            first_axis is not None
+            and second_axis is not None
+            and not (np.array_equal(first, first_axis) and np.array_equal(second, second_axis))
         ):
             raise ValueError(
                 f"{source}: row {number}: block {key} has other breakpoints than the first block"

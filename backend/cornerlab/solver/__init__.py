@@ -101,6 +101,12 @@ class OperatingPoints:
     """True per wheel where it carries no load."""
     diff_state: np.ndarray
     """Differential state per axle (front, rear): 0 open, 1 locked, 2/3 slipping."""
+    rack: np.ndarray
+    """Rack travel [m] (NaN without a steer table or rack input)."""
+    wheel_travel: np.ndarray
+    """Suspension travel per wheel, positive in bump [m]."""
+    table_clamped: np.ndarray
+    """True where a table was read outside its range (clamped, not extrapolated)."""
     tyre_warning: np.ndarray
     """True where a loaded tyre's longitudinal slip stiffness is <= 0 at free rolling: the
     tyre data are used outside their valid range."""
@@ -118,8 +124,9 @@ def solve_points(
     vehicle: Vehicle | VehicleModel,
     speed: ArrayLike,
     beta: ArrayLike,
-    steer: ArrayLike,
+    steer: ArrayLike | None = None,
     *,
+    rack: ArrayLike | None = None,
     throttle: ArrayLike | None = None,
     tangential_accel: ArrayLike | None = None,
     method: Method = "fast",
@@ -131,7 +138,8 @@ def solve_points(
     vehicle : The vehicle (or a prepared VehicleModel).
     speed : CG speed V [m/s], > 0.
     beta : Body slip angle [rad].
-    steer : Mean front road-wheel angle [rad].
+    steer : Mean front road-wheel angle [rad] (with a steer table: at zero wheel travel).
+    rack : Rack travel, positive steering left [m]; replaces `steer`.
     throttle : Fixed command u in [-1, 1] [-]; a_t is solved.
     tangential_accel : Target a_t [m/s^2]; u is solved. Exactly one of the two.
     method : "fast" (vectorised Newton) or "reference" (one point at a time, scipy).
@@ -142,6 +150,8 @@ def solve_points(
     """
     if (throttle is None) == (tangential_accel is None):
         raise ValueError("give exactly one of throttle and tangential_accel")
+    if (steer is None) == (rack is None):
+        raise ValueError("give exactly one of steer and rack")
     if method not in ("fast", "reference"):
         raise ValueError(f"method must be 'fast' or 'reference' (got {method!r})")
     model = vehicle if isinstance(vehicle, VehicleModel) else VehicleModel(vehicle)
@@ -149,24 +159,38 @@ def solve_points(
         _as_float(speed),
         _as_float(beta),
         _as_float(steer),
+        _as_float(rack),
         _as_float(throttle),
         _as_float(tangential_accel),
     )
     shape = arrays[0].shape
     flat = [np.ascontiguousarray(a).reshape(-1) for a in arrays]
-    sp, be, de, u, at = flat
+    sp, be, de, ra, u, at = flat
     if np.any(~np.isfinite(sp)) or np.any(sp <= 0):
         raise ValueError("speed must be finite and > 0 m/s")
-    for name, arr in (("beta", be), ("steer", de)):
-        if np.any(~np.isfinite(arr)) or np.any(np.abs(arr) >= np.pi / 2):
-            raise ValueError(f"{name} must be finite and within +-90 deg")
+    if not np.all(np.isfinite(be)) or np.any(np.abs(be) >= np.pi / 2):
+        raise ValueError("beta must be finite and within +-90 deg")
+    if rack is None:
+        if not np.all(np.isfinite(de)) or np.any(np.abs(de) >= np.pi / 2):
+            raise ValueError("steer must be finite and within +-90 deg")
+        ra = (
+            model.rack_from_steer(de) if model.steer_table is not None else np.full_like(de, np.nan)
+        )
+        if model.steer_table is not None and not np.all(np.isfinite(ra)):
+            raise ValueError("steer is outside the range of the front steer table")
+    else:
+        if not np.all(np.isfinite(ra)):
+            raise ValueError("rack must be finite")
+        de = model.steer_from_rack(ra)
+        if not np.all(np.isfinite(de)):
+            raise ValueError("rack is outside the range of the front steer table")
     target_accel = tangential_accel is not None
     if target_accel:
         if np.any(~np.isfinite(at)):
             raise ValueError("tangential_accel must be finite")
     elif np.any(~np.isfinite(u)) or np.any(np.abs(u) > 1):
         raise ValueError("throttle must be within [-1, 1]")
-    inputs = PointInputs(sp, be, de, u, at, target_accel)
+    inputs = PointInputs(sp, be, de, ra, u, at, target_accel)
     sol, ev = solve_flat(model, inputs, method)
 
     ok = sol.converged
@@ -211,6 +235,9 @@ def solve_points(
         wheel_torque=wheel(ev.wheel_torque),
         wheel_lift=(ev.loads.wheel_lift & ok[:, None]).reshape((*shape, 4)),
         diff_state=sol.diff_state.reshape((*shape, 2)),
+        rack=ra.reshape(shape),
+        wheel_travel=wheel(ev.loads.wheel_travel),
+        table_clamped=(ev.table_clamped & ok).reshape(shape),
         tyre_warning=(
             sol.tyre_warning if sol.tyre_warning is not None else np.zeros(sp.size, dtype=bool)
         ).reshape(shape),

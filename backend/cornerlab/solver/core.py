@@ -14,6 +14,7 @@ limit, in the direction of the locked torque difference.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -22,6 +23,7 @@ import scipy.optimize
 
 from cornerlab import driveline
 from cornerlab.solver.model import N_UNKNOWNS, Evaluation, PointInputs, VehicleModel
+from cornerlab.suspension import LoadState
 
 Method = Literal["fast", "reference"]
 
@@ -85,7 +87,7 @@ def _jacobian(
         h = scale * np.maximum(1.0, np.abs(x[:, col]))
         xp = x.copy()
         xp[:, col] += h
-        ev = model.evaluate(xp, inputs, state)
+        ev = model.evaluate(xp, inputs, state, warm=ev0.loads)
         jac[:, :, col] = (ev.residual - ev0.residual) / h[:, None]
     hk = 1e-8
     xp = x.copy()
@@ -158,12 +160,13 @@ def newton(
     active = np.arange(m)
     history = np.full((m, STALL_WINDOW), np.inf)
     stalled = np.zeros(m, dtype=bool)
+    warm: LoadState | None = None
     for it in range(max_iter + 1):
         if active.size == 0:
             break
         sub = inputs.take(active)
         st = state[active]
-        ev = model.evaluate(x[active], sub, st)
+        ev = model.evaluate(x[active], sub, st, warm=warm)
         norm = _norm(ev.residual)
         residual[active] = norm
         iterations[active] = it
@@ -178,6 +181,7 @@ def newton(
             break
         active, sub, st, norm = active[keep], sub.take(np.flatnonzero(keep)), st[keep], norm[keep]
         ev_k = _subset_evaluation(ev, keep)
+        warm = ev_k.loads
         xa = x[active]
         jac = _jacobian(model, xa, sub, st, ev_k)
         with np.errstate(invalid="ignore", over="ignore"):
@@ -190,7 +194,7 @@ def newton(
         trial = np.arange(active.size)
         for _ in range(6):
             xt = xa[trial] + lam[trial, None] * dx[trial]
-            ev_t = model.evaluate(xt, sub.take(trial), st[trial])
+            ev_t = model.evaluate(xt, sub.take(trial), st[trial], warm=_subset_loads(warm, trial))
             better = _norm(ev_t.residual) < norm[trial]
             trial = trial[~better]
             if trial.size == 0:
@@ -203,13 +207,13 @@ def newton(
     return RawSolution(x, state.copy(), converged, status, iterations, residual)
 
 
-def _subset_evaluation(ev: Evaluation, keep: np.ndarray) -> Evaluation:
-    """The evaluation restricted to the points in `keep` (only what the Jacobian reads)."""
-    import dataclasses
+def _subset_loads(loads: LoadState, keep: np.ndarray) -> LoadState:
+    return LoadState(**{f.name: getattr(loads, f.name)[keep] for f in dataclasses.fields(loads)})
 
-    loads = dataclasses.replace(
-        ev.loads, **{f.name: getattr(ev.loads, f.name)[keep] for f in dataclasses.fields(ev.loads)}
-    )
+
+def _subset_evaluation(ev: Evaluation, keep: np.ndarray) -> Evaluation:
+    """The evaluation restricted to the points in `keep`."""
+    loads = _subset_loads(ev.loads, keep)
     fields: dict[str, Any] = {}
     for f in dataclasses.fields(ev):
         value = getattr(ev, f.name)

@@ -17,17 +17,18 @@ forward rolling); the differential supplies t_i = tau_i - tau_brake,i.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from cornerlab import driveline
-from cornerlab.aero import aero_loads
 from cornerlab.steering import ackermann_angles, toe_angles
-from cornerlab.suspension import LoadState, wheel_loads
+from cornerlab.suspension import LoadState, chassis_loads, has_suspension_tables
 from cornerlab.tyre import TyreModel
 from cornerlab.vehicle import GRAVITY, Vehicle
 
 N_UNKNOWNS = 6
+
 LATERAL, TANGENTIAL = 0, 1
 
 
@@ -40,7 +41,9 @@ class PointInputs:
     beta: np.ndarray
     """Body slip angle beta [rad]."""
     steer: np.ndarray
-    """Mean front road-wheel angle delta [rad]."""
+    """Mean front road-wheel angle delta [rad] (at zero wheel travel when a steer table is used)."""
+    rack: np.ndarray
+    """Rack travel, positive steering left [m]; what the steer table is read at."""
     throttle: np.ndarray
     """Command u [-] (used when `target_accel` is False)."""
     tangential_accel: np.ndarray
@@ -53,6 +56,7 @@ class PointInputs:
             speed=self.speed[index],
             beta=self.beta[index],
             steer=self.steer[index],
+            rack=self.rack[index],
             throttle=self.throttle[index],
             tangential_accel=self.tangential_accel[index],
             target_accel=self.target_accel,
@@ -87,6 +91,9 @@ class Evaluation:
     drag: np.ndarray
     drive_front: np.ndarray
     drive_rear: np.ndarray
+    table_clamped: np.ndarray
+    """True where any table (kinematics, springs, anti-roll bar, roll centre, aero map) was read
+    outside its range (clamped)."""
 
 
 class VehicleModel:
@@ -103,37 +110,132 @@ class VehicleModel:
         self.diffs = (vehicle.differential_front, vehicle.differential_rear)
         share = driveline.front_drive_share(vehicle)
         self.driven = (share > 0.0, share < 1.0)
-        self.static_camber = np.array(
-            [
-                vehicle.front.static_camber,
-                vehicle.front.static_camber,
-                vehicle.rear.static_camber,
-                vehicle.rear.static_camber,
-            ]
-        )
-        self.camber_gain = np.array(
-            [
-                vehicle.front.camber_per_roll,
-                vehicle.front.camber_per_roll,
-                vehicle.rear.camber_per_roll,
-                vehicle.rear.camber_per_roll,
-            ]
-        )
         # ISO-W inclination is positive with the wheel top toward -y; chassis camber is
         # negative with the top inboard, so gamma = -camber on the left and +camber on the right.
         self.side_sign = np.array([-1.0, 1.0, -1.0, 1.0])
+        self.suspension_tables = has_suspension_tables(vehicle)
+        self.aero_map = vehicle.aero.map is not None
+        ft = vehicle.front.tables
+        self.front_kinematics = ft.kinematics if ft is not None else None
+        self.rear_tables = vehicle.rear.tables
+        kin = self.front_kinematics
+        self.steer_table = kin.steer_left if kin is not None else None
+        if self.steer_table is not None:
+            # Mean road-wheel angle against rack travel at zero wheel travel, for converting a
+            # steer input to the rack position the table is read at.
+            rack = np.linspace(self.steer_table.y[0], self.steer_table.y[-1], 2001)
+            left, right = self._table_steer(np.zeros_like(rack), np.zeros_like(rack), rack)
+            self._rack_axis = rack
+            self._mean_steer_axis = 0.5 * (left + right)
+            if not np.all(np.diff(self._mean_steer_axis) > 0):
+                raise ValueError(
+                    "suspension.front.tables.steer: the mean road-wheel angle must increase with "
+                    "rack travel"
+                )
+
+    # -- steering ------------------------------------------------------------------------
+    def _table_steer(
+        self, travel_left: np.ndarray, travel_right: np.ndarray, rack: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Left and right road-wheel angles from the steer tables [rad]."""
+        kin = self.front_kinematics
+        assert kin is not None and kin.steer_left is not None
+        left, _ = kin.steer_left(travel_left, rack)
+        if kin.steer_right is not None:
+            right, _ = kin.steer_right(travel_right, rack)
+        else:
+            right = -kin.steer_left(travel_right, -rack)[0]
+        return left, right
+
+    def rack_from_steer(self, steer: np.ndarray) -> np.ndarray:
+        """Rack travel [m] giving the mean road-wheel angle `steer` [rad] at zero travel."""
+        if self.steer_table is not None:
+            return np.interp(
+                steer, self._mean_steer_axis, self._rack_axis, left=np.nan, right=np.nan
+            )
+        return steer * self._rack_per_road_wheel()
+
+    def steer_from_rack(self, rack: np.ndarray) -> np.ndarray:
+        """Mean road-wheel angle [rad] at a rack travel [m] (zero wheel travel)."""
+        if self.steer_table is not None:
+            return np.interp(
+                rack, self._rack_axis, self._mean_steer_axis, left=np.nan, right=np.nan
+            )
+        return rack / self._rack_per_road_wheel()
+
+    def _rack_per_road_wheel(self) -> float:
+        s = self.vehicle.steering
+        if s.rack_travel_per_handwheel is None:
+            raise ValueError(
+                "rack travel needs steering.rack_travel_mm_per_rev or a front steer table"
+            )
+        return s.rack_travel_per_handwheel * s.ratio
 
     # -- pieces that depend only on the inputs ------------------------------------------
-    def steer_angles(self, steer: np.ndarray) -> np.ndarray:
-        """Total wheel angles theta_i (steer, Ackermann, toe) [rad], shape (M, 4)."""
+    def kinematics(
+        self, inputs: PointInputs, loads: LoadState
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Wheel angles theta_i (steer, Ackermann, toe), ISO inclinations gamma_i [rad] and a
+        clamped mask, shape (M, 4), (M, 4), (M,).
+
+        Tables replace the linear coefficients where given: the front steer, camber and toe at
+        (wheel travel, rack travel), the rear camber and toe at wheel travel. Table cambers are
+        relative to the body, which adds its roll; the linear camber gain is per body roll.
+        """
         v = self.vehicle
-        left, right = ackermann_angles(
-            steer, v.wheelbase, v.front.track, v.steering.ackermann_percent
-        )
-        toe_fl, toe_fr = toe_angles(v.front.static_toe)
-        toe_rl, toe_rr = toe_angles(v.rear.static_toe)
+        travel = loads.wheel_travel
+        rack = inputs.rack
+        clamped = np.zeros(rack.shape, dtype=bool)
+        kin = self.front_kinematics
+        if self.steer_table is not None:
+            left, right = self._table_steer(travel[:, 0], travel[:, 1], rack)
+            clamped |= self._clamped2(self.steer_table, travel[:, 0], rack)
+            clamped |= self._clamped2(self.steer_table, travel[:, 1], -rack)
+        else:
+            left, right = ackermann_angles(
+                inputs.steer, v.wheelbase, v.front.track, v.steering.ackermann_percent
+            )
+        toe = np.empty((rack.size, 4))
+        camber = np.empty((rack.size, 4))
+        gain = np.empty((rack.size, 4))
+        for axle, setup in ((0, v.front), (1, v.rear)):
+            toe[:, 2 * axle : 2 * axle + 2] = setup.static_toe
+            camber[:, 2 * axle : 2 * axle + 2] = setup.static_camber
+            gain[:, 2 * axle : 2 * axle + 2] = setup.camber_per_roll
+        if kin is not None:
+            for col, attr in ((toe, "toe"), (camber, "camber")):
+                table_l = getattr(kin, f"{attr}_left")
+                if table_l is None:
+                    continue
+                table_r = getattr(kin, f"{attr}_right")
+                col[:, 0], out_l = table_l(travel[:, 0], rack)
+                if table_r is not None:
+                    col[:, 1], out_r = table_r(travel[:, 1], rack)
+                else:
+                    col[:, 1], out_r = table_l(travel[:, 1], -rack)
+                clamped |= out_l | out_r
+                if attr == "camber":
+                    gain[:, :2] = 1.0
+        rt = self.rear_tables
+        if rt is not None:
+            for col, table in ((toe, rt.toe), (camber, rt.camber)):
+                if table is None:
+                    continue
+                col[:, 2:], out = table(travel[:, 2:])
+                clamped |= np.any(out, axis=1)
+                if table is rt.camber:
+                    gain[:, 2:] = 1.0
+        toe_l, toe_r = toe_angles(toe[:, 0::2].T)
         zero = np.zeros_like(left)
-        return np.stack([left + toe_fl, right + toe_fr, zero + toe_rl, zero + toe_rr], axis=-1)
+        theta = np.stack(
+            [left + toe_l[0], right + toe_r[0], zero + toe_l[1], zero + toe_r[1]], axis=-1
+        )
+        gamma = self.side_sign * camber + gain * loads.roll[:, None]
+        return theta, gamma, clamped
+
+    @staticmethod
+    def _clamped2(table: Any, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return (x < table.x[0]) | (x > table.x[-1]) | (y < table.y[0]) | (y > table.y[-1])
 
     def initial_guess(self, inputs: PointInputs) -> np.ndarray:
         """Kinematic (neutral-steer) yaw rate, zero slip ratios, zero a_t or a drag-balancing u."""
@@ -150,16 +252,21 @@ class VehicleModel:
         return x0
 
     # -- the equations ------------------------------------------------------------------
-    def loads(self, inputs: PointInputs, yaw_rate: np.ndarray, a_t: np.ndarray) -> tuple:
-        v = self.vehicle
+    def loads(
+        self,
+        inputs: PointInputs,
+        yaw_rate: np.ndarray,
+        a_t: np.ndarray,
+        warm: LoadState | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, LoadState]:
+        """CG accelerations in vehicle axes, drag and the chassis equilibrium (wheel loads)."""
         speed, beta = inputs.speed, inputs.beta
         cb, sb = np.cos(beta), np.sin(beta)
         ay_perp = speed * yaw_rate
         ax = a_t * cb - ay_perp * sb
         ay = a_t * sb + ay_perp * cb
-        aero = aero_loads(v.aero, speed)
-        loads = wheel_loads(v, ax, ay, aero.downforce_front, aero.downforce_rear, aero.drag * cb)
-        return ax, ay, aero.drag, loads
+        loads = chassis_loads(self.vehicle, ax, ay, speed, cb, warm=warm)
+        return ax, ay, loads.drag, loads
 
     def evaluate(
         self,
@@ -169,6 +276,7 @@ class VehicleModel:
         *,
         moments: bool = False,
         cached: tuple | None = None,
+        warm: LoadState | None = None,
     ) -> Evaluation:
         """Evaluate the equations at unknowns x (M, 6) with differential states (M, 2)."""
         v = self.vehicle
@@ -179,11 +287,10 @@ class VehicleModel:
             a_t, u = inputs.tangential_accel, q
         else:
             a_t, u = q, inputs.throttle
-        ax, ay, drag, loads = cached if cached is not None else self.loads(inputs, r, a_t)
+        ax, ay, drag, loads = cached if cached is not None else self.loads(inputs, r, a_t, warm)
         fz = loads.fz
 
-        theta = self.steer_angles(inputs.steer)
-        gamma = self.side_sign * self.static_camber + self.camber_gain * loads.roll[:, None]
+        theta, gamma, kin_clamped = self.kinematics(inputs, loads)
 
         speed = inputs.speed[:, None]
         beta = inputs.beta[:, None]
@@ -257,6 +364,7 @@ class VehicleModel:
             drag=drag,
             drive_front=torques.drive_front,
             drive_rear=torques.drive_rear,
+            table_clamped=kin_clamped | loads.table_clamped,
         )
 
     def _tyres(
