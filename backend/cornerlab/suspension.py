@@ -173,7 +173,7 @@ def _distribute(
     total_r: np.ndarray,
     tf: float,
     tr: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Wheel loads from axle loads and lateral transfers, with wheel lift.
 
     A lifted inner wheel caps its axle's transfer at half the axle load; with a rigid chassis the
@@ -202,7 +202,7 @@ def _distribute(
     lift[..., 1] = total_f <= -cap_f * (1 - 1e-12)
     lift[..., 2] = total_r >= cap_r * (1 - 1e-12)
     lift[..., 3] = total_r <= -cap_r * (1 - 1e-12)
-    return np.maximum(fz, 0.0), lift, tipped, total_f, total_r
+    return np.maximum(fz, 0.0), lift, tipped
 
 
 def _ground_stiffness(vehicle: Vehicle, axle: AxleSuspension, tyre_compliance: bool) -> float:
@@ -267,7 +267,7 @@ def wheel_loads(
     elastic_f = k.front * roll / tf
     elastic_r = k.rear * roll / tr
 
-    fz, lift, tipped, total_f, total_r = _distribute(
+    fz, lift, tipped = _distribute(
         fz_front,
         fz_rear,
         unsprung_f + geometric_f + elastic_f,
@@ -628,7 +628,7 @@ def chassis_loads(
         m.unsprung_rear * ay * m.unsprung_cg_height_rear / tr,
     )
     geometric = (ms_axle[0] * ay * rc[0] / tf, ms_axle[1] * ay * rc[1] / tr)
-    fz, lift, tipped, _, _ = _distribute(
+    fz, lift, tipped = _distribute(
         fz_axle[0],
         fz_axle[1],
         unsprung[0] + geometric[0] + elastic[0],
