@@ -186,7 +186,13 @@ def page(browser: Browser, served_app: ServedApp, console: ConsoleLog) -> Iterat
 
 
 def screenshot(page: Page, name: str) -> Path:
-    """Save a full-page screenshot under test-output/screenshots/ and return its path."""
+    """Save a full-page screenshot under test-output/screenshots/ and return its path.
+
+    Also checks the page fits the 1280 px viewport: nothing scrolls sideways.
+    """
+    width = page.evaluate("document.documentElement.scrollWidth")
+    viewport = page.viewport_size
+    assert viewport is not None and width <= viewport["width"], f"{name}: {width} px wide"
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     path = SCREENSHOTS / f"{name}.png"
     page.screenshot(path=str(path), full_page=True)
