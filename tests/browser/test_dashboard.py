@@ -136,11 +136,20 @@ def test_run_ymd_and_see_plot_with_traces(page: Page, served_app: ServedApp) -> 
         expected = [a / GRAVITY_MPS2 for a in result["points"]["ay_mps2"][k]]
         assert trace["x"] == pytest.approx(expected, rel=1e-12, abs=1e-15)
         assert trace["y"] == pytest.approx(result["points"]["yaw_moment_coefficient"][k], rel=1e-12)
-    # Hover state: β, δ, ay, N and Fz, α, κ of the four wheels.
+    # Hover state: β, δ, ay, N, roll, u and Fz, α, κ of the four wheels.
     first = iso_beta[0]["customdata"][0]
-    assert len(first) == 4 + 3 * 4
-    assert first[4:8] == pytest.approx(result["wheels"]["fz_N"][0][0], rel=1e-12)
+    assert len(first) == 6 + 3 * 4
+    assert first[6:10] == pytest.approx(result["wheels"]["fz_N"][0][0], rel=1e-12)
+    assert first[10:14] == pytest.approx(result["wheels"]["alpha_deg"][0][0], rel=1e-12)
+    assert first[14:18] == pytest.approx(result["wheels"]["kappa"][0][0], rel=1e-12, abs=1e-15)
 
+    # Hovering a point (through plotly's own hover) shows its wheel state.
+    page.locator('[data-testid="ymd-plot"]').evaluate(
+        "gd => Plotly.Fx.hover(gd, [{curveNumber: 0, pointNumber: 4}])"
+    )
+    hover = page.locator('[data-testid="ymd-plot"] .hoverlayer')
+    expect(hover).to_contain_text("Fz [N]: FL")
+    expect(hover).to_contain_text("κ: FL")
     annotation = page.locator('[data-testid="ymd-plot"] .annotation-text').first.text_content()
     assert annotation is not None and "Max trimmed ay" in annotation
     max_trim_g = result["metrics"]["max_trim_ay_mps2"] / GRAVITY_MPS2

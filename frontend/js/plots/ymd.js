@@ -67,7 +67,7 @@ export function trimLine(result) {
 }
 
 function hoverColumns() {
-  const columns = ["beta_deg", "steer_deg", "ay_g", "yaw_moment_Nm"];
+  const columns = ["beta_deg", "steer_deg", "ay_g", "yaw_moment_Nm", "roll_deg", "throttle"];
   for (const [key] of WHEEL_QUANTITIES) for (const wheel of WHEELS) columns.push(`${key}_${wheel}`);
   return columns;
 }
@@ -79,6 +79,8 @@ function pointState(result, i, j) {
     result.grid.steer_deg[j],
     result.points.ay_mps2[i][j] / g,
     result.points.yaw_moment_Nm[i][j],
+    result.points.roll_deg?.[i]?.[j] ?? null,
+    result.points.throttle?.[i]?.[j] ?? null,
   ];
   for (const [key] of WHEEL_QUANTITIES) {
     const values = result.wheels?.[key]?.[i]?.[j] ?? [null, null, null, null];
@@ -92,8 +94,9 @@ function hoverTemplate(label) {
     `<b>${label}</b>`,
     "β %{customdata[0]:.2f} deg, δ %{customdata[1]:.2f} deg",
     "ay %{customdata[2]:.3f} g, N %{customdata[3]:.0f} N·m",
+    "roll %{customdata[4]:.2f} deg, u %{customdata[5]:.3f}",
   ];
-  let index = 4;
+  let index = 6;
   for (const [, symbol, unit] of WHEEL_QUANTITIES) {
     const format = unit === "N" ? ":.0f" : ":.3f";
     const cells = WHEELS.map((wheel, w) => `${wheel} %{customdata[${index + w}]${format}}`);
