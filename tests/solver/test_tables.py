@@ -1,0 +1,229 @@
+"""The paper's nonlinear chassis: tables replacing linear coefficients, rack input, wheel lift."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cornerlab.setup import load_setup, to_vehicle
+from cornerlab.solver import solve_points
+from cornerlab.solver.model import VehicleModel
+from cornerlab.tables import Table1D, Table2D
+from cornerlab.vehicle import AeroMap, AxleTables, Vehicle
+from cornerlab.ymd import yaw_moment_diagram
+
+from .conftest import DEG, EXAMPLES
+
+GRID = np.linspace(-8, 8, 17) * DEG
+
+
+def load(name: str) -> Vehicle:
+    setup, base = load_setup(EXAMPLES / name)
+    return to_vehicle(setup, base_dir=base)
+
+
+@pytest.fixture(scope="module")
+def gt() -> Vehicle:
+    car = load("rwd-gt-car.json")
+    # Static ride heights so an aero map can be read (they do not change the linear model).
+    geometry = dataclasses.replace(
+        car.geometry, static_ride_height_front=0.055, static_ride_height_rear=0.075
+    )
+    return dataclasses.replace(car, geometry=geometry)
+
+
+@pytest.fixture(scope="module")
+def tabled() -> Vehicle:
+    return load("gt-car-tabled.json")
+
+
+def linear_tables(car: Vehicle) -> Vehicle:
+    """The same car with every spring, bar, roll centre and the aero map given as tables that
+    equal the linear coefficients."""
+    travel = np.array([-0.2, 0.0, 0.2])
+    roll = np.array([-0.3, 0.0, 0.3])
+    axles = []
+    for axle in (car.front, car.rear):
+        tables = AxleTables(
+            spring_force=Table1D(travel, axle.wheel_rate * travel, "spring"),
+            arb_moment=Table1D(roll, axle.arb_roll_stiffness * roll, "arb"),
+            roll_centre_height=Table1D(travel, np.full(3, axle.roll_centre_height), "rc"),
+        )
+        axles.append(dataclasses.replace(axle, tables=tables))
+    rh_f = np.array([0.0, 0.2])
+    rh_r = np.array([0.0, 0.3])
+    amap = AeroMap(
+        downforce_area=Table2D(rh_f, rh_r, np.full((2, 2), car.aero.downforce_area), "cla"),
+        balance_front=Table2D(rh_f, rh_r, np.full((2, 2), car.aero.balance_front), "bal"),
+        drag_area=Table2D(rh_f, rh_r, np.full((2, 2), car.aero.drag_area), "cda"),
+    )
+    return dataclasses.replace(
+        car, front=axles[0], rear=axles[1], aero=dataclasses.replace(car.aero, map=amap)
+    )
+
+
+def test_tables_equal_to_the_linear_coefficients_give_the_linear_results(gt: Vehicle) -> None:
+    speeds = np.array([60.0, 200.0])[:, None, None] / 3.6
+    lin = solve_points(gt, speeds, GRID[None, :, None], GRID[None, None, :], tangential_accel=0.0)
+    tab = solve_points(
+        linear_tables(gt), speeds, GRID[None, :, None], GRID[None, None, :], tangential_accel=0.0
+    )
+    assert np.array_equal(lin.converged, tab.converged)
+    # The tabled chassis is solved by Newton instead of the closed form; on linear tables it is
+    # exact to rounding, so the equilibria agree far inside the issue's 1e-9.
+    for field in ("lateral_accel", "yaw_moment", "fz", "roll", "kappa", "alpha"):
+        a, b = getattr(lin, field), getattr(tab, field)
+        np.testing.assert_allclose(b, a, rtol=0, atol=1e-9 * np.nanmax(np.abs(a)), err_msg=field)
+
+
+def with_spring(car: Vehicle, spring: Table1D) -> Vehicle:
+    axles = [
+        dataclasses.replace(a, tables=AxleTables(spring_force=spring))
+        for a in (car.front, car.rear)
+    ]
+    return dataclasses.replace(car, front=axles[0], rear=axles[1])
+
+
+def test_bump_stop_caps_roll(gt: Vehicle) -> None:
+    travel = np.array([-0.1, 0.0, 0.006, 0.03, 0.1])
+    k = gt.front.wheel_rate
+    soft = Table1D(travel, k * travel, "linear spring")
+    # Same spring plus a bump stop engaging at 6 mm bump, 20x the wheel rate beyond it.
+    force = k * travel + np.where(travel > 0.006, 20 * k * (travel - 0.006), 0.0)
+    stopped = Table1D(travel, force, "spring with bump stop")
+    a = solve_points(with_spring(gt, soft), 100 / 3.6, -3 * DEG, 4 * DEG, tangential_accel=0.0)
+    b = solve_points(with_spring(gt, stopped), 100 / 3.6, -3 * DEG, 4 * DEG, tangential_accel=0.0)
+    assert a.converged and b.converged
+    assert a.lateral_accel > 8.0  # well into the corner: ~1 g
+    # Without the stop the outer front wheel travels ~ 11 mm at 1 g; with it, it barely passes
+    # 6 mm and the body rolls markedly less.
+    assert a.wheel_travel[1] > 0.009
+    assert b.wheel_travel[1] < 0.0075
+    # (the tyres keep their own roll compliance, so roll drops by ~20 %, not to zero)
+    assert b.roll < 0.9 * a.roll
+
+
+def test_camber_gain_changes_the_limit(gt: Vehicle) -> None:
+    travel = np.array([-0.06, 0.0, 0.06])
+    static = gt.rear.static_camber
+    # Rear camber gain of -1 deg per 10 mm of bump (relative to the body) against none.
+    gained = dataclasses.replace(
+        gt.rear,
+        tables=AxleTables(camber=Table1D(travel, static - travel / 0.01 * DEG, "rear camber")),
+    )
+    fixed = dataclasses.replace(
+        gt.rear, tables=AxleTables(camber=Table1D(travel, np.full(3, static), "rear camber"))
+    )
+    m1 = yaw_moment_diagram(
+        dataclasses.replace(gt, rear=gained), 100 / 3.6, GRID, GRID, tangential_accel=0.0
+    )[1]
+    m2 = yaw_moment_diagram(
+        dataclasses.replace(gt, rear=fixed), 100 / 3.6, GRID, GRID, tangential_accel=0.0
+    )[1]
+    # The outer rear wheel keeps its camber to the ground with the gain and loses it without:
+    # more rear grip, so a more negative (stabler, pushing) limit moment and a different
+    # trimmed limit (a few hundredths of a g: camber thrust is a small share of Fy).
+    assert m1.limit_yaw_moment < m2.limit_yaw_moment - 50.0
+    assert abs(m1.max_trim_ay - m2.max_trim_ay) > 0.02
+
+
+def test_aero_map_pitch_sensitivity_changes_high_speed_balance(gt: Vehicle) -> None:
+    rh_f = np.array([0.02, 0.055, 0.09])
+    rh_r = np.array([0.04, 0.075, 0.11])
+    cla = np.full((3, 3), gt.aero.downforce_area)
+    flat = np.full((3, 3), gt.aero.balance_front)
+    # Balance moves forward 1 % per mm as the front drops (a splitter near the ground).
+    pitchy = gt.aero.balance_front - (rh_f[:, None] - 0.055) * 10.0 + 0 * rh_r[None, :]
+    maps = {
+        name: dataclasses.replace(
+            gt,
+            aero=dataclasses.replace(
+                gt.aero,
+                map=AeroMap(Table2D(rh_f, rh_r, cla, "cla"), Table2D(rh_f, rh_r, bal, "bal")),
+            ),
+        )
+        for name, bal in (("flat", flat), ("pitchy", pitchy))
+    }
+    pts = {k: solve_points(v, 250 / 3.6, 0.0, 0.0, tangential_accel=0.0) for k, v in maps.items()}
+    # At 250 km/h the downforce (~ 6.4 kN) squats the front: with the pitch-sensitive map the
+    # balance (and so the front axle load) moves forward.
+    dff = {k: float(p.fz[0] + p.fz[1]) for k, p in pts.items()}
+    assert dff["pitchy"] > dff["flat"] + 50.0
+    m = {
+        k: yaw_moment_diagram(v, 250 / 3.6, GRID, GRID, tangential_accel=0.0)[1]
+        for k, v in maps.items()
+    }
+    assert m["pitchy"].limit_yaw_moment > m["flat"].limit_yaw_moment
+
+
+def test_rack_ymd_matches_road_wheel_ymd(tabled: Vehicle) -> None:
+    model = VehicleModel(tabled)
+    rack = np.linspace(-0.03, 0.03, 7)
+    steer = model.steer_from_rack(rack)
+    by_rack = solve_points(
+        model, 100 / 3.6, GRID[:, None], None, rack=rack[None, :], tangential_accel=0.0
+    )
+    by_steer = solve_points(model, 100 / 3.6, GRID[:, None], steer[None, :], tangential_accel=0.0)
+    # The road-wheel input is converted to the rack travel giving the same mean angle at zero
+    # travel (inverse of a 2001-point sampling of the table: ~1e-9 m of rack), then the same
+    # equations are solved.
+    np.testing.assert_allclose(by_steer.rack, by_rack.rack, atol=1e-8)
+    np.testing.assert_allclose(
+        by_steer.yaw_moment,
+        by_rack.yaw_moment,
+        rtol=0,
+        atol=1e-5 * np.nanmax(np.abs(by_rack.yaw_moment)),
+    )
+    # Left and right wheels come from the table with its left/right asymmetry (Ackermann-like):
+    # at +30 mm the inner (left) wheel turns more than the outer.
+    theta = by_rack.theta[8, -1]
+    assert theta[0] > theta[1] > 0
+
+
+def test_tabled_example_converges_over_rack_grid(tabled: Vehicle) -> None:
+    model = VehicleModel(tabled)
+    rack = np.linspace(-0.03, 0.03, 13)
+    speeds = np.array([60.0, 100.0, 160.0, 200.0])[:, None, None] / 3.6
+    pts = solve_points(
+        model, speeds, GRID[None, :, None], None, rack=rack[None, None, :], tangential_accel=0.0
+    )
+    share = pts.converged.mean(axis=(1, 2))
+    assert np.all(share >= 0.99), share
+
+
+def test_out_of_range_table_lookup_is_flagged(gt: Vehicle) -> None:
+    travel = np.array([-0.01, 0.0, 0.01])
+    narrow = Table1D(travel, gt.front.wheel_rate * travel, "narrow spring")
+    pts = solve_points(
+        with_spring(gt, narrow),
+        100 / 3.6,
+        np.array([0.0, -3 * DEG]),
+        np.array([0.0, 4 * DEG]),
+        tangential_accel=0.0,
+    )
+    assert pts.converged.all()
+    # Straight ahead the travel stays inside +-10 mm; at 1 g the outer wheel goes beyond and the
+    # point says so (clamped, not extrapolated).
+    assert not pts.table_clamped[0]
+    assert pts.table_clamped[1]
+
+
+def test_lifted_wheel_is_flagged_and_the_equilibrium_continues(gt: Vehicle) -> None:
+    # A very stiff front bar and a raised CG (0.55 m) lift the inner front wheel at 1 g.
+    stiff = dataclasses.replace(gt.front, arb_roll_stiffness=20_000 / DEG)
+    car = dataclasses.replace(
+        gt,
+        front=stiff,
+        aero=dataclasses.replace(gt.aero, downforce_area=0.0),
+        mass=dataclasses.replace(gt.mass, cg_height=0.55),
+    )
+    pts = solve_points(car, 60 / 3.6, -4 * DEG, np.linspace(2, 8, 7) * DEG, tangential_accel=0.0)
+    lifted = pts.wheel_lift[:, 0]
+    assert lifted.any()
+    assert np.all(pts.converged[lifted])
+    assert np.all(pts.fz[lifted, 0] == 0.0)
+    # The rest of the weight stands on three wheels.
+    np.testing.assert_allclose(pts.fz[lifted].sum(axis=-1), car.mass.total * 9.80665, rtol=1e-12)
