@@ -12,7 +12,7 @@ function axisTitle(layout, axis) {
 
 function csvCell(value) {
   if (value === null || value === undefined) return "";
-  const text = typeof value === "number" ? String(value) : String(value);
+  const text = String(value);
   return /[",\n]/.test(text) ? `"${text.replaceAll('"', '""')}"` : text;
 }
 

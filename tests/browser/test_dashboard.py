@@ -214,6 +214,14 @@ def test_compare_two_reference_setups(page: Page, served_app: ServedApp) -> None
     expect(mass_row.locator("td").first).to_have_text("290 kg")
     screenshot(page, "04-compare-ymd")
 
+    # The same comparison from the result history: tick the two results, "Compare selected".
+    page.goto("/#/results")
+    for job_id in job_ids.split(","):
+        page.get_by_label(f"select job {job_id} for comparison").check()
+    page.get_by_test_id("compare-selected").click()
+    page.wait_for_url(f"**/#/compare?jobs={job_ids}")
+    expect(page.get_by_test_id("metric-deltas")).to_be_visible()
+
 
 def test_envelope_usage_of_measured_data(page: Page) -> None:
     """The driver-usage figure of the g-g overlay, computed in the page's own module."""
@@ -312,9 +320,15 @@ def test_revision_with_tyre_upload_history_diff_and_archive(
     expect(table.locator("tr.archived", has_text="History car")).to_have_count(1)
 
 
-def test_run_panel_cancels_a_job(page: Page, served_app: ServedApp) -> None:
+def test_run_panel_cancels_a_job(page: Page, served_app: ServedApp, console: ConsoleLog) -> None:
+    console.expected.append("status of 422")
     setup_id = served_app.setup_id("RWD GT car")
     page.goto(f"/#/setups/{setup_id}")
+    # A bad parameter is refused with the field and its bound.
+    page.locator("#ymd-beta-count").fill("0")
+    page.locator("#run-start").click()
+    expect(page.locator("#run-errors")).to_contain_text("params.beta_deg.count")
+    expect(page.locator("#run-errors")).to_contain_text("within [1, 401]")
     # The largest grid the service accepts (141² < 20 000 points): seconds of work, so the
     # cancel lands while the job is queued or running.
     page.locator("#ymd-beta-count").fill("141")

@@ -67,7 +67,7 @@ function numberInput(state, path, unit, { nullable = false, onchange } = {}) {
   return input;
 }
 
-function fieldRow(state, field, control, onchange) {
+function fieldRow(state, field, control) {
   const errorSlot = el("p", { class: "field-error", id: `${inputId(field.path)}-error`, role: "alert", hidden: true });
   state.errorSlots.set(field.path, { slot: errorSlot, input: control });
   control.setAttribute("aria-describedby", errorSlot.id);
@@ -347,7 +347,7 @@ export async function renderEditor(view, id, query) {
       else if (field.kind === "tyre") control = tyreControl(state, field, tyres, validateSoon);
       else if (field.kind === "differential") control = differentialControl(state, field, validateSoon);
       else control = numberInput(state, field.path, field.unit, { nullable: field.nullable, onchange: validateSoon });
-      fieldset.append(fieldRow(state, field, control, validateSoon));
+      fieldset.append(fieldRow(state, field, control));
     }
     form.append(fieldset);
   }
