@@ -96,7 +96,7 @@ def trim(
     lateral_accel : Target ay = V r [m/s^2] (positive in a left turn).
     tangential_accel : Target a_t [m/s^2]; the default is 0 (constant speed).
     throttle : Fixed command u in [-1, 1] [-], instead of `tangential_accel`.
-    beta0, steer0 : Initial guesses [rad]; default zero slip and the kinematic steer L ay / V^2.
+    beta0, steer0 : Initial guesses [rad]; default the kinematic b ay / V^2 and L ay / V^2.
     tolerance : Largest scaled residual, |ay - target| / g and |N| / (m g L) [-].
     max_iterations : Newton iterations before a target is given up.
 
@@ -118,9 +118,12 @@ def trim(
     v, ay, lon = (np.ascontiguousarray(a).reshape(-1) for a in (v, ay, lon))
     m = v.size
     z = np.empty((m, 2))
-    z[:, 0] = 0.0 if beta0 is None else np.broadcast_to(np.asarray(beta0, float), shape).reshape(-1)
-    kinematic = np.arctan(length * ay / np.maximum(v, 0.1) ** 2)
-    z[:, 1] = kinematic if steer0 is None else np.broadcast_to(
+    # Kinematic (low-speed) guesses: the CG velocity is tangent to the path, so beta = b / R,
+    # and the steer is the Ackermann angle L / R, with R = V^2 / ay.
+    curvature = ay / np.maximum(v, 0.1) ** 2
+    z[:, 0] = np.arctan(veh.cg_to_rear_axle * curvature) if beta0 is None else np.broadcast_to(
+        np.asarray(beta0, float), shape).reshape(-1)
+    z[:, 1] = np.arctan(length * curvature) if steer0 is None else np.broadcast_to(
         np.asarray(steer0, float), shape).reshape(-1)
     scale_n = model.weight * length
 
