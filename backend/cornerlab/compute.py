@@ -20,6 +20,7 @@ from cornerlab.vehicle import Vehicle
 KINDS = ("ymd", "solve")
 MAX_ANGLE_DEG = 45.0
 MAX_SPEED_KPH = 500.0
+MAX_RACK_MM = 200.0
 __all__ = [
     "KINDS",
     "JobCancelled",
@@ -116,7 +117,13 @@ def check_params(kind: str, params: dict[str, Any]) -> dict[str, Any]:
     _longitudinal(params, out)
     if kind == "ymd":
         out["beta_deg"] = _range(params, "beta_deg", -MAX_ANGLE_DEG, MAX_ANGLE_DEG)
-        out["steer_deg"] = _range(params, "steer_deg", -MAX_ANGLE_DEG, MAX_ANGLE_DEG)
+        has_rack = params.get("rack_mm") is not None
+        if has_rack and params.get("steer_deg") is not None:
+            raise ParamError("rack_mm", "and steer_deg are exclusive: give one")
+        if has_rack:
+            out["rack_mm"] = _range(params, "rack_mm", -MAX_RACK_MM, MAX_RACK_MM)
+        else:
+            out["steer_deg"] = _range(params, "steer_deg", -MAX_ANGLE_DEG, MAX_ANGLE_DEG)
     elif kind == "solve":
         out["beta_deg"] = _number(params, "beta_deg", -MAX_ANGLE_DEG, MAX_ANGLE_DEG)
         out["steer_deg"] = _number(params, "steer_deg", -MAX_ANGLE_DEG, MAX_ANGLE_DEG)
@@ -127,7 +134,8 @@ def grid_points(kind: str, params: dict[str, Any]) -> int:
     """Number of operating points a job solves (checked against the service's limit)."""
     p = check_params(kind, params)
     if kind == "ymd":
-        return int(p["beta_deg"]["count"] * p["steer_deg"]["count"])
+        second = p["rack_mm"] if "rack_mm" in p else p["steer_deg"]
+        return int(p["beta_deg"]["count"] * second["count"])
     return 1
 
 
@@ -152,12 +160,19 @@ def run(
     p = check_params(kind, params)
     speed = p["speed_kph"] / 3.6
     check_cancelled(cancelled)
+    if kind == "ymd" and "rack_mm" in p:
+        from cornerlab.solver.model import VehicleModel
+
+        try:
+            VehicleModel(vehicle).steer_from_rack(_axis(p["rack_mm"]) / 1000.0)
+        except ValueError as exc:
+            raise ParamError("rack_mm", f"cannot be used with this setup: {exc}") from exc
     if kind == "ymd":
         result = ymd_result(
             vehicle,
             speed,
             _axis(p["beta_deg"]),
-            _axis(p["steer_deg"]),
+            _axis(p["steer_deg"]) if "steer_deg" in p else [],
             throttle=p["throttle"],
             tangential_accel=p["tangential_accel_mps2"],
             method=p["method"],
@@ -165,6 +180,7 @@ def run(
             setup_sha256=setup_sha256,
             progress=progress,
             cancelled=cancelled,
+            rack_mm=_axis(p["rack_mm"]) if "rack_mm" in p else None,
         )
     else:
         result = solve_result(

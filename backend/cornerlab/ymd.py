@@ -171,30 +171,44 @@ def yaw_moment_diagram(
     method: Method = "fast",
     progress: Progress | None = None,
     cancelled: Cancelled | None = None,
+    rack: ArrayLike | None = None,
 ) -> tuple[OperatingPoints, YmdMetrics]:
-    """Solve the beta x steer grid [rad] at one speed [m/s] and compute its metrics."""
-    b = np.asarray(beta, dtype=float).reshape(-1)
-    d = np.asarray(steer, dtype=float).reshape(-1)
+    """Solve the beta x steer grid [rad] at one speed [m/s] and compute its metrics.
+
+    With `rack` [m] the grid's second axis is rack travel (the paper's figure); `steer` is then
+    ignored and the metrics use the mean road-wheel angle at each rack position.
+    """
     model = VehicleModel(vehicle)
+    b = np.asarray(beta, dtype=float).reshape(-1)
+    if rack is not None:
+        r = np.asarray(rack, dtype=float).reshape(-1)
+        d = model.steer_from_rack(r)
+        if not np.all(np.isfinite(d)):
+            raise ValueError("rack is outside the range of the front steer table")
+    else:
+        d = np.asarray(steer, dtype=float).reshape(-1)
     rows = max(1, CHUNK_POINTS // max(d.size, 1))
     parts: list[OperatingPoints] = []
     for start in range(0, b.size, rows):
         check_cancelled(cancelled)
+        steer_or_rack = {"rack": r[None, :]} if rack is not None else {"steer": d[None, :]}
         parts.append(
             solve_points(
                 model,
                 speed,
                 b[start : start + rows, None],
-                d[None, :],
                 throttle=throttle,
                 tangential_accel=tangential_accel,
                 method=method,
+                **steer_or_rack,
             )
         )
         if progress is not None:
             progress(min(start + rows, b.size) / b.size * 0.99)
     pts = concatenate_points(parts) if len(parts) > 1 else parts[0]
-    return pts, ymd_metrics(b, d, pts, vehicle, speed)
+    metrics = ymd_metrics(b, d, pts, vehicle, speed)
+    _linear_range(model, metrics, speed, throttle, tangential_accel, method)
+    return pts, metrics
 
 
 def concatenate_points(parts: list[OperatingPoints]) -> OperatingPoints:
@@ -214,6 +228,56 @@ DEG = 180.0 / np.pi
 
 def _per_deg(value: float) -> float:
     return value / DEG
+
+
+PERTURBATION = 0.05 * np.pi / 180
+"""Body slip and steer step for the derivatives at zero ay [rad]: small enough for the linear
+range, large enough for finite differences of a 1e-10 equilibrium."""
+
+
+def _linear_range(
+    model: VehicleModel,
+    metrics: YmdMetrics,
+    speed: float,
+    throttle: float | None,
+    tangential_accel: float | None,
+    method: Method,
+) -> None:
+    """Stability, control and understeer gradient at zero ay from the equilibria at the trim
+    point nearest zero ay and four small perturbations around it, independent of the grid's
+    spacing. Along the trim line N_b db + N_d dd = 0, so
+    d(delta)/d(ay) = 1 / (ay_d - ay_b N_d / N_b) and K = d(delta)/d(ay) - L/V^2."""
+    trims = metrics.trim_line
+    if not trims:
+        return
+    zero = min(trims, key=lambda t: abs(t.lateral_accel))
+    h = PERTURBATION
+    beta = zero.beta + np.array([0.0, h, -h, 0.0, 0.0])
+    steer = zero.steer + np.array([0.0, 0.0, 0.0, h, -h])
+    if model.steer_table is not None:
+        lo, hi = model._mean_steer_axis[0], model._mean_steer_axis[-1]
+        if not (lo < steer.min() and steer.max() < hi):
+            return
+    pts = solve_points(
+        model,
+        speed,
+        beta,
+        steer,
+        throttle=throttle,
+        tangential_accel=tangential_accel,
+        method=method,
+    )
+    if not np.all(pts.converged):
+        return
+    n, ay = pts.yaw_moment, pts.lateral_accel
+    n_b, n_d = (n[1] - n[2]) / (2 * h), (n[3] - n[4]) / (2 * h)
+    ay_b, ay_d = (ay[1] - ay[2]) / (2 * h), (ay[3] - ay[4]) / (2 * h)
+    metrics.stability_zero_ay = float(n_b)
+    metrics.control_zero_ay = float(n_d)
+    gain = ay_d - ay_b * n_d / n_b
+    if gain != 0.0:
+        length = model.vehicle.wheelbase
+        metrics.understeer_gradient = float(1.0 / gain - length / speed**2)
 
 
 def metrics_json(metrics: YmdMetrics) -> dict[str, Any]:
@@ -296,10 +360,16 @@ def ymd_result(
     setup_sha256: str = "",
     progress: Progress | None = None,
     cancelled: Cancelled | None = None,
+    rack_mm: ArrayLike | None = None,
 ) -> dict[str, Any]:
-    """The YMD result JSON of SPEC §7 (numpy arrays inside; see cli.common.to_jsonable)."""
+    """The YMD result JSON of SPEC §7 (numpy arrays inside; see cli.common.to_jsonable).
+
+    With `rack_mm` the grid's second axis is rack travel; `grid.steer_deg` then holds the mean
+    road-wheel angle at each rack position (zero wheel travel).
+    """
     b = np.asarray(beta_deg, dtype=float).reshape(-1)
-    d = np.asarray(steer_deg, dtype=float).reshape(-1)
+    rack = None if rack_mm is None else np.asarray(rack_mm, dtype=float).reshape(-1) / 1000.0
+    d = np.asarray(steer_deg, dtype=float).reshape(-1) if rack is None else np.zeros(0)
     pts, metrics = yaw_moment_diagram(
         vehicle,
         speed,
@@ -310,7 +380,10 @@ def ymd_result(
         method=method,
         progress=progress,
         cancelled=cancelled,
+        rack=rack,
     )
+    if rack is not None:
+        d = pts.steer[0] * DEG
     points, wheels = points_json(vehicle, pts)
     return {
         "kind": "ymd",
@@ -324,6 +397,7 @@ def ymd_result(
             "speed_mps": speed,
             "beta_deg": b,
             "steer_deg": d,
+            "rack_mm": None if rack is None else rack * 1000.0,
             "throttle": throttle,
             "tangential_accel_mps2": tangential_accel,
             "method": method,

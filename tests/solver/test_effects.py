@@ -11,7 +11,7 @@ import pytest
 from cornerlab.solver import solve_points
 from cornerlab.tyre import MagicFormulaTyre
 from cornerlab.vehicle import Differential, Vehicle
-from cornerlab.ymd import yaw_moment_diagram
+from cornerlab.ymd import YmdMetrics, yaw_moment_diagram
 
 from .conftest import DEG, linear_car
 
@@ -39,6 +39,19 @@ def with_front_arb(car: Vehicle, nm_per_deg: float) -> Vehicle:
     )
 
 
+def trim_steer_at(metrics: YmdMetrics, ay: float) -> float:
+    """Steer on the primary trim line (smallest |beta| per steer) where it reaches `ay`."""
+    primary: dict[float, tuple[float, float]] = {}
+    for t in metrics.trim_line:
+        if t.lateral_accel > 0 and (t.steer not in primary or abs(t.beta) < primary[t.steer][0]):
+            primary[t.steer] = (abs(t.beta), t.lateral_accel)
+    steer = np.array(sorted(primary))
+    lat = np.array([primary[d][1] for d in steer])
+    k = int(np.argmax(lat >= ay))
+    assert lat[k] >= ay > lat[k - 1]
+    return float(np.interp(ay, lat[k - 1 : k + 1], steer[k - 1 : k + 1]))
+
+
 def test_stiffer_front_bar_moves_the_trim_line_toward_understeer(gt_car: Vehicle) -> None:
     soft = yaw_moment_diagram(
         with_front_arb(gt_car, 900), 100 / 3.6, GRID, GRID, tangential_accel=0.0
@@ -46,9 +59,11 @@ def test_stiffer_front_bar_moves_the_trim_line_toward_understeer(gt_car: Vehicle
     stiff = yaw_moment_diagram(
         with_front_arb(gt_car, 3000), 100 / 3.6, GRID, GRID, tangential_accel=0.0
     )[1]
-    # More front lateral load transfer costs front grip (load sensitivity): a larger understeer
-    # gradient, a more negative (pushing) yaw moment at the limit and a lower trimmed limit.
-    assert stiff.understeer_gradient > soft.understeer_gradient
+    # More front lateral load transfer costs front grip (load sensitivity): at 0.8 g the
+    # trimmed car needs more steer, the yaw moment at the limit is more negative (pushing) and
+    # the trimmed limit is lower. (At zero ay there is no load transfer to move.)
+    # (~0.03 deg more steer here; 0.01 deg is far above the 1e-10 equilibrium noise)
+    assert trim_steer_at(stiff, 8.0) > trim_steer_at(soft, 8.0) + 0.01 * DEG
     assert stiff.limit_yaw_moment < soft.limit_yaw_moment - 100.0
     assert stiff.max_trim_ay < soft.max_trim_ay
 

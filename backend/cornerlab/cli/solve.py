@@ -34,7 +34,11 @@ def register(sub: Any) -> None:
     p = sub.add_parser("ymd", help="yaw moment diagram over body slip x steer")
     _common(p)
     p.add_argument("--beta-deg", required=True, help="body slip range start:stop:count [deg]")
-    p.add_argument("--steer-deg", help="mean road-wheel angle range start:stop:count [deg]")
+    steer = p.add_mutually_exclusive_group(required=True)
+    steer.add_argument("--steer-deg", help="mean road-wheel angle range start:stop:count [deg]")
+    steer.add_argument(
+        "--rack-mm", help="rack travel range start:stop:count [mm] (setups with a rack table)"
+    )
     p.set_defaults(handler=_ymd)
     p = sub.add_parser("solve", help="one steady-state operating point")
     _common(p)
@@ -74,10 +78,11 @@ def _run(kind: str, args: argparse.Namespace, params: dict[str, Any]) -> dict[st
 
 def _ymd(args: argparse.Namespace) -> int:
     params = _params(args)
-    if args.steer_deg is None:
-        raise CliError("--steer-deg is required")
     params["beta_deg"] = _range_param(args.beta_deg, "--beta-deg")
-    params["steer_deg"] = _range_param(args.steer_deg, "--steer-deg")
+    if args.rack_mm is not None:
+        params["rack_mm"] = _range_param(args.rack_mm, "--rack-mm")
+    else:
+        params["steer_deg"] = _range_param(args.steer_deg, "--steer-deg")
     result = _run("ymd", args, params)
     write_json(result, args.out)
     if args.out:
