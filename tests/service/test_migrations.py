@@ -57,3 +57,30 @@ def test_migrations_render_for_postgresql() -> None:
         assert f"CREATE TABLE {table} (" in sql
     assert "BYTEA" in sql and "TIMESTAMP WITH TIME ZONE" in sql and "JSON" in sql
     assert "AUTOINCREMENT" not in sql and "PRAGMA" not in sql
+
+
+def test_upgrade_from_0001_keeps_results_and_fills_stored_bytes(tmp_path: Path) -> None:
+    url = f"sqlite:///{tmp_path / 'old.db'}"
+    config = alembic_config(url, ALEMBIC_DIR)
+    command.upgrade(config, "0001")
+    engine = make_engine(url)
+    try:
+        with engine.begin() as connection:
+            now = "2026-01-01 00:00:00"
+            connection.exec_driver_sql(
+                "INSERT INTO setups VALUES (1, 's', 'a', ?, 0, NULL, 1)", (now,))
+            connection.exec_driver_sql(
+                "INSERT INTO setup_revisions VALUES (1, 1, 1, NULL, 'a', '', ?, 's', ?, '{}')",
+                (now, "0" * 64))
+            connection.exec_driver_sql(
+                "INSERT INTO jobs VALUES (1, 1, 'ymd', '{}', 1, 'done', 1.0, NULL, 'local', 1, 0,"
+                " 'a', ?, NULL, NULL)", (now,))
+            connection.exec_driver_sql(
+                "INSERT INTO results VALUES (1, 1, 1, 'ymd', 'v', '[]', '{}', '{}', 10, ?, ?)",
+                (b"123456789", now))
+        migrate(url, ALEMBIC_DIR)
+        with engine.connect() as connection:
+            row = connection.exec_driver_sql("SELECT stored_bytes FROM results").one()
+        assert row[0] == 9
+    finally:
+        engine.dispose()

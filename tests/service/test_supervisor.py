@@ -53,7 +53,9 @@ def _wait(sessions: sessionmaker[Session], job_ids: list[int]) -> dict[int, Job]
             jobs = {j.id: j for j in session.scalars(select(Job).where(Job.id.in_(job_ids)))}
             if all(j.status not in ("queued", "running") for j in jobs.values()):
                 for job in jobs.values():
-                    _ = job.result
+                    # Load what the tests read after the session closes (the body is deferred).
+                    if job.result is not None:
+                        _ = job.result.body_zlib
                 return jobs
         time.sleep(0.05)
     raise AssertionError(f"jobs {job_ids} did not finish in {TIMEOUT_S} s")

@@ -241,6 +241,21 @@ class Supervisor:
         self._cancel_deadlines.pop(job_id, None)
         self._pending_progress.pop(job_id, None)
         self._look_for_work = True
+        try:
+            self._store_outcome(job_id, status, output, error)
+        except Exception as exc:
+            # The outcome could not be stored (e.g. a result the database refuses): the job
+            # must not stay `running` with no worker, so record the failure instead.
+            log.exception("could not store the outcome of job %d", job_id)
+            self._store_outcome(
+                job_id, "failed", None, f"could not store the result: {type(exc).__name__}: {exc}"
+            )
+            status, error = "failed", "could not store the result"
+        log.info("job %d %s%s", job_id, status, f": {error}" if error else "")
+
+    def _store_outcome(
+        self, job_id: int, status: str, output: JobOutput | None, error: str | None
+    ) -> None:
         with self._lock, session_scope(self._sessions) as session:
             job = session.get(Job, job_id)
             if job is None:
@@ -262,11 +277,11 @@ class Supervisor:
                         params=job.params,
                         metrics=output.metrics,
                         size_bytes=output.size_bytes,
+                        stored_bytes=len(output.body_zlib),
                         body_zlib=output.body_zlib,
                         created_at=utcnow(),
                     )
                 )
-        log.info("job %d %s%s", job_id, status, f": {error}" if error else "")
 
     def _apply_cancel_requests(self) -> None:
         while True:

@@ -74,7 +74,7 @@ def result_public(row: Result) -> ResultPublic:
         params=row.params,
         metrics=row.metrics,
         size_bytes=row.size_bytes,
-        stored_bytes=len(row.body_zlib),
+        stored_bytes=row.stored_bytes,
         created_at=row.created_at,
     )
 
