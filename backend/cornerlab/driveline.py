@@ -1,7 +1,8 @@
 """Powertrain, brakes and differentials: wheel torques from the throttle/brake command u.
 
 u in [-1, 1] is the paper's u_TB: u >= 0 drives with u T_avail(V) through the differentials,
-u < 0 brakes with -u times the maximum brake torque split by the front share.
+u < 0 brakes with -u times the maximum brake torque split by the front share, and the
+differentials carry the engine's overrun torque (if the setup gives one).
 """
 
 from __future__ import annotations
@@ -16,6 +17,10 @@ from cornerlab.vehicle import Differential, Vehicle
 OPEN, LOCKED, SLIP_POSITIVE, SLIP_NEGATIVE = 0, 1, 2, 3
 """Differential states: torques equal; spins equal; clutch slipping with tau_L - tau_R = +limit;
 or = -limit."""
+
+
+OVERRUN_BLEND = 0.05
+"""Share of the brake command over which engine braking fades in [-]."""
 
 
 def available_drive_torque(vehicle: Vehicle, speed: ArrayLike) -> np.ndarray:
@@ -52,6 +57,10 @@ def axle_torques(vehicle: Vehicle, throttle: ArrayLike, speed: ArrayLike) -> Axl
     """Split the command u into differential input torques and wheel brake torques."""
     u = np.asarray(throttle, dtype=float)
     drive = np.maximum(u, 0.0) * available_drive_torque(vehicle, speed)
+    # Closed throttle: the engine drags the driven wheels (overrun). Blended in over
+    # u in [-OVERRUN_BLEND, 0] so the command-to-torque map stays continuous for Newton.
+    overrun = vehicle.powertrain.engine_braking_torque * np.clip(-u / OVERRUN_BLEND, 0.0, 1.0)
+    drive = drive - overrun
     share = front_drive_share(vehicle)
     braking = np.maximum(-u, 0.0) * vehicle.brakes.max_torque
     fb = vehicle.brakes.front_share

@@ -161,6 +161,8 @@ class Powertrain:
     """Maximum total wheel torque [N m]."""
     awd_front_share: float
     """Front share of drive torque for AWD [-]."""
+    engine_braking_torque: float = 0.0
+    """Overrun torque at the driven wheels with the throttle closed [N m] (u < 0)."""
 
 
 @dataclass(frozen=True)

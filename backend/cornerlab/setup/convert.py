@@ -406,6 +406,7 @@ def to_vehicle(
             max_power=setup.powertrain.max_power_W,
             max_wheel_torque=setup.powertrain.max_wheel_torque_Nm,
             awd_front_share=setup.powertrain.front_share,
+            engine_braking_torque=setup.powertrain.engine_braking_torque_Nm,
         ),
         differential_front=_differential(setup, "front"),
         differential_rear=_differential(setup, "rear"),

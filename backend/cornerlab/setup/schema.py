@@ -246,6 +246,9 @@ class PowertrainSetup(BaseModel):
     awd_front_share: Fraction | None = None
     """Front share of drive torque: required for AWD; for RWD it must be 0 and for FWD 1 when
     given (the default) [-]."""
+    engine_braking_torque_Nm: NonNegative = 0.0
+    """Overrun torque at the driven wheels with the throttle closed (extension), fed through
+    the differentials whenever u < 0; it lets the LSD's coast ramp act [N m]."""
 
     @model_validator(mode="after")
     def _share_matches_layout(self) -> PowertrainSetup:
