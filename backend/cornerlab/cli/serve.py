@@ -41,11 +41,9 @@ def is_loopback(host: str) -> bool:
 
 
 def _serve(args: argparse.Namespace) -> int:
-    import uvicorn
-
-    from cornerlab.service.app import create_app
     from cornerlab.service.db import make_engine, make_session_factory, migrate, session_scope
     from cornerlab.service.seed import load_examples
+    from cornerlab.service.server import run_server
     from cornerlab.service.settings import Settings
     from cornerlab.service.tokens import tokens_exist
 
@@ -79,5 +77,5 @@ def _serve(args: argparse.Namespace) -> int:
         engine.dispose()
     shown = f"[{args.host}]" if ":" in args.host else args.host
     print(f"cornerlab dashboard on http://{shown}:{args.port}/ (API docs at /docs)", flush=True)
-    uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="info")
+    run_server(settings, args.host, args.port)
     return 0
