@@ -41,7 +41,8 @@ export function transferBarsFigure(result) {
 }
 
 /**
- * Plan view of the car (front up) with the four wheel loads: marker area ∝ load.
+ * Plan view of the car (front up) with the four wheel loads: disc area ∝ the solver's load,
+ * ring ∝ the linear load, each wheel labelled with both.
  * @param {Object} result wt result.
  * @param {Object|null} setup setup JSON for the wheel positions (a, b, tracks); nominal if null.
  */
@@ -60,39 +61,62 @@ export function planViewFigure(result, setup) {
   ];
   const names = ["FL", "FR", "RL", "RR"];
   const cases = breakdowns(result);
-  const maxLoad = Math.max(1, ...cases.flatMap(([, B]) => B.wheel_loads_N ?? []).map(Math.abs));
-  const data = cases.map(([key, B], k) => {
-    const offset = (k - (cases.length - 1) / 2) * 0.28;
-    return {
-      type: "scatter",
-      mode: "markers+text",
-      name: `${key} wheel loads`,
-      x: positions.map(([x]) => x + offset),
-      y: positions.map(([, y]) => y),
-      text: (B.wheel_loads_N ?? []).map((load, w) => `${names[w]} ${fmt(load, 4)} N`),
-      textposition: positions.map(([, y]) => (y > 0 ? "top center" : "bottom center")),
-      customdata: (B.wheel_loads_N ?? []).map((load, w) => [names[w], load]),
-      meta: { columns: ["wheel", "fz_N"] },
-      hovertemplate: `${key}: %{customdata[0]} %{customdata[1]:.0f} N<extra></extra>`,
-      marker: {
-        size: (B.wheel_loads_N ?? []).map((load) => 12 + 38 * Math.sqrt(Math.max(0, load) / maxLoad)),
-        color: k === 0 ? "rgba(86,180,233,0.75)" : "rgba(213,94,0,0.75)",
-        line: { color: "#222", width: 1 },
-      },
-    };
-  });
+  const loads = Object.fromEntries(cases.map(([key, B]) => [key, B.wheel_loads_N ?? [null, null, null, null]]));
+  const maxLoad = Math.max(1, ...Object.values(loads).flat().filter((v) => v !== null).map(Math.abs));
+  const size = (load) => 10 + 46 * Math.sqrt(Math.max(0, load ?? 0) / maxLoad);
+  const primary = loads.solver ? "solver" : cases[0]?.[0];
+  const label = (w) => {
+    const parts = cases.map(([key]) => `${key} ${fmt(loads[key][w], 4)} N`);
+    return `${names[w]}: ${parts.join(", ")}`;
+  };
+  // The ring (linear) is drawn over the disc (solver) so both stay visible.
+  const order = [...cases].sort(([k1], [k2]) => (k1 === primary ? -1 : k2 === primary ? 1 : 0));
+  const data = order.map(([key]) => ({
+    type: "scatter",
+    mode: key === primary ? "markers+text" : "markers",
+    name: `${key} wheel loads`,
+    x: positions.map(([x]) => x),
+    y: positions.map(([, y]) => y),
+    text: key === primary ? names.map((_, w) => label(w)) : undefined,
+    textposition: positions.map(([x]) => (x < 0 ? "middle left" : "middle right")),
+    customdata: loads[key].map((load, w) => [names[w], load]),
+    meta: { columns: ["wheel", "fz_N"] },
+    hovertemplate: `${key}: %{customdata[0]} %{customdata[1]:.0f} N<extra></extra>`,
+    marker:
+      key === primary
+        ? { size: loads[key].map(size), color: "rgba(213,94,0,0.7)", line: { color: "#222", width: 1 } }
+        : { size: loads[key].map(size), symbol: "circle-open", color: "#0072B2", line: { width: 2 } },
+  }));
   const half = Math.max(tf, tr) / 2;
+  const wheel = ([x, y]) => ({
+    type: "rect",
+    x0: x - 0.11,
+    x1: x + 0.11,
+    y0: y - 0.33,
+    y1: y + 0.33,
+    line: { color: "#333" },
+    fillcolor: "rgba(60,60,60,0.25)",
+    layer: "below",
+  });
   return {
     data,
     layout: {
-      xaxis: { title: { text: "lateral position [m] (left ← → right)" }, range: [-half - 0.8, half + 0.8], zeroline: false },
+      xaxis: { title: { text: "lateral position [m] (left ← → right)" }, range: [-half - 2.2, half + 2.2], zeroline: false },
       yaxis: { title: { text: "longitudinal position [m] (front up)" }, scaleanchor: "x", range: [-b - 0.8, a + 0.8], zeroline: false },
       shapes: [
-        { type: "rect", x0: -tf / 2 + 0.15, x1: tf / 2 - 0.15, y0: -b - 0.3, y1: a + 0.35, line: { color: "#666" }, fillcolor: "rgba(200,200,200,0.2)" },
-        { type: "line", x0: -tf / 2, x1: tf / 2, y0: a, y1: a, line: { color: "#999", dash: "dot" } },
-        { type: "line", x0: -tr / 2, x1: tr / 2, y0: -b, y1: -b, line: { color: "#999", dash: "dot" } },
+        {
+          type: "rect",
+          x0: -half + 0.2,
+          x1: half - 0.2,
+          y0: -b - 0.45,
+          y1: a + 0.55,
+          line: { color: "#666" },
+          fillcolor: "rgba(200,200,200,0.2)",
+          layer: "below",
+        },
+        ...positions.map(wheel),
       ],
-      annotations: [{ x: 0, y: a + 0.55, text: "front ↑ (left turn: ay to the left)", showarrow: false, font: { size: 11 } }],
+      annotations: [{ x: 0, y: a + 0.7, text: "front ↑ (seen from above; ay > 0 is a left turn)", showarrow: false, font: { size: 11 } }],
       hovermode: "closest",
     },
   };

@@ -123,14 +123,25 @@ function renderWt(container, result, setup, name) {
     line("Roll angle", (B) => B.roll_deg, "deg"),
     line("Roll gradient", (B) => B.roll_gradient_deg_per_g, "deg/g"),
     line("Longitudinal transfer", (B) => B.longitudinal_transfer_N, "N"),
+    line("Downforce front", (B) => B.aero?.downforce_front_N, "N"),
+    line("Downforce rear", (B) => B.aero?.downforce_rear_N, "N"),
+    line("Drag", (B) => B.aero?.drag_N, "N"),
     ...["front", "rear"].flatMap((axle) =>
       ["unsprung_N", "geometric_N", "elastic_N", "total_N"].map((key) => line(`${axle} ${key.replace("_N", "")}`, (B) => B[axle]?.[key], "N")),
     ),
     ...["FL", "FR", "RL", "RR"].map((wheel, w) => line(`Fz ${wheel}`, (B) => B.wheel_loads_N?.[w], "N")),
   ];
-  const params = result.params ?? result.conditions ?? {};
+  const condition = result.condition ?? result.params ?? {};
+  const trim = result.solver?.trim;
+  const speedKph = condition.speed_mps !== undefined ? condition.speed_mps * 3.6 : condition.speed_kph;
   container.append(
-    typeof params.ay_mps2 === "number" ? el("p", {}, `At ay ${fmt(params.ay_mps2 / g, 3)} g`) : null,
+    el(
+      "p",
+      { "data-testid": "wt-condition" },
+      `At V ${fmt(speedKph, 4)} km/h, ay ${fmt(condition.ay_mps2 / g, 3)} g, ax ${fmt((condition.ax_mps2 ?? 0) / g, 3)} g.`,
+      trim ? ` Solver's trimmed point: β ${fmt(trim.beta_deg, 3)} deg, δ ${fmt(trim.steer_deg, 3)} deg, u ${fmt(trim.throttle, 3)}` : "",
+      result.solver_status ? ` (${result.solver_status}).` : "",
+    ),
     plotPanel(`Lateral load transfer per axle — ${name}`, transferBarsFigure(result), `wt-bars-${name}`, { height: 460, testid: "wt-bars" }),
     el(
       "section",
