@@ -17,7 +17,12 @@ from cornerlab.cli.common import to_jsonable
 from cornerlab.progress import Cancelled, JobCancelled, Progress, check_cancelled
 from cornerlab.vehicle import Vehicle
 
-KINDS = ("ymd", "solve")
+KINDS = ("ymd", "solve", "gg", "wt", "handling")
+ANALYSIS_KINDS = ("gg", "wt", "handling")
+"""Kinds with their own parameters (no beta/steer grid, no throttle)."""
+MAX_GG_SPEEDS = 12
+MAX_AX_LEVELS = 41
+MAX_RADII = 6
 MAX_ANGLE_DEG = 45.0
 MAX_SPEED_KPH = 500.0
 MAX_RACK_MM = 200.0
@@ -109,6 +114,8 @@ def check_params(kind: str, params: dict[str, Any]) -> dict[str, Any]:
         raise ParamError("kind", f"must be one of {', '.join(KINDS)} (got {kind!r})")
     if not isinstance(params, dict):
         raise ParamError("params", "must be an object")
+    if kind in ANALYSIS_KINDS:
+        return _analysis_params(kind, params)
     out: dict[str, Any] = {"speed_kph": _number(params, "speed_kph", 1.0, MAX_SPEED_KPH)}
     method = params.get("method", "fast")
     if method not in ("fast", "reference"):
@@ -130,9 +137,98 @@ def check_params(kind: str, params: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _number_list(params: dict[str, Any], key: str, lo: float, hi: float, max_count: int,
+                 default: list[float] | None = None) -> list[float]:
+    """A number or a list of numbers, each within [lo, hi]."""
+    value = params.get(key)
+    if value is None:
+        if default is None:
+            raise ParamError(key, "is required")
+        return list(default)
+    items = value if isinstance(value, list | tuple) else [value]
+    if not 1 <= len(items) <= max_count:
+        raise ParamError(key, f"must have 1 to {max_count} values (got {len(items)})")
+    out = []
+    for n, item in enumerate(items):
+        out.append(_number({f"{key}[{n}]": item}, f"{key}[{n}]", lo, hi))
+    return [float(v) for v in out if v is not None]
+
+
+def _integer(params: dict[str, Any], key: str, lo: int, hi: int, default: int) -> int:
+    value = params.get(key, default)
+    if value is None:
+        return default
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise ParamError(key, f"must be an integer within [{lo}, {hi}] (got {value!r})")
+    return value
+
+
+def _analysis_params(kind: str, params: dict[str, Any]) -> dict[str, Any]:
+    """Parameters of the g-g, weight-transfer and handling kinds."""
+    if kind == "gg":
+        return {
+            "speed_kph": _number_list(params, "speed_kph", 1.0, MAX_SPEED_KPH, MAX_GG_SPEEDS),
+            "ax_levels": _integer(params, "ax_levels", 1, MAX_AX_LEVELS, 9),
+        }
+    if kind == "wt":
+        return {
+            "speed_kph": _number(params, "speed_kph", 1.0, MAX_SPEED_KPH),
+            "ay_mps2": _number(params, "ay_mps2", -50.0, 50.0),
+            "ax_mps2": _number(params, "ax_mps2", -50.0, 50.0, default=0.0, required=False),
+        }
+    from cornerlab.handling import DEFAULT_GAIN_SPEEDS_KPH, DEFAULT_RADII_M
+
+    return {
+        "radius_m": _number_list(params, "radius_m", 5.0, 5000.0, MAX_RADII,
+                                 default=list(DEFAULT_RADII_M)),
+        "gain_speed_kph": _number_list(params, "gain_speed_kph", 1.0, MAX_SPEED_KPH, 101,
+                                       default=list(DEFAULT_GAIN_SPEEDS_KPH)),
+    }
+
+
+def _analysis_points(kind: str, p: dict[str, Any]) -> int:
+    """Operating points an analysis job solves, roughly (for the service's limit)."""
+    if kind == "gg":
+        from cornerlab.gg import points_per_level
+
+        return int(len(p["speed_kph"]) * (p["ax_levels"] * points_per_level() + 100))
+    if kind == "wt":
+        return 100
+    from cornerlab.handling import CIRCLE_MAX_G, CIRCLE_STEP_G
+
+    # Three operating points per trim iteration, a few iterations per circle target.
+    return int(len(p["radius_m"]) * CIRCLE_MAX_G / CIRCLE_STEP_G * 3 * 5)
+
+
+def _run_analysis(kind: str, vehicle: Vehicle, p: dict[str, Any], *, setup_name: str,
+                  setup_sha256: str, progress: Progress | None,
+                  cancelled: Cancelled | None) -> dict[str, Any]:
+    if kind == "gg":
+        from cornerlab.gg import gg_result
+
+        return gg_result(vehicle, np.asarray(p["speed_kph"]) / 3.6, ax_levels=p["ax_levels"],
+                         setup_name=setup_name, setup_sha256=setup_sha256, progress=progress,
+                         cancelled=cancelled)
+    if kind == "wt":
+        from cornerlab.weight_transfer import wt_result
+
+        return wt_result(vehicle, p["speed_kph"] / 3.6, p["ay_mps2"], p["ax_mps2"],
+                         setup_name=setup_name, setup_sha256=setup_sha256)
+    from cornerlab.handling import handling_result
+
+    return handling_result(vehicle, radii=p["radius_m"],
+                           gain_speeds=np.asarray(p["gain_speed_kph"]) / 3.6,
+                           setup_name=setup_name, setup_sha256=setup_sha256, progress=progress,
+                           cancelled=cancelled)
+
+
 def grid_points(kind: str, params: dict[str, Any]) -> int:
     """Number of operating points a job solves (checked against the service's limit)."""
     p = check_params(kind, params)
+    if kind in ANALYSIS_KINDS:
+        return _analysis_points(kind, p)
     if kind == "ymd":
         second = p["rack_mm"] if "rack_mm" in p else p["steer_deg"]
         return int(p["beta_deg"]["count"] * second["count"])
@@ -158,8 +254,15 @@ def run(
     from cornerlab.ymd import ymd_result
 
     p = check_params(kind, params)
-    speed = p["speed_kph"] / 3.6
     check_cancelled(cancelled)
+    if kind in ANALYSIS_KINDS:
+        result = _run_analysis(kind, vehicle, p, setup_name=setup_name,
+                               setup_sha256=setup_sha256, progress=progress, cancelled=cancelled)
+        result["params"] = p
+        if progress is not None:
+            progress(1.0)
+        return to_jsonable(result)
+    speed = p["speed_kph"] / 3.6
     if kind == "ymd" and "rack_mm" in p:
         from cornerlab.solver.model import VehicleModel
 
@@ -230,7 +333,9 @@ def result_to_csv(result: dict[str, Any]) -> str:
                 rows.append(row)
     elif kind == "gg":
         for env in result["envelopes"]:
-            keys = [k for k, v in env.items() if isinstance(v, list)]
+            # Per-point columns only (an envelope also lists its levels).
+            keys = [k for k, v in env.items()
+                    if isinstance(v, list) and len(v) == len(env["ay_mps2"])]
             for n in range(len(env["ay_mps2"])):
                 row = {"speed_mps": env["speed_mps"]}
                 for k in keys:

@@ -280,6 +280,13 @@ def _solve_windows(model: VehicleModel, windows: list[LevelLimit]) -> None:
         w.points = _slice(pts, (k,))
 
 
+def points_per_level() -> int:
+    """Operating points one tangential level solves at most: the coarse grid and both fine
+    windows with their recentring."""
+    coarse = COARSE_BETA_DEG.size * COARSE_STEER_COUNT
+    return int(coarse + 2 * FINE_BETA_COUNT * FINE_COUNT * (1 + MAX_RECENTRE))
+
+
 def coarse_steer_axis(vehicle: Vehicle, speed: float) -> np.ndarray:
     """Coarse steer axis [rad]: the kinematic steer of 2.5 g plus 10 deg of slip either side."""
     half = np.degrees(np.arctan(vehicle.wheelbase * 2.5 * GRAVITY / speed**2)) + 10.0

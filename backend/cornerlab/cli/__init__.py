@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "solve",
     "serve",
     "token",
+    "analysis",
 )
 
 
