@@ -7,6 +7,7 @@ const SUFFIXES = [
   ["_deg_per_g", "deg/g", 1],
   ["_Nm_per_deg", "N·m/deg", 1],
   ["_N_per_deg", "N/deg", 1],
+  ["_N_per_rad", "N/deg", Math.PI / 180],
   ["_mps2", "g", 1 / STANDARD_GRAVITY_MPS2],
   ["_radps", "rad/s", 1],
   ["_mps", "km/h", 3.6],
@@ -63,6 +64,7 @@ export function describeMetric(key, value) {
 function humanise(stem) {
   // `lateral_limit_100kph` -> "Lateral limit at 100 km/h" (a decimal point is written `_`).
   const text = stem
+    .replace(/^circle_(\d+)m_/, "$1 m circle: ")
     .replace(/_(\d+)(?:_(\d+))?kph$/, (_, whole, fraction) => ` at ${whole}${fraction ? `.${fraction}` : ""} km/h`)
     .replaceAll("_", " ");
   return text.charAt(0).toUpperCase() + text.slice(1);

@@ -153,6 +153,57 @@ function renderWt(container, result, setup, name) {
   );
 }
 
+function renderHandling(container, result, name) {
+  const g = STANDARD_GRAVITY_MPS2;
+  const gain = result.yaw_rate_gain ?? {};
+  const gainFigure = {
+    data: [
+      { type: "scatter", mode: "lines+markers", name: "yaw-rate gain r/δ", x: (gain.speed_mps ?? []).map((v) => v * 3.6), y: gain.gain_per_s ?? [] },
+      { type: "scatter", mode: "lines", name: "neutral steer V/L", x: (gain.speed_mps ?? []).map((v) => v * 3.6), y: gain.neutral_gain_per_s ?? [], line: { dash: "dash" } },
+    ],
+    layout: { xaxis: { title: { text: "V [km/h]" } }, yaxis: { title: { text: "r/δ [1/s]" } } },
+  };
+  const circles = result.circular ?? [];
+  const circleFigure = {
+    data: circles.flatMap((circle, k) => [
+      {
+        type: "scatter",
+        mode: "lines+markers",
+        name: `R = ${fmt(circle.radius_m, 4)} m`,
+        x: circle.ay_mps2.map((a) => a / g),
+        y: circle.steer_deg,
+        customdata: circle.speed_mps.map((v, i) => [v * 3.6, circle.handwheel_deg?.[i] ?? null]),
+        meta: { columns: ["speed_kph", "handwheel_deg"] },
+        hovertemplate: "ay %{x:.3f} g, δ %{y:.2f} deg<br>V %{customdata[0]:.1f} km/h, handwheel %{customdata[1]:.1f} deg<extra></extra>",
+        line: { color: COLORS[k % COLORS.length] },
+      },
+      {
+        type: "scatter",
+        mode: "lines",
+        name: `R = ${fmt(circle.radius_m, 4)} m Ackermann L/R`,
+        x: [0, Math.max(...circle.ay_mps2) / g],
+        y: [circle.ackermann_steer_deg, circle.ackermann_steer_deg],
+        line: { color: COLORS[k % COLORS.length], dash: "dot" },
+      },
+    ]),
+    layout: { xaxis: { title: { text: "ay [g]" } }, yaxis: { title: { text: "mean road-wheel steer δ [deg]" } } },
+  };
+  const staticLoads = result.static?.wheel_loads_N ?? [];
+  container.append(
+    el(
+      "section",
+      { class: "panel" },
+      el("h3", {}, "Single-track summary (linear range)"),
+      metricsTable(result.metrics, "handling-metrics"),
+      staticLoads.length ? el("p", {}, `Static wheel loads FL, FR, RL, RR: ${staticLoads.map((v) => fmt(v, 4)).join(", ")} N.`) : null,
+    ),
+    plotPanel(`Steady-state circular test — ${name}`, circleFigure, `circular-${name}`, { height: 480, testid: "circular-plot" }),
+    plotPanel(`Yaw-rate gain — ${name}`, gainFigure, `yaw-gain-${name}`, { height: 420, testid: "gain-plot" }),
+  );
+}
+
+const COLORS = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00"];
+
 /** #/results/:jobId */
 export async function renderResult(view, jobId) {
   const job = await api.get(`/api/jobs/${jobId}`);
@@ -167,7 +218,7 @@ export async function renderResult(view, jobId) {
   const setup = revision.setup;
   const name = `${revision.name ?? setup?.name ?? "setup"} r${job.revision}`;
   const kind = result.kind ?? job.kind;
-  const titles = { ymd: "Yaw moment diagram", gg: "g-g-V envelopes", wt: "Weight transfer" };
+  const titles = { ymd: "Yaw moment diagram", gg: "g-g-V envelopes", wt: "Weight transfer", handling: "Handling summary" };
   const body = el("div", { "data-testid": `result-${kind}` });
   clear(view).append(
     el("section", { class: "panel" }, el("h2", {}, `${titles[kind] ?? kind} — `, el("span", {}, name)), provenance(job, result, revision.name)),
@@ -179,7 +230,7 @@ export async function renderResult(view, jobId) {
 /**
  * Draw the viewer of one result into `body`.
  * @param {HTMLElement} body
- * @param {string} kind "ymd", "gg" or "wt".
+ * @param {string} kind "ymd", "gg", "wt" or "handling".
  * @param {Object} result the result JSON (SPEC §7).
  * @param {Object|null} setup the setup revision's body (C_N, plan view).
  * @param {string} name label of the result in titles and legends.
@@ -188,5 +239,6 @@ export function renderResultBody(body, kind, result, setup, name) {
   if (kind === "ymd") renderYmd(body, result, setup, name);
   else if (kind === "gg") renderGg(body, result, name);
   else if (kind === "wt") renderWt(body, result, setup, name);
+  else if (kind === "handling") renderHandling(body, result, name);
   else body.append(el("pre", {}, JSON.stringify(result, null, 1)));
 }

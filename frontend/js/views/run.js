@@ -78,6 +78,17 @@ function kindForm(kind) {
       }),
     };
   }
+  if (kind === "handling") {
+    const radii = el("input", { type: "text", id: "handling-radii", value: "40, 100" });
+    return {
+      node: el(
+        "div",
+        {},
+        el("div", { class: "field" }, el("label", { for: radii.id }, "Circle radii (comma separated)"), el("div", { class: "control" }, radii, el("span", { class: "unit" }, "m"))),
+      ),
+      params: () => ({ radius_m: radii.value.split(",").map((s) => s.trim()).filter((s) => s !== "").map(Number) }),
+    };
+  }
   const speed = numberField("wt-speed", "Speed", 100, "km/h");
   const ay = numberField("wt-ay", "Lateral acceleration ay", 1.0, "g");
   const ax = numberField("wt-ax", "Longitudinal acceleration ax", 0, "g");
@@ -157,6 +168,7 @@ export function runPanel(detail, onFinished) {
     ["ymd", "Yaw moment diagram"],
     ["gg", "g-g-V envelopes"],
     ["wt", "Weight transfer"],
+    ["handling", "Handling summary (single track)"],
   ];
   const kindSelect = el("select", { id: "run-kind" }, kinds.map(([value, label]) => el("option", { value }, label)));
   const paramsHolder = el("div", { class: "params" });
