@@ -24,11 +24,16 @@ run: $(STAMP)
 	$(BIN)/cornerlab serve --host $(HOST) --port $(PORT) --database-url '$(DATABASE_URL)' \
 		--load-examples examples/setups
 
-# Debian packages the browser tests need (Chromium); installed only when missing.
+# Debian packages the tests need, installed only when missing: Chromium (browser tests) and
+# PostgreSQL (initdb/pg_ctl for the throw-away cluster of tests/service/test_postgres.py).
 system-deps:
 	@command -v chromium >/dev/null 2>&1 || { \
 		echo "installing chromium (Debian package)"; \
 		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
+	@{ command -v initdb && command -v pg_ctl; } >/dev/null 2>&1 || \
+		{ ls /usr/lib/postgresql/*/bin/initdb && ls /usr/lib/postgresql/*/bin/pg_ctl; } >/dev/null 2>&1 || { \
+		echo "installing postgresql (Debian package)"; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq postgresql >/dev/null; }
 
 test: $(STAMP) system-deps
 	$(BIN)/ruff check backend tests benchmarks
