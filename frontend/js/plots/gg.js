@@ -136,40 +136,60 @@ export function ggvFigure(result, options = {}) {
   };
 }
 
+const COLUMN_NAMES = {
+  ax: ["ax", "a_x", "accel_x", "long_accel", "longitudinal_accel", "longitudinal_acceleration", "g_long"],
+  ay: ["ay", "a_y", "accel_y", "lat_accel", "lateral_accel", "lateral_acceleration", "g_lat"],
+  speed: ["speed", "v", "velocity", "vcar", "ground_speed", "speed_car"],
+};
+const ACCEL_UNITS = { mps2: 1, "m/s2": 1, "m/s^2": 1, "m/s²": 1, g: STANDARD_GRAVITY_MPS2 };
+const SPEED_UNITS = { mps: 1, "m/s": 1, kph: 1 / 3.6, kmh: 1 / 3.6, "km/h": 1 / 3.6, kmph: 1 / 3.6 };
+
+/** Split a header cell into (name, unit): `ay_g`, `ay [g]`, `v (km/h)`, `speed_kph`. */
+function splitHeader(cell, units) {
+  const text = cell.trim().toLowerCase();
+  const bracket = text.match(/^(.*?)\s*[[(]\s*([^\])]+?)\s*[\])]$/);
+  if (bracket) return [bracket[1].trim(), bracket[2]];
+  for (const unit of Object.keys(units)) {
+    if (text.endsWith(`_${unit}`)) return [text.slice(0, -unit.length - 1), unit];
+  }
+  return [text, null];
+}
+
 /**
  * Parse a logged CSV of ax, ay and speed into SI arrays.
  *
- * Column names are matched case-insensitively: `ax`/`ay` with an optional unit suffix
- * (`_mps2` default, `_g`), speed as `speed`/`v` with `_mps` (default), `_kph` or `_kmh`.
+ * Lines starting with `#` are comments. Columns are found by name (`ax`, `ay`, `speed` and
+ * common aliases, case-insensitive) with the unit as a suffix or in brackets (`ax_g`,
+ * `ay [m/s^2]`, `speed_kph`, `v (km/h)`); without one, m/s² and m/s.
  * @returns {{ax_mps2: number[], ay_mps2: number[], speed_mps: number[]}}
  */
 export function parseMeasuredCsv(text) {
-  const lines = text.split(/\r?\n/).filter((line) => line.trim() !== "");
+  const lines = text.split(/\r?\n/).filter((line) => line.trim() !== "" && !line.trimStart().startsWith("#"));
   if (lines.length < 2) throw new Error("measured CSV: needs a header line and at least one row");
-  const headers = lines[0].split(/[,;\t]/).map((h) => h.trim().toLowerCase());
-  const find = (stems) => {
-    const index = headers.findIndex((h) => stems.some((stem) => h === stem || h.startsWith(`${stem}_`) || h.startsWith(`${stem} `)));
-    return index;
-  };
-  const columns = { ax: find(["ax", "long_accel", "accel_x"]), ay: find(["ay", "lat_accel", "accel_y"]), v: find(["speed", "v", "velocity"]) };
-  for (const [name, index] of Object.entries(columns)) {
-    if (index < 0) throw new Error(`measured CSV: no ${name === "v" ? "speed" : name} column in header "${lines[0]}"`);
+  const cells = lines[0].split(/[,;\t]/);
+  const columns = {};
+  const factors = {};
+  for (const [quantity, names] of Object.entries(COLUMN_NAMES)) {
+    const units = quantity === "speed" ? SPEED_UNITS : ACCEL_UNITS;
+    const index = cells.findIndex((cell) => names.includes(splitHeader(cell, units)[0]));
+    if (index < 0) throw new Error(`measured CSV: no ${quantity} column (one of ${names.join(", ")}) in "${lines[0]}"`);
+    const unit = splitHeader(cells[index], units)[1];
+    if (unit !== null && !(unit in units)) {
+      throw new Error(`measured CSV: unit "${unit}" of column ${cells[index].trim()} is not one of ${Object.keys(units).join(", ")}`);
+    }
+    columns[quantity] = index;
+    factors[quantity] = unit === null ? 1 : units[unit];
   }
-  const accelFactor = (h) => (/(^|_|\s|\[)g\]?$/.test(h) ? STANDARD_GRAVITY_MPS2 : 1);
-  const speedFactor = (h) => (/(kph|kmh|km\/h)/.test(h) ? 1 / 3.6 : 1);
-  const fx = accelFactor(headers[columns.ax]);
-  const fy = accelFactor(headers[columns.ay]);
-  const fv = speedFactor(headers[columns.v]);
   const out = { ax_mps2: [], ay_mps2: [], speed_mps: [] };
   lines.slice(1).forEach((line, row) => {
-    const cells = line.split(/[,;\t]/);
-    const ax = Number(cells[columns.ax]);
-    const ay = Number(cells[columns.ay]);
-    const v = Number(cells[columns.v]);
-    if (![ax, ay, v].every(Number.isFinite)) throw new Error(`measured CSV: row ${row + 2} is not numeric`);
-    out.ax_mps2.push(ax * fx);
-    out.ay_mps2.push(ay * fy);
-    out.speed_mps.push(v * fv);
+    const values = line.split(/[,;\t]/);
+    const ax = Number(values[columns.ax]);
+    const ay = Number(values[columns.ay]);
+    const v = Number(values[columns.speed]);
+    if (![ax, ay, v].every(Number.isFinite)) throw new Error(`measured CSV: data row ${row + 1} is not numeric: "${line}"`);
+    out.ax_mps2.push(ax * factors.ax);
+    out.ay_mps2.push(ay * factors.ay);
+    out.speed_mps.push(v * factors.speed);
   });
   return out;
 }
@@ -202,7 +222,9 @@ export function rayRadius(xs, ys, theta) {
  * Driver usage of the envelope: per sample |a| / R(θ, V) where R is the envelope radius in the
  * sample's direction, interpolated linearly in speed between the bracketing envelopes (clamped
  * outside them). Envelopes that cover only left turns (ay ≥ 0) are used mirrored for right turns.
- * @returns {{usage: number[], mean: number, p95: number}} usage as fractions (1 = on the envelope).
+ * @returns {{usage: number[], mean: number, median: number, p95: number, max: number,
+ *   aboveShare: number}} usage as fractions (1 = on the envelope); `aboveShare` the share of
+ *   samples beyond it.
  */
 export function envelopeUsage(result, measured) {
   const envelopes = [...(result.envelopes ?? [])].sort((a, b) => a.speed_mps - b.speed_mps);
@@ -236,9 +258,23 @@ export function envelopeUsage(result, measured) {
     return radius ? magnitude / radius : null;
   });
   const valid = usage.filter((u) => u !== null).sort((a, b) => a - b);
-  const mean = valid.reduce((sum, u) => sum + u, 0) / Math.max(1, valid.length);
-  const p95 = valid.length ? valid[Math.min(valid.length - 1, Math.floor(0.95 * valid.length))] : null;
-  return { usage, mean, p95 };
+  if (!valid.length) return { usage, mean: null, median: null, p95: null, max: null, aboveShare: null };
+  return {
+    usage,
+    mean: valid.reduce((sum, u) => sum + u, 0) / valid.length,
+    median: percentile(valid, 50),
+    p95: percentile(valid, 95),
+    max: valid[valid.length - 1],
+    aboveShare: valid.filter((u) => u > 1).length / valid.length,
+  };
+}
+
+/** Percentile of sorted values, linear between neighbours (as numpy's default). */
+function percentile(sorted, q) {
+  const position = ((sorted.length - 1) * q) / 100;
+  const low = Math.floor(position);
+  const high = Math.min(sorted.length - 1, low + 1);
+  return sorted[low] + (position - low) * (sorted[high] - sorted[low]);
 }
 
 /** The measured overlay trace, coloured by usage of the envelope. */

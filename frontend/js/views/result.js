@@ -66,7 +66,11 @@ function renderGg(container, result, name) {
     if (measured) {
       const usage = envelopeUsage(result, measured);
       data.push(measuredTrace(measured, usage.usage));
-      usageText.textContent = `Driver usage of the envelope: mean ${fmt(100 * usage.mean, 3)} %, 95th percentile ${fmt(100 * usage.p95, 3)} % over ${measured.ax_mps2.length} samples.`;
+      const pct = (u) => `${fmt(100 * u, 3)} %`;
+      usageText.textContent =
+        usage.mean === null
+          ? "No sample lies in a direction the envelopes cover."
+          : `Driver usage of the envelope over ${measured.ax_mps2.length} samples: median ${pct(usage.median)}, mean ${pct(usage.mean)}, 95th percentile ${pct(usage.p95)}, max ${pct(usage.max)}; ${pct(usage.aboveShare)} of the samples beyond it.`;
     }
     clear(holder2d).append(plotPanel(`g-g envelopes — ${name}`, { data, layout: ggLayout() }, `gg-${name}`, { height: 620, testid: "gg-plot" }));
   };
@@ -87,7 +91,7 @@ function renderGg(container, result, name) {
     el(
       "section",
       { class: "panel" },
-      el("label", { for: upload.id }, "Measured g-g overlay (CSV with ax, ay, speed columns; units from the suffix: _mps2 or _g, _mps or _kph) "),
+      el("label", { for: upload.id }, "Measured g-g overlay (CSV with ax, ay and speed columns; units as a suffix or in brackets, e.g. ax_g, speed_kph; default m/s², m/s) "),
       upload,
       uploadError,
       usageText,
