@@ -20,7 +20,7 @@ from cornerlab.solver.core import Method
 from cornerlab.solver.model import VehicleModel
 from cornerlab.vehicle import GRAVITY, Vehicle
 
-CHUNK_POINTS = 600
+CHUNK_POINTS = 2000
 """Grid points solved per vectorised call: large enough to amortise numpy's per-call overhead,
 small enough to report progress and honour cancellation on big grids."""
 LINEAR_RANGE_SHARE = 0.5
