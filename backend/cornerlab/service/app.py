@@ -8,7 +8,8 @@ from contextlib import asynccontextmanager
 from typing import Any
 
 from fastapi import FastAPI, Request
-from fastapi.responses import JSONResponse
+from fastapi.openapi.docs import get_swagger_ui_html, get_swagger_ui_oauth2_redirect_html
+from fastapi.responses import HTMLResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
@@ -85,6 +86,32 @@ def _service_error(_request: Request, exc: Exception) -> JSONResponse:
     return JSONResponse({"detail": str(exc)}, status_code=exc.status_code, headers=headers)
 
 
+SWAGGER_UI_ASSETS = "/vendor/swagger-ui"
+"""Where the vendored swagger-ui-dist files are served (frontend/vendor/swagger-ui/)."""
+
+
+def _offline_docs(app: FastAPI) -> None:
+    """Swagger UI at `/docs` from the vendored files, so it works without internet access."""
+    oauth2_redirect = "/docs/oauth2-redirect"
+
+    @app.get("/docs", include_in_schema=False)
+    def swagger_ui() -> HTMLResponse:
+        return get_swagger_ui_html(
+            openapi_url=app.openapi_url or "/openapi.json",
+            title=f"{app.title} API",
+            swagger_js_url=f"{SWAGGER_UI_ASSETS}/swagger-ui-bundle.js",
+            swagger_css_url=f"{SWAGGER_UI_ASSETS}/swagger-ui.css",
+            swagger_favicon_url=f"{SWAGGER_UI_ASSETS}/favicon-32x32.png",
+            oauth2_redirect_url=oauth2_redirect,
+            # The default online validator would fetch a badge from validator.swagger.io.
+            swagger_ui_parameters={"validatorUrl": None},
+        )
+
+    @app.get(oauth2_redirect, include_in_schema=False)
+    def swagger_ui_redirect() -> HTMLResponse:
+        return get_swagger_ui_oauth2_redirect_html()
+
+
 def create_app(
     settings: Settings | None = None,
     *,
@@ -127,7 +154,11 @@ def create_app(
         version=SOLVER_VERSION,
         summary="Steady-state cornering solver and setup library (SPEC §7).",
         lifespan=lifespan,
+        # /docs is served from vendored files below; ReDoc would need a CDN, so it is off.
+        docs_url=None,
+        redoc_url=None,
     )
+    _offline_docs(app)
     app.state.settings = settings
     app.add_exception_handler(ServiceError, _service_error)
     app.include_router(api_router)
