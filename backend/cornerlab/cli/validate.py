@@ -12,6 +12,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pydantic
 
 from cornerlab.cli.common import CliError
@@ -76,6 +77,29 @@ def _table_paths(setup: Any) -> list[str]:
     return paths
 
 
+def tyre_warnings(vehicle: Any) -> list[str]:
+    """Load ranges where a tyre's slip stiffnesses have the wrong sign, per axle.
+
+    Checked up to the file's FZMAX where it has one, else up to three times the static wheel
+    load plus the downforce at 300 km/h (a generous bound on any wheel load the solver meets).
+    """
+    from cornerlab.aero import dynamic_pressure
+    from cornerlab.tyre.checks import load_range_warnings
+    from cornerlab.vehicle import GRAVITY
+
+    static = vehicle.mass.total * GRAVITY / 4.0
+    downforce = float(dynamic_pressure(vehicle.aero.air_density, 300 / 3.6)) * max(
+        vehicle.aero.downforce_area, 0.0
+    )
+    lines = []
+    for axle in ("front", "rear"):
+        tyre = getattr(vehicle.tyres, axle)
+        limit = getattr(getattr(tyre, "coefficients", None), "FZMAX", np.inf)
+        max_load = limit if np.isfinite(limit) else 3.0 * (static + downforce / 4.0)
+        lines += [f"tyres.{axle}: {text}" for text in load_range_warnings(tyre, max_load)]
+    return lines
+
+
 def summary_lines(setup: Any, vehicle: Any, sha256: str) -> list[str]:
     """The human-readable summary `validate` prints for a valid setup."""
     m, wheelbase = setup.mass, setup.geometry.wheelbase_m
@@ -125,4 +149,6 @@ def _validate(args: argparse.Namespace) -> int:
         print(str(exc), file=sys.stderr)
         return 2
     print("\n".join(summary_lines(setup, vehicle, setup_sha256(setup))))
+    for line in tyre_warnings(vehicle):
+        print(f"warning: {line}")
     return 0
