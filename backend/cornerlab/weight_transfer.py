@@ -30,8 +30,9 @@ import numpy as np
 
 from cornerlab import SOLVER_VERSION
 from cornerlab.aero import aero_loads
+from cornerlab.solver import STATUS_NAMES
 from cornerlab.suspension import wheel_loads
-from cornerlab.trim import TRIM_STATUS_NAMES, trim
+from cornerlab.trim import TRIM_NOT_SOLVED, TRIM_STATUS_NAMES, trim
 from cornerlab.vehicle import GRAVITY, Vehicle
 
 DEG = 180.0 / np.pi
@@ -218,11 +219,10 @@ def solver_breakdown(
     res = trim(vehicle, speed, lateral_accel, tangential_accel=tangential_accel)
     status = TRIM_STATUS_NAMES[int(res.status)]
     if not bool(res.converged):
-        from cornerlab.solver import STATUS_NAMES
-
-        detail = STATUS_NAMES.get(int(res.point_status), "")
-        return SolverBreakdown(None, False, f"{status} ({detail})" if detail else status,
-                               np.nan, np.nan, np.nan, np.nan)
+        if int(res.status) == TRIM_NOT_SOLVED:
+            # Name why the operating point itself has no equilibrium (e.g. throttle_limit).
+            status = f"{status} ({STATUS_NAMES.get(int(res.point_status), '?')})"
+        return SolverBreakdown(None, False, status, np.nan, np.nan, np.nan, np.nan)
     p = res.points
     ax_v, ay_v = float(p.ax_vehicle), float(p.ay_vehicle)
     beta = float(res.beta)
