@@ -271,3 +271,38 @@ def _read_2d(rows: list[tuple[int, list[str]]], source: str) -> TableData:
         values[key] = np.array(matrix, dtype=float)
     assert axis_names is not None and first_axis is not None and second_axis is not None
     return TableData(axes={axis_names[0]: first_axis, axis_names[1]: second_axis}, values=values)
+
+
+def lookup_many(
+    tables: list[Table2D], x: ArrayLike, y: ArrayLike
+) -> tuple[list[np.ndarray], np.ndarray]:
+    """Several Table2D lookups at the same (x, y), sharing the cell search between tables on
+    identical axes. Returns the values (one array per table) and the clamped mask."""
+    xa, ya = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+    cells: list[tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]] = []
+    values = []
+    clamped = np.zeros(xa.shape, dtype=bool)
+    for table in tables:
+        cell = next(
+            (
+                c
+                for ax_x, ax_y, c in cells
+                if np.array_equal(ax_x, table.x) and np.array_equal(ax_y, table.y)
+            ),
+            None,
+        )
+        if cell is None:
+            xc = np.clip(xa, table.x[0], table.x[-1])
+            yc = np.clip(ya, table.y[0], table.y[-1])
+            clamped |= (xc != xa) | (yc != ya)
+            i = np.clip(np.searchsorted(table.x, xc) - 1, 0, table.x.size - 2)
+            j = np.clip(np.searchsorted(table.y, yc) - 1, 0, table.y.size - 2)
+            tx = (xc - table.x[i]) / (table.x[i + 1] - table.x[i])
+            ty = (yc - table.y[j]) / (table.y[j + 1] - table.y[j])
+            cell = (i, j, tx, ty)
+            cells.append((table.x, table.y, cell))
+        i, j, tx, ty = cell
+        z = table.z
+        z00, z10, z01, z11 = z[i, j], z[i + 1, j], z[i, j + 1], z[i + 1, j + 1]
+        values.append(z00 + tx * (z10 - z00) + ty * (z01 - z00) + tx * ty * (z11 - z10 - z01 + z00))
+    return values, clamped

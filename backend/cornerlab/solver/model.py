@@ -24,6 +24,7 @@ import numpy as np
 from cornerlab import driveline
 from cornerlab.steering import ackermann_angles, toe_angles
 from cornerlab.suspension import LoadState, chassis_loads, has_suspension_tables
+from cornerlab.tables import lookup_many
 from cornerlab.tyre import TyreModel
 from cornerlab.vehicle import GRAVITY, Vehicle
 
@@ -185,37 +186,51 @@ class VehicleModel:
         v = self.vehicle
         travel = loads.wheel_travel
         rack = inputs.rack
-        clamped = np.zeros(rack.shape, dtype=bool)
-        kin = self.front_kinematics
-        if self.steer_table is not None:
-            left, right = self._table_steer(travel[:, 0], travel[:, 1], rack)
-            clamped |= self._clamped2(self.steer_table, travel[:, 0], rack)
-            clamped |= self._clamped2(self.steer_table, travel[:, 1], -rack)
-        else:
-            left, right = ackermann_angles(
-                inputs.steer, v.wheelbase, v.front.track, v.steering.ackermann_percent
-            )
-        toe = np.empty((rack.size, 4))
-        camber = np.empty((rack.size, 4))
-        gain = np.empty((rack.size, 4))
+        n = rack.size
+        clamped = np.zeros(n, dtype=bool)
+        toe = np.empty((n, 4))
+        camber = np.empty((n, 4))
+        gain = np.empty((n, 4))
         for axle, setup in ((0, v.front), (1, v.rear)):
             toe[:, 2 * axle : 2 * axle + 2] = setup.static_toe
             camber[:, 2 * axle : 2 * axle + 2] = setup.static_camber
             gain[:, 2 * axle : 2 * axle + 2] = setup.camber_per_roll
+        kin = self.front_kinematics
+        steer = None
         if kin is not None:
-            for col, attr in ((toe, "toe"), (camber, "camber")):
-                table_l = getattr(kin, f"{attr}_left")
-                if table_l is None:
-                    continue
-                table_r = getattr(kin, f"{attr}_right")
-                col[:, 0], out_l = table_l(travel[:, 0], rack)
-                if table_r is not None:
-                    col[:, 1], out_r = table_r(travel[:, 1], rack)
-                else:
-                    col[:, 1], out_r = table_l(travel[:, 1], -rack)
-                clamped |= out_l | out_r
-                if attr == "camber":
-                    gain[:, :2] = 1.0
+            steer = np.full((n, 2), np.nan)
+            targets = {"steer": steer, "camber": camber, "toe": toe}
+            for side, name in enumerate(("left", "right")):
+                # A right-wheel table where given, else the left one mirrored: read at -rack,
+                # with the steer angle negated (camber and toe-in keep their sign).
+                lookups = []
+                for quantity in targets:
+                    own = getattr(kin, f"{quantity}_{name}")
+                    if own is not None:
+                        lookups.append((quantity, own, False))
+                    elif side == 1 and getattr(kin, f"{quantity}_left") is not None:
+                        lookups.append((quantity, getattr(kin, f"{quantity}_left"), True))
+                for mirrored in (False, True):
+                    group = [(q, t) for q, t, m_ in lookups if m_ is mirrored]
+                    if not group:
+                        continue
+                    values, out = lookup_many(
+                        [t for _, t in group], travel[:, side], -rack if mirrored else rack
+                    )
+                    clamped |= out
+                    for (quantity, _), value in zip(group, values, strict=True):
+                        sign = -1.0 if mirrored and quantity == "steer" else 1.0
+                        targets[quantity][:, side] = sign * value
+                        if quantity == "camber":
+                            gain[:, side] = 1.0
+            if self.steer_table is None:
+                steer = None
+        if steer is not None:
+            left, right = steer[:, 0], steer[:, 1]
+        else:
+            left, right = ackermann_angles(
+                inputs.steer, v.wheelbase, v.front.track, v.steering.ackermann_percent
+            )
         rt = self.rear_tables
         if rt is not None:
             for col, table in ((toe, rt.toe), (camber, rt.camber)):
