@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -17,7 +19,7 @@ from cornerlab.cli.common import to_jsonable
 from cornerlab.progress import Cancelled, JobCancelled, Progress, check_cancelled
 from cornerlab.vehicle import Vehicle
 
-KINDS = ("ymd", "solve", "gg", "wt", "handling")
+KINDS = ("ymd", "solve", "gg", "wt", "handling", "sweep")
 ANALYSIS_KINDS = ("gg", "wt", "handling")
 """Kinds with their own parameters (no beta/steer grid, no throttle)."""
 MAX_GG_SPEEDS = 12
@@ -34,6 +36,7 @@ __all__ = [
     "grid_points",
     "result_to_csv",
     "run",
+    "run_sweep",
 ]
 
 
@@ -116,6 +119,10 @@ def check_params(kind: str, params: dict[str, Any]) -> dict[str, Any]:
         raise ParamError("params", "must be an object")
     if kind in ANALYSIS_KINDS:
         return _analysis_params(kind, params)
+    if kind == "sweep":
+        from cornerlab.sweep import check_sweep_params
+
+        return check_sweep_params(params)
     out: dict[str, Any] = {"speed_kph": _number(params, "speed_kph", 1.0, MAX_SPEED_KPH)}
     method = params.get("method", "fast")
     if method not in ("fast", "reference"):
@@ -229,6 +236,9 @@ def grid_points(kind: str, params: dict[str, Any]) -> int:
     p = check_params(kind, params)
     if kind in ANALYSIS_KINDS:
         return _analysis_points(kind, p)
+    if kind == "sweep":
+        # Each value is a full YMD over the same grid.
+        return len(p["values"]) * grid_points("ymd", p)
     if kind == "ymd":
         second = p["rack_mm"] if "rack_mm" in p else p["steer_deg"]
         return int(p["beta_deg"]["count"] * second["count"])
@@ -255,6 +265,8 @@ def run(
 
     p = check_params(kind, params)
     check_cancelled(cancelled)
+    if kind == "sweep":
+        raise ParamError("kind", "sweep changes the setup itself: call run_sweep(setup, params)")
     if kind in ANALYSIS_KINDS:
         result = _run_analysis(kind, vehicle, p, setup_name=setup_name,
                                setup_sha256=setup_sha256, progress=progress, cancelled=cancelled)
@@ -303,6 +315,28 @@ def run(
     return to_jsonable(result)
 
 
+def run_sweep(
+    setup: dict[str, Any],
+    params: dict[str, Any],
+    *,
+    tyre_text: Callable[[str], str] | None = None,
+    base_dir: str | Path | None = None,
+    setup_name: str = "",
+    setup_sha256: str = "",
+    progress: Progress | None = None,
+    cancelled: Cancelled | None = None,
+) -> dict[str, Any]:
+    """The `sweep` kind: it takes the setup JSON, not a Vehicle (see `cornerlab.sweep`)."""
+    from cornerlab.sweep import sweep_result
+
+    result = sweep_result(setup, params, tyre_text=tyre_text, base_dir=base_dir,
+                          setup_name=setup_name, setup_sha256=setup_sha256, progress=progress,
+                          cancelled=cancelled)
+    if progress is not None:
+        progress(1.0)
+    return to_jsonable(result)
+
+
 def _flatten(prefix: str, value: Any, row: dict[str, Any]) -> None:
     if isinstance(value, dict):
         for k, v in value.items():
@@ -331,6 +365,12 @@ def result_to_csv(result: dict[str, Any]) -> str:
                     for w, name in enumerate(WHEELS):
                         row[f"{key}_{name}"] = grid[i][j][w]
                 rows.append(row)
+    elif kind == "sweep":
+        for n, value in enumerate(result["values"]):
+            row = {result["parameter"]: value}
+            for key, series in result["metrics"].items():
+                row[key] = series[n]
+            rows.append(row)
     elif kind == "gg":
         for env in result["envelopes"]:
             # Per-point columns only (an envelope also lists its levels).
