@@ -83,16 +83,21 @@ def _jacobian(
 ) -> np.ndarray:
     m = x.shape[0]
     jac = np.empty((m, N_UNKNOWNS, N_UNKNOWNS))
+    cache = (ev0.ax, ev0.ay, ev0.drag, ev0.loads)
     for col, scale in ((0, 1e-7), (1, 1e-7)):
         h = scale * np.maximum(1.0, np.abs(x[:, col]))
         xp = x.copy()
         xp[:, col] += h
-        ev = model.evaluate(xp, inputs, state, warm=ev0.loads)
+        # With a target a_t the unknown q is u, which moves no acceleration: loads are reused.
+        if col == 1 and inputs.target_accel:
+            ev = model.evaluate(xp, inputs, state, cached=cache)
+        else:
+            ev = model.evaluate(xp, inputs, state, warm=ev0.loads)
         jac[:, :, col] = (ev.residual - ev0.residual) / h[:, None]
     hk = 1e-8
     xp = x.copy()
     xp[:, 2:] += hk
-    ev = model.evaluate(xp, inputs, state, cached=(ev0.ax, ev0.ay, ev0.drag, ev0.loads))
+    ev = model.evaluate(xp, inputs, state, cached=cache)
     d_perp = (ev.f_perp - ev0.f_perp) / hk
     d_tan = (ev.f_tan - ev0.f_tan) / hk
     d_torque = (ev.wheel_torque - ev0.wheel_torque) / hk
