@@ -1,0 +1,168 @@
+"""g-g-V envelopes: the pure-lateral point is the YMD's maximum trimmed ay, and the envelopes
+carry the powertrain, brake, load-transfer and aero effects they should."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+import pytest
+
+from cornerlab import compute
+from cornerlab.aero import aero_loads
+from cornerlab.vehicle import GRAVITY, Vehicle
+
+SPEEDS_KPH = [60.0, 160.0, 250.0]
+LEVELS = 5
+
+
+@pytest.fixture(scope="module")
+def gt(vehicles: dict[str, Vehicle]) -> dict[str, Any]:
+    return compute.run("gg", vehicles["rwd-gt-car"], {"speed_kph": SPEEDS_KPH, "ax_levels": LEVELS})
+
+
+def _envelopes(result: dict[str, Any]) -> list[dict[str, Any]]:
+    return result["envelopes"]
+
+
+def test_pure_lateral_point_is_the_ymd_max_trimmed_ay(
+    gt: dict[str, Any], vehicles: dict[str, Vehicle]
+) -> None:
+    for env in _envelopes(gt):
+        level = next(lv for lv in env["levels"] if lv["tangential_accel_mps2"] == 0.0)
+        for side, metric in (("left", "max_trim_ay_mps2"), ("right", "max_trim_ay_right_mps2")):
+            grid = level[side]
+            ymd = compute.run("ymd", vehicles["rwd-gt-car"], {
+                "speed_kph": env["speed_mps"] * 3.6, "beta_deg": grid["beta_deg"],
+                "steer_deg": grid["steer_deg"], "tangential_accel_mps2": 0.0,
+            })
+            expected = ymd["metrics"][metric]
+            # The same grid, given in km/h and degrees: the inputs round-trip with 1e-16 relative
+            # errors, which move a smooth trim ay by far less than 1e-9.
+            assert grid["ay_mps2"] == pytest.approx(expected, rel=1e-9)
+            key = "lateral_limit_mps2" if side == "left" else "lateral_limit_right_mps2"
+            assert env[key] == pytest.approx(expected, rel=1e-9)
+            points = zip(env["ax_mps2"], env["ay_mps2"], env["side"], strict=True)
+            pure = [ay for ax, ay, s in points if ax == 0.0 and s == side]
+            assert pure == [pytest.approx(expected, rel=1e-9)]
+
+
+def test_envelope_is_a_closed_loop_around_the_origin(gt: dict[str, Any]) -> None:
+    for env in _envelopes(gt):
+        n = 2 * LEVELS + 2
+        assert len(env["ax_mps2"]) == len(env["ay_mps2"]) == len(env["limit"]) == n
+        side = env["side"]
+        assert side[0] == "braking" and side[LEVELS + 1] == "drive"
+        assert set(side[1:LEVELS + 1]) == {"left"} and set(side[LEVELS + 2:]) == {"right"}
+        ax = np.array(env["ax_mps2"], dtype=float)
+        ay = np.array([np.nan if a is None else a for a in env["ay_mps2"]], dtype=float)
+        # Braking limit < levels (ascending on the left) < drive limit.
+        assert ax[0] < 0 < ax[LEVELS + 1]
+        assert np.all(np.diff(ax[: LEVELS + 2]) > 0)
+        assert ay[0] == 0.0 and ay[LEVELS + 1] == 0.0
+        assert np.all(ay[1: LEVELS + 1] > 0) and np.all(ay[LEVELS + 2:] < 0)
+        # A left-right symmetric car: the right side mirrors the left (the windows are mirror
+        # images and each point converges to 1e-10), so to 1e-6 relative.
+        np.testing.assert_allclose(ay[LEVELS + 2:], -ay[1: LEVELS + 1][::-1], rtol=1e-6)
+
+
+def test_power_limits_the_drive_side_at_speed(
+    gt: dict[str, Any], vehicles: dict[str, Vehicle]
+) -> None:
+    v = vehicles["rwd-gt-car"]
+    drive = [env["drive_limit_mps2"] for env in _envelopes(gt)]
+    assert drive[0] > drive[1] > drive[2] > 0
+    fast = _envelopes(gt)[2]
+    assert fast["drive_limit"] == "powertrain"
+    speed = fast["speed_mps"]
+    aero = aero_loads(v.aero, speed)
+    rolling = v.tyres.rolling_resistance_coefficient * (
+        v.mass.total * GRAVITY + float(aero.downforce_front + aero.downforce_rear))
+    expected = (v.powertrain.max_power / speed - float(aero.drag) - rolling) / v.mass.total
+    # Power over speed less drag and rolling resistance; left out are the tyres' slip losses and
+    # the loaded radius, a few percent of the 5.3 kN drive force: 0.1 m/s^2.
+    assert fast["drive_limit_mps2"] == pytest.approx(expected, abs=0.1)
+
+
+def test_downforce_widens_the_envelope_with_speed(gt: dict[str, Any]) -> None:
+    env = _envelopes(gt)
+    lateral = [e["lateral_limit_mps2"] for e in env]
+    braking = [e["braking_limit_mps2"] for e in env]
+    assert lateral[0] < lateral[1] < lateral[2]
+    assert braking[0] > braking[1] > braking[2]
+    # 2.2 m^2 of downforce area at 250 km/h adds half the car's weight in load: at least +25 %.
+    assert lateral[2] > 1.25 * lateral[0]
+
+
+def test_no_downforce_no_widening(vehicles: dict[str, Vehicle]) -> None:
+    v = vehicles["rwd-gt-car"]
+    flat = dataclasses.replace(v, aero=dataclasses.replace(v.aero, downforce_area=0.0))
+    result = compute.run("gg", flat, {"speed_kph": [60, 200], "ax_levels": 1})
+    slow, fast = (e["lateral_limit_mps2"] for e in result["envelopes"])
+    # Without downforce only the tyres' speed terms and the drag's load shift change the grip:
+    # within 5 %, against +25 % and more with the wing.
+    assert fast == pytest.approx(slow, rel=0.05)
+
+
+def test_limits_name_their_cause(gt: dict[str, Any]) -> None:
+    for env in _envelopes(gt):
+        for limit, axle, throttle in zip(env["limit"], env["limit_axle"], env["throttle"],
+                                         strict=True):
+            assert limit in ("tyres", "powertrain", "brakes", None)
+            # An axle is named exactly where the tyres limit.
+            assert (axle in ("front", "rear")) == (limit == "tyres")
+            if limit == "powertrain":
+                assert throttle > 0.96
+        assert env["braking_limit"] == "tyres"
+    # At 60 km/h the rear-driven car spins its rear tyres before it runs out of torque.
+    slow = _envelopes(gt)[0]
+    assert slow["drive_limit"] == "tyres"
+    assert slow["limit_axle"][slow["side"].index("drive")] == "rear"
+
+
+def test_combined_slip_costs_lateral_grip(gt: dict[str, Any]) -> None:
+    for env in _envelopes(gt):
+        lateral = env["lateral_limit_mps2"]
+        for ax, ay, side in zip(env["ax_mps2"], env["ay_mps2"], env["side"], strict=True):
+            limit = env["drive_limit_mps2"] if ax > 0 else env["braking_limit_mps2"]
+            if side == "left" and ay is not None and abs(ax) >= 0.5 * abs(limit):
+                # Using half the longitudinal grip or more leaves less than the pure lateral.
+                assert ay < lateral
+
+
+def test_front_driver_saturates_its_front_axle_on_drive(vehicles: dict[str, Vehicle]) -> None:
+    result = compute.run("gg", vehicles["fwd-touring-car"], {"speed_kph": [60], "ax_levels": 3})
+    env = result["envelopes"][0]
+    drive = env["side"].index("drive")
+    assert env["limit"][drive] == "tyres" and env["limit_axle"][drive] == "front"
+    assert 0.6 * GRAVITY < env["lateral_limit_mps2"] < 1.3 * GRAVITY
+    assert result["metrics"]["lateral_limit_60kph_mps2"] == env["lateral_limit_mps2"]
+
+
+def test_above_top_speed_there_is_no_constant_speed_point(vehicles: dict[str, Vehicle]) -> None:
+    # 60 kW against 1.2 m^2 of drag area: the Formula Student car cannot hold 160 km/h.
+    result = compute.run("gg", vehicles["formula-student"], {"speed_kph": [160], "ax_levels": 1})
+    env = result["envelopes"][0]
+    assert env["drive_limit_mps2"] is None or env["drive_limit_mps2"] < 0
+    assert env["lateral_limit_mps2"] is None
+
+
+@pytest.mark.parametrize(
+    ("params", "field"),
+    [({}, "speed_kph"), ({"speed_kph": [60, 0]}, "speed_kph[1]"),
+     ({"speed_kph": [60], "ax_levels": 2.5}, "ax_levels"),
+     ({"speed_kph": list(range(10, 140, 10))}, "speed_kph")],
+)
+def test_gg_params_name_the_field(params: dict[str, Any], field: str) -> None:
+    with pytest.raises(compute.ParamError) as err:
+        compute.check_params("gg", params)
+    assert err.value.field == field
+
+
+def test_gg_job_size_is_bounded() -> None:
+    small = compute.grid_points("gg", {"speed_kph": [60, 100, 160]})
+    large = compute.grid_points("gg", {"speed_kph": list(range(20, 260, 20)), "ax_levels": 41})
+    # The service's default limit is 20000 points per job: the default g-g-V fits, the largest
+    # request does not.
+    assert small < 20_000 < large
