@@ -554,7 +554,7 @@ def envelope_json(envelope: Envelope) -> dict[str, Any]:
     pure = e.level_limits[k] if k is not None else None
     return {
         "speed_mps": e.speed,
-        "speed_kph": e.speed * 3.6,
+        "speed_kph": round(e.speed * 3.6, 9),  # km/h as asked, without the m/s round trip
         "ax_mps2": e.tangential_accel,
         "ay_mps2": e.lateral_accel,
         "ax_g": e.tangential_accel / GRAVITY,
