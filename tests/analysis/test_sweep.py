@@ -11,6 +11,7 @@ from typing import Any
 import pytest
 
 from cornerlab import compute
+from cornerlab.cli.setup_io import load_vehicle
 from cornerlab.progress import JobCancelled
 from cornerlab.sweep import MAX_SWEEP_VALUES, sweep_result, sweep_setups
 from tests.analysis.conftest import EXAMPLES
@@ -55,8 +56,6 @@ def test_stiffer_front_bar_makes_the_limit_yaw_moment_more_negative() -> None:
 
 def test_each_value_is_the_plain_ymd_of_the_changed_setup() -> None:
     result = _sweep([900.0, 1300.0])
-    from cornerlab.cli.setup_io import load_vehicle
-
     vehicle, _, _ = load_vehicle(GT)  # the file's own value: 900 N m/deg
     plain = compute.run("ymd", vehicle, YMD)["metrics"]
     # Same solver on the same vehicle: identical numbers, no tolerance.
@@ -125,8 +124,6 @@ def test_bad_ymd_parameter_names_it_and_run_refuses_a_sweep() -> None:
         compute.check_params("sweep", {**YMD, "parameter": FRONT_ARB, "values": [1.0],
                                        "speed_kph": 900.0})
     assert caught.value.field == "speed_kph"
-    from cornerlab.cli.setup_io import load_vehicle
-
     with pytest.raises(compute.ParamError) as refused:
         compute.run("sweep", load_vehicle(GT)[0], {**YMD, "parameter": FRONT_ARB, "values": [1.0]})
     assert refused.value.field == "kind" and "run_sweep" in str(refused.value)

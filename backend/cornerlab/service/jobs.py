@@ -39,23 +39,40 @@ class JobOutput:
 def execute(
     payload: dict[str, Any], progress: ProgressCallback, cancelled: CancelledCallback
 ) -> dict[str, Any]:
-    """Run one job: rebuild the vehicle from the payload and call `cornerlab.compute.run`."""
+    """Run one job: rebuild the vehicle from the payload and call `cornerlab.compute.run`
+    (`compute.run_sweep` with the setup body for a sweep)."""
     from cornerlab import compute
     from cornerlab.setup import parse_setup, to_vehicle
 
     tyres: dict[str, str] = payload["tyres"]
-    setup = parse_setup(payload["setup"])
-    vehicle = to_vehicle(setup, tyre_text=lambda sha256: tyres[sha256.lower()])
+
+    def tyre_text(sha256: str) -> str:
+        return tyres[sha256.lower()]
+
+    result: dict[str, Any]
     try:
-        result: dict[str, Any] = compute.run(
-            payload["kind"],
-            vehicle,
-            payload["params"],
-            setup_name=payload["setup_name"],
-            setup_sha256=payload["setup_sha256"],
-            progress=progress,
-            cancelled=cancelled,
-        )
+        if payload["kind"] == "sweep":
+            # A sweep rebuilds the vehicle for every value from the setup body.
+            result = compute.run_sweep(
+                payload["setup"],
+                payload["params"],
+                tyre_text=tyre_text,
+                setup_name=payload["setup_name"],
+                setup_sha256=payload["setup_sha256"],
+                progress=progress,
+                cancelled=cancelled,
+            )
+        else:
+            vehicle = to_vehicle(parse_setup(payload["setup"]), tyre_text=tyre_text)
+            result = compute.run(
+                payload["kind"],
+                vehicle,
+                payload["params"],
+                setup_name=payload["setup_name"],
+                setup_sha256=payload["setup_sha256"],
+                progress=progress,
+                cancelled=cancelled,
+            )
     except compute.JobCancelled as exc:
         raise JobCancelled(str(exc)) from exc
     return result

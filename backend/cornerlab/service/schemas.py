@@ -210,7 +210,10 @@ class JobCreate(BaseModel):
     model_config = ConfigDict(
         json_schema_extra={
             "examples": [
-                {"setup_id": 1, "revision": 1, "kind": "ymd", "params": EXAMPLE_YMD_PARAMS}
+                {"setup_id": 1, "revision": 1, "kind": "ymd", "params": EXAMPLE_YMD_PARAMS},
+                {"setup_id": 1, "kind": "sweep", "params": {
+                    "parameter": "suspension.front.arb_roll_stiffness_Nm_per_deg",
+                    "values": [500.0, 900.0, 1300.0], **EXAMPLE_YMD_PARAMS}},
             ]
         }
     )
@@ -219,7 +222,9 @@ class JobCreate(BaseModel):
     revision: int | None = Field(
         default=None, ge=1, le=2_147_483_647, description="Default: the latest revision."
     )
-    kind: str = Field(description="One of cornerlab.compute.KINDS: ymd, gg, wt (sweep later).")
+    kind: str = Field(
+        description="One of cornerlab.compute.KINDS: ymd, solve, gg, wt, handling, sweep."
+    )
     params: dict[str, Any] = Field(default_factory=dict, description="Parameters of the kind.")
 
 

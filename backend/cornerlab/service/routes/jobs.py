@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import re
 from collections.abc import AsyncIterator
 from typing import Annotated, Any, Literal
 
@@ -33,6 +34,28 @@ router = APIRouter(prefix="/jobs", tags=["jobs"])
 _NOT_FOUND: dict[int | str, dict[str, Any]] = {404: {"description": "No such job."}}
 
 
+def _param_error(exc: Exception) -> InvalidInputError:
+    """A 422 whose location is the parameter's path under `body.params`."""
+    field = str(getattr(exc, "field", "") or "")
+    loc: list[str | int] = ["body", "params"]
+    for part in (p for p in field.split(".") if p):
+        # `values[2]` is the item 2 of `values`, as FastAPI writes list locations.
+        match = re.fullmatch(r"(.+)\[(\d+)\]", part)
+        loc += [match[1], int(match[2])] if match else [part]
+    return InvalidInputError([{"loc": loc, "msg": str(exc), "type": "value_error"}])
+
+
+def _check_sweep_setups(setup: dict[str, Any], params: dict[str, Any]) -> None:
+    """A sweep's path must be a number of this setup and every value must keep it valid."""
+    from cornerlab import compute
+    from cornerlab.sweep import sweep_setups
+
+    try:
+        sweep_setups(setup, params)
+    except compute.ParamError as exc:
+        raise _param_error(exc) from exc
+
+
 def _checked_params(kind: str, params: dict[str, object], max_points: int) -> tuple[dict, int]:
     from cornerlab import compute
 
@@ -43,9 +66,7 @@ def _checked_params(kind: str, params: dict[str, object], max_points: int) -> tu
     try:
         normalised = compute.check_params(kind, params)
     except compute.ParamError as exc:
-        field = str(getattr(exc, "field", "") or "")
-        loc = ["body", "params", *[p for p in field.split(".") if p]]
-        raise InvalidInputError([{"loc": loc, "msg": str(exc), "type": "value_error"}]) from exc
+        raise _param_error(exc) from exc
     points = int(compute.grid_points(kind, normalised))
     if points > max_points:
         raise InvalidInputError.single(
@@ -75,6 +96,8 @@ def submit_job(
     """Queue a job on a setup revision; it is stored before it runs and survives restarts."""
     revision = store.get_revision(session, body.setup_id, body.revision)
     params, points = _checked_params(body.kind, body.params, settings.max_grid_points)
+    if body.kind == "sweep":
+        _check_sweep_setups(revision.body, params)
     job_id = supervisor.submit(
         setup_revision_id=revision.id,
         kind=body.kind,
