@@ -10,6 +10,7 @@ from typing import Any
 
 import pytest
 from playwright.sync_api import Page, expect
+from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
 
 from tests.browser.conftest import REPO, ConsoleLog, ServedApp, screenshot
 
@@ -30,6 +31,19 @@ def plot_data(page: Page, testid: str) -> list[dict[str, Any]]:
         " dash: t.line && t.line.dash}))"
     )
     return data
+
+
+def run_and_compare(page: Page, served_app: ServedApp, timeout_ms: float) -> str:
+    """Press "Run and compare" and wait for the comparison; returns its job list "1,2"."""
+    before = {job["id"] for job in served_app.get("/api/jobs")["data"]}
+    page.locator("#rc-start").click()
+    try:
+        page.wait_for_function("location.hash.includes('jobs=')", timeout=timeout_ms)
+    except PlaywrightTimeoutError as exc:
+        jobs = [j for j in served_app.get("/api/jobs")["data"] if j["id"] not in before]
+        states = [(j["id"], j["status"], j["error"]) for j in jobs]
+        raise AssertionError(f"no comparison opened; the jobs: {states}") from exc
+    return page.url.split("jobs=")[1]
 
 
 def test_library_lists_reference_setups_and_is_keyboard_reachable(
@@ -187,8 +201,7 @@ def test_compare_two_reference_setups(page: Page, served_app: ServedApp) -> None
     for box in form.locator("input[type=checkbox]").all():
         box.set_checked(int(box.get_attribute("data-setup-id") or 0) in (fs, gt))
     page.locator("#rc-count").fill(SMALL_GRID)
-    page.locator("#rc-start").click()
-    page.wait_for_url("**/#/compare?jobs=*", timeout=120_000)
+    job_ids = run_and_compare(page, served_app, 120_000)
 
     traces = plot_data(page, "compare-ymd")
     line_colours = {
@@ -196,7 +209,6 @@ def test_compare_two_reference_setups(page: Page, served_app: ServedApp) -> None
     }
     assert len(line_colours) == 2, "each result is drawn in its own colour"
 
-    job_ids = page.url.split("jobs=")[1]
     compare = served_app.get(f"/api/compare?jobs={job_ids}")
     deltas = page.get_by_test_id("metric-deltas")
     row = deltas.locator("tr", has=page.get_by_role("rowheader", name="Max trimmed ay", exact=True))
@@ -221,6 +233,26 @@ def test_compare_two_reference_setups(page: Page, served_app: ServedApp) -> None
     page.get_by_test_id("compare-selected").click()
     page.wait_for_url(f"**/#/compare?jobs={job_ids}")
     expect(page.get_by_test_id("metric-deltas")).to_be_visible()
+
+    # And their g-g envelopes.
+    page.goto("/#/compare")
+    for box in page.get_by_test_id("run-and-compare").locator("input[type=checkbox]").all():
+        box.set_checked(int(box.get_attribute("data-setup-id") or 0) in (fs, gt))
+    page.locator("#rc-kind").select_option("gg")
+    page.locator("#rc-speed").fill("100")
+    gg_ids = run_and_compare(page, served_app, 180_000)
+    traces = plot_data(page, "compare-gg")
+    assert len({t["color"] for t in traces}) == 2
+    assert len(traces) == 2  # one speed per setup
+    compare = served_app.get(f"/api/compare?jobs={gg_ids}")
+    row = page.get_by_test_id("metric-deltas").locator(
+        "tr", has=page.get_by_role("rowheader", name="Lateral limit at 100 km/h", exact=True)
+    )
+    delta_g = compare["metrics"]["lateral_limit_100kph_mps2"]["deltas"][1] / GRAVITY_MPS2
+    assert float(row.locator("td").nth(2).text_content() or "nan") == pytest.approx(
+        delta_g, rel=1e-3
+    )  # shown to 4 significant digits
+    screenshot(page, "04-compare-gg")
 
 
 def test_envelope_usage_of_measured_data(page: Page) -> None:
@@ -340,3 +372,95 @@ def test_run_panel_cancels_a_job(page: Page, served_app: ServedApp, console: Con
     expect(row.get_by_test_id("open-result")).to_have_count(0)
     job_id = int(row.get_attribute("data-job-id") or 0)
     assert served_app.get(f"/api/jobs/{job_id}")["status"] == "cancelled"
+
+
+def test_gg_viewer_with_measured_overlay(page: Page, served_app: ServedApp) -> None:
+    from cornerlab.telemetry import envelope_usage, read_telemetry
+
+    setup_id = served_app.setup_id("RWD GT car")
+    page.goto(f"/#/setups/{setup_id}")
+    page.locator("#run-kind").select_option("gg")
+    page.locator("#gg-speeds").fill("80, 140")
+    page.locator("#gg-levels").fill("5")
+    page.locator("#run-start").click()
+    expect(page.get_by_test_id("job-status").first).to_contain_text("done", timeout=180_000)
+    page.get_by_test_id("open-result").first.click()
+
+    traces = plot_data(page, "gg-plot")
+    speed_lines = [t for t in traces if t["name"].endswith("km/h")]
+    assert [t["name"].split()[-2] for t in speed_lines] == ["80", "140"]
+    job_id = int(page.url.rsplit("/", 1)[1])
+    result = served_app.get(f"/api/jobs/{job_id}/result")
+    for trace, envelope in zip(speed_lines, result["envelopes"], strict=True):
+        expected = [None if a is None else a / GRAVITY_MPS2 for a in envelope["ay_mps2"]]
+        # The loop is closed by repeating the first point.
+        assert trace["x"][:-1] == pytest.approx(expected, rel=1e-12)
+        assert trace["x"][-1] == trace["x"][0]
+    limits = {t["name"].split("limit: ")[1] for t in traces if "limit: " in t["name"]}
+    assert limits == {v for e in result["envelopes"] for v in e["limit"] if v is not None}
+    surface = [t for t in plot_data(page, "ggv-plot") if t["type"] == "surface"]
+    assert len(surface) == 1
+
+    log = REPO / "examples" / "telemetry" / "synthetic-gt-lap.csv"
+    page.locator("#measured-csv").set_input_files(str(log))
+    usage_text = page.get_by_test_id("usage")
+    expect(usage_text).to_contain_text("Driver usage of the envelope over 221 samples")
+    traces = plot_data(page, "gg-plot")
+    measured = next(t for t in traces if t["name"] == "measured")
+    # The page's usage per sample is the service-side definition (cornerlab.telemetry) to
+    # rounding: same ray/edge intersection and linear interpolation in speed.
+    reference = envelope_usage(result["envelopes"], read_telemetry(log)).usage
+    shown = [row[1] / 100 for row in measured["customdata"]]
+    assert shown == pytest.approx(list(reference), rel=1e-9)
+    median = sorted(reference)[len(reference) // 2]
+    expect(usage_text).to_contain_text(f"median {100 * median:.3g} %")
+    screenshot(page, "06-gg-viewer-measured")
+
+
+def test_weight_transfer_view(page: Page, served_app: ServedApp) -> None:
+    setup_id = served_app.setup_id("FWD touring car")
+    page.goto(f"/#/setups/{setup_id}")
+    page.locator("#run-kind").select_option("wt")
+    page.locator("#wt-speed").fill("120")
+    page.locator("#wt-ay").fill("0.8")
+    page.locator("#run-start").click()
+    expect(page.get_by_test_id("job-status").first).to_contain_text("done", timeout=120_000)
+    page.get_by_test_id("open-result").first.click()
+
+    bars = plot_data(page, "wt-bars")
+    job_id = int(page.url.rsplit("/", 1)[1])
+    result = served_app.get(f"/api/jobs/{job_id}/result")
+    # ay entered in g reaches the service in m/s².
+    assert result["params"]["ay_mps2"] == pytest.approx(0.8 * GRAVITY_MPS2, rel=1e-12)
+    assert [t["name"] for t in bars] == ["unsprung", "geometric", "elastic"]
+    for trace in bars:
+        key = f"{trace['name']}_N"
+        expected = [
+            result[m][axle][key] for axle in ("front", "rear") for m in ("linear", "solver")
+        ]
+        assert trace["y"] == pytest.approx(expected, rel=1e-12)
+    table = page.get_by_test_id("wt-table")
+    lltd = table.locator("tr", has=page.get_by_text("LLTD (front share)")).locator("td")
+    assert float(lltd.nth(1).text_content() or "nan") == pytest.approx(
+        result["linear"]["lltd_front"], rel=1e-3
+    )  # shown to 4 significant digits
+    plan = plot_data(page, "wt-plan")
+    solver = next(t for t in plan if t["name"] == "solver wheel loads")
+    assert [row[1] for row in solver["customdata"]] == pytest.approx(
+        result["solver"]["wheel_loads_N"], rel=1e-12
+    )
+    # Left turn: the right-hand wheels (FR, RR) carry more than the left ones.
+    fl, fr, rl, rr = result["solver"]["wheel_loads_N"]
+    assert fr > fl and rr > rl
+    screenshot(page, "07-weight-transfer")
+
+    # Beyond the car's grip the solver has no equilibrium: only the linear values are shown.
+    page.goto(f"/#/setups/{setup_id}")
+    page.locator("#run-kind").select_option("wt")
+    page.locator("#wt-ay").fill("2.5")
+    page.locator("#run-start").click()
+    expect(page.get_by_test_id("job-status").first).to_contain_text("done", timeout=120_000)
+    page.get_by_test_id("open-result").first.click()
+    expect(page.get_by_test_id("wt-no-solver")).to_be_visible()
+    bars = plot_data(page, "wt-bars")
+    assert bars[0]["x"] == ["front (linear)", "rear (linear)"]

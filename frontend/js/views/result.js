@@ -146,6 +146,9 @@ function renderWt(container, result, setup, name) {
       trim ? ` Solver's trimmed point: β ${fmt(trim.beta_deg, 3)} deg, δ ${fmt(trim.steer_deg, 3)} deg, u ${fmt(trim.throttle, 3)}` : "",
       result.solver_status ? ` (${result.solver_status}).` : "",
     ),
+    result.solver
+      ? null
+      : el("p", { class: "error", "data-testid": "wt-no-solver" }, `The solver found no equilibrium at this condition (${result.solver_status ?? "no status"}); only the linear breakdown is shown.`),
     plotPanel(`Lateral load transfer per axle — ${name}`, transferBarsFigure(result), `wt-bars-${name}`, { height: 460, testid: "wt-bars" }),
     el(
       "section",
