@@ -17,8 +17,9 @@ are positive in either turn direction; roll keeps the ISO sign (positive leaning
 outward in a left turn).
 
 The solver side is a trimmed operating point (N = 0) at the same speed, lateral acceleration
-ay = V r and tangential acceleration, with its own wheel loads and roll (tyre vertical compliance
-included) and the same breakdown evaluated at its vehicle-axis accelerations.
+ay = V r and tangential acceleration, with its own wheel loads and roll (tyre vertical compliance,
+nonlinear spring, bar and roll-centre tables and the aero map included) and the breakdown of the
+solver's chassis equilibrium (`suspension.chassis_loads`) at its vehicle-axis accelerations.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import numpy as np
 from cornerlab import SOLVER_VERSION
 from cornerlab.aero import aero_loads
 from cornerlab.solver import STATUS_NAMES
-from cornerlab.suspension import wheel_loads
+from cornerlab.suspension import chassis_loads
 from cornerlab.trim import TRIM_NOT_SOLVED, TRIM_STATUS_NAMES, trim
 from cornerlab.vehicle import GRAVITY, Vehicle
 
@@ -213,8 +214,8 @@ def solver_breakdown(
     """The trimmed solver equilibrium at V, ay = V r and a_t, with its weight transfer.
 
     Wheel loads and roll are the solved point's own (tyre vertical compliance included); the
-    unsprung, geometric and elastic split is the solver's load model evaluated at the point's
-    vehicle-axis accelerations, aero loads and drag.
+    unsprung, geometric and elastic split, the aero loads and the drag come from the solver's
+    chassis equilibrium evaluated at the point's vehicle-axis accelerations.
     """
     res = trim(vehicle, speed, lateral_accel, tangential_accel=tangential_accel)
     status = TRIM_STATUS_NAMES[int(res.status)]
@@ -226,17 +227,18 @@ def solver_breakdown(
     p = res.points
     ax_v, ay_v = float(p.ax_vehicle), float(p.ay_vehicle)
     beta = float(res.beta)
-    aero = aero_loads(vehicle.aero, speed)
-    state = wheel_loads(vehicle, ax_v, ay_v, aero.downforce_front, aero.downforce_rear,
-                        aero.drag * np.cos(beta), tyre_compliance=True)
+    # The solver's own chassis equilibrium at the solved accelerations (tables and aero map
+    # included), for the unsprung / geometric / elastic split and the aero loads.
+    state = chassis_loads(vehicle, np.array([ax_v]), np.array([ay_v]), np.array([float(speed)]),
+                          np.array([np.cos(beta)]))
     ay = ay_v
 
     def axle(unsprung: Any, geometric: Any, elastic: Any) -> AxleTransfer:
         return AxleTransfer(_outer(float(unsprung), ay), _outer(float(geometric), ay),
                             _outer(float(elastic), ay))
 
-    front = axle(state.unsprung_front, state.geometric_front, state.elastic_front)
-    rear = axle(state.unsprung_rear, state.geometric_rear, state.elastic_rear)
+    front = axle(state.unsprung_front[0], state.geometric_front[0], state.elastic_front[0])
+    rear = axle(state.unsprung_rear[0], state.geometric_rear[0], state.elastic_rear[0])
     total = front.total + rear.total
     roll = float(p.roll)
     return SolverBreakdown(
@@ -245,9 +247,10 @@ def solver_breakdown(
             roll_gradient=roll / ay if ay != 0 else np.nan,
             lltd_front=front.total / total if total != 0 else np.nan,
             wheel_loads=np.asarray(p.fz, dtype=float),
-            longitudinal_transfer=float(state.longitudinal_transfer),
-            downforce_front=float(aero.downforce_front), downforce_rear=float(aero.downforce_rear),
-            drag=float(aero.drag), lateral_accel=ay_v, longitudinal_accel=ax_v,
+            longitudinal_transfer=float(state.longitudinal_transfer[0]),
+            downforce_front=float(state.downforce_front[0]),
+            downforce_rear=float(state.downforce_rear[0]),
+            drag=float(state.drag[0]), lateral_accel=ay_v, longitudinal_accel=ax_v,
         ),
         converged=True, status=status, beta=beta, steer=float(res.steer),
         throttle=float(p.throttle), yaw_moment=float(p.yaw_moment),

@@ -215,3 +215,24 @@ def test_wt_params_name_the_field(params: dict, field: str) -> None:
     with pytest.raises(compute.ParamError) as err:
         compute.check_params("wt", params)
     assert err.value.field == field
+
+
+def test_solver_breakdown_is_the_solved_equilibrium_with_tables() -> None:
+    # The GT car with spring, bar and roll-centre tables and a ride-height aero map: the split
+    # comes from the same chassis equilibrium as the solved wheel loads, so the loads rebuilt
+    # from its axle loads and transfers are the solver's, to the chassis iteration's 1e-6 N.
+    from cornerlab.setup import vehicle_from_file
+    from tests.analysis.conftest import EXAMPLES
+
+    v = vehicle_from_file(EXAMPLES / "gt-car-tabled.json")
+    solved = solver_breakdown(v, 40.0, 10.0, 0.0)
+    assert solved.converged and solved.breakdown is not None
+    s = solved.breakdown
+    front = 0.5 * (s.wheel_loads[0] + s.wheel_loads[1])
+    rear = 0.5 * (s.wheel_loads[2] + s.wheel_loads[3])
+    rebuilt = [front - s.front.total, front + s.front.total, rear - s.rear.total,
+               rear + s.rear.total]
+    np.testing.assert_allclose(s.wheel_loads, rebuilt, atol=1e-3)
+    # Downforce from the map at the solved ride heights: the loads carry weight plus downforce.
+    total = v.mass.total * GRAVITY + s.downforce_front + s.downforce_rear
+    assert float(np.sum(s.wheel_loads)) == pytest.approx(total, rel=1e-8)
