@@ -44,9 +44,11 @@ def test_stiffer_front_bar_makes_the_limit_yaw_moment_more_negative() -> None:
     assert result["summary"]["converged_share"] == [1.0, 1.0, 1.0]
     limit = result["metrics"]["limit_yaw_moment_Nm"]
     # More front roll stiffness moves lateral load transfer to the front axle, whose tyres then
-    # saturate first: the limit of the diagram turns further towards understeer (N < 0). Each
-    # 400 N m/deg step moves it by about -10 N m on this grid; the -5 N m bound is half of that,
-    # far above the solver's residual (< 1e-6 N m) and robust to the grid's interpolation.
+    # saturate first: the limit of the diagram turns further towards understeer (N < 0). The
+    # metric is N at the grid point of largest ay, which on this 9 x 9 grid is the same
+    # (beta -6 deg, steer 2 deg) for all three bars, so this compares N at one operating point.
+    # Each 400 N m/deg step moves it by -10 to -12 N m; the -5 N m bound is half of that and far
+    # above the solver's residual.
     assert all(n < 0 for n in limit)
     assert limit[1] - limit[0] < -5.0 and limit[2] - limit[1] < -5.0
     # The grip limit itself hardly moves (the bar redistributes load, it adds none): 1 %.
