@@ -92,7 +92,11 @@ def cluster() -> Iterator[Cluster]:
     prefix: list[str] = []
     if os.geteuid() == 0:
         # PostgreSQL refuses to run as root.
-        owner = pwd.getpwnam("postgres")
+        try:
+            owner = pwd.getpwnam("postgres")
+        except KeyError as exc:
+            raise RuntimeError("running as root needs the `postgres` user of the Debian "
+                               "postgresql package: run `make system-deps`") from exc
         os.chown(root, owner.pw_uid, owner.pw_gid)
         prefix = ["runuser", "-u", "postgres", "--"]
     data, log = root / "data", root / "server.log"
