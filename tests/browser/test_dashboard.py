@@ -198,6 +198,7 @@ def test_compare_two_reference_setups(page: Page, served_app: ServedApp) -> None
     form = page.get_by_test_id("run-and-compare")
     fs = served_app.setup_id("Formula Student car")
     gt = served_app.setup_id("RWD GT car")
+    expect(form.locator(f'input[data-setup-id="{gt}"]')).to_be_visible()
     for box in form.locator("input[type=checkbox]").all():
         box.set_checked(int(box.get_attribute("data-setup-id") or 0) in (fs, gt))
     page.locator("#rc-count").fill(SMALL_GRID)
@@ -236,7 +237,8 @@ def test_compare_two_reference_setups(page: Page, served_app: ServedApp) -> None
 
     # And their g-g envelopes.
     page.goto("/#/compare")
-    for box in page.get_by_test_id("run-and-compare").locator("input[type=checkbox]").all():
+    expect(form.locator(f'input[data-setup-id="{gt}"]')).to_be_visible()
+    for box in form.locator("input[type=checkbox]").all():
         box.set_checked(int(box.get_attribute("data-setup-id") or 0) in (fs, gt))
     page.locator("#rc-kind").select_option("gg")
     page.locator("#rc-speed").fill("100")
@@ -244,6 +246,7 @@ def test_compare_two_reference_setups(page: Page, served_app: ServedApp) -> None
     traces = plot_data(page, "compare-gg")
     assert len({t["color"] for t in traces}) == 2
     assert len(traces) == 2  # one speed per setup
+    expect(page.locator("ul.legend")).to_contain_text("RWD GT car")
     compare = served_app.get(f"/api/compare?jobs={gg_ids}")
     row = page.get_by_test_id("metric-deltas").locator(
         "tr", has=page.get_by_role("rowheader", name="Lateral limit at 100 km/h", exact=True)

@@ -37,7 +37,9 @@ export function ggTraces(result, options = {}) {
     );
     traces.push({
       type: "scatter",
-      mode: "lines",
+      // Markers keep points visible whose neighbours have no trimmed solution (gaps).
+      mode: "lines+markers",
+      marker: { size: 4, color },
       name: `${label} ${fmt(envelope.speed_mps * 3.6, 4)} km/h`,
       x,
       y,
@@ -86,7 +88,8 @@ export function ggLayout(title = "") {
     xaxis: { title: { text: "ay [g]" }, zeroline: true, scaleanchor: "y", scaleratio: 1 },
     yaxis: { title: { text: "ax [g]" }, zeroline: true },
     hovermode: "closest",
-    legend: { font: { size: 10 } },
+    // Below the plot, so a usage colour bar on the right never covers it.
+    legend: { font: { size: 10 }, orientation: "h", y: -0.15 },
   };
 }
 
@@ -293,9 +296,11 @@ export function measuredTrace(measured, usage) {
       size: 5,
       color: usage.map((u) => (u === null ? 0 : 100 * u)),
       colorscale: "YlOrRd",
+      // Plotly's YlOrRd runs dark to light; reversed, high usage is red.
+      reversescale: true,
       cmin: 0,
       cmax: 100,
-      colorbar: { title: { text: "usage [%]" }, x: 1.15 },
+      colorbar: { title: { text: "usage [%]" }, x: 1.02 },
       opacity: 0.7,
     },
   };

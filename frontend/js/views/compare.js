@@ -43,7 +43,8 @@ function parameterDiffTable(compare, labels) {
   const entries = Object.entries(compare.parameters ?? {});
   if (!entries.length) return el("p", { class: "muted", "data-testid": "param-diff" }, "The setup revisions are identical.");
   const show = (path, value) => {
-    if (value === undefined || value === null) return value === null ? "null" : "—";
+    // The service's diff gives null where a revision lacks the path.
+    if (value === undefined || value === null) return "—";
     const unit = unitOfPath(path);
     if (typeof value === "number" && unit !== null) return `${fmt(toDisplay(value, unit), 6)}${unit ? ` ${unit}` : ""}`;
     return typeof value === "object" ? JSON.stringify(value) : String(value);
@@ -118,6 +119,10 @@ async function renderComparison(container, ids) {
 function runAndCompare(setups, container) {
   const kind = el("select", { id: "rc-kind" }, el("option", { value: "ymd" }, "Yaw moment diagram"), el("option", { value: "gg" }, "g-g-V envelopes"));
   const speed = el("input", { type: "text", id: "rc-speed", value: "100" });
+  // A YMD is at one speed; g-g-V envelopes are worth a few.
+  kind.addEventListener("change", () => {
+    speed.value = kind.value === "gg" ? "60, 100, 160" : "100";
+  });
   const steps = el("input", { type: "number", id: "rc-count", value: "17", min: "3", step: "1" });
   const boxes = setups.map((s, k) =>
     el("label", { class: "inline pick" }, el("input", { type: "checkbox", value: s.id, checked: k < 2, "data-setup-id": s.id }), ` ${s.name} (r${s.revision})`),

@@ -75,7 +75,7 @@ export async function renderLibrary(view, query) {
 }
 
 function valueText(path, value) {
-  if (value === undefined) return "—";
+  if (value === undefined || value === null) return "—";
   const unit = unitOfPath(path);
   if (typeof value === "number" && unit !== null) return `${fmt(toDisplay(value, unit), 6)}${unit ? ` ${unit}` : ""}`;
   return typeof value === "object" ? JSON.stringify(value) : String(value);
