@@ -157,3 +157,11 @@ export function unitOfPath(path) {
   }
   return null;
 }
+
+/** "Rear suspension: Spring rate" for a form field path (the path itself otherwise). */
+export function labelOfPath(path) {
+  for (const group of FIELD_GROUPS) {
+    for (const field of group.fields) if (field.path === path) return `${group.title}: ${field.label}`;
+  }
+  return path;
+}

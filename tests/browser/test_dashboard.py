@@ -467,3 +467,27 @@ def test_weight_transfer_view(page: Page, served_app: ServedApp) -> None:
     expect(page.get_by_test_id("wt-no-solver")).to_be_visible()
     bars = plot_data(page, "wt-bars")
     assert bars[0]["x"] == ["front (linear)", "rear (linear)"]
+
+
+def test_parameter_sweep(page: Page, served_app: ServedApp) -> None:
+    setup_id = served_app.setup_id("RWD GT car")
+    page.goto(f"/#/setups/{setup_id}")
+    page.locator("#run-kind").select_option("sweep")
+    # Rear spring rate in N/mm on screen, N/m in the job.
+    page.locator("#sweep-parameter").select_option("suspension.rear.spring_rate_N_per_m")
+    page.locator("#sweep-values").fill("140, 220")
+    page.locator("#ymd-beta-count").fill(SMALL_GRID)
+    page.locator("#ymd-steer-count").fill(SMALL_GRID)
+    page.locator("#run-start").click()
+    expect(page.get_by_test_id("job-status").first).to_contain_text("done", timeout=120_000)
+    page.get_by_test_id("open-result").first.click()
+
+    traces = plot_data(page, "sweep-plot")
+    job_id = int(page.url.rsplit("/", 1)[1])
+    result = served_app.get(f"/api/jobs/{job_id}/result")
+    assert result["values"] == pytest.approx([140_000.0, 220_000.0], rel=1e-12)
+    assert traces[0]["x"] == pytest.approx([140.0, 220.0], rel=1e-12)
+    expected = [v / GRAVITY_MPS2 for v in result["metrics"]["max_trim_ay_mps2"]]
+    assert traces[0]["y"] == pytest.approx(expected, rel=1e-12)
+    expect(page.get_by_test_id("sweep-table")).to_contain_text("220 N/mm")
+    screenshot(page, "08-parameter-sweep")

@@ -2,12 +2,13 @@
 
 import { api } from "../api.js";
 import { clear, el, table } from "../dom.js";
-import { scalarMetrics } from "../metrics.js";
+import { describeMetric, scalarMetrics } from "../metrics.js";
 import { plotPanel } from "../plot-panel.js";
 import { envelopeUsage, ggLayout, ggTraces, ggvFigure, measuredTrace, parseMeasuredCsv } from "../plots/gg.js";
 import { breakdowns, planViewFigure, transferBarsFigure } from "../plots/wt.js";
 import { ymdFigure } from "../plots/ymd.js";
-import { STANDARD_GRAVITY_MPS2, fmt } from "../units.js";
+import { labelOfPath, unitOfPath } from "../setup-fields.js";
+import { STANDARD_GRAVITY_MPS2, fmt, toDisplay } from "../units.js";
 
 /** Metrics as a table in engineering units. */
 export function metricsTable(metrics, testid = "metrics") {
@@ -209,6 +210,55 @@ function renderHandling(container, result, name) {
   );
 }
 
+function renderSweep(container, result, name) {
+  const unit = unitOfPath(result.parameter) ?? "";
+  const xs = result.values.map((v) => (unit ? toDisplay(v, unit) : v));
+  const metricNames = Object.keys(result.metrics ?? {}).filter((key) => !(key.endsWith("_g") && `${key.slice(0, -2)}_mps2` in result.metrics));
+  const choice = el(
+    "select",
+    { id: "sweep-metric" },
+    metricNames.map((key) => el("option", { value: key, selected: key === "max_trim_ay_mps2" }, describeMetric(key, 0).label)),
+  );
+  const holder = el("div");
+  const xTitle = `${labelOfPath(result.parameter)}${unit ? ` [${unit}]` : ""}`;
+  const draw = () => {
+    const key = choice.value;
+    const described = describeMetric(key, 0);
+    const figure = {
+      data: [
+        {
+          type: "scatter",
+          mode: "lines+markers",
+          name: described.label,
+          x: xs,
+          y: result.metrics[key].map((v) => (v === null ? null : describeMetric(key, v).value)),
+          customdata: (result.summary?.converged_share ?? []).map((c) => [100 * c]),
+          meta: { columns: ["converged_percent"] },
+          hovertemplate: `%{x}: %{y:.4g} ${described.unit}<br>%{customdata[0]:.0f} % of the grid converged<extra></extra>`,
+        },
+      ],
+      layout: { xaxis: { title: { text: xTitle } }, yaxis: { title: { text: `${described.label}${described.unit ? ` [${described.unit}]` : ""}` } } },
+    };
+    clear(holder).append(plotPanel(`${described.label} against ${labelOfPath(result.parameter)} — ${name}`, figure, `sweep-${key}`, { height: 460, testid: "sweep-plot" }));
+  };
+  choice.addEventListener("change", draw);
+  const rows = metricNames.map((key) => {
+    const described = describeMetric(key, 0);
+    return [described.label, ...result.metrics[key].map((v) => fmt(describeMetric(key, v).value)), described.unit];
+  });
+  container.append(
+    el("div", { class: "toolbar" }, el("label", { for: choice.id }, "Metric "), choice),
+    holder,
+    el(
+      "section",
+      { class: "panel" },
+      el("h3", {}, "YMD metrics per value"),
+      table(["Metric", ...xs.map((x) => `${fmt(x, 6)}${unit ? ` ${unit}` : ""}`), "Unit"], rows, { class: "grid", "data-testid": "sweep-table" }),
+    ),
+  );
+  draw();
+}
+
 const COLORS = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00"];
 
 /** #/results/:jobId */
@@ -225,7 +275,7 @@ export async function renderResult(view, jobId) {
   const setup = revision.setup;
   const name = `${revision.name ?? setup?.name ?? "setup"} r${job.revision}`;
   const kind = result.kind ?? job.kind;
-  const titles = { ymd: "Yaw moment diagram", gg: "g-g-V envelopes", wt: "Weight transfer", handling: "Handling summary" };
+  const titles = { ymd: "Yaw moment diagram", gg: "g-g-V envelopes", wt: "Weight transfer", handling: "Handling summary", sweep: "Parameter sweep" };
   const body = el("div", { "data-testid": `result-${kind}` });
   clear(view).append(
     el("section", { class: "panel" }, el("h2", {}, `${titles[kind] ?? kind} — `, el("span", {}, name)), provenance(job, result, revision.name)),
@@ -237,7 +287,7 @@ export async function renderResult(view, jobId) {
 /**
  * Draw the viewer of one result into `body`.
  * @param {HTMLElement} body
- * @param {string} kind "ymd", "gg", "wt" or "handling".
+ * @param {string} kind "ymd", "gg", "wt", "handling" or "sweep".
  * @param {Object} result the result JSON (SPEC §7).
  * @param {Object|null} setup the setup revision's body (C_N, plan view).
  * @param {string} name label of the result in titles and legends.
@@ -247,5 +297,6 @@ export function renderResultBody(body, kind, result, setup, name) {
   else if (kind === "gg") renderGg(body, result, name);
   else if (kind === "wt") renderWt(body, result, setup, name);
   else if (kind === "handling") renderHandling(body, result, name);
+  else if (kind === "sweep") renderSweep(body, result, name);
   else body.append(el("pre", {}, JSON.stringify(result, null, 1)));
 }

@@ -2,7 +2,8 @@
 
 import { ApiError, api } from "../api.js";
 import { clear, el, formatTime, setStatus, table } from "../dom.js";
-import { STANDARD_GRAVITY_MPS2, fmt } from "../units.js";
+import { FIELD_GROUPS } from "../setup-fields.js";
+import { STANDARD_GRAVITY_MPS2, fmt, fromDisplay } from "../units.js";
 
 const TERMINAL = new Set(["done", "failed", "cancelled"]);
 
@@ -76,6 +77,45 @@ function kindForm(kind) {
         speed_kph: speeds.value.split(",").map((s) => s.trim()).filter((s) => s !== "").map(Number),
         ax_levels: levels.input.valueAsNumber,
       }),
+    };
+  }
+  if (kind === "sweep") {
+    // One numeric setup field over a list of values; each value is a full YMD.
+    const numeric = FIELD_GROUPS.flatMap((group) =>
+      group.fields.filter((f) => f.unit !== undefined && !f.nullable).map((f) => ({ ...f, group: group.title })),
+    );
+    const parameter = el(
+      "select",
+      { id: "sweep-parameter" },
+      numeric.map((f) =>
+        el("option", { value: f.path, selected: f.path === "suspension.front.arb_roll_stiffness_Nm_per_deg" }, `${f.group}: ${f.label}${f.unit ? ` [${f.unit}]` : ""}`),
+      ),
+    );
+    const values = el("input", { type: "text", id: "sweep-values", value: "500, 900, 1300" });
+    const unit = el("span", { class: "unit" });
+    const syncUnit = () => {
+      unit.textContent = numeric.find((f) => f.path === parameter.value)?.unit ?? "";
+    };
+    parameter.addEventListener("change", syncUnit);
+    syncUnit();
+    const ymd = kindForm("ymd");
+    return {
+      node: el(
+        "div",
+        {},
+        el("div", { class: "field" }, el("label", { for: parameter.id }, "Parameter"), el("div", { class: "control" }, parameter)),
+        el("div", { class: "field" }, el("label", { for: values.id }, "Values (comma separated)"), el("div", { class: "control" }, values, unit)),
+        el("p", { class: "muted" }, "Each value runs this YMD:"),
+        ymd.node,
+      ),
+      params: () => {
+        const displayUnit = numeric.find((f) => f.path === parameter.value)?.unit ?? "";
+        return {
+          ...ymd.params(),
+          parameter: parameter.value,
+          values: values.value.split(",").map((v) => v.trim()).filter((v) => v !== "").map((v) => fromDisplay(Number(v), displayUnit)),
+        };
+      },
     };
   }
   if (kind === "handling") {
@@ -169,6 +209,7 @@ export function runPanel(detail, onFinished) {
     ["gg", "g-g-V envelopes"],
     ["wt", "Weight transfer"],
     ["handling", "Handling summary (single track)"],
+    ["sweep", "Parameter sweep (YMD metrics)"],
   ];
   const kindSelect = el("select", { id: "run-kind" }, kinds.map(([value, label]) => el("option", { value }, label)));
   const paramsHolder = el("div", { class: "params" });
@@ -241,6 +282,7 @@ function paramSummary(job) {
   if (typeof p.ay_mps2 === "number") parts.push(`ay ${fmt(p.ay_mps2 / STANDARD_GRAVITY_MPS2, 3)} g`);
   if (typeof p.tangential_accel_mps2 === "number" && p.tangential_accel_mps2 !== 0) parts.push(`at ${fmt(p.tangential_accel_mps2 / STANDARD_GRAVITY_MPS2, 3)} g`);
   if (typeof p.throttle === "number" && p.throttle !== 0) parts.push(`u ${p.throttle}`);
+  if (p.parameter) parts.unshift(`${p.parameter} × ${Array.isArray(p.values) ? p.values.length : "?"}`);
   return parts.join(", ");
 }
 
