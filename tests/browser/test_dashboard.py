@@ -491,3 +491,23 @@ def test_parameter_sweep(page: Page, served_app: ServedApp) -> None:
     assert traces[0]["y"] == pytest.approx(expected, rel=1e-12)
     expect(page.get_by_test_id("sweep-table")).to_contain_text("220 N/mm")
     screenshot(page, "08-parameter-sweep")
+
+
+def test_ymd_over_rack_travel(page: Page, served_app: ServedApp) -> None:
+    setup_id = served_app.setup_id("RWD GT car (tabled)")
+    page.goto(f"/#/setups/{setup_id}")
+    page.locator("#ymd-steer-axis").select_option("rack")
+    page.locator("#ymd-beta-count").fill("5")
+    page.locator("#ymd-rack-start").fill("-20")
+    page.locator("#ymd-rack-stop").fill("20")
+    page.locator("#ymd-rack-count").fill("5")
+    page.locator("#run-start").click()
+    expect(page.get_by_test_id("job-status").first).to_contain_text("done", timeout=120_000)
+    page.get_by_test_id("open-result").first.click()
+    traces = plot_data(page, "ymd-plot")
+    job_id = int(page.url.rsplit("/", 1)[1])
+    result = served_app.get(f"/api/jobs/{job_id}/result")
+    assert result["grid"]["rack_mm"] == pytest.approx([-20.0, -10.0, 0.0, 10.0, 20.0], rel=1e-12)
+    rack_lines = [t["name"] for t in traces if " rack " in t["name"]]
+    assert len(rack_lines) == 5
+    assert "rack -20 mm" in rack_lines[0]

@@ -168,9 +168,11 @@ export function ymdTraces(result, options = {}) {
     if (options.color && i === 0) trace.name = `${label} (iso-β solid, iso-δ dashed)`;
     traces.push(trace);
   });
+  const racks = Array.isArray(result.grid.rack_mm) ? result.grid.rack_mm : null;
   steers.forEach((steer, j) => {
     const color = options.color ?? `hsl(5, 70%, ${30 + (40 * j) / Math.max(1, steers.length - 1)}%)`;
-    const trace = line(betas.map((_, i) => [i, j]), `${label} δ = ${fmt(steer, 3)}°`, { color, width: 1.5, dash: "dash" });
+    const name = racks ? `${label} rack ${fmt(racks[j], 3)} mm (δ = ${fmt(steer, 3)}°)` : `${label} δ = ${fmt(steer, 3)}°`;
+    const trace = line(betas.map((_, i) => [i, j]), name, { color, width: 1.5, dash: "dash" });
     trace.showlegend = !options.color;
     traces.push(trace);
   });

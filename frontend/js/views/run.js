@@ -26,11 +26,28 @@ function rangeFields(prefix, label, start, stop, count) {
 }
 
 /** The parameter form of each job kind; `params()` returns the SI job parameters. */
-function kindForm(kind) {
+function kindForm(kind, setup) {
   if (kind === "ymd") {
     const speed = numberField("ymd-speed", "Speed", 100, "km/h");
     const beta = rangeFields("ymd-beta", "β", -8, 8, 17);
     const steer = rangeFields("ymd-steer", "Steer δ", -8, 8, 17);
+    // With a front steer table over rack travel the grid may run over the rack instead.
+    const rackTravel = setup?.suspension?.front?.tables?.steer?.rack_travel_mm;
+    const rackSpan = Array.isArray(rackTravel) && rackTravel.length ? Math.min(...rackTravel.map(Math.abs).filter((v) => v > 0)) : null;
+    const rack = rackSpan ? rangeFields("ymd-rack", "Rack travel", -rackSpan, rackSpan, 9) : null;
+    rack?.rows.querySelectorAll(".unit").forEach((u) => {
+      if (u.textContent === "deg") u.textContent = "mm";
+    });
+    const axis = rack
+      ? el("select", { id: "ymd-steer-axis" }, el("option", { value: "steer" }, "mean road-wheel angle δ"), el("option", { value: "rack" }, "rack travel"))
+      : null;
+    if (rack) {
+      rack.rows.hidden = true;
+      axis.addEventListener("change", () => {
+        rack.rows.hidden = axis.value !== "rack";
+        steer.rows.hidden = axis.value === "rack";
+      });
+    }
     const mode = el(
       "select",
       { id: "ymd-long-mode" },
@@ -51,12 +68,16 @@ function kindForm(kind) {
         {},
         speed.row,
         beta.rows,
+        axis ? el("div", { class: "field" }, el("label", { for: axis.id }, "Steer axis"), el("div", { class: "control" }, axis)) : null,
         steer.rows,
+        rack?.rows,
         el("div", { class: "field" }, el("label", { for: mode.id }, "Longitudinal"), el("div", { class: "control" }, mode)),
         longitudinal.row,
       ),
       params: () => {
-        const params = { speed_kph: speed.input.valueAsNumber, beta_deg: beta.value(), steer_deg: steer.value() };
+        const params = { speed_kph: speed.input.valueAsNumber, beta_deg: beta.value() };
+        if (axis?.value === "rack") params.rack_mm = rack.value();
+        else params.steer_deg = steer.value();
         if (mode.value === "accel") params.tangential_accel_mps2 = longitudinal.input.valueAsNumber * STANDARD_GRAVITY_MPS2;
         else params.throttle = longitudinal.input.valueAsNumber;
         return params;
@@ -98,7 +119,7 @@ function kindForm(kind) {
     };
     parameter.addEventListener("change", syncUnit);
     syncUnit();
-    const ymd = kindForm("ymd");
+    const ymd = kindForm("ymd", setup);
     return {
       node: el(
         "div",
@@ -213,10 +234,11 @@ export function runPanel(detail, onFinished) {
   ];
   const kindSelect = el("select", { id: "run-kind" }, kinds.map(([value, label]) => el("option", { value }, label)));
   const paramsHolder = el("div", { class: "params" });
-  let form = kindForm("ymd");
+  const setup = detail.latest?.setup ?? null;
+  let form = kindForm("ymd", setup);
   paramsHolder.append(form.node);
   kindSelect.addEventListener("change", () => {
-    form = kindForm(kindSelect.value);
+    form = kindForm(kindSelect.value, setup);
     clear(paramsHolder).append(form.node);
   });
   const errors = el("p", { class: "field-error", role: "alert", hidden: true, id: "run-errors" });
@@ -279,6 +301,7 @@ function paramSummary(job) {
   if (p.speed_kph !== undefined) parts.push(`${Array.isArray(p.speed_kph) ? p.speed_kph.join("/") : fmt(p.speed_kph)} km/h`);
   if (p.beta_deg?.count) parts.push(`β ${p.beta_deg.start}..${p.beta_deg.stop} (${p.beta_deg.count})`);
   if (p.steer_deg?.count) parts.push(`δ ${p.steer_deg.start}..${p.steer_deg.stop} (${p.steer_deg.count})`);
+  if (p.rack_mm?.count) parts.push(`rack ${p.rack_mm.start}..${p.rack_mm.stop} mm (${p.rack_mm.count})`);
   if (typeof p.ay_mps2 === "number") parts.push(`ay ${fmt(p.ay_mps2 / STANDARD_GRAVITY_MPS2, 3)} g`);
   if (typeof p.tangential_accel_mps2 === "number" && p.tangential_accel_mps2 !== 0) parts.push(`at ${fmt(p.tangential_accel_mps2 / STANDARD_GRAVITY_MPS2, 3)} g`);
   if (typeof p.throttle === "number" && p.throttle !== 0) parts.push(`u ${p.throttle}`);
