@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import re
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import httpx
@@ -34,7 +35,10 @@ class Client:
                 await response.aread()
                 return response
 
-        return asyncio.run(fetch())
+        # In a thread of its own: another test (Playwright's sync API) may leave an event loop
+        # running in this one, and asyncio.run refuses to nest.
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            return pool.submit(lambda: asyncio.run(fetch())).result()
 
 
 @pytest.fixture
