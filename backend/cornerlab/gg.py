@@ -38,13 +38,19 @@ COARSE_STEER_COUNT = 15
 next to the longitudinal limits (small ay) lie."""
 FINE_COUNT = 9
 """Steer values of a fine window (one coarse step either side of the coarse limit)."""
-FINE_BETA_HALF_WIDTH_DEG = 3.0
+FINE_BETA_SHARE = 1.0 / 6.0
 FINE_BETA_COUNT = 13
-"""Body-slip values of a fine window (0.5 deg apart)."""
+"""A fine window spans 1/6 of the coarse beta half-width either side of the coarse trim point:
++-3 deg in 0.5 deg steps on the full coarse grid."""
+ZOOM = 3.0
+ZOOM_PASSES = 2
+"""Grids ZOOM times smaller, up to ZOOM_PASSES times, where a coarse grid holds no trim."""
 MIN_SHRINK = 0.1
 """Smallest scale of the coarse grid next to a longitudinal limit."""
 MAX_RECENTRE = 1
 """Times a fine window is moved when its limit lies on its edge."""
+MIRROR_TOLERANCE = 0.01
+"""Left and right limits of a level further apart than this share get a mirrored second start."""
 FULL_COMMAND = 0.97
 """|u| above which a limit counts as the powertrain's or the brakes' (not the tyres'): the
 envelope point is interpolated between grid points, so u at the point sits a little below 1
@@ -109,7 +115,7 @@ class LongitudinalLimit:
     """The largest |a_t| held with a trim at ay = 0, per speed."""
 
     tangential_accel: np.ndarray
-    """Limit a_t [m/s^2] (positive for drive, negative for braking; NaN if none)."""
+    """Limit a_t [m/s^2] (drive: the largest, braking: the most negative; NaN if none)."""
     limit: list[str | None]
     """"tyres", "powertrain" or "brakes"."""
     axle: list[str | None]
@@ -138,7 +144,9 @@ def longitudinal_limits(
 
     Full command first: where u = +1 (or -1) has an equilibrium, its a_t is the powertrain's
     (brakes') limit. Elsewhere the limit is the tyres': the largest a_t with an equilibrium,
-    bracketed to about 1e-3 g. The search runs on the straight-line point (beta = 0,
+    bracketed to about 1e-3 g from the coasting a_t (u = 0) outward. Above its top speed a car's
+    drive limit is negative (the least deceleration it can hold). The search runs on the
+    straight-line point (beta = 0,
     steer = 0), the trim at ay = 0 of a left-right symmetric car; the limit is then trimmed at
     ay = 0 so an asymmetric car is held with N = 0 too.
 
@@ -152,19 +160,25 @@ def longitudinal_limits(
     sign = np.array([1.0, -1.0])[:, None]
     speeds = np.broadcast_to(v, (2, n))
     full = solve_points(model, speeds, 0.0, 0.0, throttle=sign)
-    by_command = full.converged & (sign * full.tangential_accel > 0)
+    by_command = full.converged
+    # Searches start from coasting (u = 0): above its top speed a car cannot hold a_t = 0, and
+    # its feasible a_t lie between full braking and a negative "drive" limit.
+    coast = solve_points(model, v, 0.0, 0.0, throttle=0.0)
+    start = np.broadcast_to(np.where(coast.converged, coast.tangential_accel, 0.0), (2, n))
     lo = np.zeros((2, n))
-    hi = np.full((2, n), MAX_LONGITUDINAL_G * GRAVITY)
+    hi = np.full((2, n), MAX_LONGITUDINAL_G * GRAVITY) + np.abs(start)
     fail_status = np.full((2, n), THROTTLE_LIMIT)
     search = ~by_command
     if np.any(search):
         frac = np.linspace(0.0, 1.0, SEARCH_CANDIDATES + 1)[1:]
         sl, sh = lo[search], hi[search]
         sv, ss = speeds[search], np.broadcast_to(sign, (2, n))[search]
+        base = start[search]
         status = np.full(sl.size, -1)
         for _ in range(SEARCH_PASSES):
             cand = sl[:, None] + (sh - sl)[:, None] * frac[None, :]
-            pts = solve_points(model, sv[:, None], 0.0, 0.0, tangential_accel=ss[:, None] * cand)
+            pts = solve_points(model, sv[:, None], 0.0, 0.0,
+                               tangential_accel=base[:, None] + ss[:, None] * cand)
             ok = pts.converged
             first_fail = np.where(np.any(~ok, axis=1), np.argmax(~ok, axis=1), frac.size)
             rows = np.arange(sl.size)
@@ -176,9 +190,9 @@ def longitudinal_limits(
             sl = new_lo
         lo[search] = sl
         fail_status[search] = status
-    limit_at = np.where(by_command, np.abs(full.tangential_accel), lo)
-    res = trim(model, speeds, 0.0, tangential_accel=sign * limit_at)
-    found = res.converged & (limit_at > 0)
+    limit_at = np.where(by_command, full.tangential_accel, start + sign * lo)
+    res = trim(model, speeds, 0.0, tangential_accel=limit_at)
+    found = res.converged & (by_command | (lo > 0) | coast.converged[None, :])
     pts = res.points
     sat_f, sat_r = axle_saturation(model.vehicle, pts)
     out = []
@@ -190,7 +204,7 @@ def longitudinal_limits(
         axle = limiting_axle(sat_f[side], sat_r[side])
         axle = [a if lim == "tyres" else None for a, lim in zip(axle, limit, strict=True)]
         out.append(LongitudinalLimit(
-            tangential_accel=np.where(found[side], sign[side] * limit_at[side], np.nan),
+            tangential_accel=np.where(found[side], limit_at[side], np.nan),
             limit=limit, axle=axle, saturation_front=sat_f[side], saturation_rear=sat_r[side],
             throttle=pts.throttle[side], beta=res.beta[side], steer=res.steer[side],
         ))
@@ -267,6 +281,19 @@ def _window(centre: float, half: float, count: int) -> np.ndarray:
     return np.linspace(centre - half, centre + half, count)
 
 
+def _fine_window(limit: LevelLimit) -> LevelLimit:
+    """A fine grid around a level's trim point: one grid step of steer either side, a quarter
+    of the beta axis' half-width either side."""
+    assert limit.trim is not None
+    steer = limit.steer_axis
+    j = int(np.argmin(np.abs(steer - limit.trim.steer)))
+    step = float(np.max(np.diff(steer)[max(j - 1, 0): j + 1]))
+    half_beta = FINE_BETA_SHARE * 0.5 * float(limit.beta_axis[-1] - limit.beta_axis[0])
+    return LevelLimit(limit.speed, limit.tangential_accel, limit.side,
+                      _window(limit.trim.beta, half_beta, FINE_BETA_COUNT),
+                      _window(limit.trim.steer, step, FINE_COUNT))
+
+
 def _solve_windows(model: VehicleModel, windows: list[LevelLimit]) -> None:
     """Solve every window's beta x steer grid in one batched call."""
     if not windows:
@@ -316,7 +343,6 @@ def lateral_limits(
     """
     vehicle = model.vehicle
     out: list[list[tuple[LevelLimit, LevelLimit]]] = []
-    windows: list[LevelLimit] = []
     for k, v in enumerate(speeds):
         check_cancelled(cancelled)
         row: list[tuple[LevelLimit, LevelLimit]] = []
@@ -333,36 +359,87 @@ def lateral_limits(
         pts = solve_points(model, float(v), beta_c[:, :, None], steer_c[:, None, :],
                            tangential_accel=lv[:, None, None])
         for n, at in enumerate(lv):
-            sides = []
             grid = _slice(pts, (n,))
-            for side in ("left", "right"):
-                coarse = LevelLimit(float(v), float(at), side, beta_c[n], steer_c[n], points=grid)
-                coarse.trim = _best_trim(beta_c[n], steer_c[n], grid, vehicle, float(v), side)
-                sides.append(coarse)
-                if coarse.trim is not None:
-                    j = int(np.argmin(np.abs(steer_c[n] - coarse.trim.steer)))
-                    step = float(np.max(np.diff(steer_c[n])[max(j - 1, 0): j + 1]))
-                    half_beta = np.radians(FINE_BETA_HALF_WIDTH_DEG) * shrink[n]
-                    windows.append(LevelLimit(
-                        float(v), float(at), side,
-                        _window(coarse.trim.beta, half_beta, FINE_BETA_COUNT),
-                        _window(coarse.trim.steer, step, FINE_COUNT),
-                    ))
+            sides = [LevelLimit(float(v), float(at), side, beta_c[n], steer_c[n], points=grid)
+                     for side in ("left", "right")]
+            for lim in sides:
+                lim.trim = _best_trim(lim.beta_axis, lim.steer_axis, grid, vehicle, float(v),
+                                      lim.side)
             row.append((sides[0], sides[1]))
         out.append(row)
         if progress is not None:
-            progress(0.1 + 0.4 * (k + 1) / len(speeds))
+            progress(0.1 + 0.3 * (k + 1) / len(speeds))
 
-    # Fine windows: keep a window's result when it finds a trim at least as high as the coarse
-    # grid; move it (up to MAX_RECENTRE times) when its limit sits on its steer edge.
+    # Zoom: where the coarse grid holds no trim on a side, the feasible region is a thin band
+    # around beta = steer = 0 (one axle nearly saturated longitudinally); look again on grids
+    # ZOOM times smaller.
+    for _ in range(ZOOM_PASSES):
+        check_cancelled(cancelled)
+        missing = [pair for row in out for pair in row
+                   if pair[0].trim is None or pair[1].trim is None]
+        if not missing:
+            break
+        zoomed = [LevelLimit(p[0].speed, p[0].tangential_accel, "left", p[0].beta_axis / ZOOM,
+                             p[0].steer_axis / ZOOM) for p in missing]
+        _solve_windows(model, zoomed)
+        for pair, z in zip(missing, zoomed, strict=True):
+            assert z.points is not None
+            for lim in pair:
+                if lim.trim is None:
+                    trim_point = _best_trim(z.beta_axis, z.steer_axis, z.points, vehicle,
+                                            z.speed, lim.side)
+                    if trim_point is not None:
+                        lim.beta_axis, lim.steer_axis, lim.points = (z.beta_axis, z.steer_axis,
+                                                                     z.points)
+                        lim.trim = trim_point
+    windows = [_fine_window(lim) for row in out for pair in row for lim in pair
+               if lim.trim is not None]
+    if progress is not None:
+        progress(0.5)
+
+    _improve(model, out, speeds, levels, windows, MAX_RECENTRE, cancelled)
+    if progress is not None:
+        progress(0.8)
+    # A window the solver's scattered non-converged points kept low gets a second start: the
+    # mirror image of the other side's window (the same place for a symmetric car).
+    mirrored = []
+    for row in out:
+        for left, right in row:
+            a, b = abs(left.lateral_accel), abs(right.lateral_accel)
+            if np.isfinite(a) and not (np.isfinite(b) and b >= a * (1 - MIRROR_TOLERANCE)):
+                strong, weak = left, right
+            elif np.isfinite(b) and not (np.isfinite(a) and a >= b * (1 - MIRROR_TOLERANCE)):
+                strong, weak = right, left
+            else:
+                continue
+            mirrored.append(LevelLimit(strong.speed, strong.tangential_accel, weak.side,
+                                       -strong.beta_axis[::-1], -strong.steer_axis[::-1]))
+    _improve(model, out, speeds, levels, mirrored, 0, cancelled)
+    return out
+
+
+def _improve(
+    model: VehicleModel,
+    out: list[list[tuple[LevelLimit, LevelLimit]]],
+    speeds: np.ndarray,
+    levels: list[np.ndarray],
+    windows: list[LevelLimit],
+    recentre: int,
+    cancelled: Cancelled | None,
+) -> None:
+    """Solve candidate windows; a window replaces its level's side when it finds a trim at least
+    as high, and moves (up to `recentre` times) when its limit sits on its steer edge."""
     pending = windows
-    for attempt in range(MAX_RECENTRE + 1):
+    for attempt in range(recentre + 1):
+        if not pending:
+            break
         check_cancelled(cancelled)
         _solve_windows(model, pending)
         moved: list[LevelLimit] = []
         for w in pending:
             assert w.points is not None
-            w.trim = _best_trim(w.beta_axis, w.steer_axis, w.points, vehicle, w.speed, w.side)
+            w.trim = _best_trim(w.beta_axis, w.steer_axis, w.points, model.vehicle, w.speed,
+                                w.side)
             k = int(np.flatnonzero(speeds == w.speed)[0])
             n = int(np.flatnonzero(levels[k] == w.tangential_accel)[0])
             pair = out[k][n]
@@ -372,7 +449,7 @@ def lateral_limits(
             w.refinements = current.refinements + 1
             out[k][n] = (w, pair[1]) if w.side == "left" else (pair[0], w)
             j = int(np.argmin(np.abs(w.steer_axis - w.trim.steer)))
-            if attempt < MAX_RECENTRE and j in (0, w.steer_axis.size - 1):
+            if attempt < recentre and j in (0, w.steer_axis.size - 1):
                 half = 0.5 * (w.steer_axis[-1] - w.steer_axis[0])
                 half_beta = 0.5 * (w.beta_axis[-1] - w.beta_axis[0])
                 moved.append(LevelLimit(
@@ -381,11 +458,6 @@ def lateral_limits(
                     _window(w.trim.steer, half, FINE_COUNT),
                 ))
         pending = moved
-        if progress is not None:
-            progress(0.5 + 0.4 * (attempt + 1) / (MAX_RECENTRE + 1))
-        if not pending:
-            break
-    return out
 
 
 def state_at_trim(limit: LevelLimit) -> OperatingPoints | None:
