@@ -511,3 +511,24 @@ def test_ymd_over_rack_travel(page: Page, served_app: ServedApp) -> None:
     rack_lines = [t["name"] for t in traces if " rack " in t["name"]]
     assert len(rack_lines) == 5
     assert "rack -20 mm" in rack_lines[0]
+
+
+def test_handling_summary(page: Page, served_app: ServedApp) -> None:
+    setup_id = served_app.setup_id("RWD GT car")
+    page.goto(f"/#/setups/{setup_id}")
+    page.locator("#run-kind").select_option("handling")
+    page.locator("#handling-radii").fill("40")
+    page.locator("#run-start").click()
+    expect(page.get_by_test_id("job-status").first).to_contain_text("done", timeout=120_000)
+    page.get_by_test_id("open-result").first.click()
+    traces = plot_data(page, "circular-plot")
+    job_id = int(page.url.rsplit("/", 1)[1])
+    result = served_app.get(f"/api/jobs/{job_id}/result")
+    circle = result["circular"][0]
+    assert [t["name"] for t in traces] == ["R = 40 m", "R = 40 m Ackermann L/R"]
+    assert traces[0]["y"] == pytest.approx(circle["steer_deg"], rel=1e-12)
+    # The Ackermann line is the kinematic steer L/R at this radius, flat against ay.
+    assert traces[1]["y"] == [circle["ackermann_steer_deg"]] * 2
+    expect(page.get_by_test_id("handling-metrics")).to_contain_text("Characteristic speed")
+    gain = plot_data(page, "gain-plot")
+    assert gain[0]["y"] == pytest.approx(result["yaw_rate_gain"]["gain_per_s"], rel=1e-12)
