@@ -144,8 +144,13 @@ def test_above_top_speed_there_is_no_constant_speed_point(vehicles: dict[str, Ve
     # 60 kW against 1.2 m^2 of drag area: the Formula Student car cannot hold 160 km/h.
     result = compute.run("gg", vehicles["formula-student"], {"speed_kph": [160], "ax_levels": 1})
     env = result["envelopes"][0]
-    assert env["drive_limit_mps2"] is None or env["drive_limit_mps2"] < 0
+    # Full throttle still decelerates it: the "drive" limit is the least deceleration it holds,
+    # the powertrain's; the envelope is a loop below ax = 0 with no pure-lateral point.
+    assert env["drive_limit"] == "powertrain"
+    assert env["braking_limit_mps2"] < env["drive_limit_mps2"] < 0
+    assert max(env["ax_mps2"]) < 0
     assert env["lateral_limit_mps2"] is None
+    assert env["ay_mps2"][1] > 0 and env["ay_mps2"][3] < 0
 
 
 @pytest.mark.parametrize(
