@@ -61,11 +61,13 @@ export function figureToCsv(data, layout) {
  * A titled panel holding a plotly figure and its PNG/CSV export buttons.
  * @param {string} title visible heading (text).
  * @param {{data: Object[], layout: Object}} figure
- * @param {string} filename base name of the exported files.
+ * @param {string} name base name of the exported files (sanitised).
  * @param {Object} [options] `height` in px, `testid` for tests.
  * @returns {HTMLElement} the panel; the plot is drawn once it is attached.
  */
-export function plotPanel(title, figure, filename, options = {}) {
+export function plotPanel(title, figure, name, options = {}) {
+  // Setup names are user text: keep file names to letters, digits, dot, dash, underscore.
+  const filename = String(name).replace(/[^\p{L}\p{N}._-]+/gu, "_").replace(/^_+|_+$/g, "") || "plot";
   const plot = el("div", { class: "plot", "data-testid": options.testid ?? "plot", role: "img", "aria-label": title });
   plot.style.height = `${options.height ?? 520}px`;
   const pngButton = el("button", {

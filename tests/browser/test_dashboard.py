@@ -188,7 +188,7 @@ def test_run_ymd_and_see_plot_with_traces(page: Page, served_app: ServedApp) -> 
             "button", name="Export PNG"
         ).click()
     png = png_info.value
-    assert png.suggested_filename.endswith(".png")
+    assert png.suggested_filename == "ymd-RWD_GT_car_r1.png"
     with open(png.path(), "rb") as handle:
         assert handle.read(8) == b"\x89PNG\r\n\x1a\n"
 
