@@ -349,7 +349,8 @@ WHEELS = ("FL", "FR", "RL", "RR")
 
 
 def result_to_csv(result: dict[str, Any]) -> str:
-    """A result as CSV: one row per grid point (YMD), per envelope point (g-g) or one row."""
+    """A result as CSV: one row per grid point (YMD), per envelope point (g-g), per
+    circular-test point (handling) or one row."""
     buf = io.StringIO()
     rows: list[dict[str, Any]] = []
     kind = result.get("kind")
@@ -380,6 +381,15 @@ def result_to_csv(result: dict[str, Any]) -> str:
                 row = {"speed_mps": env["speed_mps"]}
                 for k in keys:
                     row[k] = env[k][n]
+                rows.append(row)
+    elif kind == "handling":
+        # The steady-state circular test, one row per trimmed point.
+        for circle in result["circular"]:
+            keys = [k for k, v in circle.items() if isinstance(v, list)]
+            for n in range(len(circle["ay_mps2"])):
+                row = {"radius_m": circle["radius_m"]}
+                for k in keys:
+                    row[k] = circle[k][n]
                 rows.append(row)
     else:
         row = {}

@@ -251,14 +251,20 @@ class LevelLimit:
     """Grid body-slip axis [rad]."""
     steer_axis: np.ndarray
     """Grid steer axis [rad]."""
+    slot: tuple[int, int] = (-1, -1)
+    """(speed index, level index) of the level."""
     trim: TrimPoint | None = None
     points: OperatingPoints | None = None
     """The grid's solved points (beta, steer)."""
-    refinements: int = 0
 
     @property
     def lateral_accel(self) -> float:
         return np.nan if self.trim is None else self.trim.lateral_accel
+
+    def other(self, side: str, beta_axis: np.ndarray, steer_axis: np.ndarray) -> LevelLimit:
+        """Another grid for the same level."""
+        return LevelLimit(self.speed, self.tangential_accel, side, beta_axis, steer_axis,
+                          self.slot)
 
 
 def _slice(points: OperatingPoints, index: tuple) -> OperatingPoints:
@@ -282,16 +288,15 @@ def _window(centre: float, half: float, count: int) -> np.ndarray:
 
 
 def _fine_window(limit: LevelLimit) -> LevelLimit:
-    """A fine grid around a level's trim point: one grid step of steer either side, a quarter
-    of the beta axis' half-width either side."""
+    """A fine grid around a level's trim point: one grid step of steer and FINE_BETA_SHARE of
+    the beta axis' half-width either side."""
     assert limit.trim is not None
     steer = limit.steer_axis
     j = int(np.argmin(np.abs(steer - limit.trim.steer)))
     step = float(np.max(np.diff(steer)[max(j - 1, 0): j + 1]))
     half_beta = FINE_BETA_SHARE * 0.5 * float(limit.beta_axis[-1] - limit.beta_axis[0])
-    return LevelLimit(limit.speed, limit.tangential_accel, limit.side,
-                      _window(limit.trim.beta, half_beta, FINE_BETA_COUNT),
-                      _window(limit.trim.steer, step, FINE_COUNT))
+    return limit.other(limit.side, _window(limit.trim.beta, half_beta, FINE_BETA_COUNT),
+                       _window(limit.trim.steer, step, FINE_COUNT))
 
 
 def _solve_windows(model: VehicleModel, windows: list[LevelLimit]) -> None:
@@ -308,10 +313,9 @@ def _solve_windows(model: VehicleModel, windows: list[LevelLimit]) -> None:
 
 
 def points_per_level() -> int:
-    """Operating points one tangential level solves at most: the coarse grid and both fine
-    windows with their recentring."""
-    coarse = COARSE_BETA_DEG.size * COARSE_STEER_COUNT
-    return int(coarse + 2 * FINE_BETA_COUNT * FINE_COUNT * (1 + MAX_RECENTRE))
+    """Operating points one tangential level typically solves: the coarse grid and both fine
+    windows (zooms, recentring and mirrored starts are the exception; they add up to 2.5x)."""
+    return int(COARSE_BETA_DEG.size * COARSE_STEER_COUNT + 2 * FINE_BETA_COUNT * FINE_COUNT)
 
 
 def coarse_steer_axis(vehicle: Vehicle, speed: float) -> np.ndarray:
@@ -360,8 +364,8 @@ def lateral_limits(
                            tangential_accel=lv[:, None, None])
         for n, at in enumerate(lv):
             grid = _slice(pts, (n,))
-            sides = [LevelLimit(float(v), float(at), side, beta_c[n], steer_c[n], points=grid)
-                     for side in ("left", "right")]
+            sides = [LevelLimit(float(v), float(at), side, beta_c[n], steer_c[n], (k, n),
+                                points=grid) for side in ("left", "right")]
             for lim in sides:
                 lim.trim = _best_trim(lim.beta_axis, lim.steer_axis, grid, vehicle, float(v),
                                       lim.side)
@@ -379,8 +383,8 @@ def lateral_limits(
                    if pair[0].trim is None or pair[1].trim is None]
         if not missing:
             break
-        zoomed = [LevelLimit(p[0].speed, p[0].tangential_accel, "left", p[0].beta_axis / ZOOM,
-                             p[0].steer_axis / ZOOM) for p in missing]
+        zoomed = [p[0].other("left", p[0].beta_axis / ZOOM, p[0].steer_axis / ZOOM)
+                  for p in missing]
         _solve_windows(model, zoomed)
         for pair, z in zip(missing, zoomed, strict=True):
             assert z.points is not None
@@ -397,7 +401,7 @@ def lateral_limits(
     if progress is not None:
         progress(0.5)
 
-    _improve(model, out, speeds, levels, windows, MAX_RECENTRE, cancelled)
+    _improve(model, out, windows, MAX_RECENTRE, cancelled)
     if progress is not None:
         progress(0.8)
     # A window the solver's scattered non-converged points kept low gets a second start: the
@@ -412,17 +416,15 @@ def lateral_limits(
                 strong, weak = right, left
             else:
                 continue
-            mirrored.append(LevelLimit(strong.speed, strong.tangential_accel, weak.side,
-                                       -strong.beta_axis[::-1], -strong.steer_axis[::-1]))
-    _improve(model, out, speeds, levels, mirrored, 0, cancelled)
+            mirrored.append(strong.other(weak.side, -strong.beta_axis[::-1],
+                                         -strong.steer_axis[::-1]))
+    _improve(model, out, mirrored, 0, cancelled)
     return out
 
 
 def _improve(
     model: VehicleModel,
     out: list[list[tuple[LevelLimit, LevelLimit]]],
-    speeds: np.ndarray,
-    levels: list[np.ndarray],
     windows: list[LevelLimit],
     recentre: int,
     cancelled: Cancelled | None,
@@ -440,23 +442,18 @@ def _improve(
             assert w.points is not None
             w.trim = _best_trim(w.beta_axis, w.steer_axis, w.points, model.vehicle, w.speed,
                                 w.side)
-            k = int(np.flatnonzero(speeds == w.speed)[0])
-            n = int(np.flatnonzero(levels[k] == w.tangential_accel)[0])
+            k, n = w.slot
             pair = out[k][n]
             current = pair[0] if w.side == "left" else pair[1]
             if w.trim is None or abs(w.trim.lateral_accel) < abs(current.lateral_accel):
                 continue
-            w.refinements = current.refinements + 1
             out[k][n] = (w, pair[1]) if w.side == "left" else (pair[0], w)
             j = int(np.argmin(np.abs(w.steer_axis - w.trim.steer)))
             if attempt < recentre and j in (0, w.steer_axis.size - 1):
                 half = 0.5 * (w.steer_axis[-1] - w.steer_axis[0])
                 half_beta = 0.5 * (w.beta_axis[-1] - w.beta_axis[0])
-                moved.append(LevelLimit(
-                    w.speed, w.tangential_accel, w.side,
-                    _window(w.trim.beta, half_beta, FINE_BETA_COUNT),
-                    _window(w.trim.steer, half, FINE_COUNT),
-                ))
+                moved.append(w.other(w.side, _window(w.trim.beta, half_beta, FINE_BETA_COUNT),
+                                     _window(w.trim.steer, half, FINE_COUNT)))
         pending = moved
 
 

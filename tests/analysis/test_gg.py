@@ -171,3 +171,11 @@ def test_gg_job_size_is_bounded() -> None:
     # The service's default limit is 20000 points per job: the default g-g-V fits, the largest
     # request does not.
     assert small < 20_000 < large
+
+
+def test_csv_has_one_row_per_envelope_point(gt: dict[str, Any]) -> None:
+    lines = compute.result_to_csv(gt).splitlines()
+    header = lines[0].split(",")
+    assert len(lines) - 1 == sum(len(e["ay_mps2"]) for e in _envelopes(gt))
+    assert {"speed_mps", "ax_mps2", "ay_mps2", "limit", "limit_axle"} <= set(header)
+    assert "levels" not in header

@@ -92,3 +92,10 @@ def test_handling_params_name_the_field() -> None:
         compute.check_params("handling", {"radius_m": [40, 1e6]})
     assert err.value.field == "radius_m[1]"
     assert compute.check_params("handling", {})["radius_m"] == [40.0, 100.0]
+
+
+def test_handling_csv_has_one_row_per_circle_point(vehicles: dict[str, Vehicle]) -> None:
+    result = compute.run("handling", vehicles["rwd-gt-car"], {"radius_m": [100]})
+    lines = compute.result_to_csv(result).splitlines()
+    assert len(lines) - 1 == len(result["circular"][0]["ay_mps2"])
+    assert lines[0].startswith("radius_m,ay_mps2")
