@@ -95,6 +95,7 @@ def test_a_defaulted_field_can_be_swept() -> None:
         ("suspension.front.arb_stiffness", [1.0], "parameter",
          ["'suspension.front.arb_stiffness' is not a field", "arb_roll_stiffness_Nm_per_deg"]),
         ("tyres.front.model", [1.0], "parameter", ["is not a number", "'mf'"]),
+        ("suspension.front", [1.0], "parameter", ["is not a number", "(got an object)"]),
         ("suspension.chassis_torsional_stiffness_Nm_per_deg", [1.0], "parameter",
          ["is not a number", "None"]),
         ("suspension..front", [1.0], "parameter", ["dotted path"]),
