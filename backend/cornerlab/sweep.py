@@ -132,7 +132,8 @@ def _check_numeric(setup_dict: dict[str, Any], parameter: str, base: Setup) -> N
             hint = f"; {'.'.join(parts[:-1]) or 'the setup'} has " + ", ".join(sorted(known))
         raise ParamError("parameter", f"{parameter!r} is not a field of this setup{hint}")
     if isinstance(value, bool) or not isinstance(value, int | float):
-        shown = {dict: "an object", list: "a list"}.get(type(value), repr(value))
+        shown = ("an object" if isinstance(value, dict)
+                 else "a list" if isinstance(value, list) else repr(value))
         raise ParamError(
             "parameter", f"{parameter!r} is not a number in this setup (got {shown})"
         )
