@@ -209,10 +209,10 @@ def trim(
 
     status[~converged & (point_status != CONVERGED)] = TRIM_NOT_SOLVED
     residual[~np.isfinite(residual)] = np.nan
-    # The solved points at trim (accepted iterates were all converged operating points).
-    final = solve_at(np.where(converged, best_z[:, 0], 0.0),
-                     np.where(converged, best_z[:, 1], 0.0), slice(None))
-    final = _mask(final, converged)
+    # The solved points at trim, solved again only where a trim was found.
+    found = np.flatnonzero(converged)
+    final = _scatter(solve_at(best_z[found, 0], best_z[found, 1], found), found, m)
+    final.status[~converged] = point_status[~converged]
     beta = np.where(converged, best_z[:, 0], np.nan)
     steer = np.where(converged, best_z[:, 1], np.nan)
     return TrimResult(
@@ -227,17 +227,17 @@ def trim(
     )
 
 
-def _mask(points: OperatingPoints, keep: np.ndarray) -> OperatingPoints:
-    """NaN out the float fields of points not in `keep` (flat points)."""
+def _scatter(points: OperatingPoints, index: np.ndarray, size: int) -> OperatingPoints:
+    """Flat points solved at `index` placed into `size` points; the others NaN, not converged."""
     out = {}
     for f in fields(OperatingPoints):
         value = getattr(points, f.name)
         if value.dtype.kind == "f":
-            mask = keep if value.ndim == 1 else keep.reshape(-1, *([1] * (value.ndim - 1)))
-            value = np.where(mask, value, np.nan)
-        elif f.name == "converged":
-            value = value & keep
-        out[f.name] = value
+            full = np.full((size, *value.shape[1:]), np.nan)
+        else:
+            full = np.zeros((size, *value.shape[1:]), dtype=value.dtype)
+        full[index] = value
+        out[f.name] = full
     return OperatingPoints(**out)
 
 
