@@ -214,8 +214,9 @@ def circular_test(
     arr = arr[order]
     ay, steer = arr[:, 0], arr[:, 1]
     linear = ay <= LINEAR_RANGE_G * GRAVITY
-    gradient = float(np.polyfit(ay[linear], steer[linear], 1)[0]) if np.count_nonzero(linear) >= 2 \
-        else np.nan
+    gradient = np.nan
+    if np.count_nonzero(linear) >= 2:
+        gradient = float(np.polyfit(ay[linear], steer[linear], 1)[0])
     return CircularTest(
         radius=float(radius), lateral_accel=ay, speed=np.sqrt(ay * radius), steer=steer,
         beta=arr[:, 2], throttle=arr[:, 3], roll=arr[:, 4],

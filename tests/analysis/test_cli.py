@@ -30,11 +30,13 @@ def test_wt_command_writes_the_job_result(tmp_path: Path, capsys: pytest.Capture
 
 def test_gg_command_with_telemetry(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "gg.json"
-    args = ["gg", FS, "--speed-kph", "60,80", "--ax-levels", "3", "--telemetry", str(TELEMETRY),
+    args = ["gg", FS, "--speed-kph", "60,80", "--ax-levels", "1", "--telemetry", str(TELEMETRY),
             "--accel-unit", "g", "--out", str(out)]
     assert main(args) == 0
     result = json.loads(out.read_text())
     assert result["kind"] == "gg" and [e["speed_kph"] for e in result["envelopes"]] == [60, 80]
+    # One level (a_t = 0): braking, left, drive, right.
+    assert [e["side"] for e in result["envelopes"]] == [["braking", "left", "drive", "right"]] * 2
     t = result["telemetry"]
     assert t["samples"] == 221 and len(t["usage"]) == 221 and t["units"]["ax"] == "g"
     summary = capsys.readouterr().out
@@ -48,10 +50,10 @@ def test_gg_command_with_telemetry(tmp_path: Path, capsys: pytest.CaptureFixture
 
 def test_handling_command(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "h.json"
-    assert main(["handling", FS, "--radius-m", "40", "--out", str(out)]) == 0
+    assert main(["handling", GT, "--radius-m", "100", "--out", str(out)]) == 0
     result = json.loads(out.read_text())
-    assert result["kind"] == "handling" and [c["radius_m"] for c in result["circular"]] == [40]
-    assert "circle R 40 m" in capsys.readouterr().out
+    assert result["kind"] == "handling" and [c["radius_m"] for c in result["circular"]] == [100]
+    assert "circle R 100 m" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(

@@ -179,3 +179,14 @@ def test_csv_has_one_row_per_envelope_point(gt: dict[str, Any]) -> None:
     assert len(lines) - 1 == sum(len(e["ay_mps2"]) for e in _envelopes(gt))
     assert {"speed_mps", "ax_mps2", "ay_mps2", "limit", "limit_axle"} <= set(header)
     assert "levels" not in header
+
+
+def test_usage_of_the_example_lap_over_the_gt_envelopes(gt: dict[str, Any]) -> None:
+    from cornerlab.telemetry import envelope_usage, read_telemetry
+    from tests.analysis.conftest import TELEMETRY
+
+    stats = envelope_usage(gt["envelopes"], read_telemetry(TELEMETRY)).statistics()
+    # The synthetic lap was written at 0.8-1.25 g in corners and braking zones, inside the GT
+    # car's envelope (1.05-1.5 g lateral, 1.1-1.8 g braking), and near zero on the straights.
+    assert stats["valid"] == 221
+    assert 0.3 < stats["median_usage"] < stats["p95_usage"] < 1.1

@@ -122,15 +122,3 @@ def test_usage_interpolates_the_envelope_in_speed() -> None:
     block = usage_json(log, u, source="x.csv")
     assert [b["samples"] for b in block["bins"]] == [4, 1]
     assert block["samples"] == 5 and block["source"] == "x.csv"
-
-
-def test_usage_of_the_example_lap_over_the_gt_envelopes(vehicles: dict[str, Any]) -> None:
-    from cornerlab import compute
-
-    gg = compute.run("gg", vehicles["rwd-gt-car"], {"speed_kph": [60, 160, 250], "ax_levels": 3})
-    usage = envelope_usage(gg["envelopes"], read_telemetry(TELEMETRY))
-    stats = usage.statistics()
-    # The synthetic lap was written at 0.8-1.25 g in corners and braking zones, inside the GT
-    # car's envelope (1.05-1.5 g lateral, 1.1-1.8 g braking), and near zero on the straights.
-    assert stats["valid"] == 221
-    assert 0.3 < stats["median_usage"] < stats["p95_usage"] < 1.1
