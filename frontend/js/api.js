@@ -18,6 +18,10 @@ export class ApiError extends Error {
 }
 
 function describeDetail(status, detail) {
+  if (status === 401) {
+    const reason = typeof detail === "string" ? detail : "a token is needed";
+    return `${reason} — set your API token under “Token” in the menu`;
+  }
   if (typeof detail === "string") return `${status}: ${detail}`;
   const errors = fieldErrors(detail);
   if (errors.length) return errors.map((e) => (e.path ? `${e.path}: ${e.message}` : e.message)).join("; ");

@@ -7,6 +7,7 @@ import { renderEditor } from "./views/editor.js";
 import { renderLibrary, renderSetup } from "./views/library.js";
 import { renderResult } from "./views/result.js";
 import { renderResults } from "./views/run.js";
+import { renderToken } from "./views/token.js";
 
 const ROUTES = [
   [/^\/?$/, (view, query) => renderLibrary(view, query)],
@@ -16,6 +17,7 @@ const ROUTES = [
   [/^\/results$/, (view) => renderResults(view)],
   [/^\/results\/(\d+)$/, (view, query, id) => renderResult(view, id)],
   [/^\/compare$/, (view, query) => renderCompare(view, query)],
+  [/^\/token$/, (view) => renderToken(view)],
 ];
 
 let generation = 0;

@@ -17,6 +17,7 @@ import time
 import urllib.error
 import urllib.request
 from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -84,21 +85,24 @@ class ServedApp:
         raise AssertionError(f"job {job_id} did not finish within {timeout_s} s")
 
 
-@pytest.fixture(scope="session")
-def served_app(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ServedApp]:
-    workdir = tmp_path_factory.mktemp("served")
+CORNERLAB = Path(sys.executable).with_name("cornerlab")
+"""The console script installed beside this interpreter: what a user runs."""
+
+
+@contextmanager
+def serve(workdir: Path) -> Iterator[ServedApp]:
+    """Run `cornerlab serve` on a free port over `workdir/cornerlab.db` until the block ends."""
     port = _free_port()
     log = workdir / "serve.log"
-    # The console script installed beside this interpreter: what a user runs.
     command = [
-        str(Path(sys.executable).with_name("cornerlab")),
+        str(CORNERLAB),
         "serve",
         "--host",
         "127.0.0.1",
         "--port",
         str(port),
         "--database-url",
-        f"sqlite:///{workdir / 'cornerlab.db'}",
+        _database_url(workdir),
         "--load-examples",
         str(REPO / "examples" / "setups"),
         "--workers",
@@ -133,6 +137,36 @@ def served_app(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ServedApp]:
             except subprocess.TimeoutExpired:
                 os.killpg(process.pid, signal.SIGKILL)
                 process.wait(timeout=5)
+
+
+def _database_url(workdir: Path) -> str:
+    return f"sqlite:///{workdir / 'cornerlab.db'}"
+
+
+def create_token(workdir: Path, name: str) -> str:
+    """`cornerlab token create` on the database of `serve(workdir)`; returns the token."""
+    done = subprocess.run(
+        [
+            str(CORNERLAB),
+            "token",
+            "create",
+            "--name",
+            name,
+            "--database-url",
+            _database_url(workdir),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=60,
+    )
+    return done.stdout.strip().splitlines()[-1]
+
+
+@pytest.fixture(scope="session")
+def served_app(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ServedApp]:
+    with serve(tmp_path_factory.mktemp("served")) as app:
+        yield app
 
 
 @pytest.fixture(scope="session")

@@ -9,10 +9,17 @@ import math
 from typing import Any
 
 import pytest
-from playwright.sync_api import Page, expect
+from playwright.sync_api import Browser, Page, expect
 from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
 
-from tests.browser.conftest import REPO, ConsoleLog, ServedApp, screenshot
+from tests.browser.conftest import (
+    REPO,
+    ConsoleLog,
+    ServedApp,
+    create_token,
+    screenshot,
+    serve,
+)
 
 pytestmark = pytest.mark.browser
 
@@ -532,3 +539,38 @@ def test_handling_summary(page: Page, served_app: ServedApp) -> None:
     expect(page.get_by_test_id("handling-metrics")).to_contain_text("Characteristic speed")
     gain = plot_data(page, "gain-plot")
     assert gain[0]["y"] == pytest.approx(result["yaw_rate_gain"]["gain_per_s"], rel=1e-12)
+
+
+def test_token_protected_service(
+    browser: Browser, tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    workdir = tmp_path_factory.mktemp("auth")
+    token = create_token(workdir, "jo")
+    with serve(workdir) as app:
+        context = browser.new_context(viewport={"width": 1280, "height": 900}, base_url=app.url)
+        page = context.new_page()
+        errors: list[str] = []
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        source = app.setup_id("RWD GT car")
+
+        page.goto(f"/#/edit/{source}")
+        page.locator("#save-note").fill("without a token")
+        page.locator("#save-setup").click()
+        expect(page.locator("#status")).to_contain_text("set your API token")
+        assert app.get(f"/api/setups/{source}")["revision"] == 1
+
+        page.get_by_role("link", name="Token").click()
+        expect(page.get_by_test_id("auth-state")).to_contain_text("This service has API tokens")
+        page.locator("#api-token").fill(token)
+        page.locator("#save-token").click()
+        page.goto(f"/#/edit/{source}")
+        page.locator("#save-note").fill("with jo's token")
+        page.locator("#save-setup").click()
+        expect(page.get_by_test_id("revision-history")).to_contain_text("with jo's token")
+        latest = app.get(f"/api/setups/{source}")["latest"]
+        # Once tokens exist the author is the token's name, whatever the form says.
+        assert latest["revision"] == 2 and latest["author"] == "jo"
+        context.close()
+    # The refused save is the one failed request the browser logs.
+    assert [e for e in errors if "status of 401" not in e] == []
