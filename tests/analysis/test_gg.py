@@ -190,3 +190,18 @@ def test_usage_of_the_example_lap_over_the_gt_envelopes(gt: dict[str, Any]) -> N
     # car's envelope (1.05-1.5 g lateral, 1.1-1.8 g braking), and near zero on the straights.
     assert stats["valid"] == 221
     assert 0.3 < stats["median_usage"] < stats["p95_usage"] < 1.1
+
+
+def test_progress_rises_and_cancel_stops(vehicles: dict[str, Vehicle]) -> None:
+    from cornerlab.progress import JobCancelled
+
+    v = vehicles["formula-student"]
+    seen: list[float] = []
+    compute.run("gg", v, {"speed_kph": [60], "ax_levels": 1}, progress=seen.append)
+    assert seen == sorted(seen) and seen[-1] == 1.0 and 0 < seen[0] < 1
+    # Cancelled once the first progress is reported: stops inside the computation.
+    calls: list[float] = []
+    with pytest.raises(JobCancelled):
+        compute.run("gg", v, {"speed_kph": [60, 80], "ax_levels": 3}, progress=calls.append,
+                    cancelled=lambda: len(calls) > 0)
+    assert 0 < len(calls) and max(calls) < 1.0
