@@ -9,11 +9,12 @@ a coarse grid locates the limit, a fine window around it gives the value. Every 
 the grid of each level, so the same YMD reproduces the same number.
 
 Each envelope point reports what limited it: the tyres (with the axle nearer saturation), the
-powertrain (|u| = 1 on drive) or the brakes (|u| = 1 on braking).
+powertrain or the brakes (where relaxing them would raise the limit).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -51,10 +52,14 @@ MAX_RECENTRE = 1
 """Times a fine window is moved when its limit lies on its edge."""
 MIRROR_TOLERANCE = 0.01
 """Left and right limits of a level further apart than this share get a mirrored second start."""
-FULL_COMMAND = 0.97
-"""|u| above which a limit counts as the powertrain's or the brakes' (not the tyres'): the
-envelope point is interpolated between grid points, so u at the point sits a little below 1
-when the neighbouring points beyond it fail with THROTTLE_LIMIT."""
+CANDIDATE_COMMAND = 0.8
+"""|u| at an envelope point from which the powertrain or the brakes may be what limits it; the
+point is interpolated between grid points, so u there sits below 1 even when the points beyond
+it fail with THROTTLE_LIMIT."""
+RELAX = 10.0
+RELAX_GAIN = 0.005
+"""A limit is the command's when RELAX times the power and torque (or brake torque) raise the
+maximum trimmed ay on the same grid by more than RELAX_GAIN."""
 SATURATION_STEP = 0.02
 """Relative slip increase used for the axle saturation measure."""
 
@@ -513,12 +518,44 @@ class Envelope:
         return int(hits[0]) if hits.size else None
 
 
-def _limit_type(throttle: float) -> str:
-    if throttle >= FULL_COMMAND:
-        return "powertrain"
-    if throttle <= -FULL_COMMAND:
-        return "brakes"
-    return "tyres"
+def _relaxed(vehicle: Vehicle, command: str) -> Vehicle:
+    """The vehicle with RELAX times the powertrain's power and torque, or the brakes' torque."""
+    if command == "powertrain":
+        p = vehicle.powertrain
+        return dataclasses.replace(vehicle, powertrain=dataclasses.replace(
+            p, max_power=RELAX * p.max_power, max_wheel_torque=RELAX * p.max_wheel_torque))
+    b = vehicle.brakes
+    return dataclasses.replace(vehicle,
+                               brakes=dataclasses.replace(b, max_torque=RELAX * b.max_torque))
+
+
+def command_limited(
+    vehicle: Vehicle, limits: list[LevelLimit], throttle: list[float]
+) -> list[bool]:
+    """Whether the powertrain (u > 0) or the brakes (u < 0) limit each level's trimmed ay.
+
+    A limit is the command's when relaxing it raises the maximum trimmed ay on the same grid
+    by more than RELAX_GAIN; only points with |u| >= CANDIDATE_COMMAND are tried (the others
+    have command to spare).
+    """
+    out = [False] * len(limits)
+    for command, sign in (("powertrain", 1.0), ("brakes", -1.0)):
+        picked = [m for m, (lim, u) in enumerate(zip(limits, throttle, strict=True))
+                  if lim.trim is not None and sign * u >= CANDIDATE_COMMAND]
+        if not picked:
+            continue
+        relaxed = VehicleModel(_relaxed(vehicle, command))
+        grids = [limits[m].other(limits[m].side, limits[m].beta_axis, limits[m].steer_axis)
+                 for m in picked]
+        _solve_windows(relaxed, grids)
+        for m, grid in zip(picked, grids, strict=True):
+            assert grid.points is not None
+            t = _best_trim(grid.beta_axis, grid.steer_axis, grid.points, relaxed.vehicle,
+                           grid.speed, grid.side)
+            if t is not None and abs(t.lateral_accel) > (1 + RELAX_GAIN) * abs(
+                    limits[m].lateral_accel):
+                out[m] = True
+    return out
 
 
 def gg_envelopes(
@@ -580,7 +617,13 @@ def gg_envelopes(
                 continue
             throttle[m] = float(state.throttle)
             beta[m], steer[m], stability[m] = lev.trim.beta, lev.trim.steer, lev.trim.stability
-            limit.append(_limit_type(throttle[m]))
+            limit.append("tyres")
+        lateral_rows = [(m, r[3]) for m, r in enumerate(rows) if r[3] is not None]
+        by_command = command_limited(vehicle, [lev for _, lev in lateral_rows],
+                                     [float(throttle[m]) for m, _ in lateral_rows])
+        for (m, _), hit in zip(lateral_rows, by_command, strict=True):
+            if hit:
+                limit[m] = "powertrain" if throttle[m] > 0 else "brakes"
         states = [p for p in pts_at if p is not None]
         if states:
             stacked = OperatingPoints(**{

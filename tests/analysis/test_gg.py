@@ -11,6 +11,7 @@ import pytest
 
 from cornerlab import compute
 from cornerlab.aero import aero_loads
+from cornerlab.gg import CANDIDATE_COMMAND
 from cornerlab.vehicle import GRAVITY, Vehicle
 
 SPEEDS_KPH = [60.0, 160.0, 250.0]
@@ -113,7 +114,9 @@ def test_limits_name_their_cause(gt: dict[str, Any]) -> None:
             # An axle is named exactly where the tyres limit.
             assert (axle in ("front", "rear")) == (limit == "tyres")
             if limit == "powertrain":
-                assert throttle > 0.96
+                assert throttle >= CANDIDATE_COMMAND
+            if limit == "brakes":
+                assert throttle <= -CANDIDATE_COMMAND
         assert env["braking_limit"] == "tyres"
     # At 60 km/h the rear-driven car spins its rear tyres before it runs out of torque.
     slow = _envelopes(gt)[0]
@@ -205,3 +208,24 @@ def test_progress_rises_and_cancel_stops(vehicles: dict[str, Vehicle]) -> None:
         compute.run("gg", v, {"speed_kph": [60, 80], "ax_levels": 3}, progress=calls.append,
                     cancelled=lambda: len(calls) > 0)
     assert 0 < len(calls) and max(calls) < 1.0
+
+
+def test_more_power_lifts_a_powertrain_limited_point(
+    gt: dict[str, Any], vehicles: dict[str, Vehicle]
+) -> None:
+    # At 250 km/h the drive-side level next to the power limit is the powertrain's: with ten
+    # times the power the same grid trims more ay; its neighbour at a_t = 0 is the tyres'.
+    fast = _envelopes(gt)[2]
+    drive = fast["side"].index("drive")
+    assert fast["limit"][drive - 1] == "powertrain"
+    assert fast["limit"][fast["ax_mps2"].index(0.0)] == "tyres"
+    v = vehicles["rwd-gt-car"]
+    strong = dataclasses.replace(v, powertrain=dataclasses.replace(
+        v.powertrain, max_power=10 * v.powertrain.max_power))
+    level = next(lv for lv in fast["levels"]
+                 if lv["tangential_accel_mps2"] == fast["ax_mps2"][drive - 1])
+    params = {"speed_kph": 250.0, "beta_deg": level["left"]["beta_deg"],
+              "steer_deg": level["left"]["steer_deg"],
+              "tangential_accel_mps2": level["tangential_accel_mps2"]}
+    more = compute.run("ymd", strong, params)["metrics"]["max_trim_ay_mps2"]
+    assert more > 1.005 * fast["ay_mps2"][drive - 1]
