@@ -255,7 +255,7 @@ def _linear_range(
     beta = zero.beta + np.array([0.0, h, -h, 0.0, 0.0])
     steer = zero.steer + np.array([0.0, 0.0, 0.0, h, -h])
     if model.steer_table is not None:
-        lo, hi = model._mean_steer_axis[0], model._mean_steer_axis[-1]
+        lo, hi = model.mean_steer_axis[0], model.mean_steer_axis[-1]
         if not (lo < steer.min() and steer.max() < hi):
             return
     pts = solve_points(

@@ -17,13 +17,12 @@ forward rolling); the differential supplies t_i = tau_i - tau_brake,i.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from cornerlab import driveline
 from cornerlab.steering import ackermann_angles, toe_angles
-from cornerlab.suspension import LoadState, chassis_loads, has_suspension_tables
+from cornerlab.suspension import LoadState, chassis_loads
 from cornerlab.tables import lookup_many
 from cornerlab.tyre import TyreModel
 from cornerlab.vehicle import GRAVITY, Vehicle
@@ -114,8 +113,6 @@ class VehicleModel:
         # ISO-W inclination is positive with the wheel top toward -y; chassis camber is
         # negative with the top inboard, so gamma = -camber on the left and +camber on the right.
         self.side_sign = np.array([-1.0, 1.0, -1.0, 1.0])
-        self.suspension_tables = has_suspension_tables(vehicle)
-        self.aero_map = vehicle.aero.map is not None
         ft = vehicle.front.tables
         self.front_kinematics = ft.kinematics if ft is not None else None
         self.rear_tables = vehicle.rear.tables
@@ -125,10 +122,12 @@ class VehicleModel:
             # Mean road-wheel angle against rack travel at zero wheel travel, for converting a
             # steer input to the rack position the table is read at.
             rack = np.linspace(self.steer_table.y[0], self.steer_table.y[-1], 2001)
+            self.rack_axis: np.ndarray = rack
+            """Rack travel samples of the steer table [m]."""
             left, right = self._table_steer(np.zeros_like(rack), np.zeros_like(rack), rack)
-            self._rack_axis = rack
-            self._mean_steer_axis = 0.5 * (left + right)
-            if not np.all(np.diff(self._mean_steer_axis) > 0):
+            self.mean_steer_axis: np.ndarray = 0.5 * (left + right)
+            """Mean road-wheel angle at those rack travels, zero wheel travel [rad]."""
+            if not np.all(np.diff(self.mean_steer_axis) > 0):
                 raise ValueError(
                     "suspension.front.tables.steer: the mean road-wheel angle must increase with "
                     "rack travel"
@@ -151,17 +150,13 @@ class VehicleModel:
     def rack_from_steer(self, steer: np.ndarray) -> np.ndarray:
         """Rack travel [m] giving the mean road-wheel angle `steer` [rad] at zero travel."""
         if self.steer_table is not None:
-            return np.interp(
-                steer, self._mean_steer_axis, self._rack_axis, left=np.nan, right=np.nan
-            )
+            return np.interp(steer, self.mean_steer_axis, self.rack_axis, left=np.nan, right=np.nan)
         return steer * self._rack_per_road_wheel()
 
     def steer_from_rack(self, rack: np.ndarray) -> np.ndarray:
         """Mean road-wheel angle [rad] at a rack travel [m] (zero wheel travel)."""
         if self.steer_table is not None:
-            return np.interp(
-                rack, self._rack_axis, self._mean_steer_axis, left=np.nan, right=np.nan
-            )
+            return np.interp(rack, self.rack_axis, self.mean_steer_axis, left=np.nan, right=np.nan)
         return rack / self._rack_per_road_wheel()
 
     def _rack_per_road_wheel(self) -> float:
@@ -248,12 +243,8 @@ class VehicleModel:
         gamma = self.side_sign * camber + gain * loads.roll[:, None]
         return theta, gamma, clamped
 
-    @staticmethod
-    def _clamped2(table: Any, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        return (x < table.x[0]) | (x > table.x[-1]) | (y < table.y[0]) | (y > table.y[-1])
-
     def initial_guess(self, inputs: PointInputs) -> np.ndarray:
-        """Kinematic (neutral-steer) yaw rate, zero slip ratios, zero a_t or a drag-balancing u."""
+        """Kinematic (neutral-steer) yaw rate, free rolling, and a_t = 0 or a light throttle."""
         m = inputs.speed.size
         x0 = np.zeros((m, N_UNKNOWNS))
         v = np.maximum(inputs.speed, 0.1)
