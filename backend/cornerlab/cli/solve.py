@@ -11,7 +11,7 @@ from cornerlab.cli.common import CliError, parse_range, write_json
 from cornerlab.cli.setup_io import load_vehicle
 
 
-def _longitudinal(parser: argparse.ArgumentParser) -> None:
+def add_longitudinal_arguments(parser: argparse.ArgumentParser) -> None:
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--throttle", type=float, help="fixed throttle/brake command u in [-1, 1]")
     group.add_argument(
@@ -27,7 +27,7 @@ def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--speed-kph", required=True, help="CG speed [km/h]")
     parser.add_argument("--method", choices=("fast", "reference"), default="fast")
     parser.add_argument("--out", help="write the result JSON here (default stdout)")
-    _longitudinal(parser)
+    add_longitudinal_arguments(parser)
 
 
 def register(sub: Any) -> None:
@@ -47,7 +47,8 @@ def register(sub: Any) -> None:
     p.set_defaults(handler=_solve)
 
 
-def _params(args: argparse.Namespace) -> dict[str, Any]:
+def longitudinal_params(args: argparse.Namespace) -> dict[str, Any]:
+    """Speed, method and the longitudinal condition (throttle or target a_t) of a job."""
     speed = parse_range(args.speed_kph, "--speed-kph")
     if speed.size != 1:
         raise CliError("--speed-kph must be one value")
@@ -61,7 +62,8 @@ def _params(args: argparse.Namespace) -> dict[str, Any]:
     return params
 
 
-def _range_param(text: str, flag: str) -> dict[str, Any]:
+def range_param(text: str, flag: str) -> dict[str, Any]:
+    """A `start:stop:count` flag as the job's {start, stop, count}."""
     values = parse_range(text, flag)
     return {"start": float(values[0]), "stop": float(values[-1]), "count": int(values.size)}
 
@@ -77,12 +79,12 @@ def _run(kind: str, args: argparse.Namespace, params: dict[str, Any]) -> dict[st
 
 
 def _ymd(args: argparse.Namespace) -> int:
-    params = _params(args)
-    params["beta_deg"] = _range_param(args.beta_deg, "--beta-deg")
+    params = longitudinal_params(args)
+    params["beta_deg"] = range_param(args.beta_deg, "--beta-deg")
     if args.rack_mm is not None:
-        params["rack_mm"] = _range_param(args.rack_mm, "--rack-mm")
+        params["rack_mm"] = range_param(args.rack_mm, "--rack-mm")
     else:
-        params["steer_deg"] = _range_param(args.steer_deg, "--steer-deg")
+        params["steer_deg"] = range_param(args.steer_deg, "--steer-deg")
     result = _run("ymd", args, params)
     write_json(result, args.out)
     if args.out:
@@ -91,7 +93,7 @@ def _ymd(args: argparse.Namespace) -> int:
 
 
 def _solve(args: argparse.Namespace) -> int:
-    params = _params(args)
+    params = longitudinal_params(args)
     for key, flag in (("beta_deg", "--beta-deg"), ("steer_deg", "--steer-deg")):
         values = parse_range(getattr(args, key), flag)
         if values.size != 1:

@@ -10,7 +10,7 @@ from typing import Any
 import pydantic
 
 from cornerlab.cli.common import CliError, parse_list, parse_range, write_json
-from cornerlab.cli.solve import _longitudinal, _params, _range_param
+from cornerlab.cli.solve import add_longitudinal_arguments, longitudinal_params, range_param
 
 # Metrics of the summary table: key, column title, decimals.
 SUMMARY_COLUMNS = (
@@ -42,7 +42,7 @@ def register(sub: Any) -> None:
     )
     p.add_argument("--method", choices=("fast", "reference"), default="fast")
     p.add_argument("--out", help="write the result JSON here (default stdout)")
-    _longitudinal(p)
+    add_longitudinal_arguments(p)
     p.set_defaults(handler=_sweep)
 
 
@@ -58,14 +58,14 @@ def _sweep(args: argparse.Namespace) -> int:
     from cornerlab import compute
     from cornerlab.setup import SetupError, format_errors, parse_setup, read_setup_json, to_vehicle
 
-    params = _params(args)
+    params = longitudinal_params(args)
     params["parameter"] = args.parameter
     params["values"] = _values(args.values)
-    params["beta_deg"] = _range_param(args.beta_deg, "--beta-deg")
+    params["beta_deg"] = range_param(args.beta_deg, "--beta-deg")
     if args.rack_mm is not None:
-        params["rack_mm"] = _range_param(args.rack_mm, "--rack-mm")
+        params["rack_mm"] = range_param(args.rack_mm, "--rack-mm")
     else:
-        params["steer_deg"] = _range_param(args.steer_deg, "--steer-deg")
+        params["steer_deg"] = range_param(args.steer_deg, "--steer-deg")
     path = Path(args.setup)
     base_dir = path.resolve().parent
     try:
