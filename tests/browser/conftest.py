@@ -105,8 +105,9 @@ def serve(workdir: Path) -> Iterator[ServedApp]:
         _database_url(workdir),
         "--load-examples",
         str(REPO / "examples" / "setups"),
+        # Two worker processes: "Run and compare" runs its two jobs side by side.
         "--workers",
-        "1",
+        "2",
     ]
     with log.open("wb") as out:
         # Own process group, so teardown stops the server and its worker processes together.

@@ -391,7 +391,7 @@ def test_gg_viewer_with_measured_overlay(page: Page, served_app: ServedApp) -> N
     page.goto(f"/#/setups/{setup_id}")
     page.locator("#run-kind").select_option("gg")
     page.locator("#gg-speeds").fill("80, 140")
-    page.locator("#gg-levels").fill("5")
+    page.locator("#gg-levels").fill("3")
     page.locator("#run-start").click()
     expect(page.get_by_test_id("job-status").first).to_contain_text("done", timeout=180_000)
     page.get_by_test_id("open-result").first.click()

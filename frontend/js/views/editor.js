@@ -317,7 +317,7 @@ export async function renderEditor(view, id, query) {
   } else {
     const from = query.get("from") ?? (setups[0] ? String(setups[0].id) : null);
     base = from ? structuredClone((await api.get(`/api/setups/${from}`)).latest.setup) : { schema_version: 1, name: "" };
-    if (query.get("from")) base.name = `${base.name} (copy)`;
+    if (from) base.name = `${base.name} (copy)`;
   }
   const validatePath = openapi?.paths?.["/api/setups/validate"] ? "/api/setups/validate" : null;
   const state = new EditorState(base);
