@@ -3,30 +3,20 @@
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from cornerlab.driveline import SLIP_NEGATIVE, SLIP_POSITIVE
 from cornerlab.solver import solve_points
-from cornerlab.tyre import MagicFormulaTyre
 from cornerlab.vehicle import Differential, Powertrain, Vehicle
 
-from .conftest import DEG, linear_car
-
-TIR = (
-    Path(__file__).resolve().parents[2]
-    / "examples"
-    / "tyres"
-    / "mfeval"
-    / "MagicFormula61_Parameters.tir"
-)
+from .conftest import DEG, gt_tyre, linear_car
 
 
 @pytest.fixture(scope="module")
 def gt_car() -> Vehicle:
-    return linear_car(MagicFormulaTyre.from_file(TIR), diff="lsd")
+    return linear_car(gt_tyre(), diff="lsd")
 
 
 def test_awd_splits_drive_torque_by_the_front_share(gt_car: Vehicle) -> None:

@@ -3,31 +3,22 @@
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from cornerlab.solver import solve_points
-from cornerlab.tyre import MagicFormulaTyre
 from cornerlab.vehicle import Differential, Vehicle
 from cornerlab.ymd import YmdMetrics, yaw_moment_diagram
 
-from .conftest import DEG, linear_car
+from .conftest import DEG, gt_tyre, linear_car
 
-TIR = (
-    Path(__file__).resolve().parents[2]
-    / "examples"
-    / "tyres"
-    / "mfeval"
-    / "MagicFormula61_Parameters.tir"
-)
 GRID = np.linspace(-8, 8, 33) * DEG
 
 
 @pytest.fixture(scope="module")
 def gt_car() -> Vehicle:
-    car = linear_car(MagicFormulaTyre.from_file(TIR), diff="lsd")
+    car = linear_car(gt_tyre(), diff="lsd")
     return dataclasses.replace(
         car, aero=dataclasses.replace(car.aero, downforce_area=2.2, drag_area=0.85)
     )

@@ -3,29 +3,19 @@
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from cornerlab.solver import CONVERGED, solve_points
-from cornerlab.tyre import MagicFormulaTyre
 from cornerlab.vehicle import GRAVITY, Vehicle
 
-from .conftest import DEG, linear_car
-
-TIR = (
-    Path(__file__).resolve().parents[2]
-    / "examples"
-    / "tyres"
-    / "mfeval"
-    / "MagicFormula61_Parameters.tir"
-)
+from .conftest import DEG, gt_tyre, linear_car
 
 
 @pytest.fixture(scope="module")
 def gt_car() -> Vehicle:
-    tyre = MagicFormulaTyre.from_file(TIR)
+    tyre = gt_tyre()
     car = linear_car(tyre, diff="lsd")
     return dataclasses.replace(
         car,
