@@ -349,8 +349,11 @@ def test_revision_with_tyre_upload_history_diff_and_archive(
     )
     expect(arb.locator("td")).to_have_text(["350 N·m/deg", "420 N·m/deg"])
     expect(arb.locator("td.diff")).to_have_text("420 N·m/deg")
-    # Only what changed: the bar and the rear tyre reference.
+    # Only what changed: the bar and the rear tyre reference, named by its file.
     expect(diff.locator("tbody tr")).to_have_count(2)
+    expect(diff.locator("td.diff").nth(1)).to_have_text(
+        f"MagicFormula62_Parameters.tir ({uploaded['sha256'][:8]})"
+    )
     screenshot(page, "05-revision-history-diff")
 
     page.get_by_role("button", name="Archive").click()

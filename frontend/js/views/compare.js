@@ -7,8 +7,8 @@ import { describeMetric } from "../metrics.js";
 import { plotPanel } from "../plot-panel.js";
 import { ggLayout, ggTraces } from "../plots/gg.js";
 import { ymdLayout, ymdTraces } from "../plots/ymd.js";
-import { unitOfPath } from "../setup-fields.js";
-import { fmt, toDisplay } from "../units.js";
+import { fmt } from "../units.js";
+import { parameterText } from "./library.js";
 import { followJob, jobsTable } from "./run.js";
 
 // Okabe–Ito colours: distinct for colour-blind readers too.
@@ -39,22 +39,15 @@ function metricDeltaTable(compare, labels) {
   return table(headers, rows, { class: "grid", "data-testid": "metric-deltas" });
 }
 
-function parameterDiffTable(compare, labels) {
+function parameterDiffTable(compare, labels, tyreNames) {
   const entries = Object.entries(compare.parameters ?? {});
   if (!entries.length) return el("p", { class: "muted", "data-testid": "param-diff" }, "The setup revisions are identical.");
-  const show = (path, value) => {
-    // The service's diff gives null where a revision lacks the path.
-    if (value === undefined || value === null) return "—";
-    const unit = unitOfPath(path);
-    if (typeof value === "number" && unit !== null) return `${fmt(toDisplay(value, unit), 6)}${unit ? ` ${unit}` : ""}`;
-    return typeof value === "object" ? JSON.stringify(value) : String(value);
-  };
   const rows = entries.map(([path, values]) =>
     el(
       "tr",
       { class: "changed" },
       el("th", { scope: "row" }, path),
-      values.map((v, k) => el("td", { class: k > 0 && JSON.stringify(v) !== JSON.stringify(values[0]) ? "diff" : "" }, show(path, v))),
+      values.map((v, k) => el("td", { class: k > 0 && JSON.stringify(v) !== JSON.stringify(values[0]) ? "diff" : "" }, parameterText(path, v, tyreNames))),
     ),
   );
   return table(["Parameter", ...labels], rows, { class: "grid diff-table", "data-testid": "param-diff" });
@@ -63,10 +56,12 @@ function parameterDiffTable(compare, labels) {
 async function renderComparison(container, ids) {
   const compare = await api.get(`/api/compare?jobs=${ids.join(",")}`);
   const jobs = compare.jobs;
-  const [results, revisions] = await Promise.all([
+  const [results, revisions, tyres] = await Promise.all([
     Promise.all(jobs.map((job) => api.get(`/api/jobs/${job.id}/result`))),
     Promise.all(jobs.map((job) => api.get(`/api/setups/${job.setup_id}/revisions/${job.revision}`))),
+    api.get("/api/tyres"),
   ]);
+  const tyreNames = new Map((tyres.data ?? tyres).map((t) => [t.sha256, t.filename]));
   const labels = jobs.map((job) => `${job.setup_name} r${job.revision} (#${job.id})`);
   const legend = el(
     "ul",
@@ -112,7 +107,7 @@ async function renderComparison(container, ids) {
   }
   container.append(
     el("section", { class: "panel" }, el("h3", {}, `Metric deltas against ${labels[0]}`), metricDeltaTable(compare, labels)),
-    el("section", { class: "panel" }, el("h3", {}, "Setup parameter differences"), parameterDiffTable(compare, labels)),
+    el("section", { class: "panel" }, el("h3", {}, "Setup parameter differences"), parameterDiffTable(compare, labels, tyreNames)),
   );
 }
 

@@ -74,15 +74,22 @@ export async function renderLibrary(view, query) {
   );
 }
 
-function valueText(path, value) {
+/**
+ * A setup value for diff tables: in the field's display unit, tyre hashes with their file name.
+ * @param {Map<string, string>} [tyreNames] sha256 -> file name of the tyre library.
+ */
+export function parameterText(path, value, tyreNames = new Map()) {
   if (value === undefined || value === null) return "—";
+  if (path.endsWith("tir_sha256") && typeof value === "string") {
+    return tyreNames.has(value) ? `${tyreNames.get(value)} (${value.slice(0, 8)})` : value;
+  }
   const unit = unitOfPath(path);
   if (typeof value === "number" && unit !== null) return `${fmt(toDisplay(value, unit), 6)}${unit ? ` ${unit}` : ""}`;
   return typeof value === "object" ? JSON.stringify(value) : String(value);
 }
 
 /** A highlighted table of differing parameters, one column per setup. */
-export function diffTable(headers, setups, testid = "param-diff") {
+export function diffTable(headers, setups, testid = "param-diff", tyreNames = new Map()) {
   const rows = diffSetups(setups);
   if (!rows.length) return el("p", { class: "muted", "data-testid": testid }, "No parameter differences.");
   return table(
@@ -92,7 +99,7 @@ export function diffTable(headers, setups, testid = "param-diff") {
         "tr",
         { class: "changed" },
         el("th", { scope: "row" }, path),
-        values.map((value, k) => el("td", { class: k > 0 && JSON.stringify(value) !== JSON.stringify(values[0]) ? "diff" : "" }, valueText(path, value))),
+        values.map((value, k) => el("td", { class: k > 0 && JSON.stringify(value) !== JSON.stringify(values[0]) ? "diff" : "" }, parameterText(path, value, tyreNames))),
       ),
     ),
     { class: "grid diff-table", "data-testid": testid },
@@ -101,11 +108,13 @@ export function diffTable(headers, setups, testid = "param-diff") {
 
 /** #/setups/:id — latest revision, run panel, revision history with diffs, results. */
 export async function renderSetup(view, id) {
-  const [detail, revisions, jobs] = await Promise.all([
+  const [detail, revisions, jobs, tyres] = await Promise.all([
     api.get(`/api/setups/${id}`),
     api.get(`/api/setups/${id}/revisions`),
     api.get(`/api/jobs?setup_id=${id}`),
+    api.get("/api/tyres"),
   ]);
+  const tyreNames = new Map((tyres.data ?? tyres).map((t) => [t.sha256, t.filename]));
   const latest = detail.latest;
   const revisionList = (revisions.data ?? revisions).slice().sort((a, b) => b.revision - a.revision);
   clear(view);
@@ -146,7 +155,7 @@ export async function renderSetup(view, id) {
             return;
           }
           const [before, after] = await Promise.all([loadBody(parent), loadBody(revision.revision)]);
-          clear(diffHolder).append(diffTable([`r${parent}`, `r${revision.revision}`], [before, after], `diff-r${revision.revision}`));
+          clear(diffHolder).append(diffTable([`r${parent}`, `r${revision.revision}`], [before, after], `diff-r${revision.revision}`, tyreNames));
           button.setAttribute("aria-expanded", "true");
         },
       },
