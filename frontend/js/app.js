@@ -41,9 +41,14 @@ async function route() {
     return;
   }
   const [groups, render] = match;
+  // Each visit renders into its own container, attached only if it is still the latest visit:
+  // a slow page never overwrites the one the user went on to.
+  const container = el("div", { class: "route" });
   try {
-    await render(view, query, ...groups.slice(1));
-    if (current === generation) view.dataset.route = path || "/";
+    await render(container, query, ...groups.slice(1));
+    if (current !== generation) return;
+    clear(view).append(container);
+    view.dataset.route = path || "/";
   } catch (error) {
     if (current !== generation) return;
     const message = error instanceof ApiError ? error.message : String(error?.message ?? error);
