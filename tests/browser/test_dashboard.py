@@ -131,6 +131,25 @@ def test_create_setup_shows_validation_error_then_saves_si(
     assert stored["latest"]["setup"]["mass"] == original["mass"]
     assert stored["latest"]["author"] == "browser test"
 
+    # Inside plotly (legend, hover templates) the name stays text too.
+    job = served_app.post(
+        "/api/jobs",
+        {
+            "setup_id": stored["id"],
+            "kind": "ymd",
+            "params": {
+                "speed_kph": 80,
+                "beta_deg": {"start": -4, "stop": 4, "count": 3},
+                "steer_deg": {"start": -4, "stop": 4, "count": 3},
+            },
+        },
+    )
+    assert served_app.wait_job(job["id"])["status"] == "done"
+    page.goto(f"/#/results/{job['id']}")
+    plot_data(page, "ymd-plot")
+    expect(page.locator('[data-testid="ymd-plot"] .legend')).to_contain_text("Wet <b>setup</b>")
+    assert page.locator("main img, main svg b").count() == 0
+
 
 def test_run_ymd_and_see_plot_with_traces(page: Page, served_app: ServedApp) -> None:
     setup_id = served_app.setup_id("RWD GT car")

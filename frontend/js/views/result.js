@@ -6,7 +6,7 @@ import { describeMetric, scalarMetrics } from "../metrics.js";
 import { plotPanel } from "../plot-panel.js";
 import { envelopeUsage, ggLayout, ggTraces, ggvFigure, measuredTrace, parseMeasuredCsv } from "../plots/gg.js";
 import { breakdowns, planViewFigure, transferBarsFigure } from "../plots/wt.js";
-import { ymdFigure } from "../plots/ymd.js";
+import { escapeForPlotly, ymdFigure } from "../plots/ymd.js";
 import { labelOfPath, unitOfPath } from "../setup-fields.js";
 import { STANDARD_GRAVITY_MPS2, fmt, toDisplay } from "../units.js";
 
@@ -237,7 +237,10 @@ function renderSweep(container, result, name) {
           hovertemplate: `%{x}: %{y:.4g} ${described.unit}<br>%{customdata[0]:.0f} % of the grid converged<extra></extra>`,
         },
       ],
-      layout: { xaxis: { title: { text: xTitle } }, yaxis: { title: { text: `${described.label}${described.unit ? ` [${described.unit}]` : ""}` } } },
+      layout: {
+        xaxis: { title: { text: escapeForPlotly(xTitle) } },
+        yaxis: { title: { text: `${described.label}${described.unit ? ` [${described.unit}]` : ""}` } },
+      },
     };
     clear(holder).append(plotPanel(`${described.label} against ${labelOfPath(result.parameter)} — ${name}`, figure, `sweep-${key}`, { height: 460, testid: "sweep-plot" }));
   };
