@@ -24,6 +24,9 @@ from tests.browser.conftest import (
 pytestmark = pytest.mark.browser
 
 GRAVITY_MPS2 = 9.80665
+# The page shows the service's numbers after at most one unit factor (g, mm, N/mm, %), so only
+# floating-point rounding (a few ulp) separates what is plotted from what was computed.
+ROUNDING = 1e-12
 # A 9 x 9 grid keeps each YMD job well under a second on the shared 2-core machine.
 SMALL_GRID = "9"
 
@@ -123,9 +126,9 @@ def test_create_setup_shows_validation_error_then_saves_si(
     stored = served_app.get(f"/api/setups/{served_app.setup_id(name)}")
     front = stored["latest"]["setup"]["suspension"]["front"]
     # Display -> SI is one division, so these are the nearest doubles: compare tightly.
-    assert front["spring_rate_N_per_m"] == pytest.approx(175_000.0, rel=1e-12)
-    assert front["roll_centre_height_m"] == pytest.approx(0.045, rel=1e-12)
-    assert front["motion_ratio"] == pytest.approx(0.85, rel=1e-12)
+    assert front["spring_rate_N_per_m"] == pytest.approx(175_000.0, rel=ROUNDING)
+    assert front["roll_centre_height_m"] == pytest.approx(0.045, rel=ROUNDING)
+    assert front["motion_ratio"] == pytest.approx(0.85, rel=ROUNDING)
     # Untouched fields keep their SI value bit for bit.
     original = served_app.get(f"/api/setups/{source}")["latest"]["setup"]
     assert stored["latest"]["setup"]["mass"] == original["mass"]
@@ -174,14 +177,16 @@ def test_run_ymd_and_see_plot_with_traces(page: Page, served_app: ServedApp) -> 
     # Iso-β line k plots ay/g of grid row k against the steer angles; same numbers to 1e-12.
     for k, trace in enumerate(iso_beta):
         expected = [a / GRAVITY_MPS2 for a in result["points"]["ay_mps2"][k]]
-        assert trace["x"] == pytest.approx(expected, rel=1e-12, abs=1e-15)
-        assert trace["y"] == pytest.approx(result["points"]["yaw_moment_coefficient"][k], rel=1e-12)
+        assert trace["x"] == pytest.approx(expected, rel=ROUNDING, abs=1e-15)
+        assert trace["y"] == pytest.approx(
+            result["points"]["yaw_moment_coefficient"][k], rel=ROUNDING
+        )
     # Hover state: β, δ, ay, N, roll, u and Fz, α, κ of the four wheels.
     first = iso_beta[0]["customdata"][0]
     assert len(first) == 6 + 3 * 4
-    assert first[6:10] == pytest.approx(result["wheels"]["fz_N"][0][0], rel=1e-12)
-    assert first[10:14] == pytest.approx(result["wheels"]["alpha_deg"][0][0], rel=1e-12)
-    assert first[14:18] == pytest.approx(result["wheels"]["kappa"][0][0], rel=1e-12, abs=1e-15)
+    assert first[6:10] == pytest.approx(result["wheels"]["fz_N"][0][0], rel=ROUNDING)
+    assert first[10:14] == pytest.approx(result["wheels"]["alpha_deg"][0][0], rel=ROUNDING)
+    assert first[14:18] == pytest.approx(result["wheels"]["kappa"][0][0], rel=ROUNDING, abs=1e-15)
 
     # Hovering a point (through plotly's own hover) shows its wheel state.
     page.locator('[data-testid="ymd-plot"]').evaluate(
@@ -321,18 +326,18 @@ def test_envelope_usage_of_measured_data(page: Page) -> None:
     }"""
     )
     # CSV units from the column suffix: g -> m/s², km/h -> m/s.
-    assert usage["measured"]["ay_mps2"] == pytest.approx([0.5 * GRAVITY_MPS2, 0.0], rel=1e-12)
-    assert usage["measured"]["ax_mps2"] == pytest.approx([0.0, 0.2 * GRAVITY_MPS2], rel=1e-12)
-    assert usage["measured"]["speed_mps"] == pytest.approx([20.0, 30.0], rel=1e-12)
+    assert usage["measured"]["ay_mps2"] == pytest.approx([0.5 * GRAVITY_MPS2, 0.0], rel=ROUNDING)
+    assert usage["measured"]["ax_mps2"] == pytest.approx([0.0, 0.2 * GRAVITY_MPS2], rel=ROUNDING)
+    assert usage["measured"]["speed_mps"] == pytest.approx([20.0, 30.0], rel=ROUNDING)
     # On a vertex the polygon radius is the circle's; half way between two vertices 5° apart
     # the edge is at R·cos(2.5°). Midway in speed the radius is interpolated (12 m/s²).
     # Closed forms, so only rounding separates the numbers.
     for result in (usage["full"], usage["half"]):
-        assert result[0] == pytest.approx(0.5, rel=1e-12)
-        assert result[1] == pytest.approx(1.0, rel=1e-12)
-        assert result[2] == pytest.approx(0.5 / math.cos(math.radians(2.5)), rel=1e-12)
+        assert result[0] == pytest.approx(0.5, rel=ROUNDING)
+        assert result[1] == pytest.approx(1.0, rel=ROUNDING)
+        assert result[2] == pytest.approx(0.5 / math.cos(math.radians(2.5)), rel=ROUNDING)
         # A right turn (ay < 0) on a left-turn half envelope is read mirrored.
-        assert result[3] == pytest.approx(0.5, rel=1e-12)
+        assert result[3] == pytest.approx(0.5, rel=ROUNDING)
 
 
 def test_revision_with_tyre_upload_history_diff_and_archive(
@@ -426,7 +431,7 @@ def test_gg_viewer_with_measured_overlay(page: Page, served_app: ServedApp) -> N
     for trace, envelope in zip(speed_lines, result["envelopes"], strict=True):
         expected = [None if a is None else a / GRAVITY_MPS2 for a in envelope["ay_mps2"]]
         # The loop is closed by repeating the first point.
-        assert trace["x"][:-1] == pytest.approx(expected, rel=1e-12)
+        assert trace["x"][:-1] == pytest.approx(expected, rel=ROUNDING)
         assert trace["x"][-1] == trace["x"][0]
     limits = {t["name"].split("limit: ")[1] for t in traces if "limit: " in t["name"]}
     assert limits == {v for e in result["envelopes"] for v in e["limit"] if v is not None}
@@ -463,14 +468,14 @@ def test_weight_transfer_view(page: Page, served_app: ServedApp) -> None:
     job_id = int(page.url.rsplit("/", 1)[1])
     result = served_app.get(f"/api/jobs/{job_id}/result")
     # ay entered in g reaches the service in m/s².
-    assert result["params"]["ay_mps2"] == pytest.approx(0.8 * GRAVITY_MPS2, rel=1e-12)
+    assert result["params"]["ay_mps2"] == pytest.approx(0.8 * GRAVITY_MPS2, rel=ROUNDING)
     assert [t["name"] for t in bars] == ["unsprung", "geometric", "elastic"]
     for trace in bars:
         key = f"{trace['name']}_N"
         expected = [
             result[m][axle][key] for axle in ("front", "rear") for m in ("linear", "solver")
         ]
-        assert trace["y"] == pytest.approx(expected, rel=1e-12)
+        assert trace["y"] == pytest.approx(expected, rel=ROUNDING)
     table = page.get_by_test_id("wt-table")
     lltd = table.locator("tr", has=page.get_by_text("LLTD (front share)")).locator("td")
     assert float(lltd.nth(1).text_content() or "nan") == pytest.approx(
@@ -479,7 +484,7 @@ def test_weight_transfer_view(page: Page, served_app: ServedApp) -> None:
     plan = plot_data(page, "wt-plan")
     solver = next(t for t in plan if t["name"] == "solver wheel loads")
     assert [row[1] for row in solver["customdata"]] == pytest.approx(
-        result["solver"]["wheel_loads_N"], rel=1e-12
+        result["solver"]["wheel_loads_N"], rel=ROUNDING
     )
     # Left turn: the right-hand wheels (FR, RR) carry more than the left ones.
     fl, fr, rl, rr = result["solver"]["wheel_loads_N"]
@@ -514,10 +519,10 @@ def test_parameter_sweep(page: Page, served_app: ServedApp) -> None:
     traces = plot_data(page, "sweep-plot")
     job_id = int(page.url.rsplit("/", 1)[1])
     result = served_app.get(f"/api/jobs/{job_id}/result")
-    assert result["values"] == pytest.approx([140_000.0, 220_000.0], rel=1e-12)
-    assert traces[0]["x"] == pytest.approx([140.0, 220.0], rel=1e-12)
+    assert result["values"] == pytest.approx([140_000.0, 220_000.0], rel=ROUNDING)
+    assert traces[0]["x"] == pytest.approx([140.0, 220.0], rel=ROUNDING)
     expected = [v / GRAVITY_MPS2 for v in result["metrics"]["max_trim_ay_mps2"]]
-    assert traces[0]["y"] == pytest.approx(expected, rel=1e-12)
+    assert traces[0]["y"] == pytest.approx(expected, rel=ROUNDING)
     expect(page.get_by_test_id("sweep-table")).to_contain_text("220 N/mm")
     screenshot(page, "08-parameter-sweep")
 
@@ -536,7 +541,7 @@ def test_ymd_over_rack_travel(page: Page, served_app: ServedApp) -> None:
     traces = plot_data(page, "ymd-plot")
     job_id = int(page.url.rsplit("/", 1)[1])
     result = served_app.get(f"/api/jobs/{job_id}/result")
-    assert result["grid"]["rack_mm"] == pytest.approx([-20.0, -10.0, 0.0, 10.0, 20.0], rel=1e-12)
+    assert result["grid"]["rack_mm"] == pytest.approx([-20.0, -10.0, 0.0, 10.0, 20.0], rel=ROUNDING)
     rack_lines = [t["name"] for t in traces if " rack " in t["name"]]
     assert len(rack_lines) == 5
     assert "rack -20 mm" in rack_lines[0]
@@ -555,12 +560,12 @@ def test_handling_summary(page: Page, served_app: ServedApp) -> None:
     result = served_app.get(f"/api/jobs/{job_id}/result")
     circle = result["circular"][0]
     assert [t["name"] for t in traces] == ["R = 40 m", "R = 40 m Ackermann L/R"]
-    assert traces[0]["y"] == pytest.approx(circle["steer_deg"], rel=1e-12)
+    assert traces[0]["y"] == pytest.approx(circle["steer_deg"], rel=ROUNDING)
     # The Ackermann line is the kinematic steer L/R at this radius, flat against ay.
     assert traces[1]["y"] == [circle["ackermann_steer_deg"]] * 2
     expect(page.get_by_test_id("handling-metrics")).to_contain_text("Characteristic speed")
     gain = plot_data(page, "gain-plot")
-    assert gain[0]["y"] == pytest.approx(result["yaw_rate_gain"]["gain_per_s"], rel=1e-12)
+    assert gain[0]["y"] == pytest.approx(result["yaw_rate_gain"]["gain_per_s"], rel=ROUNDING)
 
 
 def test_token_protected_service(
