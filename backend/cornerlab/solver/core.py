@@ -83,7 +83,7 @@ def _jacobian(
 ) -> np.ndarray:
     m = x.shape[0]
     jac = np.empty((m, N_UNKNOWNS, N_UNKNOWNS))
-    cache = (ev0.ax, ev0.ay, ev0.drag, ev0.loads)
+    cache = ev0.same_accelerations
     for col, scale in ((0, 1e-7), (1, 1e-7)):
         h = scale * np.maximum(1.0, np.abs(x[:, col]))
         xp = x.copy()
@@ -165,13 +165,14 @@ def newton(
     active = np.arange(m)
     history = np.full((m, STALL_WINDOW), np.inf)
     stalled = np.zeros(m, dtype=bool)
-    warm: LoadState | None = None
+    ev: Evaluation | None = None
     for it in range(max_iter + 1):
         if active.size == 0:
             break
         sub = inputs.take(active)
         st = state[active]
-        ev = model.evaluate(x[active], sub, st, warm=warm)
+        if ev is None:
+            ev = model.evaluate(x[active], sub, st)
         norm = _norm(ev.residual)
         residual[active] = norm
         iterations[active] = it
@@ -186,7 +187,6 @@ def newton(
             break
         active, sub, st, norm = active[keep], sub.take(np.flatnonzero(keep)), st[keep], norm[keep]
         ev_k = _subset_evaluation(ev, keep)
-        warm = ev_k.loads
         xa = x[active]
         jac = _jacobian(model, xa, sub, st, ev_k)
         with np.errstate(invalid="ignore", over="ignore"):
@@ -194,15 +194,21 @@ def newton(
             ratio = np.max(np.abs(dx) / limits[active], axis=1)
         factor = np.where(np.isfinite(ratio), np.minimum(1.0, 1.0 / np.maximum(ratio, 1e-300)), 0.0)
         dx = np.where(np.isfinite(dx), dx, 0.0) * factor[:, None]
-        # Backtracking: halve the step where the residual did not decrease.
+        # Backtracking: halve the step where the residual did not decrease (at most six times,
+        # then the shortest step is taken). Each point keeps the evaluation of the step it takes,
+        # which is the next iteration's base evaluation.
         lam = np.ones(active.size)
         trial = np.arange(active.size)
-        for _ in range(6):
+        ev = ev_k
+        for attempt in range(7):
             xt = xa[trial] + lam[trial, None] * dx[trial]
-            ev_t = model.evaluate(xt, sub.take(trial), st[trial], warm=_subset_loads(warm, trial))
+            ev_t = model.evaluate(
+                xt, sub.take(trial), st[trial], warm=_subset_loads(ev_k.loads, trial)
+            )
+            ev = _scatter_evaluation(ev, trial, ev_t)
             better = _norm(ev_t.residual) < norm[trial]
             trial = trial[~better]
-            if trial.size == 0:
+            if trial.size == 0 or attempt == 6:
                 break
             lam[trial] *= 0.5
         x[active] = xa + lam[:, None] * dx
@@ -210,6 +216,26 @@ def newton(
     status = np.where(converged, CONVERGED, np.where(stalled, STALLED, MAX_ITERATIONS))
     status = np.where(np.isnan(residual), NOT_FINITE, status)
     return RawSolution(x, state.copy(), converged, status, iterations, residual)
+
+
+def _scatter(target: Any, index: np.ndarray, part: Any) -> Any:
+    """A copy of dataclass `target` with the rows `index` replaced by those of `part`."""
+    values = {}
+    for f in dataclasses.fields(target):
+        old, new = getattr(target, f.name), getattr(part, f.name)
+        if dataclasses.is_dataclass(old):
+            values[f.name] = _scatter(old, index, new)
+        else:
+            merged = old.copy()
+            merged[index] = new
+            values[f.name] = merged
+    return type(target)(**values)
+
+
+def _scatter_evaluation(ev: Evaluation, index: np.ndarray, part: Evaluation) -> Evaluation:
+    if index.size == ev.residual.shape[0]:
+        return part
+    return _scatter(ev, index, part)
 
 
 def _subset_loads(loads: LoadState, keep: np.ndarray) -> LoadState:
@@ -410,7 +436,7 @@ def _final_checks(
     # rolling; a tyre file whose stiffness is already negative there (e.g. PKX2 pulling Kx
     # below zero at high load) is outside its valid range: flagged, not wheel spin.
     hk = 1e-6
-    cache = (ev.ax, ev.ay, ev.drag, ev.loads)
+    cache = ev.same_accelerations
 
     def torque_slope(x: np.ndarray) -> np.ndarray:
         base = model.evaluate(x, inputs, sol.diff_state, cached=cache).wheel_torque

@@ -17,6 +17,7 @@ forward rolling); the differential supplies t_i = tau_i - tau_brake,i.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -94,6 +95,20 @@ class Evaluation:
     table_clamped: np.ndarray
     """True where any table (kinematics, springs, anti-roll bar, roll centre, aero map) was read
     outside its range (clamped)."""
+    kinematics_clamped: np.ndarray
+
+    @property
+    def same_accelerations(self) -> tuple[Any, ...]:
+        """What an evaluation at the same accelerations reuses (`evaluate(cached=...)`)."""
+        return (
+            self.ax,
+            self.ay,
+            self.drag,
+            self.loads,
+            self.theta,
+            self.gamma,
+            self.kinematics_clamped,
+        )
 
 
 class VehicleModel:
@@ -281,7 +296,7 @@ class VehicleModel:
         diff_state: np.ndarray,
         *,
         moments: bool = False,
-        cached: tuple | None = None,
+        cached: tuple[Any, ...] | None = None,
         warm: LoadState | None = None,
     ) -> Evaluation:
         """Evaluate the equations at unknowns x (M, 6) with differential states (M, 2)."""
@@ -293,10 +308,13 @@ class VehicleModel:
             a_t, u = inputs.tangential_accel, q
         else:
             a_t, u = q, inputs.throttle
-        ax, ay, drag, loads = cached if cached is not None else self.loads(inputs, r, a_t, warm)
+        if cached is not None:
+            # Same accelerations, so the same loads and the same kinematics.
+            ax, ay, drag, loads, theta, gamma, kin_clamped = cached
+        else:
+            ax, ay, drag, loads = self.loads(inputs, r, a_t, warm)
+            theta, gamma, kin_clamped = self.kinematics(inputs, loads)
         fz = loads.fz
-
-        theta, gamma, kin_clamped = self.kinematics(inputs, loads)
 
         speed = inputs.speed[:, None]
         beta = inputs.beta[:, None]
@@ -371,6 +389,7 @@ class VehicleModel:
             drive_front=torques.drive_front,
             drive_rear=torques.drive_rear,
             table_clamped=kin_clamped | loads.table_clamped,
+            kinematics_clamped=kin_clamped,
         )
 
     def _tyres(
