@@ -128,3 +128,34 @@ def test_bad_inputs_raise_with_the_field_name(gt_car: Vehicle) -> None:
         solve_points(gt_car, 20.0, 0.0, 0.0, throttle=1.5)
     with pytest.raises(ValueError, match="exactly one"):
         solve_points(gt_car, 20.0, 0.0, 0.0)
+
+
+def test_negative_camber_thrusts_point_inboard_and_cancel(gt_car: Vehicle) -> None:
+    # Straight ahead, no toe: each front tyre's camber thrust points inboard (left wheel to
+    # the right, right wheel to the left) and the pair cancels (SPEC §2 camber convention).
+    car = dataclasses.replace(
+        gt_car,
+        front=dataclasses.replace(gt_car.front, static_camber=-3.0 * DEG, static_toe=0.0),
+        rear=dataclasses.replace(gt_car.rear, static_camber=0.0, static_toe=0.0),
+    )
+    pts = solve_points(car, 30.0, 0.0, 0.0, throttle=0.0)
+    assert pts.converged
+    fl, fr = float(pts.fy[0]), float(pts.fy[1])
+    assert fl < -100.0 and fr > 100.0  # ~3 deg of camber: several hundred N each
+    # The mirrored right tyre makes the car exactly symmetric: the thrusts cancel to rounding.
+    assert fl + fr == pytest.approx(0.0, abs=1e-6 * abs(fl))
+    assert abs(float(pts.yaw_rate)) < 1e-9
+
+
+def test_body_roll_moves_the_outer_wheel_toward_positive_camber(gt_car: Vehicle) -> None:
+    # Left turn: the body leans right (roll > 0) and the outer (right) wheels gain camber
+    # (their inclination to the ground grows by camber_per_roll * roll), the inner ones lose it.
+    pts = solve_points(gt_car, 100 / 3.6, -1 * DEG, 2 * DEG, tangential_accel=0.0)
+    assert pts.lateral_accel > 3.0 and pts.roll > 0.0
+    static = np.array([-1, 1, -1, 1]) * np.array(
+        [gt_car.front.static_camber] * 2 + [gt_car.rear.static_camber] * 2
+    )
+    gain = np.array([gt_car.front.camber_per_roll] * 2 + [gt_car.rear.camber_per_roll] * 2)
+    np.testing.assert_allclose(pts.gamma, static + gain * pts.roll, rtol=0, atol=1e-12)
+    # Right-wheel chassis camber = its ISO inclination: more positive than static.
+    assert pts.gamma[1] > static[1] and pts.gamma[3] > static[3]
