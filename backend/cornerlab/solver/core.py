@@ -70,6 +70,9 @@ class RawSolution:
     tyre_warning: np.ndarray | None = None
     """True where a loaded tyre has non-positive longitudinal slip stiffness at free rolling
     (its data are outside their valid range there); the point is still an equilibrium."""
+    evaluation: Evaluation | None = None
+    """The equations evaluated at `x` for every point (without moments), when the method
+    produced one; saves re-solving the chassis afterwards."""
 
 
 def _norm(res: np.ndarray) -> np.ndarray:
@@ -166,6 +169,7 @@ def newton(
     history = np.full((m, STALL_WINDOW), np.inf)
     stalled = np.zeros(m, dtype=bool)
     ev: Evaluation | None = None
+    final: Evaluation | None = None
     for it in range(max_iter + 1):
         if active.size == 0:
             break
@@ -184,7 +188,11 @@ def newton(
         history[active, it % STALL_WINDOW] = norm
         keep = ~done & ~stuck
         if it == max_iter or not np.any(keep):
+            final = _store(final, m, active, ev)
             break
+        if not np.all(keep):
+            leaving = np.flatnonzero(~keep)
+            final = _store(final, m, active[leaving], _subset_evaluation(ev, leaving))
         active, sub, st, norm = active[keep], sub.take(np.flatnonzero(keep)), st[keep], norm[keep]
         ev_k = _subset_evaluation(ev, keep)
         xa = x[active]
@@ -215,7 +223,28 @@ def newton(
     residual[~np.isfinite(residual)] = np.nan
     status = np.where(converged, CONVERGED, np.where(stalled, STALLED, MAX_ITERATIONS))
     status = np.where(np.isnan(residual), NOT_FINITE, status)
-    return RawSolution(x, state.copy(), converged, status, iterations, residual)
+    return RawSolution(x, state.copy(), converged, status, iterations, residual, evaluation=final)
+
+
+def _store(final: Evaluation | None, m: int, index: np.ndarray, ev: Evaluation) -> Evaluation:
+    """Put the evaluation of the points `index` (of m) into the full-size `final`."""
+    if final is None:
+        if index.size == m and np.array_equal(index, np.arange(m)):
+            return ev
+        final = _blank(ev, m)
+    return _scatter(final, index, ev)
+
+
+def _blank(template: Any, m: int) -> Any:
+    """A dataclass like `template` with every array grown to m rows (values undefined)."""
+    values = {}
+    for f in dataclasses.fields(template):
+        v = getattr(template, f.name)
+        if dataclasses.is_dataclass(v):
+            values[f.name] = _blank(v, m)
+        else:
+            values[f.name] = np.zeros((m, *v.shape[1:]), dtype=v.dtype)
+    return type(template)(**values)
 
 
 def _scatter(target: Any, index: np.ndarray, part: Any) -> Any:
@@ -356,6 +385,13 @@ def _merge(sol: RawSolution, idx: np.ndarray, part: RawSolution, *, only_converg
     keep = part.converged if only_converged else np.ones(idx.size, dtype=bool)
     for name in _FIELDS:
         getattr(sol, name)[idx[keep]] = getattr(part, name)[keep]
+    if sol.evaluation is not None and part.evaluation is not None:
+        taken = np.flatnonzero(keep)
+        sol.evaluation = _scatter(
+            sol.evaluation, idx[taken], _subset_evaluation(part.evaluation, taken)
+        )
+    else:
+        sol.evaluation = None
 
 
 def _free_rolling(x: np.ndarray) -> np.ndarray:
@@ -388,7 +424,7 @@ def solve_flat(
             run(model, sub, scan_yaw_rate(model, sub, x0[idx]), state[idx]),
             only_converged=True,
         )
-    ev = model.evaluate(sol.x, inputs, sol.diff_state)
+    ev = sol.evaluation or model.evaluate(sol.x, inputs, sol.diff_state)
     new_state, changed = _lsd_violations(model, ev, sol.diff_state)
     changed &= sol.converged
     if np.any(changed):
@@ -414,7 +450,9 @@ def solve_flat(
             sub = inputs.take(idx)
             part = run(model, sub, _free_rolling(scan_yaw_rate(model, sub, x0[idx])), st)
             _merge(sol, idx, part, only_converged=True)
-    final = model.evaluate(sol.x, inputs, sol.diff_state, moments=True)
+    # The Newton evaluations sit at the solution already: only the moments are still needed.
+    reuse = None if sol.evaluation is None else sol.evaluation.same_accelerations
+    final = model.evaluate(sol.x, inputs, sol.diff_state, moments=True, cached=reuse)
     _final_checks(model, inputs, sol, final)
     return sol, final
 
