@@ -24,6 +24,7 @@ import scipy.optimize
 from cornerlab import driveline
 from cornerlab.solver.model import N_UNKNOWNS, Evaluation, PointInputs, VehicleModel
 from cornerlab.suspension import LoadState
+from cornerlab.vehicle import GRAVITY
 
 Method = Literal["fast", "reference"]
 
@@ -267,18 +268,22 @@ def _scatter_evaluation(ev: Evaluation, index: np.ndarray, part: Evaluation) -> 
     return _scatter(ev, index, part)
 
 
+def _take(source: Any, index: np.ndarray) -> Any:
+    """A copy of dataclass `source` (nested dataclasses included) with only the rows `index`."""
+    values = {}
+    for f in dataclasses.fields(source):
+        v = getattr(source, f.name)
+        values[f.name] = _take(v, index) if dataclasses.is_dataclass(v) else v[index]
+    return type(source)(**values)
+
+
 def _subset_loads(loads: LoadState, keep: np.ndarray) -> LoadState:
-    return LoadState(**{f.name: getattr(loads, f.name)[keep] for f in dataclasses.fields(loads)})
+    return _take(loads, keep)
 
 
 def _subset_evaluation(ev: Evaluation, keep: np.ndarray) -> Evaluation:
     """The evaluation restricted to the points in `keep`."""
-    loads = _subset_loads(ev.loads, keep)
-    fields: dict[str, Any] = {}
-    for f in dataclasses.fields(ev):
-        value = getattr(ev, f.name)
-        fields[f.name] = loads if f.name == "loads" else value[keep]
-    return Evaluation(**fields)
+    return _take(ev, keep)
 
 
 def reference(
@@ -323,8 +328,6 @@ def scan_yaw_rate(model: VehicleModel, inputs: PointInputs, x: np.ndarray) -> np
     V r = -2.5 g .. 2.5 g with free-rolling wheels and keeps the sign change nearest to the
     first guess.
     """
-    from cornerlab.vehicle import GRAVITY
-
     v = np.maximum(inputs.speed, 0.1)
     candidates = np.linspace(-2.5, 2.5, 26)[None, :] * GRAVITY / v[:, None]
     lateral = np.empty_like(candidates)
