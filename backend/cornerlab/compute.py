@@ -84,8 +84,11 @@ def _range(
     unknown = set(spec) - {"start", "stop", "count"}
     if unknown:
         raise ParamError(f"{key}.{sorted(unknown)[0]}", "is not a range field (start, stop, count)")
-    start = _number(spec, "start", lo, hi)
-    stop = _number(spec, "stop", lo, hi)
+    try:
+        start = _number(spec, "start", lo, hi)
+        stop = _number(spec, "stop", lo, hi)
+    except ParamError as exc:
+        raise ParamError(f"{key}.{exc.field}", exc.message) from exc
     count = spec.get("count")
     if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= max_count:
         raise ParamError(
