@@ -46,6 +46,9 @@ class YmdMetrics:
     trim_line: list[TrimPoint] = field(default_factory=list)
     max_trim_ay: float = np.nan
     max_trim_ay_right: float = np.nan
+    max_stable_trim_ay: float = np.nan
+    """Largest trimmed ay whose trim is statically stable (dN/d(beta) > 0) [m/s^2]."""
+    max_stable_trim_ay_right: float = np.nan
     max_ay: float = np.nan
     max_ay_right: float = np.nan
     limit_yaw_moment: float = np.nan
@@ -142,6 +145,12 @@ def ymd_metrics(
         out.max_trim_ay_right = best.lateral_accel
         out.stability_limit_right = best.stability
         out.control_limit_right = best.control
+    # With ISO signs a restoring yaw moment grows with beta: dN/d(beta) > 0 is stable.
+    stable = np.array([t.stability > 0 for t in trims])
+    if np.any(stable & left):
+        out.max_stable_trim_ay = float(np.max(t_ay[stable & left]))
+    if np.any(stable & (t_ay < 0)):
+        out.max_stable_trim_ay_right = float(np.min(t_ay[stable & (t_ay < 0)]))
     zero = trims[int(np.argmin(np.abs(t_ay)))]
     out.stability_zero_ay = zero.stability
     out.control_zero_ay = zero.control
@@ -286,6 +295,7 @@ def metrics_json(metrics: YmdMetrics) -> dict[str, Any]:
     return {
         "max_trim_ay_mps2": m.max_trim_ay,
         "max_trim_ay_g": m.max_trim_ay / GRAVITY,
+        "max_stable_trim_ay_mps2": m.max_stable_trim_ay,
         "max_ay_mps2": m.max_ay,
         "limit_yaw_moment_Nm": m.limit_yaw_moment,
         "understeer_gradient_deg_per_g": m.understeer_gradient * DEG * GRAVITY,
@@ -294,6 +304,7 @@ def metrics_json(metrics: YmdMetrics) -> dict[str, Any]:
         "stability_limit_Nm_per_deg": _per_deg(m.stability_limit),
         "control_limit_Nm_per_deg": _per_deg(m.control_limit),
         "max_trim_ay_right_mps2": m.max_trim_ay_right,
+        "max_stable_trim_ay_right_mps2": m.max_stable_trim_ay_right,
         "max_ay_right_mps2": m.max_ay_right,
         "limit_yaw_moment_right_Nm": m.limit_yaw_moment_right,
         "stability_limit_right_Nm_per_deg": _per_deg(m.stability_limit_right),

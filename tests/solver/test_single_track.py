@@ -64,3 +64,17 @@ def test_understeer_gradient_matches_linear_theory() -> None:
         # The trim line is interpolated linearly between grid points of a linear model, so the
         # only error is the small-angle one (< 0.1 %); 0.5 % leaves margin for the fit.
         np.testing.assert_allclose(metrics.understeer_gradient, expected, rtol=5e-3)
+
+
+def test_stable_trim_limit_of_an_understeering_linear_car_is_its_trim_limit() -> None:
+    car = linear_car(
+        front_tyre=LinearTyre(cornering_stiffness=60_000.0, longitudinal_stiffness=150_000.0),
+        rear_tyre=LinearTyre(cornering_stiffness=90_000.0, longitudinal_stiffness=150_000.0),
+    )
+    grid = np.linspace(-1.0, 1.0, 9) * DEG
+    _, metrics = yaw_moment_diagram(car, 15.0, 3 * grid, grid, throttle=0.0)
+    # An understeering linear car is statically stable everywhere (dN/d(beta) > 0 with ISO
+    # signs), so its stable and overall trimmed limits are the same trim point.
+    assert all(t.stability > 0 for t in metrics.trim_line)
+    assert metrics.max_stable_trim_ay == metrics.max_trim_ay
+    assert metrics.max_stable_trim_ay_right == metrics.max_trim_ay_right

@@ -125,6 +125,7 @@ def _print_ymd_summary(result: dict[str, Any], out: str) -> None:
         f"{s['converged']}/{s['points']} points converged ({100 * s['converged_share']:.1f} %)",
         f"  max trimmed ay      {_fmt(m['max_trim_ay_mps2'])} m/s^2 "
         f"({_fmt(m['max_trim_ay_g'], 3)} g)",
+        f"  max stable trim ay  {_fmt(m['max_stable_trim_ay_mps2'])} m/s^2",
         f"  max ay              {_fmt(m['max_ay_mps2'])} m/s^2",
         f"  limit yaw moment    {_fmt(m['limit_yaw_moment_Nm'], 0)} N m",
         f"  understeer gradient {_fmt(m['understeer_gradient_deg_per_g'], 3)} deg/g",
