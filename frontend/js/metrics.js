@@ -22,6 +22,7 @@ const SUFFIXES = [
 
 const LABELS = {
   max_trim_ay: "Max trimmed ay",
+  max_stable_trim_ay: "Max stable trimmed ay",
   max_ay: "Max ay",
   limit_yaw_moment: "Yaw moment at max ay",
   understeer_gradient: "Understeer gradient",
