@@ -88,3 +88,28 @@ def test_locked_rear_adds_an_understeering_moment_under_power(gt_car: Vehicle) -
     assert n["locked"] < n["lsd"] < n["open"]
     assert n["open"] - n["locked"] > 200.0
     assert int(results["lsd"].diff_state[1]) in (2, 3)  # slipping, the paper's second stage
+
+
+def test_inflation_pressure_reaches_the_mf_pressure_terms() -> None:
+    import json
+
+    from cornerlab.setup import parse_setup, to_vehicle
+
+    from .conftest import EXAMPLES
+
+    base = json.loads((EXAMPLES / "rwd-gt-car.json").read_text())
+    limits = {}
+    for pressure in (None, 220_000.0, 300_000.0):
+        data = json.loads(json.dumps(base))
+        if pressure is not None:
+            for axle in ("front", "rear"):
+                data["tyres"][axle]["inflation_pressure_Pa"] = pressure
+        car = to_vehicle(parse_setup(data), base_dir=EXAMPLES)
+        assert car.tyres.front.inflation_pressure == (pressure or 260_000.0)  # file: 260 kPa
+        limits[pressure] = yaw_moment_diagram(
+            car, 100 / 3.6, GRID[::2], GRID[::2], tangential_accel=0.0
+        )[1].max_trim_ay
+    # This MF 6.1 fit gains lateral grip with pressure over 220-300 kPa (PPY terms): the
+    # trimmed limit moves by a few tenths of a m/s^2 and in that order.
+    assert limits[220_000.0] < limits[None] < limits[300_000.0]
+    assert limits[300_000.0] - limits[220_000.0] > 0.1

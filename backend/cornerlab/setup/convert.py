@@ -160,6 +160,8 @@ def _mf_tyre(
         raise SetupError(field, f"is not a usable tyre property file: {exc}") from exc
     except ValueError as exc:
         raise SetupError(f"{prefix}.scaling", str(exc).removeprefix("scaling: ")) from exc
+    if spec.inflation_pressure_Pa is not None:
+        model.inflation_pressure = spec.inflation_pressure_Pa
     if spec.tir_sha256 is not None and model.sha256 != spec.tir_sha256:
         # Results record the hash as the tyre's identity: a library returning other text
         # would make them irreproducible.

@@ -166,6 +166,9 @@ class MagicFormulaTyreSetup(BaseModel):
     `POSITIVE_SCALING` [-]."""
     use_mode: Annotated[int, Field(ge=100, le=999)] | None = None
     """MFeval useMode digits (e.g. 221); None = the tyre package's default."""
+    inflation_pressure_Pa: Annotated[float, Bound(gt=0.0, le=1.0e6)] | None = None
+    """Inflation pressure the MF pressure terms use (extension); None = the file's INFLPRES
+    (else NOMPRES) [Pa]."""
 
     @model_validator(mode="after")
     def _positive_scaling(self) -> MagicFormulaTyreSetup:
