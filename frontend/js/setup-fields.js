@@ -97,6 +97,7 @@ export const FIELD_GROUPS = [
       { path: "powertrain.max_power_W", label: "Max power", unit: "kW" },
       { path: "powertrain.max_wheel_torque_Nm", label: "Max wheel torque (total)", unit: "N·m" },
       { path: "powertrain.awd_front_share", label: "AWD front share (0..1)", unit: "" },
+      { path: "powertrain.engine_braking_torque_Nm", label: "Engine braking (overrun, wheels)", unit: "N·m" },
     ],
   },
   { title: "Differentials", fields: [differential("front"), differential("rear")] },

@@ -9,6 +9,7 @@ export const UNITS = {
   "km/h": { factor: 3.6, si: "m/s" },
   g: { factor: 1 / STANDARD_GRAVITY_MPS2, si: "m/s²" },
   kW: { factor: 1e-3, si: "W" },
+  kPa: { factor: 1e-3, si: "Pa" },
   "N/deg": { factor: Math.PI / 180, si: "N/rad" },
   kg: { factor: 1, si: "kg" },
   "kg·m²": { factor: 1, si: "kg·m²" },

@@ -180,10 +180,19 @@ function tyreControl(state, field, tyres, onchange) {
           return el("label", { class: "inline" }, `${key} `, input);
         }),
       );
+      const pressure = numberInput(state, `${path}.inflation_pressure_Pa`, "kPa", { onchange });
+      pressure.placeholder = "from file";
       box.append(
         el("div", { class: "row" }, el("label", { for: library.id }, "Property file "), library),
         el("div", { class: "row" }, el("label", { for: upload.id }, "or upload .tir "), upload),
         el("div", { class: "row" }, el("span", {}, "Scaling "), scaling),
+        el(
+          "div",
+          { class: "row" },
+          el("label", { for: pressure.id }, "Inflation pressure "),
+          pressure,
+          el("span", { class: "unit" }, "kPa"),
+        ),
       );
     } else if (tyre.model === "linear") {
       for (const param of TYRE_MODEL_FIELDS.linear) {
@@ -230,12 +239,16 @@ function differentialControl(state, field, onchange) {
     if (diff?.type === "lsd") {
       const preload = numberInput(state, `${path}.preload_Nm`, "N·m", { onchange });
       const ramp = numberInput(state, `${path}.ramp_coefficient`, "", { onchange });
+      const coast = numberInput(state, `${path}.coast_ramp_coefficient`, "", { onchange });
+      coast.placeholder = "= ramp";
       box.append(
         el("label", { class: "inline", for: preload.id }, " preload "),
         preload,
         el("span", { class: "unit" }, "N·m"),
         el("label", { class: "inline", for: ramp.id }, " ramp "),
         ramp,
+        el("label", { class: "inline", for: coast.id }, " coast ramp "),
+        coast,
       );
     }
   };
