@@ -35,7 +35,8 @@ NOT_FINITE = 2
 THROTTLE_LIMIT = 3
 """The target tangential acceleration needs |u| > 1."""
 WHEEL_SPIN = 4
-"""A wheel sits beyond the peak of its longitudinal force (spinning up or locking)."""
+"""A wheel cannot hold its torque: it sits beyond the peak of its longitudinal force, or no
+slip ratio balances it (spinning up under drive, locking under braking)."""
 TIPPED = 5
 """Both inner wheels would lift: no roll equilibrium on the tyres."""
 STALLED = 6
@@ -456,8 +457,20 @@ def solve_flat(
     # The Newton evaluations sit at the solution already: only the moments are still needed.
     reuse = None if sol.evaluation is None else sol.evaluation.same_accelerations
     final = model.evaluate(sol.x, inputs, sol.diff_state, moments=True, cached=reuse)
+    _explain_failures(sol, final)
     _final_checks(model, inputs, sol, final)
     return sol, final
+
+
+def _explain_failures(sol: RawSolution, ev: Evaluation) -> None:
+    """Say why a point has no equilibrium where its last residual shows it: when a wheel
+    equation dominates, a wheel cannot hold its torque (it spins up or locks)."""
+    failed = ~sol.converged & np.isin(sol.status, (STALLED, MAX_ITERATIONS))
+    if not np.any(failed):
+        return
+    with np.errstate(invalid="ignore"):
+        worst = np.nanargmax(np.where(np.isfinite(ev.residual), np.abs(ev.residual), -1.0), axis=1)
+    sol.status[failed & (worst >= 2)] = WHEEL_SPIN
 
 
 def _final_checks(
