@@ -217,6 +217,7 @@ def yaw_moment_diagram(
     pts = concatenate_points(parts) if len(parts) > 1 else parts[0]
     metrics = ymd_metrics(b, d, pts, vehicle, speed)
     _linear_range(model, metrics, speed, throttle, tangential_accel, method)
+    _refine_limits(model, metrics, b, d, pts, speed, throttle, tangential_accel, method)
     return pts, metrics
 
 
@@ -287,6 +288,78 @@ def _linear_range(
     if gain != 0.0:
         length = model.vehicle.wheelbase
         metrics.understeer_gradient = float(1.0 / gain - length / speed**2)
+
+
+REFINE_STEPS = 3
+"""Zoom steps of the search for the largest ay between grid points (each halves the cell)."""
+
+
+def _refine_limits(
+    model: VehicleModel,
+    metrics: YmdMetrics,
+    beta: np.ndarray,
+    steer: np.ndarray,
+    pts: OperatingPoints,
+    speed: float,
+    throttle: float | None,
+    tangential_accel: float | None,
+    method: Method,
+) -> None:
+    """Maximum |ay| anywhere in the diagram and the yaw moment there, searched between the grid
+    points: a 5 x 5 patch around the best point, halved REFINE_STEPS times, kept inside the
+    grid's range. Without it both figures jump with the grid spacing (a sweep over a setup
+    parameter would not be smooth). Both turn directions are refined in the same solves."""
+    if beta.size < 2 or steer.size < 2:
+        return
+    ay = np.where(pts.converged, pts.lateral_accel, np.nan)
+    if not np.any(np.isfinite(ay)):
+        return
+    h_b = float(np.min(np.diff(beta)))
+    h_d = float(np.min(np.diff(steer)))
+    best: list[list[float] | None] = []
+    for sign in (1.0, -1.0):
+        signed = sign * ay
+        if not np.any(signed > 0):
+            best.append(None)
+            continue
+        i, j = np.unravel_index(np.nanargmax(signed), ay.shape)
+        best.append(
+            [float(beta[i]), float(steer[j]), float(signed[i, j]), float(pts.yaw_moment[i, j])]
+        )
+    offsets = np.linspace(-1.0, 1.0, 5)
+    for step in range(REFINE_STEPS):
+        scale = 0.5 ** (step + 1)
+        patches = []
+        for found in best:
+            if found is None:
+                continue
+            bb = np.clip(found[0] + offsets * h_b * scale, beta[0], beta[-1])
+            dd = np.clip(found[1] + offsets * h_d * scale, steer[0], steer[-1])
+            patches.append(np.stack(np.meshgrid(bb, dd, indexing="ij"), axis=-1).reshape(-1, 2))
+        grid = np.concatenate(patches)
+        local = solve_points(
+            model,
+            speed,
+            grid[:, 0],
+            grid[:, 1],
+            throttle=throttle,
+            tangential_accel=tangential_accel,
+            method=method,
+        )
+        start = 0
+        for found, sign in zip(best, (1.0, -1.0), strict=True):
+            if found is None:
+                continue
+            part = slice(start, start + offsets.size**2)
+            start += offsets.size**2
+            lat = np.where(local.converged[part], sign * local.lateral_accel[part], -np.inf)
+            k = int(np.argmax(lat))
+            if lat[k] > found[2]:
+                found[:] = [grid[part][k, 0], grid[part][k, 1], lat[k], local.yaw_moment[part][k]]
+    if best[0] is not None:
+        metrics.max_ay, metrics.limit_yaw_moment = best[0][2], best[0][3]
+    if best[1] is not None:
+        metrics.max_ay_right, metrics.limit_yaw_moment_right = -best[1][2], best[1][3]
 
 
 def metrics_json(metrics: YmdMetrics) -> dict[str, Any]:
