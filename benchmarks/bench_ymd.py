@@ -46,6 +46,9 @@ def main() -> None:
     n = GRID.size**2
     wall = best_of(lambda: yaw_moment_diagram(gt, SPEED, GRID, GRID, tangential_accel=0.0))
     pts, metrics = yaw_moment_diagram(gt, SPEED, GRID, GRID, tangential_accel=0.0)
+    solve_only = best_of(
+        lambda: solve_points(gt, SPEED, GRID[:, None], GRID[None, :], tangential_accel=0.0)
+    )
 
     rng = np.random.default_rng(0)
     pick = rng.choice(n, REFERENCE_POINTS, replace=False)
@@ -56,7 +59,7 @@ def main() -> None:
         model, SPEED, b.ravel()[pick], d.ravel()[pick], tangential_accel=0.0, method="reference"
     )
     ref_per_point = (time.perf_counter() - t0) / REFERENCE_POINTS
-    fast_per_point = wall / n
+    fast_per_point = solve_only / n
     agree = np.nanmax(
         np.abs(ref.yaw_moment - pts.yaw_moment.ravel()[pick]) / np.nanmax(np.abs(pts.yaw_moment))
     )
@@ -65,6 +68,7 @@ def main() -> None:
     print(
         f"  vectorised YMD wall time        {wall:8.3f} s  ({pts.converged.mean():.1%} converged)"
     )
+    print(f"  of which the grid solve         {solve_only:8.3f} s  (metrics: trim, limits, K)")
     print(f"  fast path per point             {fast_per_point * 1e3:8.3f} ms")
     print(
         f"  reference path per point        {ref_per_point * 1e3:8.3f} ms  (of {REFERENCE_POINTS})"
@@ -79,11 +83,15 @@ def main() -> None:
         wall_t = best_of(
             lambda: yaw_moment_diagram(tabled, SPEED, GRID, GRID, tangential_accel=0.0)
         )
+        solve_t = best_of(
+            lambda: solve_points(tabled, SPEED, GRID[:, None], GRID[None, :], tangential_accel=0.0)
+        )
         pts_t, _ = yaw_moment_diagram(tabled, SPEED, GRID, GRID, tangential_accel=0.0)
         print(f"Tabled GT car (kinematics, springs, ARB, aero map), same grid, best of {REPEATS}")
         share = pts_t.converged.mean()
         print(f"  vectorised YMD wall time        {wall_t:8.3f} s  ({share:.1%} converged)")
-        print(f"  cost of the tables              {wall_t / wall - 1:+8.1%}")
+        print(f"  cost of the tables, YMD         {wall_t / wall - 1:+8.1%}")
+        print(f"  cost of the tables, grid solve  {solve_t / solve_only - 1:+8.1%}")
 
 
 if __name__ == "__main__":
