@@ -363,11 +363,13 @@ class _AxleCharacteristic:
         k = self.axle.arb_roll_stiffness
         return k * roll, np.full_like(roll, k), np.zeros(roll.shape, dtype=bool)
 
-    def roll_centre(self, heave: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def roll_centre(self, heave: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Roll-centre height [m], its slope against heave [-], clamped mask."""
         t = self.axle.tables
         if t is not None and t.roll_centre_height is not None:
-            return t.roll_centre_height(heave)
-        return np.full_like(heave, self.axle.roll_centre_height), np.zeros(heave.shape, dtype=bool)
+            return t.roll_centre_height.value_and_slope(heave)
+        zero = np.zeros(heave.shape)
+        return zero + self.axle.roll_centre_height, zero, np.zeros(heave.shape, dtype=bool)
 
 
 TABLE_ITERATIONS = 40
@@ -566,6 +568,7 @@ def chassis_loads(
         res = np.empty((n, 7))
         moments = []
         rc = []
+        rc_slope = []
         clamped = aero_out.copy()
         partials = []
         for i in range(2):
@@ -574,9 +577,10 @@ def chassis_loads(
             sl, dsl, o1 = chars[i].spring(z - 0.5 * t * ps)
             sr, dsr, o2 = chars[i].spring(z + 0.5 * t * ps)
             ab, dab, o3 = chars[i].arb(ps)
-            h_rc, o4 = chars[i].roll_centre(z)
+            h_rc, dh_rc, o4 = chars[i].roll_centre(z)
             clamped |= o1 | o2 | o3 | o4
             rc.append(h_rc)
+            rc_slope.append(dh_rc)
             moment = (sr - sl) * t / 2.0 + ab
             moments.append(moment)
             partials.append((dsl, dsr, dab))
@@ -616,7 +620,9 @@ def chassis_loads(
             jac[:, 5 + i, 5] += dchange[i][0] / (2.0 * kt)
             jac[:, 5 + i, 6] += dchange[i][1] / (2.0 * kt)
             jac[:, 0, 1 + 2 * i] = dm_dps
-            jac[:, 0, 2 + 2 * i] = dm_dz
+            # The roll arm d = h_s - h_ra moves with heave where a roll-centre table is given.
+            share = s.cg_to_front_axle / length if i == 1 else 1.0 - s.cg_to_front_axle / length
+            jac[:, 0, 2 + 2 * i] = dm_dz + s.mass * (GRAVITY * phi + ay) * share * rc_slope[i]
         u += np.linalg.solve(jac, -res[..., None])[..., 0]
 
     # Outputs from the last evaluated state (the loop exits before stepping).
