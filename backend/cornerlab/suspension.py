@@ -696,7 +696,7 @@ def chassis_loads(
         axis=-1,
     )
     known = g.static_ride_height_front is not None and g.static_ride_height_rear is not None
-    return LoadState(
+    state = LoadState(
         fz=fz,
         roll=phi,
         suspension_roll_front=u[:, 1],
@@ -722,6 +722,21 @@ def chassis_loads(
         ride_height_front=u[:, 5] if known else np.full(n, np.nan),
         ride_height_rear=u[:, 6] if known else np.full(n, np.nan),
     )
+    # A warm start can land where a clamped table is flat (no stiffness) and the iteration
+    # does not recover: those points start again from the linear solution.
+    failed = ~np.all(np.isfinite(res) & (np.abs(res) < tolerance), axis=1)
+    if warm is not None and np.any(failed):
+        idx = np.flatnonzero(failed)
+        again = chassis_loads(
+            vehicle, ax[idx], ay[idx], speed[idx], cos_beta[idx], tyre_compliance=tyre_compliance
+        )
+        values = {}
+        for f in dataclasses.fields(state):
+            merged = getattr(state, f.name).copy()
+            merged[idx] = getattr(again, f.name)
+            values[f.name] = merged
+        state = LoadState(**values)
+    return state
 
 
 def _static_plus(static: float | None, change: np.ndarray) -> np.ndarray:

@@ -83,12 +83,27 @@ def _norm(res: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(n), n, np.inf)
 
 
+Sensitivity = list[tuple[int, np.ndarray, LoadState]]
+"""(column, step, loads at the stepped unknown): how the chassis moves with r (and a_t)."""
+
+WARM_FIELDS = (
+    "roll",
+    "suspension_roll_front",
+    "suspension_roll_rear",
+    "wheel_travel",
+    "heave_front",
+    "heave_rear",
+)
+"""The LoadState fields a chassis solve starts from."""
+
+
 def _jacobian(
     model: VehicleModel, x: np.ndarray, inputs: PointInputs, state: np.ndarray, ev0: Evaluation
-) -> np.ndarray:
+) -> tuple[np.ndarray, Sensitivity]:
     m = x.shape[0]
     jac = np.empty((m, N_UNKNOWNS, N_UNKNOWNS))
     cache = ev0.same_accelerations
+    sensitivity: Sensitivity = []
     for col, scale in ((0, 1e-7), (1, 1e-7)):
         h = scale * np.maximum(1.0, np.abs(x[:, col]))
         xp = x.copy()
@@ -98,6 +113,7 @@ def _jacobian(
             ev = model.evaluate(xp, inputs, state, cached=cache)
         else:
             ev = model.evaluate(xp, inputs, state, warm=ev0.loads)
+            sensitivity.append((col, h, ev.loads))
         jac[:, :, col] = (ev.residual - ev0.residual) / h[:, None]
     hk = 1e-8
     xp = x.copy()
@@ -125,7 +141,26 @@ def _jacobian(
             state,
             linear_only=True,
         )
-    return jac
+    return jac, sensitivity
+
+
+def _predict_loads(
+    base: LoadState, sensitivity: Sensitivity, steps: np.ndarray, index: np.ndarray
+) -> LoadState:
+    """First-order prediction of the chassis state after a Newton step (rows `index`), from the
+    finite-difference sensitivities: a warm start one chassis iteration closer than `base`."""
+    start = _subset_loads(base, index)
+    if not sensitivity:
+        return start
+    values = {}
+    for name in WARM_FIELDS:
+        value = getattr(start, name).copy()
+        for col, h, loads in sensitivity:
+            factor = steps[index, col] / h[index]
+            delta = getattr(loads, name)[index] - getattr(start, name)
+            value += delta * (factor[:, None] if value.ndim > 1 else factor)
+        values[name] = value
+    return dataclasses.replace(start, **values)
 
 
 def _solve_linear(jac: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -198,7 +233,7 @@ def newton(
         active, sub, st, norm = active[keep], sub.take(np.flatnonzero(keep)), st[keep], norm[keep]
         ev_k = _subset_evaluation(ev, keep)
         xa = x[active]
-        jac = _jacobian(model, xa, sub, st, ev_k)
+        jac, sensitivity = _jacobian(model, xa, sub, st, ev_k)
         with np.errstate(invalid="ignore", over="ignore"):
             dx = _solve_linear(jac, -ev_k.residual)
             ratio = np.max(np.abs(dx) / limits[active], axis=1)
@@ -212,9 +247,8 @@ def newton(
         ev = ev_k
         for attempt in range(7):
             xt = xa[trial] + lam[trial, None] * dx[trial]
-            ev_t = model.evaluate(
-                xt, sub.take(trial), st[trial], warm=_subset_loads(ev_k.loads, trial)
-            )
+            warm = _predict_loads(ev_k.loads, sensitivity, lam[:, None] * dx, trial)
+            ev_t = model.evaluate(xt, sub.take(trial), st[trial], warm=warm)
             ev = _scatter_evaluation(ev, trial, ev_t)
             better = _norm(ev_t.residual) < norm[trial]
             trial = trial[~better]
