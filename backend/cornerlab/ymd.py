@@ -216,8 +216,7 @@ def yaw_moment_diagram(
             progress(min(start + rows, b.size) / b.size * 0.99)
     pts = concatenate_points(parts) if len(parts) > 1 else parts[0]
     metrics = ymd_metrics(b, d, pts, vehicle, speed)
-    _linear_range(model, metrics, speed, throttle, tangential_accel, method)
-    _refine_limits(model, metrics, b, d, pts, speed, throttle, tangential_accel, method)
+    _refine(model, metrics, b, d, pts, speed, throttle, tangential_accel, method)
     return pts, metrics
 
 
@@ -245,21 +244,12 @@ PERTURBATION = 0.05 * np.pi / 180
 range, large enough for finite differences of a 1e-10 equilibrium."""
 
 
-def _linear_range(
-    model: VehicleModel,
-    metrics: YmdMetrics,
-    speed: float,
-    throttle: float | None,
-    tangential_accel: float | None,
-    method: Method,
-) -> None:
-    """Stability, control and understeer gradient at zero ay from the equilibria at the trim
-    point nearest zero ay and four small perturbations around it, independent of the grid's
-    spacing. Along the trim line N_b db + N_d dd = 0, so
-    d(delta)/d(ay) = 1 / (ay_d - ay_b N_d / N_b) and K = d(delta)/d(ay) - L/V^2."""
+def _linear_range_points(model: VehicleModel, metrics: YmdMetrics) -> np.ndarray | None:
+    """(beta, steer) of the trim point nearest zero ay and four small perturbations around it,
+    shape (5, 2), or None without a trim line (or beyond a steer table's range)."""
     trims = metrics.trim_line
     if not trims:
-        return
+        return None
     zero = min(trims, key=lambda t: abs(t.lateral_accel))
     h = PERTURBATION
     beta = zero.beta + np.array([0.0, h, -h, 0.0, 0.0])
@@ -267,18 +257,18 @@ def _linear_range(
     if model.steer_table is not None:
         lo, hi = model.mean_steer_axis[0], model.mean_steer_axis[-1]
         if not (lo < steer.min() and steer.max() < hi):
-            return
-    pts = solve_points(
-        model,
-        speed,
-        beta,
-        steer,
-        throttle=throttle,
-        tangential_accel=tangential_accel,
-        method=method,
-    )
+            return None
+    return np.stack([beta, steer], axis=-1)
+
+
+def _linear_range(metrics: YmdMetrics, pts: OperatingPoints, speed: float, length: float) -> None:
+    """Stability, control and understeer gradient at zero ay from the five equilibria of
+    `_linear_range_points`, independent of the grid's spacing. Along the trim line
+    N_b db + N_d dd = 0, so d(delta)/d(ay) = 1 / (ay_d - ay_b N_d / N_b) and
+    K = d(delta)/d(ay) - L/V^2."""
     if not np.all(pts.converged):
         return
+    h = PERTURBATION
     n, ay = pts.yaw_moment, pts.lateral_accel
     n_b, n_d = (n[1] - n[2]) / (2 * h), (n[3] - n[4]) / (2 * h)
     ay_b, ay_d = (ay[1] - ay[2]) / (2 * h), (ay[3] - ay[4]) / (2 * h)
@@ -286,15 +276,16 @@ def _linear_range(
     metrics.control_zero_ay = float(n_d)
     gain = ay_d - ay_b * n_d / n_b
     if gain != 0.0:
-        length = model.vehicle.wheelbase
         metrics.understeer_gradient = float(1.0 / gain - length / speed**2)
 
 
-REFINE_STEPS = 3
-"""Zoom steps of the search for the largest ay between grid points (each halves the cell)."""
+REFINE_OFFSETS = np.linspace(-1.0, 1.0, 7)
+"""Patch of 7 x 7 points around the best point, in units of the current half-width."""
+REFINE_SCALES = (1.0, 1.0 / 3.0)
+"""Half-widths of the two zoom steps in grid cells: resolution h/3, then h/9."""
 
 
-def _refine_limits(
+def _refine(
     model: VehicleModel,
     metrics: YmdMetrics,
     beta: np.ndarray,
@@ -305,61 +296,79 @@ def _refine_limits(
     tangential_accel: float | None,
     method: Method,
 ) -> None:
-    """Maximum |ay| anywhere in the diagram and the yaw moment there, searched between the grid
-    points: a 5 x 5 patch around the best point, halved REFINE_STEPS times, kept inside the
-    grid's range. Without it both figures jump with the grid spacing (a sweep over a setup
-    parameter would not be smooth). Both turn directions are refined in the same solves."""
-    if beta.size < 2 or steer.size < 2:
-        return
+    """Metrics that need equilibria between the grid points, in two batched solves.
+
+    The largest |ay| anywhere and the yaw moment there are searched in a patch around the best
+    grid point, zoomed twice and kept inside the grid's range; without it both jump with the
+    grid spacing (a sweep over a setup parameter would not be smooth). Both turn directions
+    share the solves, and the first also carries the five linear-range points."""
+    linear = _linear_range_points(model, metrics)
     ay = np.where(pts.converged, pts.lateral_accel, np.nan)
-    if not np.any(np.isfinite(ay)):
-        return
-    h_b = float(np.min(np.diff(beta)))
-    h_d = float(np.min(np.diff(steer)))
     best: list[list[float] | None] = []
-    for sign in (1.0, -1.0):
-        signed = sign * ay
-        if not np.any(signed > 0):
-            best.append(None)
-            continue
-        i, j = np.unravel_index(np.nanargmax(signed), ay.shape)
-        best.append(
-            [float(beta[i]), float(steer[j]), float(signed[i, j]), float(pts.yaw_moment[i, j])]
-        )
-    offsets = np.linspace(-1.0, 1.0, 5)
-    for step in range(REFINE_STEPS):
-        scale = 0.5 ** (step + 1)
-        patches = []
-        for found in best:
-            if found is None:
+    if beta.size >= 2 and steer.size >= 2 and np.any(np.isfinite(ay)):
+        for sign in (1.0, -1.0):
+            signed = sign * ay
+            if not np.any(signed > 0):
+                best.append(None)
                 continue
-            bb = np.clip(found[0] + offsets * h_b * scale, beta[0], beta[-1])
-            dd = np.clip(found[1] + offsets * h_d * scale, steer[0], steer[-1])
-            patches.append(np.stack(np.meshgrid(bb, dd, indexing="ij"), axis=-1).reshape(-1, 2))
-        grid = np.concatenate(patches)
+            i, j = np.unravel_index(np.nanargmax(signed), ay.shape)
+            best.append(
+                [float(beta[i]), float(steer[j]), float(signed[i, j]), float(pts.yaw_moment[i, j])]
+            )
+    h_b = float(np.min(np.diff(beta))) if beta.size >= 2 else 0.0
+    h_d = float(np.min(np.diff(steer))) if steer.size >= 2 else 0.0
+    size = REFINE_OFFSETS.size**2
+    for step, scale in enumerate(REFINE_SCALES):
+        blocks = [linear] if step == 0 and linear is not None else []
+        for found in best:
+            if found is not None:
+                bb = np.clip(found[0] + REFINE_OFFSETS * h_b * scale, beta[0], beta[-1])
+                dd = np.clip(found[1] + REFINE_OFFSETS * h_d * scale, steer[0], steer[-1])
+                blocks.append(np.stack(np.meshgrid(bb, dd, indexing="ij"), axis=-1).reshape(-1, 2))
+        if not blocks:
+            return
+        points = np.concatenate(blocks)
         local = solve_points(
             model,
             speed,
-            grid[:, 0],
-            grid[:, 1],
+            points[:, 0],
+            points[:, 1],
             throttle=throttle,
             tangential_accel=tangential_accel,
             method=method,
         )
         start = 0
-        for found, sign in zip(best, (1.0, -1.0), strict=True):
+        if step == 0 and linear is not None:
+            _linear_range(
+                metrics, _slice_points(local, slice(0, 5)), speed, model.vehicle.wheelbase
+            )
+            start = 5
+        for found, sign in zip(best, (1.0, -1.0), strict=False):
             if found is None:
                 continue
-            part = slice(start, start + offsets.size**2)
-            start += offsets.size**2
+            part = slice(start, start + size)
+            start += size
             lat = np.where(local.converged[part], sign * local.lateral_accel[part], -np.inf)
             k = int(np.argmax(lat))
             if lat[k] > found[2]:
-                found[:] = [grid[part][k, 0], grid[part][k, 1], lat[k], local.yaw_moment[part][k]]
-    if best[0] is not None:
+                found[:] = [
+                    points[part][k, 0],
+                    points[part][k, 1],
+                    lat[k],
+                    local.yaw_moment[part][k],
+                ]
+    if best and best[0] is not None:
         metrics.max_ay, metrics.limit_yaw_moment = best[0][2], best[0][3]
-    if best[1] is not None:
+    if len(best) > 1 and best[1] is not None:
         metrics.max_ay_right, metrics.limit_yaw_moment_right = -best[1][2], best[1][3]
+
+
+def _slice_points(pts: OperatingPoints, part: slice) -> OperatingPoints:
+    import dataclasses
+
+    return OperatingPoints(
+        **{f.name: getattr(pts, f.name)[part] for f in dataclasses.fields(OperatingPoints)}
+    )
 
 
 def metrics_json(metrics: YmdMetrics) -> dict[str, Any]:
