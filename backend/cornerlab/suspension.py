@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cornerlab.tables import locate_many
 from cornerlab.vehicle import GRAVITY, AxleSuspension, Vehicle
 
 
@@ -378,57 +379,6 @@ RESIDUAL_TOLERANCE = 1e-9
 or m; a millionth of a newton-level force error on loads of kN)."""
 
 
-def _bilinear(
-    tables: list[Any], x: np.ndarray, y: np.ndarray
-) -> tuple[list[tuple[np.ndarray, np.ndarray, np.ndarray]], np.ndarray]:
-    """Values and partial derivatives of Table2D bilinear interpolants at (x, y), sharing the
-    cell search between tables on the same axes; derivatives are zero across a clamped edge.
-    Returns [(value, d/dx, d/dy)] per table and the clamped mask."""
-    out_mask = np.zeros(x.shape, dtype=bool)
-    results = []
-    cache: dict[tuple[int, int], tuple[Any, ...]] = {}
-    for table in tables:
-        key = (id(table.x), id(table.y))
-        same = [
-            k
-            for k, v in cache.items()
-            if np.array_equal(v[0], table.x) and np.array_equal(v[1], table.y)
-        ]
-        if same:
-            cell = cache[same[0]]
-        else:
-            xc = np.clip(x, table.x[0], table.x[-1])
-            yc = np.clip(y, table.y[0], table.y[-1])
-            i = np.clip(np.searchsorted(table.x, xc) - 1, 0, table.x.size - 2)
-            j = np.clip(np.searchsorted(table.y, yc) - 1, 0, table.y.size - 2)
-            dx = table.x[i + 1] - table.x[i]
-            dy = table.y[j + 1] - table.y[j]
-            inside_x = xc == x
-            inside_y = yc == y
-            cell = (
-                table.x,
-                table.y,
-                i,
-                j,
-                (xc - table.x[i]) / dx,
-                (yc - table.y[j]) / dy,
-                dx,
-                dy,
-                inside_x,
-                inside_y,
-            )
-            cache[key] = cell
-            out_mask |= ~(inside_x & inside_y)
-        _, _, i, j, tx, ty, dx, dy, inside_x, inside_y = cell
-        z = table.z
-        z00, z10, z01, z11 = z[i, j], z[i + 1, j], z[i, j + 1], z[i + 1, j + 1]
-        value = z00 + tx * (z10 - z00) + ty * (z01 - z00) + tx * ty * (z11 - z10 - z01 + z00)
-        dzdx = ((1 - ty) * (z10 - z00) + ty * (z11 - z01)) / dx
-        dzdy = ((1 - tx) * (z01 - z00) + tx * (z11 - z10)) / dy
-        results.append((value, np.where(inside_x, dzdx, 0.0), np.where(inside_y, dzdy, 0.0)))
-    return results, out_mask
-
-
 def chassis_newton_step(j: dict[str, Any], b: np.ndarray) -> np.ndarray:
     """Solve the chassis Newton system J dx = b by eliminating its known sparsity.
 
@@ -553,33 +503,32 @@ def chassis_loads(
     inertia_transfer = m.total * ax * m.cg_height / length
 
     def aero_at(rh_f: np.ndarray, rh_r: np.ndarray):  # type: ignore[no-untyped-def]
-        """Downforce per axle, drag, their ride-height derivatives, clamped mask."""
+        """Downforce per axle, drag, a function giving their ride-height derivatives (only
+        computed when a Newton step needs them), clamped mask."""
         if not has_map:
             zero = np.zeros(n)
             dff = q * aero.downforce_area * aero.balance_front
             dfr = q * aero.downforce_area * (1.0 - aero.balance_front)
-            return dff, dfr, q * aero.drag_area, (zero,) * 6, np.zeros(n, dtype=bool)
+            return dff, dfr, q * aero.drag_area, lambda: (zero,) * 6, np.zeros(n, dtype=bool)
         amap = aero.map
         assert amap is not None
         tables = [amap.downforce_area, amap.balance_front]
         if amap.drag_area is not None:
             tables.append(amap.drag_area)
-        looked, out = _bilinear(tables, rh_f, rh_r)
-        cla, dcla = looked[0][0], looked[0][1:]
-        bal, dbal = looked[1][0], looked[1][1:]
-        if amap.drag_area is not None:
-            cda, dcda = looked[2][0], looked[2][1:]
-        else:
-            cda = np.full(n, aero.drag_area)
-            dcda = (np.zeros(n), np.zeros(n))
-        dff = q * cla * bal
-        dfr = q * cla * (1.0 - bal)
-        grads = (
-            tuple(q * (dcla[k] * bal + cla * dbal[k]) for k in range(2))
-            + tuple(q * (dcla[k] * (1.0 - bal) - cla * dbal[k]) for k in range(2))
-            + tuple(q * dcda[k] for k in range(2))
-        )
-        return dff, dfr, q * cda, grads, out
+        located, out = locate_many(tables, rh_f, rh_r)
+        cla, bal = located[0].value(), located[1].value()
+        cda = located[2].value() if amap.drag_area is not None else np.full(n, aero.drag_area)
+
+        def grads() -> tuple[np.ndarray, ...]:
+            dcla, dbal = located[0].gradient(), located[1].gradient()
+            dcda = located[2].gradient() if amap.drag_area is not None else (0.0 * cla,) * 2
+            return (
+                tuple(q * (dcla[k] * bal + cla * dbal[k]) for k in range(2))
+                + tuple(q * (dcla[k] * (1.0 - bal) - cla * dbal[k]) for k in range(2))
+                + tuple(q * dcda[k] for k in range(2))
+            )
+
+        return q * cla * bal, q * cla * (1.0 - bal), q * cda, grads, out
 
     # Unknowns: [phi, phi_sF, z_F, phi_sR, z_R, rh_F, rh_R].
     u = np.empty((n, 7))
@@ -609,7 +558,7 @@ def chassis_loads(
     tolerance = np.array([1e-6, 1e-6, 1e-12, 1e-6, 1e-12, 1e-12, 1e-12])
     for iteration in range(TABLE_ITERATIONS + 1):
         phi = u[:, 0]
-        dff, dfr, drag, grads, aero_out = aero_at(u[:, 5], u[:, 6])
+        dff, dfr, drag, gradients, aero_out = aero_at(u[:, 5], u[:, 6])
         long_transfer = inertia_transfer + drag * cos_beta * hp / length
         change = (dff - long_transfer, dfr + long_transfer)
         res = np.empty((n, 7))
@@ -642,6 +591,7 @@ def chassis_loads(
         if iteration == TABLE_ITERATIONS or np.all(np.abs(res) < tolerance):
             break
         # d(change)/d(rh_F), d(change)/d(rh_R) for each axle.
+        grads = gradients()
         dlong = (grads[4] * cos_beta * hp / length, grads[5] * cos_beta * hp / length)
         dchange = (
             (grads[0] - dlong[0], grads[1] - dlong[1]),

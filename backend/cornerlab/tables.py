@@ -273,20 +273,54 @@ def _read_2d(rows: list[tuple[int, list[str]]], source: str) -> TableData:
     return TableData(axes={axis_names[0]: first_axis, axis_names[1]: second_axis}, values=values)
 
 
-def lookup_many(
+@dataclass(frozen=True)
+class Corners:
+    """Where points fall in a Table2D's grid: the cell's corner values and the fractions."""
+
+    z00: np.ndarray
+    z10: np.ndarray
+    z01: np.ndarray
+    z11: np.ndarray
+    tx: np.ndarray
+    ty: np.ndarray
+    dx: np.ndarray
+    """Cell widths along x and y [axis units]."""
+    dy: np.ndarray
+    inside_x: np.ndarray
+    inside_y: np.ndarray
+
+    def value(self) -> np.ndarray:
+        """The bilinear interpolant."""
+        tx, ty = self.tx, self.ty
+        return (
+            self.z00
+            + tx * (self.z10 - self.z00)
+            + ty * (self.z01 - self.z00)
+            + tx * ty * (self.z11 - self.z10 - self.z01 + self.z00)
+        )
+
+    def gradient(self) -> tuple[np.ndarray, np.ndarray]:
+        """Partial derivatives of the interpolant; zero across a clamped edge."""
+        tx, ty = self.tx, self.ty
+        dzdx = ((1 - ty) * (self.z10 - self.z00) + ty * (self.z11 - self.z01)) / self.dx
+        dzdy = ((1 - tx) * (self.z01 - self.z00) + tx * (self.z11 - self.z10)) / self.dy
+        return np.where(self.inside_x, dzdx, 0.0), np.where(self.inside_y, dzdy, 0.0)
+
+
+def locate_many(
     tables: list[Table2D], x: ArrayLike, y: ArrayLike
-) -> tuple[list[np.ndarray], np.ndarray]:
+) -> tuple[list[Corners], np.ndarray]:
     """Several Table2D lookups at the same (x, y), sharing the cell search between tables on
-    identical axes. Returns the values (one array per table) and the clamped mask."""
+    identical axes. Returns each table's `Corners` and the clamped mask."""
     xa, ya = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-    cells: list[tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]] = []
-    values = []
+    searched: list[tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]] = []
+    located = []
     clamped = np.zeros(xa.shape, dtype=bool)
     for table in tables:
         cell = next(
             (
                 c
-                for ax_x, ax_y, c in cells
+                for ax_x, ax_y, c in searched
                 if np.array_equal(ax_x, table.x) and np.array_equal(ax_y, table.y)
             ),
             None,
@@ -294,15 +328,45 @@ def lookup_many(
         if cell is None:
             xc = np.clip(xa, table.x[0], table.x[-1])
             yc = np.clip(ya, table.y[0], table.y[-1])
-            clamped |= (xc != xa) | (yc != ya)
+            inside_x, inside_y = xc == xa, yc == ya
+            clamped |= ~(inside_x & inside_y)
             i = np.clip(np.searchsorted(table.x, xc) - 1, 0, table.x.size - 2)
             j = np.clip(np.searchsorted(table.y, yc) - 1, 0, table.y.size - 2)
-            tx = (xc - table.x[i]) / (table.x[i + 1] - table.x[i])
-            ty = (yc - table.y[j]) / (table.y[j + 1] - table.y[j])
-            cell = (i, j, tx, ty)
-            cells.append((table.x, table.y, cell))
-        i, j, tx, ty = cell
+            dx = table.x[i + 1] - table.x[i]
+            dy = table.y[j + 1] - table.y[j]
+            cell = (
+                i,
+                j,
+                (xc - table.x[i]) / dx,
+                (yc - table.y[j]) / dy,
+                dx,
+                dy,
+                inside_x,
+                inside_y,
+            )
+            searched.append((table.x, table.y, cell))
+        i, j, tx, ty, dx, dy, inside_x, inside_y = cell
         z = table.z
-        z00, z10, z01, z11 = z[i, j], z[i + 1, j], z[i, j + 1], z[i + 1, j + 1]
-        values.append(z00 + tx * (z10 - z00) + ty * (z01 - z00) + tx * ty * (z11 - z10 - z01 + z00))
-    return values, clamped
+        located.append(
+            Corners(
+                z[i, j],
+                z[i + 1, j],
+                z[i, j + 1],
+                z[i + 1, j + 1],
+                tx,
+                ty,
+                dx,
+                dy,
+                inside_x,
+                inside_y,
+            )
+        )
+    return located, clamped
+
+
+def lookup_many(
+    tables: list[Table2D], x: ArrayLike, y: ArrayLike
+) -> tuple[list[np.ndarray], np.ndarray]:
+    """Values of several Table2D at the same (x, y) (shared cell search) and the clamped mask."""
+    located, clamped = locate_many(tables, x, y)
+    return [c.value() for c in located], clamped
