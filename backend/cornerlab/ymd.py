@@ -424,6 +424,7 @@ def points_json(vehicle: Vehicle, pts: OperatingPoints) -> tuple[dict[str, Any],
         "residual": pts.residual,
         "wheel_lift": np.any(pts.wheel_lift, axis=-1),
         "tyre_warning": pts.tyre_warning,
+        "table_clamped": pts.table_clamped,
     }
     wheels = {
         "fz_N": pts.fz,

@@ -601,3 +601,29 @@ def test_token_protected_service(
         context.close()
     # The refused save is the one failed request the browser logs.
     assert [e for e in errors if "status of 401" not in e] == []
+
+
+def test_ymd_viewer_says_why_points_have_no_equilibrium(page: Page, served_app: ServedApp) -> None:
+    # 0.9 g of braking at constant heading: past the FWD car's combined-slip limit most of the
+    # grid has no steady state; the viewer counts the reasons instead of drawing those points.
+    setup_id = served_app.setup_id("FWD touring car")
+    page.goto(f"/#/setups/{setup_id}")
+    page.locator("#ymd-beta-count").fill("5")
+    page.locator("#ymd-long-mode").select_option("accel")
+    page.locator("#ymd-long").fill("-0.9")
+    page.locator("#run-start").click()
+    expect(page.get_by_test_id("job-status").first).to_contain_text("done", timeout=120_000)
+    page.get_by_test_id("open-result").first.click()
+    plot_data(page, "ymd-plot")
+    notes = page.get_by_test_id("ymd-point-notes")
+    expect(notes).to_contain_text("wheel spin")
+    job_id = int(page.url.rsplit("/", 1)[1])
+    result = served_app.get(f"/api/jobs/{job_id}/result")
+    statuses = [s for row in result["points"]["status"] for s in row]
+    assert "wheel_spin" in statuses
+    # Every point the page counts as failed carries NaN state in the result, never numbers.
+    for row_c, row_n in zip(
+        result["points"]["converged"], result["points"]["yaw_moment_Nm"], strict=True
+    ):
+        for ok, n in zip(row_c, row_n, strict=True):
+            assert ok == (n is not None)

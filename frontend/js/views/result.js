@@ -44,6 +44,21 @@ function renderYmd(container, result, setup, name) {
   axis.addEventListener("change", draw);
   const converged = (result.points.converged ?? []).flat();
   const failed = converged.filter((c) => !c).length;
+  // Why the other points have no equilibrium, and the flags of the valid ones.
+  const statuses = (result.points.status ?? []).flat();
+  const reasons = {};
+  statuses.forEach((status, k) => {
+    if (!converged[k]) reasons[status] = (reasons[status] ?? 0) + 1;
+  });
+  const flagged = (key) => (result.points[key] ?? []).flat().filter((v, k) => v && converged[k]).length;
+  const notes = [
+    ...Object.entries(reasons).map(([status, count]) => `${count} ${status.replaceAll("_", " ")}`),
+    ...[["wheel_lift", "with a lifted wheel"], ["tyre_warning", "with tyre data outside their valid range"],
+      ["table_clamped", "with a table read outside its range"]]
+      .map(([key, text]) => [flagged(key), text])
+      .filter(([count]) => count > 0)
+      .map(([count, text]) => `${count} ${text}`),
+  ];
   container.append(
     el("div", { class: "toolbar" }, el("label", { for: axis.id }, "Yaw moment axis "), axis),
     holder,
@@ -53,6 +68,7 @@ function renderYmd(container, result, setup, name) {
       el("h3", {}, "Metrics (left turn; _right: right turn)"),
       metricsTable(result.metrics),
       el("p", { class: "muted" }, `${converged.length - failed} of ${converged.length} grid points converged${failed ? "; the others are left out of the lines (legend: not converged)" : ""}.`),
+      notes.length ? el("p", { class: "muted", "data-testid": "ymd-point-notes" }, `Points: ${notes.join("; ")}.`) : null,
     ),
   );
   draw();
