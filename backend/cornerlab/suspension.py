@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cornerlab.tables import locate_many
+from cornerlab.tables import Table1D, locate_many
 from cornerlab.vehicle import GRAVITY, AxleSuspension, Vehicle
 
 
@@ -342,35 +342,40 @@ def has_suspension_tables(vehicle: Vehicle) -> bool:
     return False
 
 
+def _table_or_linear(
+    table: Table1D | None, x: np.ndarray, slope: float, offset: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A characteristic from its table, else the linear coefficient: value, slope, clamped."""
+    if table is not None:
+        return table.value_and_slope(x)
+    return offset + slope * x, np.full(x.shape, slope), np.zeros(x.shape, dtype=bool)
+
+
 @dataclass(frozen=True)
 class _AxleCharacteristic:
-    """Spring force and anti-roll-bar moment of one axle, linear or from tables."""
+    """Spring force, anti-roll-bar moment and roll-centre height of one axle, linear or from
+    tables; each returns value, slope and the clamped mask."""
 
     axle: AxleSuspension
 
     def spring(self, travel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Wheel force relative to static [N], its slope [N/m], clamped mask."""
+        """Wheel force relative to static [N] against travel, slope [N/m]."""
         t = self.axle.tables
-        if t is not None and t.spring_force is not None:
-            return t.spring_force.value_and_slope(travel)
-        k = self.axle.wheel_rate
-        return k * travel, np.full_like(travel, k), np.zeros(travel.shape, dtype=bool)
+        return _table_or_linear(None if t is None else t.spring_force, travel, self.axle.wheel_rate)
 
     def arb(self, roll: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Anti-roll-bar moment [N m], its slope [N m/rad], clamped mask."""
+        """Anti-roll-bar moment [N m] against axle roll, slope [N m/rad]."""
         t = self.axle.tables
-        if t is not None and t.arb_moment is not None:
-            return t.arb_moment.value_and_slope(roll)
-        k = self.axle.arb_roll_stiffness
-        return k * roll, np.full_like(roll, k), np.zeros(roll.shape, dtype=bool)
+        return _table_or_linear(
+            None if t is None else t.arb_moment, roll, self.axle.arb_roll_stiffness
+        )
 
     def roll_centre(self, heave: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Roll-centre height [m], its slope against heave [-], clamped mask."""
+        """Roll-centre height [m] against heave, slope [-]."""
         t = self.axle.tables
-        if t is not None and t.roll_centre_height is not None:
-            return t.roll_centre_height.value_and_slope(heave)
-        zero = np.zeros(heave.shape)
-        return zero + self.axle.roll_centre_height, zero, np.zeros(heave.shape, dtype=bool)
+        return _table_or_linear(
+            None if t is None else t.roll_centre_height, heave, 0.0, self.axle.roll_centre_height
+        )
 
 
 TABLE_ITERATIONS = 40
