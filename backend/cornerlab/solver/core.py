@@ -479,8 +479,18 @@ def solve_flat(
         diff = model.diffs[axle]
         if diff is None or diff.type != "lsd" or not model.driven[axle]:
             continue
+        # Only where this axle's own equations failed: a point beyond the lateral limit gains
+        # nothing from a slipping clutch (and would cost two more full solves).
+        last = sol.evaluation or model.evaluate(sol.x, inputs, sol.diff_state)
+        with np.errstate(invalid="ignore"):
+            worst = np.argmax(
+                np.where(np.isfinite(last.residual), np.abs(last.residual), -1.0), axis=1
+            )
+        axle_failed = (worst == 2 + 2 * axle) | (worst == 3 + 2 * axle)
         for slip in (driveline.SLIP_POSITIVE, driveline.SLIP_NEGATIVE):
-            idx = np.flatnonzero(~sol.converged & (sol.diff_state[:, axle] == driveline.LOCKED))
+            idx = np.flatnonzero(
+                ~sol.converged & (sol.diff_state[:, axle] == driveline.LOCKED) & axle_failed
+            )
             if idx.size == 0:
                 break
             st = sol.diff_state[idx].copy()
