@@ -36,7 +36,8 @@ system-deps:
 		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq postgresql >/dev/null; }
 
 test: $(STAMP) system-deps
-	$(BIN)/ruff check backend tests benchmarks
+	$(BIN)/ruff check backend tests benchmarks examples alembic
+	$(BIN)/ruff format --check backend tests benchmarks examples alembic
 	$(BIN)/mypy
 	$(BIN)/pytest -q
 

@@ -147,8 +147,14 @@ def check_params(kind: str, params: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _number_list(params: dict[str, Any], key: str, lo: float, hi: float, max_count: int,
-                 default: list[float] | None = None) -> list[float]:
+def _number_list(
+    params: dict[str, Any],
+    key: str,
+    lo: float,
+    hi: float,
+    max_count: int,
+    default: list[float] | None = None,
+) -> list[float]:
     """A number or a list of numbers, each within [lo, hi]."""
     value = params.get(key)
     if value is None:
@@ -191,10 +197,12 @@ def _analysis_params(kind: str, params: dict[str, Any]) -> dict[str, Any]:
     from cornerlab.handling import DEFAULT_GAIN_SPEEDS_KPH, DEFAULT_RADII_M
 
     return {
-        "radius_m": _number_list(params, "radius_m", 5.0, 5000.0, MAX_RADII,
-                                 default=list(DEFAULT_RADII_M)),
-        "gain_speed_kph": _number_list(params, "gain_speed_kph", 1.0, MAX_SPEED_KPH, 101,
-                                       default=list(DEFAULT_GAIN_SPEEDS_KPH)),
+        "radius_m": _number_list(
+            params, "radius_m", 5.0, 5000.0, MAX_RADII, default=list(DEFAULT_RADII_M)
+        ),
+        "gain_speed_kph": _number_list(
+            params, "gain_speed_kph", 1.0, MAX_SPEED_KPH, 101, default=list(DEFAULT_GAIN_SPEEDS_KPH)
+        ),
     }
 
 
@@ -212,26 +220,50 @@ def _analysis_points(kind: str, p: dict[str, Any]) -> int:
     return int(len(p["radius_m"]) * CIRCLE_MAX_G / CIRCLE_STEP_G * 3 * 5)
 
 
-def _run_analysis(kind: str, vehicle: Vehicle, p: dict[str, Any], *, setup_name: str,
-                  setup_sha256: str, progress: Progress | None,
-                  cancelled: Cancelled | None) -> dict[str, Any]:
+def _run_analysis(
+    kind: str,
+    vehicle: Vehicle,
+    p: dict[str, Any],
+    *,
+    setup_name: str,
+    setup_sha256: str,
+    progress: Progress | None,
+    cancelled: Cancelled | None,
+) -> dict[str, Any]:
     if kind == "gg":
         from cornerlab.gg import gg_result
 
-        return gg_result(vehicle, np.asarray(p["speed_kph"]) / 3.6, ax_levels=p["ax_levels"],
-                         setup_name=setup_name, setup_sha256=setup_sha256, progress=progress,
-                         cancelled=cancelled)
+        return gg_result(
+            vehicle,
+            np.asarray(p["speed_kph"]) / 3.6,
+            ax_levels=p["ax_levels"],
+            setup_name=setup_name,
+            setup_sha256=setup_sha256,
+            progress=progress,
+            cancelled=cancelled,
+        )
     if kind == "wt":
         from cornerlab.weight_transfer import wt_result
 
-        return wt_result(vehicle, p["speed_kph"] / 3.6, p["ay_mps2"], p["ax_mps2"],
-                         setup_name=setup_name, setup_sha256=setup_sha256)
+        return wt_result(
+            vehicle,
+            p["speed_kph"] / 3.6,
+            p["ay_mps2"],
+            p["ax_mps2"],
+            setup_name=setup_name,
+            setup_sha256=setup_sha256,
+        )
     from cornerlab.handling import handling_result
 
-    return handling_result(vehicle, radii=p["radius_m"],
-                           gain_speeds=np.asarray(p["gain_speed_kph"]) / 3.6,
-                           setup_name=setup_name, setup_sha256=setup_sha256, progress=progress,
-                           cancelled=cancelled)
+    return handling_result(
+        vehicle,
+        radii=p["radius_m"],
+        gain_speeds=np.asarray(p["gain_speed_kph"]) / 3.6,
+        setup_name=setup_name,
+        setup_sha256=setup_sha256,
+        progress=progress,
+        cancelled=cancelled,
+    )
 
 
 def grid_points(kind: str, params: dict[str, Any]) -> int:
@@ -271,8 +303,15 @@ def run(
     if kind == "sweep":
         raise ParamError("kind", "sweep changes the setup itself: call run_sweep(setup, params)")
     if kind in ANALYSIS_KINDS:
-        result = _run_analysis(kind, vehicle, p, setup_name=setup_name,
-                               setup_sha256=setup_sha256, progress=progress, cancelled=cancelled)
+        result = _run_analysis(
+            kind,
+            vehicle,
+            p,
+            setup_name=setup_name,
+            setup_sha256=setup_sha256,
+            progress=progress,
+            cancelled=cancelled,
+        )
         result["params"] = p
         if progress is not None:
             progress(1.0)
@@ -332,9 +371,16 @@ def run_sweep(
     """The `sweep` kind: it takes the setup JSON, not a Vehicle (see `cornerlab.sweep`)."""
     from cornerlab.sweep import sweep_result
 
-    result = sweep_result(setup, params, tyre_text=tyre_text, base_dir=base_dir,
-                          setup_name=setup_name, setup_sha256=setup_sha256, progress=progress,
-                          cancelled=cancelled)
+    result = sweep_result(
+        setup,
+        params,
+        tyre_text=tyre_text,
+        base_dir=base_dir,
+        setup_name=setup_name,
+        setup_sha256=setup_sha256,
+        progress=progress,
+        cancelled=cancelled,
+    )
     if progress is not None:
         progress(1.0)
     return to_jsonable(result)
@@ -378,8 +424,9 @@ def result_to_csv(result: dict[str, Any]) -> str:
     elif kind == "gg":
         for env in result["envelopes"]:
             # Per-point columns only (an envelope also lists its levels).
-            keys = [k for k, v in env.items()
-                    if isinstance(v, list) and len(v) == len(env["ay_mps2"])]
+            keys = [
+                k for k, v in env.items() if isinstance(v, list) and len(v) == len(env["ay_mps2"])
+            ]
             for n in range(len(env["ay_mps2"])):
                 row = {"speed_mps": env["speed_mps"]}
                 for k in keys:

@@ -89,9 +89,15 @@ def axle_saturation(vehicle: Vehicle, points: OperatingPoints) -> tuple[np.ndarr
         cols = slice(2 * axle, 2 * axle + 2)
 
         def force(scale: float, cols: slice = cols, model: Any = model) -> np.ndarray:
-            f = model.forces(load[..., cols], scale * kappa[..., cols],
-                             scale * alpha[..., cols] * mirror, gamma[..., cols] * mirror,
-                             speed=speed[..., cols], side="left", moments=False)
+            f = model.forces(
+                load[..., cols],
+                scale * kappa[..., cols],
+                scale * alpha[..., cols] * mirror,
+                gamma[..., cols] * mirror,
+                speed=speed[..., cols],
+                side="left",
+                moments=False,
+            )
             return np.stack([f.fx, f.fy], axis=-1)
 
         f_zero = force(0.0)
@@ -107,11 +113,13 @@ def axle_saturation(vehicle: Vehicle, points: OperatingPoints) -> tuple[np.ndarr
 
 
 def limiting_axle(front: ArrayLike, rear: ArrayLike) -> list[str | None]:
-    """"front" or "rear": the axle nearer saturation (None where undefined)."""
+    """ "front" or "rear": the axle nearer saturation (None where undefined)."""
     f = np.atleast_1d(np.asarray(front, dtype=float))
     r = np.atleast_1d(np.asarray(rear, dtype=float))
-    return [None if not (np.isfinite(a) and np.isfinite(b)) else ("front" if a >= b else "rear")
-            for a, b in zip(f, r, strict=True)]
+    return [
+        None if not (np.isfinite(a) and np.isfinite(b)) else ("front" if a >= b else "rear")
+        for a, b in zip(f, r, strict=True)
+    ]
 
 
 # -- pure longitudinal limits ---------------------------------------------------------------------
@@ -182,8 +190,9 @@ def longitudinal_limits(
         status = np.full(sl.size, -1)
         for _ in range(SEARCH_PASSES):
             cand = sl[:, None] + (sh - sl)[:, None] * frac[None, :]
-            pts = solve_points(model, sv[:, None], 0.0, 0.0,
-                               tangential_accel=base[:, None] + ss[:, None] * cand)
+            pts = solve_points(
+                model, sv[:, None], 0.0, 0.0, tangential_accel=base[:, None] + ss[:, None] * cand
+            )
             ok = pts.converged
             first_fail = np.where(np.any(~ok, axis=1), np.argmax(~ok, axis=1), frac.size)
             rows = np.arange(sl.size)
@@ -208,11 +217,18 @@ def longitudinal_limits(
         ]
         axle = limiting_axle(sat_f[side], sat_r[side])
         axle = [a if lim == "tyres" else None for a, lim in zip(axle, limit, strict=True)]
-        out.append(LongitudinalLimit(
-            tangential_accel=np.where(found[side], limit_at[side], np.nan),
-            limit=limit, axle=axle, saturation_front=sat_f[side], saturation_rear=sat_r[side],
-            throttle=pts.throttle[side], beta=res.beta[side], steer=res.steer[side],
-        ))
+        out.append(
+            LongitudinalLimit(
+                tangential_accel=np.where(found[side], limit_at[side], np.nan),
+                limit=limit,
+                axle=axle,
+                saturation_front=sat_f[side],
+                saturation_rear=sat_r[side],
+                throttle=pts.throttle[side],
+                beta=res.beta[side],
+                steer=res.steer[side],
+            )
+        )
     return out[0], out[1]
 
 
@@ -268,8 +284,7 @@ class LevelLimit:
 
     def other(self, side: str, beta_axis: np.ndarray, steer_axis: np.ndarray) -> LevelLimit:
         """Another grid for the same level."""
-        return LevelLimit(self.speed, self.tangential_accel, side, beta_axis, steer_axis,
-                          self.slot)
+        return LevelLimit(self.speed, self.tangential_accel, side, beta_axis, steer_axis, self.slot)
 
 
 def _slice(points: OperatingPoints, index: tuple) -> OperatingPoints:
@@ -277,7 +292,11 @@ def _slice(points: OperatingPoints, index: tuple) -> OperatingPoints:
 
 
 def _best_trim(
-    beta: np.ndarray, steer: np.ndarray, points: OperatingPoints, vehicle: Vehicle, speed: float,
+    beta: np.ndarray,
+    steer: np.ndarray,
+    points: OperatingPoints,
+    vehicle: Vehicle,
+    speed: float,
     side: str,
 ) -> TrimPoint | None:
     """The trim point of the YMD's maximum trimmed ay on one side (as `ymd_metrics` finds it)."""
@@ -298,10 +317,13 @@ def _fine_window(limit: LevelLimit) -> LevelLimit:
     assert limit.trim is not None
     steer = limit.steer_axis
     j = int(np.argmin(np.abs(steer - limit.trim.steer)))
-    step = float(np.max(np.diff(steer)[max(j - 1, 0): j + 1]))
+    step = float(np.max(np.diff(steer)[max(j - 1, 0) : j + 1]))
     half_beta = FINE_BETA_SHARE * 0.5 * float(limit.beta_axis[-1] - limit.beta_axis[0])
-    return limit.other(limit.side, _window(limit.trim.beta, half_beta, FINE_BETA_COUNT),
-                       _window(limit.trim.steer, step, FINE_COUNT))
+    return limit.other(
+        limit.side,
+        _window(limit.trim.beta, half_beta, FINE_BETA_COUNT),
+        _window(limit.trim.steer, step, FINE_COUNT),
+    )
 
 
 def _solve_windows(model: VehicleModel, windows: list[LevelLimit]) -> None:
@@ -365,15 +387,23 @@ def lateral_limits(
         shrink = np.sqrt(np.clip(1.0 - (lv / a_lim) ** 2, MIN_SHRINK**2, 1.0))
         steer_c = coarse_steer_axis(vehicle, float(v))[None, :] * shrink[:, None]
         beta_c = np.radians(COARSE_BETA_DEG)[None, :] * shrink[:, None]
-        pts = solve_points(model, float(v), beta_c[:, :, None], steer_c[:, None, :],
-                           tangential_accel=lv[:, None, None])
+        pts = solve_points(
+            model,
+            float(v),
+            beta_c[:, :, None],
+            steer_c[:, None, :],
+            tangential_accel=lv[:, None, None],
+        )
         for n, at in enumerate(lv):
             grid = _slice(pts, (n,))
-            sides = [LevelLimit(float(v), float(at), side, beta_c[n], steer_c[n], (k, n),
-                                points=grid) for side in ("left", "right")]
+            sides = [
+                LevelLimit(float(v), float(at), side, beta_c[n], steer_c[n], (k, n), points=grid)
+                for side in ("left", "right")
+            ]
             for lim in sides:
-                lim.trim = _best_trim(lim.beta_axis, lim.steer_axis, grid, vehicle, float(v),
-                                      lim.side)
+                lim.trim = _best_trim(
+                    lim.beta_axis, lim.steer_axis, grid, vehicle, float(v), lim.side
+                )
             row.append((sides[0], sides[1]))
         out.append(row)
         if progress is not None:
@@ -384,25 +414,32 @@ def lateral_limits(
     # ZOOM times smaller.
     for _ in range(ZOOM_PASSES):
         check_cancelled(cancelled)
-        missing = [pair for row in out for pair in row
-                   if pair[0].trim is None or pair[1].trim is None]
+        missing = [
+            pair for row in out for pair in row if pair[0].trim is None or pair[1].trim is None
+        ]
         if not missing:
             break
-        zoomed = [p[0].other("left", p[0].beta_axis / ZOOM, p[0].steer_axis / ZOOM)
-                  for p in missing]
+        zoomed = [
+            p[0].other("left", p[0].beta_axis / ZOOM, p[0].steer_axis / ZOOM) for p in missing
+        ]
         _solve_windows(model, zoomed)
         for pair, z in zip(missing, zoomed, strict=True):
             assert z.points is not None
             for lim in pair:
                 if lim.trim is None:
-                    trim_point = _best_trim(z.beta_axis, z.steer_axis, z.points, vehicle,
-                                            z.speed, lim.side)
+                    trim_point = _best_trim(
+                        z.beta_axis, z.steer_axis, z.points, vehicle, z.speed, lim.side
+                    )
                     if trim_point is not None:
-                        lim.beta_axis, lim.steer_axis, lim.points = (z.beta_axis, z.steer_axis,
-                                                                     z.points)
+                        lim.beta_axis, lim.steer_axis, lim.points = (
+                            z.beta_axis,
+                            z.steer_axis,
+                            z.points,
+                        )
                         lim.trim = trim_point
-    windows = [_fine_window(lim) for row in out for pair in row for lim in pair
-               if lim.trim is not None]
+    windows = [
+        _fine_window(lim) for row in out for pair in row for lim in pair if lim.trim is not None
+    ]
     if progress is not None:
         progress(0.5)
 
@@ -421,8 +458,9 @@ def lateral_limits(
                 strong, weak = right, left
             else:
                 continue
-            mirrored.append(strong.other(weak.side, -strong.beta_axis[::-1],
-                                         -strong.steer_axis[::-1]))
+            mirrored.append(
+                strong.other(weak.side, -strong.beta_axis[::-1], -strong.steer_axis[::-1])
+            )
     _improve(model, out, mirrored, 0, cancelled)
     return out
 
@@ -445,8 +483,7 @@ def _improve(
         moved: list[LevelLimit] = []
         for w in pending:
             assert w.points is not None
-            w.trim = _best_trim(w.beta_axis, w.steer_axis, w.points, model.vehicle, w.speed,
-                                w.side)
+            w.trim = _best_trim(w.beta_axis, w.steer_axis, w.points, model.vehicle, w.speed, w.side)
             k, n = w.slot
             pair = out[k][n]
             current = pair[0] if w.side == "left" else pair[1]
@@ -457,8 +494,13 @@ def _improve(
             if attempt < recentre and j in (0, w.steer_axis.size - 1):
                 half = 0.5 * (w.steer_axis[-1] - w.steer_axis[0])
                 half_beta = 0.5 * (w.beta_axis[-1] - w.beta_axis[0])
-                moved.append(w.other(w.side, _window(w.trim.beta, half_beta, FINE_BETA_COUNT),
-                                     _window(w.trim.steer, half, FINE_COUNT)))
+                moved.append(
+                    w.other(
+                        w.side,
+                        _window(w.trim.beta, half_beta, FINE_BETA_COUNT),
+                        _window(w.trim.steer, half, FINE_COUNT),
+                    )
+                )
         pending = moved
 
 
@@ -522,11 +564,16 @@ def _relaxed(vehicle: Vehicle, command: str) -> Vehicle:
     """The vehicle with RELAX times the powertrain's power and torque, or the brakes' torque."""
     if command == "powertrain":
         p = vehicle.powertrain
-        return dataclasses.replace(vehicle, powertrain=dataclasses.replace(
-            p, max_power=RELAX * p.max_power, max_wheel_torque=RELAX * p.max_wheel_torque))
+        return dataclasses.replace(
+            vehicle,
+            powertrain=dataclasses.replace(
+                p, max_power=RELAX * p.max_power, max_wheel_torque=RELAX * p.max_wheel_torque
+            ),
+        )
     b = vehicle.brakes
-    return dataclasses.replace(vehicle,
-                               brakes=dataclasses.replace(b, max_torque=RELAX * b.max_torque))
+    return dataclasses.replace(
+        vehicle, brakes=dataclasses.replace(b, max_torque=RELAX * b.max_torque)
+    )
 
 
 def command_limited(
@@ -540,20 +587,27 @@ def command_limited(
     """
     out = [False] * len(limits)
     for command, sign in (("powertrain", 1.0), ("brakes", -1.0)):
-        picked = [m for m, (lim, u) in enumerate(zip(limits, throttle, strict=True))
-                  if lim.trim is not None and sign * u >= CANDIDATE_COMMAND]
+        picked = [
+            m
+            for m, (lim, u) in enumerate(zip(limits, throttle, strict=True))
+            if lim.trim is not None and sign * u >= CANDIDATE_COMMAND
+        ]
         if not picked:
             continue
         relaxed = VehicleModel(_relaxed(vehicle, command))
-        grids = [limits[m].other(limits[m].side, limits[m].beta_axis, limits[m].steer_axis)
-                 for m in picked]
+        grids = [
+            limits[m].other(limits[m].side, limits[m].beta_axis, limits[m].steer_axis)
+            for m in picked
+        ]
         _solve_windows(relaxed, grids)
         for m, grid in zip(picked, grids, strict=True):
             assert grid.points is not None
-            t = _best_trim(grid.beta_axis, grid.steer_axis, grid.points, relaxed.vehicle,
-                           grid.speed, grid.side)
+            t = _best_trim(
+                grid.beta_axis, grid.steer_axis, grid.points, relaxed.vehicle, grid.speed, grid.side
+            )
             if t is not None and abs(t.lateral_accel) > (1 + RELAX_GAIN) * abs(
-                    limits[m].lateral_accel):
+                limits[m].lateral_accel
+            ):
                 out[m] = True
     return out
 
@@ -581,8 +635,15 @@ def gg_envelopes(
         tangential_levels(float(b), float(d), ax_levels)
         for b, d in zip(braking.tangential_accel, drive.tangential_accel, strict=True)
     ]
-    lateral = lateral_limits(model, speeds, levels, braking.tangential_accel,
-                             drive.tangential_accel, progress=progress, cancelled=cancelled)
+    lateral = lateral_limits(
+        model,
+        speeds,
+        levels,
+        braking.tangential_accel,
+        drive.tangential_accel,
+        progress=progress,
+        cancelled=cancelled,
+    )
 
     envelopes = []
     for k, v in enumerate(speeds):
@@ -619,34 +680,45 @@ def gg_envelopes(
             beta[m], steer[m], stability[m] = lev.trim.beta, lev.trim.steer, lev.trim.stability
             limit.append("tyres")
         lateral_rows = [(m, r[3]) for m, r in enumerate(rows) if r[3] is not None]
-        by_command = command_limited(vehicle, [lev for _, lev in lateral_rows],
-                                     [float(throttle[m]) for m, _ in lateral_rows])
+        by_command = command_limited(
+            vehicle, [lev for _, lev in lateral_rows], [float(throttle[m]) for m, _ in lateral_rows]
+        )
         for (m, _), hit in zip(lateral_rows, by_command, strict=True):
             if hit:
                 limit[m] = "powertrain" if throttle[m] > 0 else "brakes"
         states = [p for p in pts_at if p is not None]
         if states:
-            stacked = OperatingPoints(**{
-                f: np.stack([np.asarray(getattr(p, f)) for p in states])
-                for f in OperatingPoints.__dataclass_fields__
-            })
+            stacked = OperatingPoints(
+                **{
+                    f: np.stack([np.asarray(getattr(p, f)) for p in states])
+                    for f in OperatingPoints.__dataclass_fields__
+                }
+            )
             f_sat, r_sat = axle_saturation(vehicle, stacked)
             where = [m for m, p in enumerate(pts_at) if p is not None]
             sat_f[where], sat_r[where] = f_sat, r_sat
         axle = limiting_axle(sat_f, sat_r)
         axle = [a if lim == "tyres" else None for a, lim in zip(axle, limit, strict=True)]
-        envelopes.append(Envelope(
-            speed=float(v),
-            tangential_accel=np.array([r[1] for r in rows]),
-            lateral_accel=np.array([r[2] for r in rows]),
-            side=[r[0] for r in rows],
-            limit=limit, axle=axle,
-            saturation_front=sat_f, saturation_rear=sat_r,
-            throttle=throttle, beta=beta, steer=steer, stability=stability,
-            drive_limit=float(drive.tangential_accel[k]),
-            braking_limit=float(braking.tangential_accel[k]),
-            levels=levels[k], level_limits=lateral[k],
-        ))
+        envelopes.append(
+            Envelope(
+                speed=float(v),
+                tangential_accel=np.array([r[1] for r in rows]),
+                lateral_accel=np.array([r[2] for r in rows]),
+                side=[r[0] for r in rows],
+                limit=limit,
+                axle=axle,
+                saturation_front=sat_f,
+                saturation_rear=sat_r,
+                throttle=throttle,
+                beta=beta,
+                steer=steer,
+                stability=stability,
+                drive_limit=float(drive.tangential_accel[k]),
+                braking_limit=float(braking.tangential_accel[k]),
+                levels=levels[k],
+                level_limits=lateral[k],
+            )
+        )
     if progress is not None:
         progress(1.0)
     return envelopes
@@ -725,13 +797,17 @@ def gg_result(
     cancelled: Cancelled | None = None,
 ) -> dict[str, Any]:
     """The g-g result JSON of SPEC §7 (numpy inside; see cli.common.to_jsonable)."""
-    envelopes = gg_envelopes(vehicle, speed, ax_levels=ax_levels, progress=progress,
-                             cancelled=cancelled)
+    envelopes = gg_envelopes(
+        vehicle, speed, ax_levels=ax_levels, progress=progress, cancelled=cancelled
+    )
     return {
         "kind": "gg",
         "solver_version": SOLVER_VERSION,
-        "setup": {"name": setup_name or vehicle.name, "sha256": setup_sha256,
-                  "tyre_sha256": list(vehicle.tyre_hashes)},
+        "setup": {
+            "name": setup_name or vehicle.name,
+            "sha256": setup_sha256,
+            "tyre_sha256": list(vehicle.tyre_hashes),
+        },
         "envelopes": [envelope_json(e) for e in envelopes],
         "metrics": gg_metrics(envelopes),
     }

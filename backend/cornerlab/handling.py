@@ -59,8 +59,14 @@ def _axle_stiffness(model: TyreModel, load: float, camber: float) -> float:
     mirror flips both alpha and Fy, so the pair is twice the left wheel; Fy = -C alpha.
     """
     h = SLIP_STEP
-    f = model.forces(np.full(2, load), np.zeros(2), np.array([h, -h]), np.full(2, -camber),
-                     side="left", moments=False)
+    f = model.forces(
+        np.full(2, load),
+        np.zeros(2),
+        np.array([h, -h]),
+        np.full(2, -camber),
+        side="left",
+        moments=False,
+    )
     return float(-2.0 * (f.fy[0] - f.fy[1]) / (2 * h))
 
 
@@ -175,8 +181,15 @@ def circular_test(
     def keep(res: TrimResult, targets: np.ndarray, chosen: np.ndarray) -> None:
         p = res.points
         for i in np.flatnonzero(chosen):
-            results.append((float(targets[i]), float(res.steer[i]), float(res.beta[i]),
-                            float(p.throttle[i]), float(p.roll[i])))
+            results.append(
+                (
+                    float(targets[i]),
+                    float(res.steer[i]),
+                    float(res.beta[i]),
+                    float(p.throttle[i]),
+                    float(p.roll[i]),
+                )
+            )
 
     start = step
     failed_at = np.nan
@@ -218,9 +231,15 @@ def circular_test(
     if np.count_nonzero(linear) >= 2:
         gradient = float(np.polyfit(ay[linear], steer[linear], 1)[0])
     return CircularTest(
-        radius=float(radius), lateral_accel=ay, speed=np.sqrt(ay * radius), steer=steer,
-        beta=arr[:, 2], throttle=arr[:, 3], roll=arr[:, 4],
-        limit=float(ay[-1]) if ay.size else np.nan, understeer_gradient=gradient,
+        radius=float(radius),
+        lateral_accel=ay,
+        speed=np.sqrt(ay * radius),
+        steer=steer,
+        beta=arr[:, 2],
+        throttle=arr[:, 3],
+        roll=arr[:, 4],
+        limit=float(ay[-1]) if ay.size else np.nan,
+        understeer_gradient=gradient,
     )
 
 
@@ -243,8 +262,11 @@ def handling_result(
     gain_speeds : Speeds of the yaw-rate gain curve [m/s]; default 20..240 km/h.
     """
     radius = np.atleast_1d(np.asarray(radii, dtype=float))
-    speeds = (np.asarray(DEFAULT_GAIN_SPEEDS_KPH) / 3.6 if gain_speeds is None
-              else np.atleast_1d(np.asarray(gain_speeds, dtype=float)))
+    speeds = (
+        np.asarray(DEFAULT_GAIN_SPEEDS_KPH) / 3.6
+        if gain_speeds is None
+        else np.atleast_1d(np.asarray(gain_speeds, dtype=float))
+    )
     st = single_track(vehicle)
     length = vehicle.wheelbase
     loads = static_wheel_loads(vehicle)
@@ -273,15 +295,20 @@ def handling_result(
     return {
         "kind": "handling",
         "solver_version": SOLVER_VERSION,
-        "setup": {"name": setup_name or vehicle.name, "sha256": setup_sha256,
-                  "tyre_sha256": list(vehicle.tyre_hashes)},
+        "setup": {
+            "name": setup_name or vehicle.name,
+            "sha256": setup_sha256,
+            "tyre_sha256": list(vehicle.tyre_hashes),
+        },
         "static": {
             "weight_front": st.weight_front,
             "axle_loads_N": [float(loads[0] + loads[1]), float(loads[2] + loads[3])],
             "wheel_loads_N": loads,
         },
-        "cornering_stiffness_N_per_rad": {"front": st.cornering_stiffness_front,
-                                          "rear": st.cornering_stiffness_rear},
+        "cornering_stiffness_N_per_rad": {
+            "front": st.cornering_stiffness_front,
+            "rear": st.cornering_stiffness_rear,
+        },
         "understeer_gradient_deg_per_g": k_deg_per_g,
         "characteristic_speed_mps": st.characteristic_speed(length),
         "critical_speed_mps": st.critical_speed(length),

@@ -50,33 +50,42 @@ def _values(spec: Any) -> list[float]:
     if isinstance(spec, dict):
         unknown = set(spec) - {"start", "stop", "count"}
         if unknown:
-            raise ParamError(f"values.{sorted(unknown)[0]}",
-                             "is not a range field (start, stop, count)")
+            raise ParamError(
+                f"values.{sorted(unknown)[0]}", "is not a range field (start, stop, count)"
+            )
         ends = []
         for key in ("start", "stop"):
             value = spec.get(key)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(
-                value
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not math.isfinite(value)
             ):
                 raise ParamError(f"values.{key}", f"must be a finite number (got {value!r})")
             ends.append(float(value))
         count = spec.get("count")
-        if isinstance(count, bool) or not isinstance(count, int) or not (
-            2 <= count <= MAX_SWEEP_VALUES
+        if (
+            isinstance(count, bool)
+            or not isinstance(count, int)
+            or not (2 <= count <= MAX_SWEEP_VALUES)
         ):
-            raise ParamError("values.count",
-                             f"must be an integer within [2, {MAX_SWEEP_VALUES}] (got {count!r})")
+            raise ParamError(
+                "values.count", f"must be an integer within [2, {MAX_SWEEP_VALUES}] (got {count!r})"
+            )
         start, stop = ends
         return [start + (stop - start) * n / (count - 1) for n in range(count)]
     if not isinstance(spec, list | tuple):
-        raise ParamError("values", f"must be a list of numbers or {{start, stop, count}} "
-                                   f"(got {spec!r})")
+        raise ParamError(
+            "values", f"must be a list of numbers or {{start, stop, count}} (got {spec!r})"
+        )
     if not 1 <= len(spec) <= MAX_SWEEP_VALUES:
         raise ParamError("values", f"must have 1 to {MAX_SWEEP_VALUES} values (got {len(spec)})")
     out = []
     for n, value in enumerate(spec):
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(
-            value
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not math.isfinite(value)
         ):
             raise ParamError(f"values[{n}]", f"must be a finite number (got {value!r})")
         out.append(float(value))
@@ -132,11 +141,14 @@ def _check_numeric(setup_dict: dict[str, Any], parameter: str, base: Setup) -> N
             hint = f"; {'.'.join(parts[:-1]) or 'the setup'} has " + ", ".join(sorted(known))
         raise ParamError("parameter", f"{parameter!r} is not a field of this setup{hint}")
     if isinstance(value, bool) or not isinstance(value, int | float):
-        shown = ("an object" if isinstance(value, dict)
-                 else "a list" if isinstance(value, list) else repr(value))
-        raise ParamError(
-            "parameter", f"{parameter!r} is not a number in this setup (got {shown})"
+        shown = (
+            "an object"
+            if isinstance(value, dict)
+            else "a list"
+            if isinstance(value, list)
+            else repr(value)
         )
+        raise ParamError("parameter", f"{parameter!r} is not a number in this setup (got {shown})")
 
 
 def set_parameter(setup_dict: dict[str, Any], parameter: str, value: float) -> dict[str, Any]:
@@ -171,12 +183,13 @@ def sweep_setups(
     setups = []
     for n, value in enumerate(p["values"]):
         try:
-            setups.append(parse_setup(set_parameter(setup_dict, p["parameter"], value),
-                                      base_dir=base_dir))
+            setups.append(
+                parse_setup(set_parameter(setup_dict, p["parameter"], value), base_dir=base_dir)
+            )
         except pydantic.ValidationError as exc:
             raise ParamError(
-                f"values[{n}]", f"({value:g}) makes the setup invalid: "
-                + "; ".join(format_errors(exc))
+                f"values[{n}]",
+                f"({value:g}) makes the setup invalid: " + "; ".join(format_errors(exc)),
             ) from exc
     return base, setups
 

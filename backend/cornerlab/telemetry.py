@@ -29,14 +29,33 @@ from cornerlab.vehicle import GRAVITY
 ACCEL_UNITS = {"mps2": 1.0, "g": GRAVITY}
 SPEED_UNITS = {"mps": 1.0, "kph": 1.0 / 3.6}
 _UNIT_ALIASES = {
-    "mps2": "mps2", "m/s2": "mps2", "m/s^2": "mps2", "m/s²": "mps2", "ms2": "mps2",
-    "ms-2": "mps2", "m s-2": "mps2", "g": "g",
-    "mps": "mps", "m/s": "mps", "ms": "mps", "ms-1": "mps",
-    "kph": "kph", "kmh": "kph", "km/h": "kph", "kmph": "kph",
+    "mps2": "mps2",
+    "m/s2": "mps2",
+    "m/s^2": "mps2",
+    "m/s²": "mps2",
+    "ms2": "mps2",
+    "ms-2": "mps2",
+    "m s-2": "mps2",
+    "g": "g",
+    "mps": "mps",
+    "m/s": "mps",
+    "ms": "mps",
+    "ms-1": "mps",
+    "kph": "kph",
+    "kmh": "kph",
+    "km/h": "kph",
+    "kmph": "kph",
 }
 _NAMES = {
-    "ax": ("ax", "a_x", "accel_x", "long_accel", "longitudinal_accel", "longitudinal_acceleration",
-           "g_long"),
+    "ax": (
+        "ax",
+        "a_x",
+        "accel_x",
+        "long_accel",
+        "longitudinal_accel",
+        "longitudinal_acceleration",
+        "g_long",
+    ),
     "ay": ("ay", "a_y", "accel_y", "lat_accel", "lateral_accel", "lateral_acceleration", "g_lat"),
     "speed": ("speed", "v", "velocity", "vcar", "ground_speed", "speed_car"),
 }
@@ -95,8 +114,9 @@ def _find(headers: list[str], quantity: str, chosen: str | None, option: str) ->
     if chosen is not None:
         lowered = [h.strip().lower() for h in headers]
         if chosen.strip().lower() not in lowered:
-            raise TelemetryError(option,
-                                 f"no column {chosen!r} in the header ({', '.join(headers)})")
+            raise TelemetryError(
+                option, f"no column {chosen!r} in the header ({', '.join(headers)})"
+            )
         return lowered.index(chosen.strip().lower())
     for i, h in enumerate(headers):
         if _split_header(h)[0] in _NAMES[quantity]:
@@ -185,8 +205,9 @@ def read_telemetry(
             try:
                 value = float(cell)
             except ValueError:
-                raise TelemetryError(headers[idx[k]],
-                                     f"row {n}: {cell!r} is not a number") from None
+                raise TelemetryError(
+                    headers[idx[k]], f"row {n}: {cell!r} is not a number"
+                ) from None
             if not np.isfinite(value):
                 raise TelemetryError(headers[idx[k]], f"row {n}: {cell!r} is not finite")
             values[k].append(value)
@@ -197,27 +218,35 @@ def read_telemetry(
     declared: dict[str, bool] = {}
     for k in ("ax", "ay"):
         units[k], declared[k] = _unit(headers[idx[k]], accel_unit, ACCEL_UNITS, "accel_unit")
-    units["speed"], declared["speed"] = _unit(headers[idx["speed"]], speed_unit, SPEED_UNITS,
-                                              "speed_unit")
+    units["speed"], declared["speed"] = _unit(
+        headers[idx["speed"]], speed_unit, SPEED_UNITS, "speed_unit"
+    )
     raw = {k: np.array(v) for k, v in values.items()}
     for k in ("ax", "ay"):
         peak = float(np.max(np.abs(raw[k])))
         if units[k] == "g" and peak > MAX_PLAUSIBLE_G:
-            raise TelemetryError(headers[idx[k]], f"values up to {peak:g} are not plausible in g "
-                                 f"(> {MAX_PLAUSIBLE_G:g} g): the column looks like m/s^2")
+            raise TelemetryError(
+                headers[idx[k]],
+                f"values up to {peak:g} are not plausible in g "
+                f"(> {MAX_PLAUSIBLE_G:g} g): the column looks like m/s^2",
+            )
     if not (declared["ax"] or declared["ay"]):
         peak = float(np.max(np.hypot(raw["ax"], raw["ay"])))
         if peak < MIN_PLAUSIBLE_SI:
             raise TelemetryError(
                 "accel_unit",
                 f"no unit given and |a| stays below {peak:.3g}: that looks like g, not m/s^2; "
-                "name the columns ax_g/ay_g (or ax_mps2/ay_mps2) or choose the unit")
+                "name the columns ax_g/ay_g (or ax_mps2/ay_mps2) or choose the unit",
+            )
     if np.any(raw["speed"] < 0):
         raise TelemetryError(headers[idx["speed"]], "speed must be >= 0")
     speed = raw["speed"] * SPEED_UNITS[units["speed"]]
     if units["speed"] == "mps" and float(np.max(speed)) > MAX_PLAUSIBLE_SPEED:
-        raise TelemetryError(headers[idx["speed"]], f"values up to {np.max(speed):g} m/s are not "
-                             "plausible: the column looks like km/h (name it speed_kph)")
+        raise TelemetryError(
+            headers[idx["speed"]],
+            f"values up to {np.max(speed):g} m/s are not "
+            "plausible: the column looks like km/h (name it speed_kph)",
+        )
     return Telemetry(
         longitudinal_accel=raw["ax"] * ACCEL_UNITS[units["ax"]],
         lateral_accel=raw["ay"] * ACCEL_UNITS[units["ay"]],
@@ -274,8 +303,15 @@ class Usage:
         u = self.usage if mask is None else self.usage[mask]
         valid = u[np.isfinite(u)]
         if valid.size == 0:
-            return {"samples": int(u.size), "valid": 0, "median_usage": None, "p95_usage": None,
-                    "mean_usage": None, "max_usage": None, "above_envelope_share": None}
+            return {
+                "samples": int(u.size),
+                "valid": 0,
+                "median_usage": None,
+                "p95_usage": None,
+                "mean_usage": None,
+                "max_usage": None,
+                "above_envelope_share": None,
+            }
         return {
             "samples": int(u.size),
             "valid": int(valid.size),
@@ -310,8 +346,11 @@ def envelope_usage(envelopes: Sequence[dict[str, Any]], telemetry: Telemetry) ->
         w = np.clip((v - speeds[lower]) / (speeds[upper] - speeds[lower]), 0.0, 1.0)
         cols = np.arange(v.size)
         r0, r1 = radii[lower, cols], radii[upper, cols]
-        radius = np.where(np.isfinite(r0) & np.isfinite(r1), (1 - w) * r0 + w * r1,
-                          np.where(np.isfinite(r0), r0, r1))
+        radius = np.where(
+            np.isfinite(r0) & np.isfinite(r1),
+            (1 - w) * r0 + w * r1,
+            np.where(np.isfinite(r0), r0, r1),
+        )
         nearest = np.argmin(np.abs(v[:, None] - speeds[None, :]), axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         usage = np.where(radius > 0, magnitude / radius, np.nan)

@@ -109,11 +109,16 @@ def trim(
     model = vehicle if isinstance(vehicle, VehicleModel) else VehicleModel(vehicle)
     veh = model.vehicle
     length = veh.wheelbase
-    longitudinal = np.asarray(0.0 if tangential_accel is None and throttle is None else
-                              (tangential_accel if throttle is None else throttle), dtype=float)
+    longitudinal = np.asarray(
+        0.0
+        if tangential_accel is None and throttle is None
+        else (tangential_accel if throttle is None else throttle),
+        dtype=float,
+    )
     use_throttle = throttle is not None
-    v, ay, lon = np.broadcast_arrays(np.asarray(speed, dtype=float),
-                                     np.asarray(lateral_accel, dtype=float), longitudinal)
+    v, ay, lon = np.broadcast_arrays(
+        np.asarray(speed, dtype=float), np.asarray(lateral_accel, dtype=float), longitudinal
+    )
     shape = v.shape
     v, ay, lon = (np.ascontiguousarray(a).reshape(-1) for a in (v, ay, lon))
     m = v.size
@@ -121,10 +126,16 @@ def trim(
     # Kinematic (low-speed) guesses: the CG velocity is tangent to the path, so beta = b / R,
     # and the steer is the Ackermann angle L / R, with R = V^2 / ay.
     curvature = ay / np.maximum(v, 0.1) ** 2
-    z[:, 0] = np.arctan(veh.cg_to_rear_axle * curvature) if beta0 is None else np.broadcast_to(
-        np.asarray(beta0, float), shape).reshape(-1)
-    z[:, 1] = np.arctan(length * curvature) if steer0 is None else np.broadcast_to(
-        np.asarray(steer0, float), shape).reshape(-1)
+    z[:, 0] = (
+        np.arctan(veh.cg_to_rear_axle * curvature)
+        if beta0 is None
+        else np.broadcast_to(np.asarray(beta0, float), shape).reshape(-1)
+    )
+    z[:, 1] = (
+        np.arctan(length * curvature)
+        if steer0 is None
+        else np.broadcast_to(np.asarray(steer0, float), shape).reshape(-1)
+    )
     scale_n = model.weight * length
 
     def solve_at(beta: np.ndarray, steer: np.ndarray, idx: np.ndarray | slice) -> OperatingPoints:
@@ -264,5 +275,12 @@ def trim_circle(
     v = np.asarray(speed, dtype=float)
     if np.any(~np.isfinite(r)) or np.any(r <= 0):
         raise ValueError("radius must be finite and > 0 m")
-    return trim(vehicle, v, v**2 / r, tangential_accel=tangential_accel, throttle=throttle,
-                beta0=beta0, steer0=steer0)
+    return trim(
+        vehicle,
+        v,
+        v**2 / r,
+        tangential_accel=tangential_accel,
+        throttle=throttle,
+        beta0=beta0,
+        steer0=steer0,
+    )

@@ -105,8 +105,11 @@ def linear_terms(vehicle: Vehicle) -> LinearTerms:
     m_s = mp.total - mp.unsprung_front - mp.unsprung_rear
     # Moments about the front axle: m a = m_s a_s + m_u,R L (the unsprung masses sit on the axles).
     a_s = (mp.total * mp.cg_to_front_axle - mp.unsprung_rear * length) / m_s
-    h_s = (mp.total * mp.cg_height - mp.unsprung_front * mp.unsprung_cg_height_front
-           - mp.unsprung_rear * mp.unsprung_cg_height_rear) / m_s
+    h_s = (
+        mp.total * mp.cg_height
+        - mp.unsprung_front * mp.unsprung_cg_height_front
+        - mp.unsprung_rear * mp.unsprung_cg_height_rear
+    ) / m_s
     h_rc_f, h_rc_r = vehicle.front.roll_centre_height, vehicle.rear.roll_centre_height
     roll_axis = h_rc_f + (h_rc_r - h_rc_f) * a_s / length
     d = h_s - roll_axis
@@ -165,16 +168,21 @@ def linear_breakdown(
     axle_r = mp.total * GRAVITY * a / length + df_r + long_transfer
     total_f = unsprung_f + geometric_f + elastic_f
     total_r = unsprung_r + geometric_r + elastic_r
-    loads = np.array([axle_f / 2 - total_f, axle_f / 2 + total_f,
-                      axle_r / 2 - total_r, axle_r / 2 + total_r])
+    loads = np.array(
+        [axle_f / 2 - total_f, axle_f / 2 + total_f, axle_r / 2 - total_r, axle_r / 2 + total_r]
+    )
 
     # The distribution does not depend on ay in the linear form: take it from the coefficients.
-    per_ay_f = (mp.unsprung_front * mp.unsprung_cg_height_front
-                + m_s_front * vehicle.front.roll_centre_height
-                + terms.roll_stiffness_front * terms.roll_gradient) / t_f
-    per_ay_r = (mp.unsprung_rear * mp.unsprung_cg_height_rear
-                + m_s_rear * vehicle.rear.roll_centre_height
-                + terms.roll_stiffness_rear * terms.roll_gradient) / t_r
+    per_ay_f = (
+        mp.unsprung_front * mp.unsprung_cg_height_front
+        + m_s_front * vehicle.front.roll_centre_height
+        + terms.roll_stiffness_front * terms.roll_gradient
+    ) / t_f
+    per_ay_r = (
+        mp.unsprung_rear * mp.unsprung_cg_height_rear
+        + m_s_rear * vehicle.rear.roll_centre_height
+        + terms.roll_stiffness_rear * terms.roll_gradient
+    ) / t_r
     return Breakdown(
         front=AxleTransfer(_outer(unsprung_f, ay), _outer(geometric_f, ay), _outer(elastic_f, ay)),
         rear=AxleTransfer(_outer(unsprung_r, ay), _outer(geometric_r, ay), _outer(elastic_r, ay)),
@@ -229,13 +237,19 @@ def solver_breakdown(
     beta = float(res.beta)
     # The solver's own chassis equilibrium at the solved accelerations (tables and aero map
     # included), for the unsprung / geometric / elastic split and the aero loads.
-    state = chassis_loads(vehicle, np.array([ax_v]), np.array([ay_v]), np.array([float(speed)]),
-                          np.array([np.cos(beta)]))
+    state = chassis_loads(
+        vehicle,
+        np.array([ax_v]),
+        np.array([ay_v]),
+        np.array([float(speed)]),
+        np.array([np.cos(beta)]),
+    )
     ay = ay_v
 
     def axle(unsprung: Any, geometric: Any, elastic: Any) -> AxleTransfer:
-        return AxleTransfer(_outer(float(unsprung), ay), _outer(float(geometric), ay),
-                            _outer(float(elastic), ay))
+        return AxleTransfer(
+            _outer(float(unsprung), ay), _outer(float(geometric), ay), _outer(float(elastic), ay)
+        )
 
     front = axle(state.unsprung_front[0], state.geometric_front[0], state.elastic_front[0])
     rear = axle(state.unsprung_rear[0], state.geometric_rear[0], state.elastic_rear[0])
@@ -243,17 +257,25 @@ def solver_breakdown(
     roll = float(p.roll)
     return SolverBreakdown(
         breakdown=Breakdown(
-            front=front, rear=rear, roll=roll,
+            front=front,
+            rear=rear,
+            roll=roll,
             roll_gradient=roll / ay if ay != 0 else np.nan,
             lltd_front=front.total / total if total != 0 else np.nan,
             wheel_loads=np.asarray(p.fz, dtype=float),
             longitudinal_transfer=float(state.longitudinal_transfer[0]),
             downforce_front=float(state.downforce_front[0]),
             downforce_rear=float(state.downforce_rear[0]),
-            drag=float(state.drag[0]), lateral_accel=ay_v, longitudinal_accel=ax_v,
+            drag=float(state.drag[0]),
+            lateral_accel=ay_v,
+            longitudinal_accel=ax_v,
         ),
-        converged=True, status=status, beta=beta, steer=float(res.steer),
-        throttle=float(p.throttle), yaw_moment=float(p.yaw_moment),
+        converged=True,
+        status=status,
+        beta=beta,
+        steer=float(res.steer),
+        throttle=float(p.throttle),
+        yaw_moment=float(p.yaw_moment),
     )
 
 
@@ -261,8 +283,12 @@ def breakdown_json(b: Breakdown) -> dict[str, Any]:
     """B of SPEC §7 (`wt`), extended with the aero loads and accelerations."""
 
     def axle(t: AxleTransfer) -> dict[str, float]:
-        return {"unsprung_N": t.unsprung, "geometric_N": t.geometric, "elastic_N": t.elastic,
-                "total_N": t.total}
+        return {
+            "unsprung_N": t.unsprung,
+            "geometric_N": t.geometric,
+            "elastic_N": t.elastic,
+            "total_N": t.total,
+        }
 
     return {
         "front": axle(b.front),
@@ -272,8 +298,11 @@ def breakdown_json(b: Breakdown) -> dict[str, Any]:
         "roll_gradient_deg_per_g": b.roll_gradient * DEG * GRAVITY,
         "wheel_loads_N": b.wheel_loads,
         "longitudinal_transfer_N": b.longitudinal_transfer,
-        "aero": {"downforce_front_N": b.downforce_front, "downforce_rear_N": b.downforce_rear,
-                 "drag_N": b.drag},
+        "aero": {
+            "downforce_front_N": b.downforce_front,
+            "downforce_rear_N": b.downforce_rear,
+            "drag_N": b.drag,
+        },
         "ax_mps2": b.longitudinal_accel,
         "ay_mps2": b.lateral_accel,
     }
@@ -295,14 +324,19 @@ def wt_result(
     if solved.breakdown is not None:
         solver_json = breakdown_json(solved.breakdown)
         solver_json["trim"] = {
-            "beta_deg": solved.beta * DEG, "steer_deg": solved.steer * DEG,
-            "throttle": solved.throttle, "yaw_moment_Nm": solved.yaw_moment,
+            "beta_deg": solved.beta * DEG,
+            "steer_deg": solved.steer * DEG,
+            "throttle": solved.throttle,
+            "yaw_moment_Nm": solved.yaw_moment,
         }
     return {
         "kind": "wt",
         "solver_version": SOLVER_VERSION,
-        "setup": {"name": setup_name or vehicle.name, "sha256": setup_sha256,
-                  "tyre_sha256": list(vehicle.tyre_hashes)},
+        "setup": {
+            "name": setup_name or vehicle.name,
+            "sha256": setup_sha256,
+            "tyre_sha256": list(vehicle.tyre_hashes),
+        },
         "condition": {"speed_mps": speed, "ay_mps2": lateral_accel, "ax_mps2": longitudinal_accel},
         "linear": breakdown_json(linear),
         "solver": solver_json,

@@ -30,8 +30,20 @@ def test_wt_command_writes_the_job_result(tmp_path: Path, capsys: pytest.Capture
 
 def test_gg_command_with_telemetry(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "gg.json"
-    args = ["gg", FS, "--speed-kph", "60,80", "--ax-levels", "1", "--telemetry", str(TELEMETRY),
-            "--accel-unit", "g", "--out", str(out)]
+    args = [
+        "gg",
+        FS,
+        "--speed-kph",
+        "60,80",
+        "--ax-levels",
+        "1",
+        "--telemetry",
+        str(TELEMETRY),
+        "--accel-unit",
+        "g",
+        "--out",
+        str(out),
+    ]
     assert main(args) == 0
     result = json.loads(out.read_text())
     assert result["kind"] == "gg" and [e["speed_kph"] for e in result["envelopes"]] == [60, 80]
@@ -77,8 +89,17 @@ def test_bad_input_is_one_line_naming_the_field(
 
 def test_bad_telemetry_names_the_column(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     gg = tmp_path / "gg.json"
-    gg.write_text(json.dumps({"kind": "gg", "setup": {"name": "x"}, "envelopes": [
-        {"speed_mps": 20.0, "ax_mps2": [-10, 0, 8, 0], "ay_mps2": [0, 9, 0, -9]}]}))
+    gg.write_text(
+        json.dumps(
+            {
+                "kind": "gg",
+                "setup": {"name": "x"},
+                "envelopes": [
+                    {"speed_mps": 20.0, "ax_mps2": [-10, 0, 8, 0], "ay_mps2": [0, 9, 0, -9]}
+                ],
+            }
+        )
+    )
     log = tmp_path / "log.csv"
     log.write_text("ax_g,speed_kph\n0.1,50\n")
     assert main(["telemetry", str(gg), str(log)]) == 2

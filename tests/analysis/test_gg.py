@@ -34,10 +34,16 @@ def test_pure_lateral_point_is_the_ymd_max_trimmed_ay(
         level = next(lv for lv in env["levels"] if lv["tangential_accel_mps2"] == 0.0)
         for side, metric in (("left", "max_trim_ay_mps2"), ("right", "max_trim_ay_right_mps2")):
             grid = level[side]
-            ymd = compute.run("ymd", vehicles["rwd-gt-car"], {
-                "speed_kph": env["speed_mps"] * 3.6, "beta_deg": grid["beta_deg"],
-                "steer_deg": grid["steer_deg"], "tangential_accel_mps2": 0.0,
-            })
+            ymd = compute.run(
+                "ymd",
+                vehicles["rwd-gt-car"],
+                {
+                    "speed_kph": env["speed_mps"] * 3.6,
+                    "beta_deg": grid["beta_deg"],
+                    "steer_deg": grid["steer_deg"],
+                    "tangential_accel_mps2": 0.0,
+                },
+            )
             expected = ymd["metrics"][metric]
             # The same grid, given in km/h and degrees: the inputs round-trip with 1e-16 relative
             # errors, which move a smooth trim ay by far less than 1e-9.
@@ -55,17 +61,17 @@ def test_envelope_is_a_closed_loop_around_the_origin(gt: dict[str, Any]) -> None
         assert len(env["ax_mps2"]) == len(env["ay_mps2"]) == len(env["limit"]) == n
         side = env["side"]
         assert side[0] == "braking" and side[LEVELS + 1] == "drive"
-        assert set(side[1:LEVELS + 1]) == {"left"} and set(side[LEVELS + 2:]) == {"right"}
+        assert set(side[1 : LEVELS + 1]) == {"left"} and set(side[LEVELS + 2 :]) == {"right"}
         ax = np.array(env["ax_mps2"], dtype=float)
         ay = np.array([np.nan if a is None else a for a in env["ay_mps2"]], dtype=float)
         # Braking limit < levels (ascending on the left) < drive limit.
         assert ax[0] < 0 < ax[LEVELS + 1]
         assert np.all(np.diff(ax[: LEVELS + 2]) > 0)
         assert ay[0] == 0.0 and ay[LEVELS + 1] == 0.0
-        assert np.all(ay[1: LEVELS + 1] > 0) and np.all(ay[LEVELS + 2:] < 0)
+        assert np.all(ay[1 : LEVELS + 1] > 0) and np.all(ay[LEVELS + 2 :] < 0)
         # A left-right symmetric car: the right side mirrors the left (the windows are mirror
         # images and each point converges to 1e-10), so to 1e-6 relative.
-        np.testing.assert_allclose(ay[LEVELS + 2:], -ay[1: LEVELS + 1][::-1], rtol=1e-6)
+        np.testing.assert_allclose(ay[LEVELS + 2 :], -ay[1 : LEVELS + 1][::-1], rtol=1e-6)
 
 
 def test_power_limits_the_drive_side_at_speed(
@@ -79,7 +85,8 @@ def test_power_limits_the_drive_side_at_speed(
     speed = fast["speed_mps"]
     aero = aero_loads(v.aero, speed)
     rolling = v.tyres.rolling_resistance_coefficient * (
-        v.mass.total * GRAVITY + float(aero.downforce_front + aero.downforce_rear))
+        v.mass.total * GRAVITY + float(aero.downforce_front + aero.downforce_rear)
+    )
     expected = (v.powertrain.max_power / speed - float(aero.drag) - rolling) / v.mass.total
     # Power over speed less drag and rolling resistance; left out are the tyres' slip losses and
     # the loaded radius, a few percent of the 5.3 kN drive force: 0.1 m/s^2.
@@ -108,8 +115,9 @@ def test_no_downforce_no_widening(vehicles: dict[str, Vehicle]) -> None:
 
 def test_limits_name_their_cause(gt: dict[str, Any]) -> None:
     for env in _envelopes(gt):
-        for limit, axle, throttle in zip(env["limit"], env["limit_axle"], env["throttle"],
-                                         strict=True):
+        for limit, axle, throttle in zip(
+            env["limit"], env["limit_axle"], env["throttle"], strict=True
+        ):
             assert limit in ("tyres", "powertrain", "brakes", None)
             # An axle is named exactly where the tyres limit.
             assert (axle in ("front", "rear")) == (limit == "tyres")
@@ -158,9 +166,12 @@ def test_above_top_speed_there_is_no_constant_speed_point(vehicles: dict[str, Ve
 
 @pytest.mark.parametrize(
     ("params", "field"),
-    [({}, "speed_kph"), ({"speed_kph": [60, 0]}, "speed_kph[1]"),
-     ({"speed_kph": [60], "ax_levels": 2.5}, "ax_levels"),
-     ({"speed_kph": list(range(10, 140, 10))}, "speed_kph")],
+    [
+        ({}, "speed_kph"),
+        ({"speed_kph": [60, 0]}, "speed_kph[1]"),
+        ({"speed_kph": [60], "ax_levels": 2.5}, "ax_levels"),
+        ({"speed_kph": list(range(10, 140, 10))}, "speed_kph"),
+    ],
 )
 def test_gg_params_name_the_field(params: dict[str, Any], field: str) -> None:
     with pytest.raises(compute.ParamError) as err:
@@ -205,8 +216,13 @@ def test_progress_rises_and_cancel_stops(vehicles: dict[str, Vehicle]) -> None:
     # Cancelled once the first progress is reported: stops inside the computation.
     calls: list[float] = []
     with pytest.raises(JobCancelled):
-        compute.run("gg", v, {"speed_kph": [60, 80], "ax_levels": 3}, progress=calls.append,
-                    cancelled=lambda: len(calls) > 0)
+        compute.run(
+            "gg",
+            v,
+            {"speed_kph": [60, 80], "ax_levels": 3},
+            progress=calls.append,
+            cancelled=lambda: len(calls) > 0,
+        )
     assert 0 < len(calls) and max(calls) < 1.0
 
 
@@ -220,12 +236,17 @@ def test_more_power_lifts_a_powertrain_limited_point(
     assert fast["limit"][drive - 1] == "powertrain"
     assert fast["limit"][fast["ax_mps2"].index(0.0)] == "tyres"
     v = vehicles["rwd-gt-car"]
-    strong = dataclasses.replace(v, powertrain=dataclasses.replace(
-        v.powertrain, max_power=10 * v.powertrain.max_power))
-    level = next(lv for lv in fast["levels"]
-                 if lv["tangential_accel_mps2"] == fast["ax_mps2"][drive - 1])
-    params = {"speed_kph": 250.0, "beta_deg": level["left"]["beta_deg"],
-              "steer_deg": level["left"]["steer_deg"],
-              "tangential_accel_mps2": level["tangential_accel_mps2"]}
+    strong = dataclasses.replace(
+        v, powertrain=dataclasses.replace(v.powertrain, max_power=10 * v.powertrain.max_power)
+    )
+    level = next(
+        lv for lv in fast["levels"] if lv["tangential_accel_mps2"] == fast["ax_mps2"][drive - 1]
+    )
+    params = {
+        "speed_kph": 250.0,
+        "beta_deg": level["left"]["beta_deg"],
+        "steer_deg": level["left"]["steer_deg"],
+        "tangential_accel_mps2": level["tangential_accel_mps2"],
+    }
     more = compute.run("ymd", strong, params)["metrics"]["max_trim_ay_mps2"]
     assert more > 1.005 * fast["ay_mps2"][drive - 1]

@@ -92,22 +92,38 @@ def test_a_defaulted_field_can_be_swept() -> None:
 @pytest.mark.parametrize(
     ("parameter", "values", "field", "words"),
     [
-        ("suspension.front.arb_stiffness", [1.0], "parameter",
-         ["'suspension.front.arb_stiffness' is not a field", "arb_roll_stiffness_Nm_per_deg"]),
+        (
+            "suspension.front.arb_stiffness",
+            [1.0],
+            "parameter",
+            ["'suspension.front.arb_stiffness' is not a field", "arb_roll_stiffness_Nm_per_deg"],
+        ),
         ("tyres.front.model", [1.0], "parameter", ["is not a number", "'mf'"]),
         ("suspension.front", [1.0], "parameter", ["is not a number", "(got an object)"]),
-        ("suspension.chassis_torsional_stiffness_Nm_per_deg", [1.0], "parameter",
-         ["is not a number", "None"]),
+        (
+            "suspension.chassis_torsional_stiffness_Nm_per_deg",
+            [1.0],
+            "parameter",
+            ["is not a number", "None"],
+        ),
         ("suspension..front", [1.0], "parameter", ["dotted path"]),
-        (FRONT_ARB, [500.0, -5.0], "values[1]",
-         ["(-5) makes the setup invalid", f"{FRONT_ARB} must be >= 0 (got -5)"]),
+        (
+            FRONT_ARB,
+            [500.0, -5.0],
+            "values[1]",
+            ["(-5) makes the setup invalid", f"{FRONT_ARB} must be >= 0 (got -5)"],
+        ),
         ("mass.cg_to_front_axle_m", [1.0, 3.0], "values[1]", ["mass.cg_to_front_axle_m"]),
         (FRONT_ARB, [], "values", [f"1 to {MAX_SWEEP_VALUES} values"]),
         (FRONT_ARB, [1.0] * (MAX_SWEEP_VALUES + 1), "values", ["values (got 26)"]),
         (FRONT_ARB, [1.0, True], "values[1]", ["finite number"]),
         (FRONT_ARB, {"start": 1.0, "stop": 2.0, "count": 1}, "values.count", ["[2, 25]"]),
-        (FRONT_ARB, {"start": 1.0, "stop": 2.0, "count": 3, "step": 1}, "values.step",
-         ["not a range field"]),
+        (
+            FRONT_ARB,
+            {"start": 1.0, "stop": 2.0, "count": 3, "step": 1},
+            "values.step",
+            ["not a range field"],
+        ),
         (FRONT_ARB, None, "values", ["is required"]),
     ],
 )
@@ -124,8 +140,9 @@ def test_bad_parameter_or_value_names_the_field(
 
 def test_bad_ymd_parameter_names_it_and_run_refuses_a_sweep() -> None:
     with pytest.raises(compute.ParamError) as caught:
-        compute.check_params("sweep", {**YMD, "parameter": FRONT_ARB, "values": [1.0],
-                                       "speed_kph": 900.0})
+        compute.check_params(
+            "sweep", {**YMD, "parameter": FRONT_ARB, "values": [1.0], "speed_kph": 900.0}
+        )
     assert caught.value.field == "speed_kph"
     with pytest.raises(compute.ParamError) as refused:
         compute.run("sweep", load_vehicle(GT)[0], {**YMD, "parameter": FRONT_ARB, "values": [1.0]})
@@ -133,15 +150,26 @@ def test_bad_ymd_parameter_names_it_and_run_refuses_a_sweep() -> None:
 
 
 def test_result_is_the_documented_shape_and_csv_has_a_row_per_value() -> None:
-    result = sweep_result(_gt(), {**YMD, "parameter": FRONT_ARB, "values": [500.0, 1300.0]},
-                          base_dir=GT.parent)
-    assert set(result) == {"kind", "solver_version", "setup", "parameter", "values", "metrics",
-                           "summary", "params"}
+    result = sweep_result(
+        _gt(), {**YMD, "parameter": FRONT_ARB, "values": [500.0, 1300.0]}, base_dir=GT.parent
+    )
+    assert set(result) == {
+        "kind",
+        "solver_version",
+        "setup",
+        "parameter",
+        "values",
+        "metrics",
+        "summary",
+        "params",
+    }
     assert result["setup"]["name"] == "RWD GT car" and len(result["setup"]["sha256"]) == 64
     assert all(len(series) == 2 for series in result["metrics"].values())
-    rows = compute.result_to_csv(compute.run_sweep(
-        _gt(), {**YMD, "parameter": FRONT_ARB, "values": [500.0, 1300.0]}, base_dir=GT.parent
-    )).splitlines()
+    rows = compute.result_to_csv(
+        compute.run_sweep(
+            _gt(), {**YMD, "parameter": FRONT_ARB, "values": [500.0, 1300.0]}, base_dir=GT.parent
+        )
+    ).splitlines()
     assert rows[0].startswith(f"{FRONT_ARB},max_trim_ay_mps2,") and len(rows) == 3
     assert rows[2].startswith("1300.0,")
 
@@ -149,10 +177,27 @@ def test_result_is_the_documented_shape_and_csv_has_a_row_per_value() -> None:
 def test_command_line_writes_the_result_and_a_table(tmp_path: Path) -> None:
     out = tmp_path / "sweep.json"
     done = subprocess.run(
-        [str(CORNERLAB), "sweep", str(GT), "--parameter", FRONT_ARB, "--values", "500,900,1300",
-         "--speed-kph", "100", "--beta-deg=-8:8:9", "--steer-deg=-8:8:9", "--throttle", "0",
-         "--out", str(out)],
-        capture_output=True, text=True, timeout=300, check=True,
+        [
+            str(CORNERLAB),
+            "sweep",
+            str(GT),
+            "--parameter",
+            FRONT_ARB,
+            "--values",
+            "500,900,1300",
+            "--speed-kph",
+            "100",
+            "--beta-deg=-8:8:9",
+            "--steer-deg=-8:8:9",
+            "--throttle",
+            "0",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=True,
     )
     written = json.loads(out.read_text())
     assert written == _sweep([500.0, 900.0, 1300.0])
@@ -162,9 +207,22 @@ def test_command_line_writes_the_result_and_a_table(tmp_path: Path) -> None:
     for line, value, limit in zip(lines[2:5], ("500", "900", "1300"), limits, strict=True):
         assert line.split()[0] == value and limit in line.split()
     bad = subprocess.run(
-        [str(CORNERLAB), "sweep", str(GT), "--parameter", FRONT_ARB, "--values", "500,-1",
-         "--speed-kph", "100", "--beta-deg=-8:8:9", "--steer-deg=-8:8:9"],
-        capture_output=True, text=True, timeout=300,
+        [
+            str(CORNERLAB),
+            "sweep",
+            str(GT),
+            "--parameter",
+            FRONT_ARB,
+            "--values",
+            "500,-1",
+            "--speed-kph",
+            "100",
+            "--beta-deg=-8:8:9",
+            "--steer-deg=-8:8:9",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     assert bad.returncode == 2
     assert bad.stderr.strip().startswith("cornerlab sweep: --values[1] (-1) makes the setup")

@@ -37,8 +37,9 @@ def test_header_forms_delimiters_and_chosen_columns() -> None:
     assert log.units == {"ax": "mps2", "ay": "g", "speed": "kph"}
     assert log.longitudinal_accel.tolist() == [2.0]
     assert log.skipped_rows == 1  # the row with an empty ax cell
-    chosen = read_telemetry("a,b,c\n1,2,30\n0.5,1,31\n", ax_column="a", ay_column="b",
-                            speed_column="c", accel_unit="g")
+    chosen = read_telemetry(
+        "a,b,c\n1,2,30\n0.5,1,31\n", ax_column="a", ay_column="b", speed_column="c", accel_unit="g"
+    )
     assert chosen.lateral_accel[0] == pytest.approx(2 * GRAVITY)
 
 
@@ -89,16 +90,22 @@ def test_ray_radius_of_simple_polygons() -> None:
     r = ray_radius(2 * np.cos(phi), 2 * np.sin(phi), np.linspace(-3, 3, 7))
     np.testing.assert_allclose(r, 2.0, rtol=1e-5)
     # Missing vertices are dropped; a ray from outside that misses the polygon gives NaN.
-    with_gap = ray_radius(np.array([1.0, np.nan, -1.0, -1.0, 1.0]),
-                          np.array([1.0, 5.0, 1.0, -1.0, -1.0]), np.array([0.0]))
+    with_gap = ray_radius(
+        np.array([1.0, np.nan, -1.0, -1.0, 1.0]),
+        np.array([1.0, 5.0, 1.0, -1.0, -1.0]),
+        np.array([0.0]),
+    )
     assert with_gap[0] == pytest.approx(1.0)
     assert np.isnan(ray_radius(ay + 5.0, ax, np.array([np.pi]))[0])
 
 
 def _circle(speed: float, radius: float, n: int = 720) -> dict[str, Any]:
     phi = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    return {"speed_mps": speed, "ay_mps2": list(radius * np.cos(phi)),
-            "ax_mps2": list(radius * np.sin(phi))}
+    return {
+        "speed_mps": speed,
+        "ay_mps2": list(radius * np.cos(phi)),
+        "ax_mps2": list(radius * np.sin(phi)),
+    }
 
 
 def test_usage_interpolates_the_envelope_in_speed() -> None:
@@ -107,7 +114,8 @@ def test_usage_interpolates_the_envelope_in_speed() -> None:
         longitudinal_accel=np.array([0.0, 3.0, -4.0, 0.0, 0.0]),
         lateral_accel=np.array([8.0, 4.0, 0.0, 6.0, -20.0]),
         speed=np.array([20.0, 30.0, 30.0, 10.0, 50.0]),
-        columns={}, units={},
+        columns={},
+        units={},
     )
     u = envelope_usage(envelopes, log)
     # At 30 m/s the radius is halfway between 8 and 12: 10; below 20 and above 40 it is clamped.

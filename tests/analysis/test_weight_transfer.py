@@ -81,8 +81,9 @@ def test_closed_form_is_the_rigid_tyre_load_model(
     v = vehicles[name]
     b = linear_breakdown(v, speed, ay, ax)
     aero = aero_loads(v.aero, speed)
-    state = wheel_loads(v, ax, ay, aero.downforce_front, aero.downforce_rear, aero.drag,
-                        tyre_compliance=False)
+    state = wheel_loads(
+        v, ax, ay, aero.downforce_front, aero.downforce_rear, aero.drag, tyre_compliance=False
+    )
     # The cases stay below wheel lift, where the load model would cap the transfer.
     assert not np.any(state.wheel_lift)
     np.testing.assert_allclose(b.wheel_loads, state.fz, rtol=1e-10)
@@ -122,7 +123,8 @@ def test_stiffer_front_bar_moves_transfer_forward(vehicles: dict[str, Vehicle]) 
     # Total transfer is fixed by m ay h plus the small gravity term m_s g d phi, which shrinks
     # with roll: the sum changes by less than 1 %.
     assert stiff.front.total + stiff.rear.total == pytest.approx(
-        base.front.total + base.rear.total, rel=0.01)
+        base.front.total + base.rear.total, rel=0.01
+    )
 
 
 def _with_tyres_in_series(v: Vehicle) -> Vehicle:
@@ -197,9 +199,14 @@ def test_wt_job_result_has_the_spec_keys(vehicles: dict[str, Vehicle]) -> None:
         for axle in ("front", "rear"):
             assert set(b[axle]) == {"unsprung_N", "geometric_N", "elastic_N", "total_N"}
             assert b[axle]["total_N"] == pytest.approx(
-                b[axle]["unsprung_N"] + b[axle]["geometric_N"] + b[axle]["elastic_N"], rel=1e-12)
-        for field in ("lltd_front", "roll_deg", "roll_gradient_deg_per_g",
-                      "longitudinal_transfer_N"):
+                b[axle]["unsprung_N"] + b[axle]["geometric_N"] + b[axle]["elastic_N"], rel=1e-12
+            )
+        for field in (
+            "lltd_front",
+            "roll_deg",
+            "roll_gradient_deg_per_g",
+            "longitudinal_transfer_N",
+        ):
             assert isinstance(b[field], float)
         assert len(b["wheel_loads_N"]) == 4
     assert result["params"] == {"speed_kph": 60.0, "ay_mps2": 9.0, "ax_mps2": 0.0}
@@ -207,9 +214,12 @@ def test_wt_job_result_has_the_spec_keys(vehicles: dict[str, Vehicle]) -> None:
 
 @pytest.mark.parametrize(
     ("params", "field"),
-    [({"ay_mps2": 3.0}, "speed_kph"), ({"speed_kph": 60}, "ay_mps2"),
-     ({"speed_kph": 60, "ay_mps2": 3.0, "ax_mps2": "x"}, "ax_mps2"),
-     ({"speed_kph": 900, "ay_mps2": 3.0}, "speed_kph")],
+    [
+        ({"ay_mps2": 3.0}, "speed_kph"),
+        ({"speed_kph": 60}, "ay_mps2"),
+        ({"speed_kph": 60, "ay_mps2": 3.0, "ax_mps2": "x"}, "ax_mps2"),
+        ({"speed_kph": 900, "ay_mps2": 3.0}, "speed_kph"),
+    ],
 )
 def test_wt_params_name_the_field(params: dict, field: str) -> None:
     with pytest.raises(compute.ParamError) as err:
@@ -230,8 +240,12 @@ def test_solver_breakdown_is_the_solved_equilibrium_with_tables() -> None:
     s = solved.breakdown
     front = 0.5 * (s.wheel_loads[0] + s.wheel_loads[1])
     rear = 0.5 * (s.wheel_loads[2] + s.wheel_loads[3])
-    rebuilt = [front - s.front.total, front + s.front.total, rear - s.rear.total,
-               rear + s.rear.total]
+    rebuilt = [
+        front - s.front.total,
+        front + s.front.total,
+        rear - s.rear.total,
+        rear + s.rear.total,
+    ]
     np.testing.assert_allclose(s.wheel_loads, rebuilt, atol=1e-3)
     # Downforce from the map at the solved ride heights: the loads carry weight plus downforce.
     total = v.mass.total * GRAVITY + s.downforce_front + s.downforce_rear

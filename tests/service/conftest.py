@@ -64,8 +64,15 @@ class ServiceProcess:
         self.url = f"http://127.0.0.1:{self.port}"
         log = self.log_path.open("ab")
         self.process = subprocess.Popen(
-            [str(CORNERLAB), "serve", "--port", str(self.port), "--database-url",
-             self.database_url, *extra],
+            [
+                str(CORNERLAB),
+                "serve",
+                "--port",
+                str(self.port),
+                "--database-url",
+                self.database_url,
+                *extra,
+            ],
             stdout=log,
             stderr=subprocess.STDOUT,
             env=self.env,
@@ -130,8 +137,9 @@ def service_factory(tmp_path: Path) -> Iterator[Any]:
 def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ServiceProcess]:
     """One service with the three reference setups loaded, shared by a test module."""
     tmp = tmp_path_factory.mktemp("served")
-    service = ServiceProcess(f"sqlite:///{tmp / 'served.db'}", tmp / "serve.log",
-                             env={"CORNERLAB_WORKERS": "2"})
+    service = ServiceProcess(
+        f"sqlite:///{tmp / 'served.db'}", tmp / "serve.log", env={"CORNERLAB_WORKERS": "2"}
+    )
     service.start("--load-examples", str(EXAMPLES))
     yield service
     service.stop()

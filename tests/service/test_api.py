@@ -59,8 +59,8 @@ def _uploaded_setup(client: httpx.Client) -> dict[str, Any]:
 
 def _run(client: httpx.Client, setup_id: int, revision: int | None, params: dict[str, Any]) -> Any:
     response = client.post(
-        "/api/jobs", json={"setup_id": setup_id, "revision": revision, "kind": "ymd",
-                           "params": params}
+        "/api/jobs",
+        json={"setup_id": setup_id, "revision": revision, "kind": "ymd", "params": params},
     )
     assert response.status_code == 202, response.text
     return wait_for(client, response.json()["id"])
@@ -72,9 +72,18 @@ def test_health_docs_and_dashboard(client: httpx.Client) -> None:
     assert health.json()["runner"] == "local" and health.json()["database"] == "sqlite"
     assert client.get("/docs").status_code == 200
     spec = client.get("/openapi.json").json()
-    for path in ("/api/setups", "/api/setups/{setup_id}/revisions", "/api/tyres", "/api/jobs",
-                 "/api/jobs/{job_id}", "/api/jobs/{job_id}/cancel", "/api/jobs/{job_id}/result",
-                 "/api/jobs/{job_id}/events", "/api/compare", "/api/results"):
+    for path in (
+        "/api/setups",
+        "/api/setups/{setup_id}/revisions",
+        "/api/tyres",
+        "/api/jobs",
+        "/api/jobs/{job_id}",
+        "/api/jobs/{job_id}/cancel",
+        "/api/jobs/{job_id}/result",
+        "/api/jobs/{job_id}/events",
+        "/api/compare",
+        "/api/results",
+    ):
         assert path in spec["paths"], path
     assert "examples" in spec["components"]["schemas"]["JobCreate"]
     if (REPO / "frontend" / "index.html").is_file():
@@ -112,8 +121,10 @@ def test_round_trip_setup_revisions_job_result_compare(client: httpx.Client) -> 
 
     stiffer = copy.deepcopy(body)
     stiffer["suspension"]["rear"]["arb_roll_stiffness_Nm_per_deg"] = 800.0
-    second = client.post(f"/api/setups/{setup_id}/revisions",
-                         json={"setup": stiffer, "author": "kim", "note": "stiffer rear bar"})
+    second = client.post(
+        f"/api/setups/{setup_id}/revisions",
+        json={"setup": stiffer, "author": "kim", "note": "stiffer rear bar"},
+    )
     assert second.status_code == 201, second.text
     assert second.json()["revision"] == 2 and second.json()["parent_revision"] == 1
     history = client.get(f"/api/setups/{setup_id}/revisions").json()
@@ -136,8 +147,13 @@ def test_round_trip_setup_revisions_job_result_compare(client: httpx.Client) -> 
     assert result["setup"]["sha256"] == jobs[0]["result"]["setup_sha256"]
     assert len(result["points"]["ay_mps2"]) == 7 and len(result["points"]["ay_mps2"][0]) == 5
     assert len(result["wheels"]["fz_N"][3][2]) == 4
-    rows = list(csv.DictReader(io.StringIO(client.get(
-        f"/api/jobs/{jobs[0]['id']}/result", params={"format": "csv"}).text)))
+    rows = list(
+        csv.DictReader(
+            io.StringIO(
+                client.get(f"/api/jobs/{jobs[0]['id']}/result", params={"format": "csv"}).text
+            )
+        )
+    )
     assert len(rows) == 35
     exported = client.get(f"/api/results/{jobs[0]['result']['id']}/export")
     assert exported.json() == result
@@ -162,9 +178,21 @@ def test_round_trip_setup_revisions_job_result_compare(client: httpx.Client) -> 
 def test_rest_result_equals_command_line(client: httpx.Client, tmp_path: Path) -> None:
     out = tmp_path / "cli.json"
     subprocess.run(
-        [str(CORNERLAB), "ymd", str(EXAMPLES / "rwd-gt-car.json"), "--speed-kph", "100",
-         "--beta-deg=-6:6:7", "--steer-deg=-6:6:5", "--throttle", "0", "--out", str(out)],
-        check=True, timeout=300,
+        [
+            str(CORNERLAB),
+            "ymd",
+            str(EXAMPLES / "rwd-gt-car.json"),
+            "--speed-kph",
+            "100",
+            "--beta-deg=-6:6:7",
+            "--steer-deg=-6:6:5",
+            "--throttle",
+            "0",
+            "--out",
+            str(out),
+        ],
+        check=True,
+        timeout=300,
     )
     cli = json.loads(out.read_text())
     job = _run(client, _setup_id(client, "RWD GT car"), None, {**SMALL_YMD, "method": "fast"})
@@ -184,8 +212,14 @@ def test_concurrent_submissions(client: httpx.Client) -> None:
 
     def submit(speed: float) -> None:
         with httpx.Client(base_url=str(client.base_url), timeout=30) as own:
-            responses[speed] = own.post("/api/jobs", json={
-                "setup_id": setup_id, "kind": "ymd", "params": {**SMALL_YMD, "speed_kph": speed}})
+            responses[speed] = own.post(
+                "/api/jobs",
+                json={
+                    "setup_id": setup_id,
+                    "kind": "ymd",
+                    "params": {**SMALL_YMD, "speed_kph": speed},
+                },
+            )
 
     threads = [threading.Thread(target=submit, args=(s,)) for s in speeds]
     for thread in threads:
@@ -204,8 +238,10 @@ def test_concurrent_submissions(client: httpx.Client) -> None:
 
 
 def test_event_stream_reports_progress_to_the_end(client: httpx.Client) -> None:
-    job = client.post("/api/jobs", json={
-        "setup_id": _setup_id(client, "RWD GT car"), "kind": "ymd", "params": SMALL_YMD}).json()
+    job = client.post(
+        "/api/jobs",
+        json={"setup_id": _setup_id(client, "RWD GT car"), "kind": "ymd", "params": SMALL_YMD},
+    ).json()
     events: list[tuple[str, dict[str, Any]]] = []
     with client.stream("GET", f"/api/jobs/{job['id']}/events", timeout=120) as stream:
         assert stream.headers["content-type"].startswith("text/event-stream")
@@ -223,11 +259,16 @@ def test_event_stream_reports_progress_to_the_end(client: httpx.Client) -> None:
 
 def test_cancel_a_running_job(client: httpx.Client) -> None:
     # The point-by-point reference method on 41 x 41 takes far longer than the cancel.
-    params = {**SMALL_YMD, "method": "reference",
-              "beta_deg": {"start": -8, "stop": 8, "count": 41},
-              "steer_deg": {"start": -8, "stop": 8, "count": 41}}
-    job = client.post("/api/jobs", json={
-        "setup_id": _setup_id(client, "RWD GT car"), "kind": "ymd", "params": params}).json()
+    params = {
+        **SMALL_YMD,
+        "method": "reference",
+        "beta_deg": {"start": -8, "stop": 8, "count": 41},
+        "steer_deg": {"start": -8, "stop": 8, "count": 41},
+    }
+    job = client.post(
+        "/api/jobs",
+        json={"setup_id": _setup_id(client, "RWD GT car"), "kind": "ymd", "params": params},
+    ).json()
     cancelled = client.post(f"/api/jobs/{job['id']}/cancel")
     assert cancelled.status_code == 200
     final = wait_for(client, job["id"], timeout=60)

@@ -20,16 +20,29 @@ TYRE = EXAMPLES.parent / "tyres" / "mfeval" / "MagicFormula61_Parameters.tir"
 def _create_token(database_url: str, name: str) -> str:
     done = subprocess.run(
         [str(CORNERLAB), "token", "create", "--name", name, "--database-url", database_url],
-        capture_output=True, text=True, timeout=120, check=True,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
     )
     return done.stdout.strip().splitlines()[-1]
 
 
 def test_serve_refuses_a_public_host_without_tokens(tmp_path: Path) -> None:
     done = subprocess.run(
-        [str(CORNERLAB), "serve", "--host", "0.0.0.0", "--port", "1",
-         "--database-url", f"sqlite:///{tmp_path / 'x.db'}"],
-        capture_output=True, text=True, timeout=120,
+        [
+            str(CORNERLAB),
+            "serve",
+            "--host",
+            "0.0.0.0",
+            "--port",
+            "1",
+            "--database-url",
+            f"sqlite:///{tmp_path / 'x.db'}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert done.returncode == 2
     assert "--host 0.0.0.0" in done.stderr and "cornerlab token create" in done.stderr
@@ -68,30 +81,54 @@ def test_tokens_are_stored_hashed_and_required_once_they_exist(service_factory: 
         setup = __import__("json").loads((EXAMPLES / "rwd-gt-car.json").read_text())
         for axle in ("front", "rear"):
             setup["tyres"][axle] = {"model": "mf", "tir_sha256": sha}
-        created = client.post("/api/setups", json={"setup": setup, "author": "someone else"},
-                              headers=auth)
+        created = client.post(
+            "/api/setups", json={"setup": setup, "author": "someone else"}, headers=auth
+        )
         assert created.status_code == 201, created.text
         # The author is the token's owner, whatever the body claims.
         assert created.json()["author"] == "jo" and created.json()["latest"]["author"] == "jo"
-        job = client.post("/api/jobs", headers=auth, json={
-            "setup_id": created.json()["id"], "kind": "ymd",
-            "params": {"speed_kph": 80, "beta_deg": 0, "steer_deg": 1}})
+        job = client.post(
+            "/api/jobs",
+            headers=auth,
+            json={
+                "setup_id": created.json()["id"],
+                "kind": "ymd",
+                "params": {"speed_kph": 80, "beta_deg": 0, "steer_deg": 1},
+            },
+        )
         assert job.status_code == 202 and job.json()["author"] == "jo"
 
 
 def test_token_create_rejects_an_empty_name(tmp_path: Path) -> None:
     done = subprocess.run(
-        [str(CORNERLAB), "token", "create", "--name", " ",
-         "--database-url", f"sqlite:///{tmp_path / 't.db'}"],
-        capture_output=True, text=True, timeout=120,
+        [
+            str(CORNERLAB),
+            "token",
+            "create",
+            "--name",
+            " ",
+            "--database-url",
+            f"sqlite:///{tmp_path / 't.db'}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert done.returncode == 2 and "--name" in done.stderr
 
 
 def test_token_create_if_none_makes_only_the_first(tmp_path: Path) -> None:
     url = f"sqlite:///{tmp_path / 'once.db'}"
-    command = [str(CORNERLAB), "token", "create", "--name", "admin", "--if-none",
-               "--database-url", url]
+    command = [
+        str(CORNERLAB),
+        "token",
+        "create",
+        "--name",
+        "admin",
+        "--if-none",
+        "--database-url",
+        url,
+    ]
     first = subprocess.run(command, capture_output=True, text=True, timeout=120, check=True)
     second = subprocess.run(command, capture_output=True, text=True, timeout=120, check=True)
     assert first.stdout.strip().splitlines()[-1].startswith("cl_")

@@ -23,11 +23,13 @@ def test_parameter_diff_lists_only_paths_that_differ() -> None:
 
 
 def test_metric_deltas_are_relative_to_the_first() -> None:
-    table = metric_deltas([
-        {"max_ay_mps2": 10.0, "limit_yaw_moment_Nm": -300.0, "note": "x"},
-        {"max_ay_mps2": 10.5, "limit_yaw_moment_Nm": None, "note": "y"},
-        {"max_ay_mps2": 9.0, "limit_yaw_moment_Nm": -100.0},
-    ])
+    table = metric_deltas(
+        [
+            {"max_ay_mps2": 10.0, "limit_yaw_moment_Nm": -300.0, "note": "x"},
+            {"max_ay_mps2": 10.5, "limit_yaw_moment_Nm": None, "note": "y"},
+            {"max_ay_mps2": 9.0, "limit_yaw_moment_Nm": -100.0},
+        ]
+    )
     assert table["max_ay_mps2"] == {"values": [10.0, 10.5, 9.0], "deltas": [0.0, 0.5, -1.0]}
     assert table["limit_yaw_moment_Nm"]["deltas"] == [0.0, None, 200.0]
     assert table["note"] == {"values": ["x", "y", None], "deltas": [None, None, None]}

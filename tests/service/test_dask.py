@@ -38,10 +38,10 @@ def cluster() -> Iterator[Any]:
 
 
 def test_runner_selection(cluster: Any) -> None:
-    assert isinstance(make_runner(dask_scheduler=None, workers=1, job_function=execute),
-                      LocalRunner)
-    runner = make_runner(dask_scheduler=cluster.scheduler_address, workers=1,
-                         job_function=execute)
+    assert isinstance(
+        make_runner(dask_scheduler=None, workers=1, job_function=execute), LocalRunner
+    )
+    runner = make_runner(dask_scheduler=cluster.scheduler_address, workers=1, job_function=execute)
     try:
         assert isinstance(runner, DaskRunner) and runner.name == "dask"
     finally:
@@ -56,8 +56,12 @@ def test_job_runs_on_dask_with_the_local_result(
     with sessions() as session:
         revision = get_revision(session, 1)
         payload = {
-            "job_id": 0, "kind": "ymd", "params": PARAMS, "setup": revision.body,
-            "setup_name": revision.name, "setup_sha256": revision.sha256,
+            "job_id": 0,
+            "kind": "ymd",
+            "params": PARAMS,
+            "setup": revision.body,
+            "setup_name": revision.name,
+            "setup_sha256": revision.sha256,
             "tyres": tyre_texts(session, list(revision_tyres(revision).values())),
         }
         revision_id = revision.id
@@ -65,8 +69,9 @@ def test_job_runs_on_dask_with_the_local_result(
     supervisor = Supervisor(sessions, runner, poll_interval_s=0.05)
     supervisor.start()
     try:
-        job_id = supervisor.submit(setup_revision_id=revision_id, kind="ymd", params=PARAMS,
-                                   grid_points=9, author="t")
+        job_id = supervisor.submit(
+            setup_revision_id=revision_id, kind="ymd", params=PARAMS, grid_points=9, author="t"
+        )
         deadline = time.monotonic() + 120
         while True:
             with sessions() as session:

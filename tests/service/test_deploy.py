@@ -45,8 +45,10 @@ def test_services_and_wiring(compose: dict[str, Any]) -> None:
     pg_env = _env(services["postgres"])
     assert database.scheme == "postgresql+psycopg"
     assert database.hostname == "postgres"
-    assert (database.username, database.password) == (pg_env["POSTGRES_USER"],
-                                                      pg_env["POSTGRES_PASSWORD"])
+    assert (database.username, database.password) == (
+        pg_env["POSTGRES_USER"],
+        pg_env["POSTGRES_PASSWORD"],
+    )
     assert database.path == "/" + pg_env["POSTGRES_DB"]
     scheduler = urlsplit(api_env["CORNERLAB_DASK_SCHEDULER"])
     assert scheduler.hostname == "scheduler"
@@ -85,8 +87,14 @@ def test_commands_exist() -> None:
 def test_alembic_command_line_migrates_the_configured_database(tmp_path: Path) -> None:
     # What the api container runs first, here against SQLite instead of PostgreSQL.
     url = f"sqlite:///{tmp_path / 'compose.db'}"
-    subprocess.run([str(BIN / "alembic"), "upgrade", "head"], cwd=REPO, check=True, timeout=120,
-                   env={**os.environ, "CORNERLAB_DATABASE_URL": url}, capture_output=True)
+    subprocess.run(
+        [str(BIN / "alembic"), "upgrade", "head"],
+        cwd=REPO,
+        check=True,
+        timeout=120,
+        env={**os.environ, "CORNERLAB_DATABASE_URL": url},
+        capture_output=True,
+    )
     engine = make_engine(url)
     try:
         assert {"setups", "jobs", "results", "api_tokens"} <= set(inspect(engine).get_table_names())

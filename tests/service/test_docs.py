@@ -43,8 +43,9 @@ class Client:
 
 @pytest.fixture
 def client(tmp_path: Path) -> Client:
-    settings = Settings(database_url=f"sqlite:///{tmp_path / 'unused.db'}",
-                        frontend_dir=REPO / "frontend")
+    settings = Settings(
+        database_url=f"sqlite:///{tmp_path / 'unused.db'}", frontend_dir=REPO / "frontend"
+    )
     return Client(create_app(settings))
 
 

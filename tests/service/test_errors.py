@@ -57,23 +57,29 @@ def test_setup_errors_name_the_field(client: httpx.Client, library_setup: dict[s
 
     assert _locs(client.post("/api/setups", json={"note": "x"})) == [["body", "setup"]]
     assert _locs(client.post("/api/setups", json={"setup": [1, 2]}))[0][:2] == ["body", "setup"]
-    broken = client.post("/api/setups", content=b"{not json", headers={"content-type":
-                                                                        "application/json"})
+    broken = client.post(
+        "/api/setups", content=b"{not json", headers={"content-type": "application/json"}
+    )
     assert broken.status_code == 422
     assert ["body", "setup", "mass", "total_kg"] in _locs(
-        client.post("/api/setups/validate", json={"setup": bad}))
+        client.post("/api/setups/validate", json={"setup": bad})
+    )
     checked = client.post("/api/setups/validate", json={"setup": library_setup})
     assert checked.status_code == 200 and checked.json()["valid"] is True
-    assert client.post("/api/setups/9999/revisions",
-                       json={"setup": library_setup}).status_code == 404
+    assert (
+        client.post("/api/setups/9999/revisions", json={"setup": library_setup}).status_code == 404
+    )
 
 
 def test_every_wrongly_typed_setup_field_is_a_422_naming_it(
     client: httpx.Client, library_setup: dict[str, Any]
 ) -> None:
     # A string where a number belongs, at every numeric leaf of a valid setup.
-    leaves = [p for p, v in flatten(library_setup).items()
-              if isinstance(v, int | float) and not isinstance(v, bool)]
+    leaves = [
+        p
+        for p, v in flatten(library_setup).items()
+        if isinstance(v, int | float) and not isinstance(v, bool)
+    ]
     assert len(leaves) > 30
     for path in leaves:
         body = copy.deepcopy(library_setup)
@@ -92,8 +98,9 @@ def test_job_errors(client: httpx.Client) -> None:
     setup_id = client.get("/api/setups").json()["data"][0]["id"]
 
     def submit(**body: Any) -> httpx.Response:
-        return client.post("/api/jobs", json={"setup_id": setup_id, "kind": "ymd",
-                                              "params": YMD, **body})
+        return client.post(
+            "/api/jobs", json={"setup_id": setup_id, "kind": "ymd", "params": YMD, **body}
+        )
 
     assert _locs(submit(kind="lap")) == [["body", "kind"]]
     bad_count = {**YMD, "beta_deg": {"start": -4, "stop": 4, "count": 0}}
@@ -101,8 +108,11 @@ def test_job_errors(client: httpx.Client) -> None:
     assert _locs(submit(params={**YMD, "speed_kph": "fast"})) == [["body", "params", "speed_kph"]]
     assert _locs(submit(setup_id="one"))[0][:2] == ["body", "setup_id"]
     # 201 x 201 = 40401 points, over the default limit of 20000 per job.
-    huge = {**YMD, "beta_deg": {"start": -8, "stop": 8, "count": 201},
-            "steer_deg": {"start": -8, "stop": 8, "count": 201}}
+    huge = {
+        **YMD,
+        "beta_deg": {"start": -8, "stop": 8, "count": 201},
+        "steer_deg": {"start": -8, "stop": 8, "count": 201},
+    }
     response = submit(params=huge)
     assert _locs(response) == [["body", "params"]]
     assert "40401" in response.text and "20000" in response.text
@@ -154,8 +164,11 @@ def test_compare_input(client: httpx.Client) -> None:
 
 def test_bodies_over_the_limit_are_413(client: httpx.Client) -> None:
     big = b"x" * 2_100_000  # over the 2 000 000-byte default
-    response = client.post("/api/setups", content=b'{"setup": {"name": "' + big + b'"}}',
-                           headers={"content-type": "application/json"})
+    response = client.post(
+        "/api/setups",
+        content=b'{"setup": {"name": "' + big + b'"}}',
+        headers={"content-type": "application/json"},
+    )
     assert response.status_code == 413
     assert client.post("/api/tyres", files={"file": ("big.tir", big)}).status_code == 413
 

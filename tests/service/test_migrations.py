@@ -15,7 +15,13 @@ from cornerlab.service.db import Base, alembic_config, make_engine, migrate
 from tests.service.conftest import ALEMBIC_DIR
 
 TABLES = {
-    "setups", "setup_revisions", "setup_revision_tyres", "tyres", "jobs", "results", "api_tokens",
+    "setups",
+    "setup_revisions",
+    "setup_revision_tyres",
+    "tyres",
+    "jobs",
+    "results",
+    "api_tokens",
 }
 
 
@@ -68,16 +74,21 @@ def test_upgrade_from_0001_keeps_results_and_fills_stored_bytes(tmp_path: Path) 
         with engine.begin() as connection:
             now = "2026-01-01 00:00:00"
             connection.exec_driver_sql(
-                "INSERT INTO setups VALUES (1, 's', 'a', ?, 0, NULL, 1)", (now,))
+                "INSERT INTO setups VALUES (1, 's', 'a', ?, 0, NULL, 1)", (now,)
+            )
             connection.exec_driver_sql(
                 "INSERT INTO setup_revisions VALUES (1, 1, 1, NULL, 'a', '', ?, 's', ?, '{}')",
-                (now, "0" * 64))
+                (now, "0" * 64),
+            )
             connection.exec_driver_sql(
                 "INSERT INTO jobs VALUES (1, 1, 'ymd', '{}', 1, 'done', 1.0, NULL, 'local', 1, 0,"
-                " 'a', ?, NULL, NULL)", (now,))
+                " 'a', ?, NULL, NULL)",
+                (now,),
+            )
             connection.exec_driver_sql(
                 "INSERT INTO results VALUES (1, 1, 1, 'ymd', 'v', '[]', '{}', '{}', 10, ?, ?)",
-                (b"123456789", now))
+                (b"123456789", now),
+            )
         migrate(url, ALEMBIC_DIR)
         with engine.connect() as connection:
             row = connection.exec_driver_sql("SELECT stored_bytes FROM results").one()

@@ -95,24 +95,52 @@ def cluster() -> Iterator[Cluster]:
         try:
             owner = pwd.getpwnam("postgres")
         except KeyError as exc:
-            raise RuntimeError("running as root needs the `postgres` user of the Debian "
-                               "postgresql package: run `make system-deps`") from exc
+            raise RuntimeError(
+                "running as root needs the `postgres` user of the Debian "
+                "postgresql package: run `make system-deps`"
+            ) from exc
         os.chown(root, owner.pw_uid, owner.pw_gid)
         prefix = ["runuser", "-u", "postgres", "--"]
     data, log = root / "data", root / "server.log"
     user = "cornerlab"
     port = free_port()
     subprocess.run(
-        [*prefix, initdb, "-D", str(data), "-U", user, "--auth=trust", "-E", "UTF8",
-         "--no-sync", "--no-instructions"],
-        check=True, capture_output=True, timeout=120,
+        [
+            *prefix,
+            initdb,
+            "-D",
+            str(data),
+            "-U",
+            user,
+            "--auth=trust",
+            "-E",
+            "UTF8",
+            "--no-sync",
+            "--no-instructions",
+        ],
+        check=True,
+        capture_output=True,
+        timeout=120,
     )
     # fsync off: the data is thrown away, and it keeps the test fast on a shared disk.
     options = f"-h 127.0.0.1 -p {port} -k {root} -c fsync=off -c full_page_writes=off"
     started = subprocess.run(
-        [*prefix, pg_ctl, "-D", str(data), "-l", str(log), "-o", options, "-w", "-t", "60",
-         "start"],
-        capture_output=True, timeout=120,
+        [
+            *prefix,
+            pg_ctl,
+            "-D",
+            str(data),
+            "-l",
+            str(log),
+            "-o",
+            options,
+            "-w",
+            "-t",
+            "60",
+            "start",
+        ],
+        capture_output=True,
+        timeout=120,
     )
     if started.returncode != 0:
         detail = log.read_text() if log.exists() else ""
@@ -121,8 +149,11 @@ def cluster() -> Iterator[Cluster]:
     try:
         yield Cluster(port=port, user=user, root=root)
     finally:
-        subprocess.run([*prefix, pg_ctl, "-D", str(data), "-m", "fast", "-w", "stop"],
-                       capture_output=True, timeout=120)
+        subprocess.run(
+            [*prefix, pg_ctl, "-D", str(data), "-m", "fast", "-w", "stop"],
+            capture_output=True,
+            timeout=120,
+        )
         shutil.rmtree(root, ignore_errors=True)
 
 
@@ -154,8 +185,9 @@ def test_migrations_upgrade_downgrade_upgrade(cluster: Cluster) -> None:
 
 
 @pytest.fixture(scope="module")
-def pg_service(cluster: Cluster, tmp_path_factory: pytest.TempPathFactory
-               ) -> Iterator[ServiceProcess]:
+def pg_service(
+    cluster: Cluster, tmp_path_factory: pytest.TempPathFactory
+) -> Iterator[ServiceProcess]:
     url = cluster.create_database("served")
     tmp = tmp_path_factory.mktemp("pg-served")
     service = ServiceProcess(url, tmp / "serve.log", env={"CORNERLAB_WORKERS": "1"})
@@ -169,8 +201,9 @@ def test_serve_round_trip_on_postgresql(pg_service: ServiceProcess) -> None:
         health = client.get("/api/health").json()
         assert health["database"] == "postgresql"
 
-        uploaded = client.post("/api/tyres",
-                               files={"file": (TYRE_FILE.name, TYRE_FILE.read_bytes())})
+        uploaded = client.post(
+            "/api/tyres", files={"file": (TYRE_FILE.name, TYRE_FILE.read_bytes())}
+        )
         assert uploaded.status_code == 201, uploaded.text
         sha = uploaded.json()["sha256"]
         # The .tir text comes back byte for byte (a TEXT column on PostgreSQL).
@@ -184,8 +217,10 @@ def test_serve_round_trip_on_postgresql(pg_service: ServiceProcess) -> None:
         setup_id = created.json()["id"]
         stiffer = copy.deepcopy(body)
         stiffer["suspension"]["front"]["arb_roll_stiffness_Nm_per_deg"] = 1300.0
-        second = client.post(f"/api/setups/{setup_id}/revisions",
-                             json={"setup": stiffer, "author": "pg", "note": "front bar"})
+        second = client.post(
+            f"/api/setups/{setup_id}/revisions",
+            json={"setup": stiffer, "author": "pg", "note": "front bar"},
+        )
         assert second.status_code == 201, second.text
         assert second.json()["revision"] == 2 and second.json()["parent_revision"] == 1
         revisions = client.get(f"/api/setups/{setup_id}/revisions").json()["data"]
@@ -196,8 +231,15 @@ def test_serve_round_trip_on_postgresql(pg_service: ServiceProcess) -> None:
 
         jobs = []
         for revision in (1, 2):
-            posted = client.post("/api/jobs", json={
-                "setup_id": setup_id, "revision": revision, "kind": "ymd", "params": SMALL_YMD})
+            posted = client.post(
+                "/api/jobs",
+                json={
+                    "setup_id": setup_id,
+                    "revision": revision,
+                    "kind": "ymd",
+                    "params": SMALL_YMD,
+                },
+            )
             assert posted.status_code == 202, posted.text
             jobs.append(wait_for(client, posted.json()["id"], timeout=120))
         for job in jobs:
@@ -209,16 +251,24 @@ def test_serve_round_trip_on_postgresql(pg_service: ServiceProcess) -> None:
         # What PostgreSQL stored (zlib body in BYTEA, JSON metrics) is exactly what the worker
         # computed: the same job function run here on the same input gives identical JSON.
         revision_1 = client.get(f"/api/setups/{setup_id}/revisions/1").json()
-        direct = execute({
-            "kind": "ymd", "params": jobs[0]["params"], "setup": revision_1["setup"],
-            "setup_name": revision_1["name"], "setup_sha256": revision_1["sha256"],
-            "tyres": {sha: client.get(f"/api/tyres/{sha}").text}}, lambda _f: None, lambda: False)
+        direct = execute(
+            {
+                "kind": "ymd",
+                "params": jobs[0]["params"],
+                "setup": revision_1["setup"],
+                "setup_name": revision_1["name"],
+                "setup_sha256": revision_1["sha256"],
+                "tyres": {sha: client.get(f"/api/tyres/{sha}").text},
+            },
+            lambda _f: None,
+            lambda: False,
+        )
         assert result == direct
 
         compare = client.get("/api/compare", params={"jobs": f"{jobs[0]['id']},{jobs[1]['id']}"})
         assert compare.status_code == 200, compare.text
         assert compare.json()["parameters"] == {
-            "suspension.front.arb_roll_stiffness_Nm_per_deg": [900.0, 1300.0]}
+            "suspension.front.arb_roll_stiffness_Nm_per_deg": [900.0, 1300.0]
+        }
         listed = client.get("/api/results", params={"setup_id": setup_id, "kind": "ymd"}).json()
-        assert sorted(r["id"] for r in listed["data"]) == sorted(
-            j["result"]["id"] for j in jobs)
+        assert sorted(r["id"] for r in listed["data"]) == sorted(j["result"]["id"] for j in jobs)

@@ -28,8 +28,10 @@ def test_jobs_survive_kill_9(service_factory: Any) -> None:
         setups = {s["name"]: s["id"] for s in client.get("/api/setups").json()["data"]}
         params = {"speed_kph": 100.0, "beta_deg": GRID_41, "steer_deg": GRID_41, "throttle": 0.0}
         ids = [
-            client.post("/api/jobs", json={"setup_id": setups["RWD GT car"], "kind": "ymd",
-                                           "params": params}).json()["id"]
+            client.post(
+                "/api/jobs",
+                json={"setup_id": setups["RWD GT car"], "kind": "ymd", "params": params},
+            ).json()["id"]
             for _ in range(3)
         ]
         deadline = time.monotonic() + 60

@@ -32,8 +32,15 @@ def _revision(sessions: sessionmaker[Session]) -> int:
         session.add(setup)
         session.flush()
         revision = SetupRevision(
-            setup_id=setup.id, revision=1, parent_revision=None, author="test", note="",
-            created_at=utcnow(), name="test", sha256="0" * 64, body={"name": "test"},
+            setup_id=setup.id,
+            revision=1,
+            parent_revision=None,
+            author="test",
+            note="",
+            created_at=utcnow(),
+            name="test",
+            sha256="0" * 64,
+            body={"name": "test"},
         )
         session.add(revision)
         session.commit()
@@ -190,10 +197,16 @@ def test_recover_requeues_interrupted_jobs(
         for status, cancel in (("running", False), ("queued", False), ("running", True)):
             session.add(
                 Job(
-                    setup_revision_id=revision_id, kind="test", params={"steps": 1},
-                    grid_points=1, status=status, progress=0.4,
+                    setup_revision_id=revision_id,
+                    kind="test",
+                    params={"steps": 1},
+                    grid_points=1,
+                    status=status,
+                    progress=0.4,
                     attempts=1 if status == "running" else 0,
-                    cancel_requested=cancel, author="t", created_at=utcnow(),
+                    cancel_requested=cancel,
+                    author="t",
+                    created_at=utcnow(),
                 )
             )
         session.commit()

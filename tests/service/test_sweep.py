@@ -39,17 +39,34 @@ def _gt_id(client: httpx.Client) -> int:
 
 
 def _submit(client: httpx.Client, params: dict[str, Any]) -> httpx.Response:
-    return client.post("/api/jobs", json={"setup_id": _gt_id(client), "kind": "sweep",
-                                          "params": params})
+    return client.post(
+        "/api/jobs", json={"setup_id": _gt_id(client), "kind": "sweep", "params": params}
+    )
 
 
 def test_rest_sweep_equals_command_line(client: httpx.Client, tmp_path: Path) -> None:
     out = tmp_path / "cli.json"
     subprocess.run(
-        [str(CORNERLAB), "sweep", str(EXAMPLES / "rwd-gt-car.json"), "--parameter", FRONT_ARB,
-         "--values", "500,900,1300", "--speed-kph", "100", "--beta-deg=-6:6:7",
-         "--steer-deg=-6:6:5", "--throttle", "0", "--out", str(out)],
-        check=True, timeout=300, capture_output=True,
+        [
+            str(CORNERLAB),
+            "sweep",
+            str(EXAMPLES / "rwd-gt-car.json"),
+            "--parameter",
+            FRONT_ARB,
+            "--values",
+            "500,900,1300",
+            "--speed-kph",
+            "100",
+            "--beta-deg=-6:6:7",
+            "--steer-deg=-6:6:5",
+            "--throttle",
+            "0",
+            "--out",
+            str(out),
+        ],
+        check=True,
+        timeout=300,
+        capture_output=True,
     )
     cli = json.loads(out.read_text())
     posted = _submit(client, SWEEP)
@@ -67,8 +84,11 @@ def test_rest_sweep_equals_command_line(client: httpx.Client, tmp_path: Path) ->
     assert limit == sorted(limit, reverse=True)  # stiffer front bar, more understeer
     # The stored provenance keeps the metric series; the CSV has one row per value.
     assert job["result"]["metrics"]["limit_yaw_moment_Nm"] == limit
-    rows = list(csv.DictReader(io.StringIO(
-        client.get(f"/api/jobs/{job['id']}/result", params={"format": "csv"}).text)))
+    rows = list(
+        csv.DictReader(
+            io.StringIO(client.get(f"/api/jobs/{job['id']}/result", params={"format": "csv"}).text)
+        )
+    )
     assert [float(r[FRONT_ARB]) for r in rows] == SWEEP["values"]
     assert [float(r["limit_yaw_moment_Nm"]) for r in rows] == pytest.approx(limit, rel=1e-12)
 
@@ -95,9 +115,12 @@ def test_bad_path_or_value_is_a_422_naming_the_field(client: httpx.Client) -> No
     speed = _detail(_submit(client, {**SWEEP, "speed_kph": -1}))
     assert speed["loc"] == ["body", "params", "speed_kph"]
     # 25 values of a 41 x 41 diagram are 42025 points, over the service's 20000.
-    big = {**SWEEP, "values": {"start": 500, "stop": 1300, "count": 25},
-           "beta_deg": {"start": -8, "stop": 8, "count": 41},
-           "steer_deg": {"start": -8, "stop": 8, "count": 41}}
+    big = {
+        **SWEEP,
+        "values": {"start": 500, "stop": 1300, "count": 25},
+        "beta_deg": {"start": -8, "stop": 8, "count": 41},
+        "steer_deg": {"start": -8, "stop": 8, "count": 41},
+    }
     too_many = _detail(_submit(client, big))
     assert too_many["loc"] == ["body", "params"] and "42025 grid points" in too_many["msg"]
     # None of them was stored as a job.

@@ -25,23 +25,36 @@ def _telemetry_options(parser: argparse.ArgumentParser, *, required: bool) -> No
     if required:
         parser.add_argument("telemetry", help="logged CSV with ax, ay and speed columns")
     else:
-        parser.add_argument("--telemetry", metavar="CSV",
-                            help="logged CSV with ax, ay and speed to lay over the envelopes")
+        parser.add_argument(
+            "--telemetry",
+            metavar="CSV",
+            help="logged CSV with ax, ay and speed to lay over the envelopes",
+        )
     parser.add_argument("--ax-column", help="header of the longitudinal acceleration column")
     parser.add_argument("--ay-column", help="header of the lateral acceleration column")
     parser.add_argument("--speed-column", help="header of the speed column")
-    parser.add_argument("--accel-unit", choices=("mps2", "g"),
-                        help="unit of both accelerations when the header does not say")
-    parser.add_argument("--speed-unit", choices=("mps", "kph"),
-                        help="unit of the speed when the header does not say")
+    parser.add_argument(
+        "--accel-unit",
+        choices=("mps2", "g"),
+        help="unit of both accelerations when the header does not say",
+    )
+    parser.add_argument(
+        "--speed-unit",
+        choices=("mps", "kph"),
+        help="unit of the speed when the header does not say",
+    )
 
 
 def register(sub: Any) -> None:
     p = sub.add_parser("gg", help="g-g(-V) envelopes (trimmed, N = 0), optional telemetry overlay")
     p.add_argument("setup", help="setup JSON file")
     p.add_argument("--speed-kph", required=True, help="comma-separated speeds [km/h]")
-    p.add_argument("--ax-levels", type=int, default=9,
-                   help="number of tangential-acceleration levels per speed (default 9)")
+    p.add_argument(
+        "--ax-levels",
+        type=int,
+        default=9,
+        help="number of tangential-acceleration levels per speed (default 9)",
+    )
     p.add_argument("--out", help="write the result JSON here (default stdout)")
     _telemetry_options(p, required=False)
     p.set_defaults(handler=_gg)
@@ -56,8 +69,11 @@ def register(sub: Any) -> None:
 
     p = sub.add_parser("handling", help="handling summary: single-track figures, circular test")
     p.add_argument("setup", help="setup JSON file")
-    p.add_argument("--radius-m", default="40,100",
-                   help="comma-separated radii of the circular test [m] (default 40,100)")
+    p.add_argument(
+        "--radius-m",
+        default="40,100",
+        help="comma-separated radii of the circular test [m] (default 40,100)",
+    )
     p.add_argument("--gain-speed-kph", help="comma-separated speeds of the yaw-rate gain [km/h]")
     p.add_argument("--out", help="write the result JSON here (default stdout)")
     p.set_defaults(handler=_handling)
@@ -94,9 +110,14 @@ def _overlay(result: dict[str, Any], args: argparse.Namespace, path: str) -> Non
     from cornerlab.telemetry import TelemetryError, envelope_usage, read_telemetry, usage_json
 
     try:
-        log = read_telemetry(Path(path), ax_column=args.ax_column, ay_column=args.ay_column,
-                             speed_column=args.speed_column, accel_unit=args.accel_unit,
-                             speed_unit=args.speed_unit)
+        log = read_telemetry(
+            Path(path),
+            ax_column=args.ax_column,
+            ay_column=args.ay_column,
+            speed_column=args.speed_column,
+            accel_unit=args.accel_unit,
+            speed_unit=args.speed_unit,
+        )
         usage = envelope_usage(result["envelopes"], log)
     except TelemetryError as exc:
         raise CliError(f"telemetry {exc}") from exc
@@ -108,8 +129,10 @@ def _fmt(value: Any, digits: int = 3, scale: float = 1.0) -> str:
 
 
 def _gg_summary(result: dict[str, Any], seconds: float, out: str) -> str:
-    lines = [f"g-g-V of {result['setup']['name']} ({seconds:.1f} s):",
-             "  speed     lateral (left/right)   drive              braking"]
+    lines = [
+        f"g-g-V of {result['setup']['name']} ({seconds:.1f} s):",
+        "  speed     lateral (left/right)   drive              braking",
+    ]
     for e in result["envelopes"]:
         lines.append(
             f"  {e['speed_kph']:5.0f} km/h  {_fmt(e['lateral_limit_mps2'], scale=1 / G)} / "
@@ -169,9 +192,11 @@ def _wt(args: argparse.Namespace) -> int:
     result, _ = _run("wt", args.setup, params)
     write_json(result, args.out)
     if args.out:
-        lines = [f"weight transfer of {result['setup']['name']} at "
-                 f"{params['speed_kph']:g} km/h, ay {params['ay_mps2']:g} m/s^2, "
-                 f"ax {params['ax_mps2']:g} m/s^2:"]
+        lines = [
+            f"weight transfer of {result['setup']['name']} at "
+            f"{params['speed_kph']:g} km/h, ay {params['ay_mps2']:g} m/s^2, "
+            f"ax {params['ax_mps2']:g} m/s^2:"
+        ]
         for key in ("linear", "solver"):
             b = result[key]
             if b is None:
@@ -193,8 +218,9 @@ def _handling(args: argparse.Namespace) -> int:
     radii = parse_list(args.radius_m, "--radius-m")
     params: dict[str, Any] = {"radius_m": [float(v) for v in radii]}
     if args.gain_speed_kph:
-        params["gain_speed_kph"] = [float(v) for v in parse_list(args.gain_speed_kph,
-                                                                 "--gain-speed-kph")]
+        params["gain_speed_kph"] = [
+            float(v) for v in parse_list(args.gain_speed_kph, "--gain-speed-kph")
+        ]
     result, seconds = _run("handling", args.setup, params)
     write_json(result, args.out)
     if args.out:

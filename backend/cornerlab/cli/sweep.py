@@ -27,12 +27,14 @@ def register(sub: Any) -> None:
     p = sub.add_parser("sweep", help="YMD metrics over the values of one setup parameter")
     p.add_argument("setup", help="setup JSON file")
     p.add_argument(
-        "--parameter", required=True,
+        "--parameter",
+        required=True,
         help="dotted path of a numeric setup field, e.g. "
         "suspension.front.arb_roll_stiffness_Nm_per_deg",
     )
-    p.add_argument("--values", required=True,
-                   help="values of the parameter: 500,900,1300 or start:stop:count")
+    p.add_argument(
+        "--values", required=True, help="values of the parameter: 500,900,1300 or start:stop:count"
+    )
     p.add_argument("--speed-kph", required=True, help="CG speed [km/h]")
     p.add_argument("--beta-deg", required=True, help="body slip range start:stop:count [deg]")
     steer = p.add_mutually_exclusive_group(required=True)
@@ -110,8 +112,9 @@ def _print_summary(result: dict[str, Any], out: str) -> None:
         "  " + "  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True)),
     ]
     for n, value in enumerate(values):
-        cells = [f"{value:g}"] + [_cell(m.get(key, [None] * len(values))[n], digits)
-                                  for key, _, digits in SUMMARY_COLUMNS]
+        cells = [f"{value:g}"] + [
+            _cell(m.get(key, [None] * len(values))[n], digits) for key, _, digits in SUMMARY_COLUMNS
+        ]
         lines.append("  " + "  ".join(c.rjust(w) for c, w in zip(cells, widths, strict=True)))
     shares = result["summary"]["converged_share"]
     lines.append(f"  converged: {min(shares) * 100:.1f} % of the points at worst")

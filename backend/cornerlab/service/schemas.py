@@ -211,9 +211,15 @@ class JobCreate(BaseModel):
         json_schema_extra={
             "examples": [
                 {"setup_id": 1, "revision": 1, "kind": "ymd", "params": EXAMPLE_YMD_PARAMS},
-                {"setup_id": 1, "kind": "sweep", "params": {
-                    "parameter": "suspension.front.arb_roll_stiffness_Nm_per_deg",
-                    "values": [500.0, 900.0, 1300.0], **EXAMPLE_YMD_PARAMS}},
+                {
+                    "setup_id": 1,
+                    "kind": "sweep",
+                    "params": {
+                        "parameter": "suspension.front.arb_roll_stiffness_Nm_per_deg",
+                        "values": [500.0, 900.0, 1300.0],
+                        **EXAMPLE_YMD_PARAMS,
+                    },
+                },
             ]
         }
     )
