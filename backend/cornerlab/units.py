@@ -7,6 +7,7 @@ degrees, km/h and mm. Every conversion goes through these names, so a factor is 
 from __future__ import annotations
 
 import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -22,6 +23,7 @@ MM_PER_M = 1000.0
 """Millimetres per metre [mm/m]."""
 M_PER_MM = 1.0e-3
 """Metres per millimetre [m/mm]."""
+
 
 def _scale(value: ArrayLike, factor: float) -> float | NDArray[np.float64]:
     if isinstance(value, int | float) and not isinstance(value, bool):
