@@ -70,6 +70,9 @@ def test_tokens_are_stored_hashed_and_required_once_they_exist(service_factory: 
         body = {"setup": {"name": "x"}, "author": "someone else"}
         refused = client.post("/api/setups", json=body)
         assert refused.status_code == 401 and refused.headers["www-authenticate"] == "Bearer"
+        # The one 4xx body, naming the header.
+        [error] = refused.json()["detail"]
+        assert error["loc"] == ["header", "Authorization"] and error["type"] == "unauthorized"
         wrong = client.post("/api/setups", json=body, headers={"Authorization": "Bearer nope"})
         assert wrong.status_code == 401
         assert client.post("/api/jobs/1/cancel").status_code == 401

@@ -137,7 +137,9 @@ def test_job_errors(client: httpx.Client) -> None:
 def test_unknown_ids_are_404(client: httpx.Client, path: str) -> None:
     response = client.get(path)
     assert response.status_code == 404
-    assert "not found" in response.json()["detail"]
+    # The one 4xx body: a list of {loc, msg, type}.
+    [error] = response.json()["detail"]
+    assert "not found" in error["msg"] and error["type"] == "not_found"
 
 
 def test_ids_beyond_an_integer_column_are_422(client: httpx.Client) -> None:

@@ -3,19 +3,22 @@
 from __future__ import annotations
 
 import logging
+import re
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from typing import Any
 
 from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
 from fastapi.openapi.docs import get_swagger_ui_html, get_swagger_ui_oauth2_redirect_html
-from fastapi.responses import HTMLResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.responses import HTMLResponse, JSONResponse
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from cornerlab import SOLVER_VERSION
 from cornerlab.service.db import make_engine, make_session_factory
-from cornerlab.service.errors import AuthenticationError, InvalidInputError, ServiceError
+from cornerlab.service.errors import STATUS_TYPES, AuthenticationError, ServiceError, error_body
 from cornerlab.service.jobs import JobFunction, execute
 from cornerlab.service.routes import api_router
 from cornerlab.service.runner import Runner, make_runner
@@ -73,17 +76,108 @@ class BodySizeLimit:
 
     async def _reject(self, scope: Scope, receive: Receive, send: Send) -> None:
         response = JSONResponse(
-            {"detail": f"request body larger than {self.max_bytes} bytes"}, status_code=413
+            error_body(["body"], f"request body larger than {self.max_bytes} bytes", "too_large"),
+            status_code=413,
         )
         await response(scope, receive, send)
 
 
+# --- one body for every 4xx: {"detail": [{"loc", "msg", "type"}]} -------------------------------
+
+
 def _service_error(_request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, ServiceError)
-    if isinstance(exc, InvalidInputError):
-        return JSONResponse({"detail": exc.errors}, status_code=422)
     headers = {"WWW-Authenticate": "Bearer"} if isinstance(exc, AuthenticationError) else None
-    return JSONResponse({"detail": str(exc)}, status_code=exc.status_code, headers=headers)
+    return JSONResponse({"detail": exc.errors}, status_code=exc.status_code, headers=headers)
+
+
+def _validation_error(_request: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, RequestValidationError)
+    detail = [{"loc": list(e["loc"]), "msg": e["msg"], "type": e["type"]} for e in exc.errors()]
+    return JSONResponse({"detail": detail}, status_code=422)
+
+
+def _http_error(request: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, StarletteHTTPException)
+    headers = dict(exc.headers or {})
+    if exc.status_code == 405 and "Allow" not in headers:
+        # The static dashboard (the only other source of a 405) serves GET and HEAD.
+        headers["Allow"] = "GET, HEAD"
+    kind = STATUS_TYPES.get(exc.status_code, "error")
+    return JSONResponse(
+        error_body([], str(exc.detail), kind), status_code=exc.status_code, headers=headers
+    )
+
+
+API_METHODS = ["GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS"]
+
+
+def _path_methods(app: FastAPI) -> list[tuple[re.Pattern[str], set[str]]]:
+    """(path regex, methods) of every documented API path, from the app's OpenAPI."""
+    table = getattr(app.state, "path_methods", None)
+    if table is None:
+        table = []
+        for template, operations in app.openapi().get("paths", {}).items():
+            pattern = re.sub(r"\\\{[^/]+?\\\}", "[^/]+", re.escape(template))
+            table.append((re.compile(f"^{pattern}$"), {m.upper() for m in operations}))
+        app.state.path_methods = table
+    return table
+
+
+def _no_such_endpoint(request: Request) -> None:
+    """Under `/api`, a path no route serves is a 404, a known path with another method a 405
+    whose `Allow` lists every method of every route at that path (GET and POST of `/api/jobs`)."""
+    path = request.scope["path"]
+    allowed: set[str] = set()
+    for pattern, methods in _path_methods(request.app):
+        if pattern.match(path):
+            allowed |= methods
+    if allowed:
+        listed = ", ".join(sorted(allowed))
+        raise StarletteHTTPException(
+            405,
+            f"{request.method} is not allowed on {path} (allowed: {listed})",
+            headers={"Allow": listed},
+        )
+    raise StarletteHTTPException(404, f"no endpoint {path}")
+
+
+_ERROR_REF = {"application/json": {"schema": {"$ref": "#/components/schemas/ErrorBody"}}}
+_GENERIC_ERRORS = {
+    "400": "Malformed request (e.g. a multipart body that cannot be parsed).",
+    "422": "Bad input; each `detail[].loc` names the field or query parameter.",
+}
+
+
+def _document_errors(app: FastAPI) -> None:
+    """Every operation documents its 4xx answers with the one error body: 400 and 422
+    everywhere, 401 where a bearer token is taken, 413 where there is a body."""
+    build = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema:
+            return app.openapi_schema
+        schema = build()
+        for operations in schema.get("paths", {}).values():
+            for operation in operations.values():
+                responses = operation.setdefault("responses", {})
+                for code, text in _GENERIC_ERRORS.items():
+                    responses.setdefault(code, {"description": text})
+                if operation.get("security"):
+                    responses.setdefault(
+                        "401", {"description": "A token is needed: `Authorization: Bearer`."}
+                    )
+                if "requestBody" in operation:
+                    responses.setdefault(
+                        "413", {"description": "Body larger than `CORNERLAB_MAX_BODY_BYTES`."}
+                    )
+                for code, response in responses.items():
+                    if code.startswith("4"):
+                        response["content"] = _ERROR_REF
+        app.openapi_schema = schema
+        return schema
+
+    app.openapi = openapi  # type: ignore[method-assign]
 
 
 SWAGGER_UI_ASSETS = "/vendor/swagger-ui"
@@ -161,7 +255,18 @@ def create_app(
     _offline_docs(app)
     app.state.settings = settings
     app.add_exception_handler(ServiceError, _service_error)
+    app.add_exception_handler(RequestValidationError, _validation_error)
+    app.add_exception_handler(StarletteHTTPException, _http_error)
     app.include_router(api_router)
+    # After every API route, before the dashboard's catch-all mount.
+    app.add_api_route(
+        "/api/{path:path}",
+        _no_such_endpoint,
+        methods=API_METHODS,
+        include_in_schema=False,
+        name="no_such_endpoint",
+    )
+    _document_errors(app)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
     frontend = settings.frontend_dir
     if frontend.is_dir():

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 from collections.abc import Iterator
+from dataclasses import dataclass
 from typing import Annotated
 
 from fastapi import Depends, Path, Query, Request
+from fastapi.dependencies.models import Dependant
+from fastapi.routing import APIRoute
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
-from cornerlab.service.errors import AuthenticationError
+from cornerlab.service.errors import AuthenticationError, InvalidInputError
 from cornerlab.service.settings import Settings
 from cornerlab.service.supervisor import Supervisor
 from cornerlab.service.tokens import author_of, tokens_exist
@@ -41,6 +44,69 @@ def get_app_settings(request: Request) -> Settings:
 MAX_ID = 2_147_483_647
 IdPath = Annotated[int, Path(ge=1, le=MAX_ID)]
 IdQuery = Annotated[int | None, Query(ge=1, le=MAX_ID)]
+
+MAX_PAGE = 1000
+
+
+@dataclass(frozen=True)
+class Paging:
+    """Which slice of a list to answer."""
+
+    limit: int
+    offset: int
+
+
+def get_paging(
+    limit: Annotated[int, Query(ge=1, le=MAX_PAGE, description="Rows per page.")] = 100,
+    offset: Annotated[
+        int, Query(ge=0, le=MAX_ID, description="Rows to skip (`total` counts them all).")
+    ] = 0,
+) -> Paging:
+    return Paging(limit=limit, offset=offset)
+
+
+PagingDep = Annotated[Paging, Depends(get_paging)]
+
+_QUERY_NAMES: dict[int, frozenset[str]] = {}
+
+
+def _declared_query(dependant: Dependant) -> set[str]:
+    """Query parameter names of a route's function and of all its dependencies."""
+    names = {param.alias for param in dependant.query_params}
+    for sub in dependant.dependencies:
+        names |= _declared_query(sub)
+    return names
+
+
+def _query_names(route: APIRoute) -> frozenset[str]:
+    names = _QUERY_NAMES.get(id(route))
+    if names is None:
+        names = frozenset(_declared_query(route.dependant))
+        _QUERY_NAMES[id(route)] = names
+    return names
+
+
+def reject_unknown_query(request: Request) -> None:
+    """A 422 naming every query parameter the route does not take (a misspelt `limt=5` would
+    otherwise be ignored silently)."""
+    route = request.scope.get("route")
+    if not isinstance(route, APIRoute) or not request.query_params:
+        return
+    known = _query_names(route)
+    unknown = [name for name in dict.fromkeys(request.query_params.keys()) if name not in known]
+    if unknown:
+        takes = ", ".join(sorted(known)) or "none"
+        raise InvalidInputError(
+            [
+                {
+                    "loc": ["query", name],
+                    "msg": f"unknown query parameter {name!r} (this endpoint takes: {takes})",
+                    "type": "extra_forbidden",
+                }
+                for name in unknown
+            ]
+        )
+
 
 SessionDep = Annotated[Session, Depends(get_session)]
 SupervisorDep = Annotated[Supervisor, Depends(get_supervisor)]

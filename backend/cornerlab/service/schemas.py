@@ -84,6 +84,36 @@ EXAMPLE_YMD_PARAMS: dict[str, Any] = {
 }
 
 
+# --- errors and lists -------------------------------------------------------------------------
+
+
+class ErrorDetail(BaseModel):
+    """One problem with a request."""
+
+    loc: list[str | int] = Field(
+        description='Where: `["body", "params", "beta_deg", "count"]`, '
+        '`["query", "limit"]`, `["path", "job_id"]`; `[]` for the request as a whole.'
+    )
+    msg: str = Field(description="What is wrong, naming the bound where there is one.")
+    type: str = Field(
+        description="Machine-readable kind: pydantic's error type for bad input "
+        "(`missing`, `extra_forbidden`, `out_of_bounds`, ...), else `not_found`, `conflict`, "
+        "`unauthorized`, `bad_request`, `method_not_allowed`, `too_large`."
+    )
+
+
+class ErrorBody(BaseModel):
+    """The body of every 4xx answer."""
+
+    detail: list[ErrorDetail]
+
+
+class Page(BaseModel):
+    """Common part of the list answers."""
+
+    total: int = Field(ge=0, description="Rows matching the query, all pages together.")
+
+
 # --- setups -----------------------------------------------------------------------------------
 
 
@@ -172,14 +202,12 @@ class SetupPublic(SetupSummary):
     latest: SetupRevisionPublic
 
 
-class SetupsPublic(BaseModel):
+class SetupsPublic(Page):
     data: list[SetupSummary]
-    count: int
 
 
-class SetupRevisionsPublic(BaseModel):
+class SetupRevisionsPublic(Page):
     data: list[SetupRevisionSummary]
-    count: int
 
 
 # --- tyres ------------------------------------------------------------------------------------
@@ -196,9 +224,8 @@ class TyrePublic(BaseModel):
     created_at: datetime
 
 
-class TyresPublic(BaseModel):
+class TyresPublic(Page):
     data: list[TyrePublic]
-    count: int
 
 
 # --- jobs and results -------------------------------------------------------------------------
@@ -252,9 +279,8 @@ class ResultPublic(BaseModel):
     created_at: datetime
 
 
-class ResultsPublic(BaseModel):
+class ResultsPublic(Page):
     data: list[ResultPublic]
-    count: int
 
 
 class JobPublic(BaseModel):
@@ -278,9 +304,8 @@ class JobPublic(BaseModel):
     result: ResultPublic | None
 
 
-class JobsPublic(BaseModel):
+class JobsPublic(Page):
     data: list[JobPublic]
-    count: int
 
 
 # --- compare ----------------------------------------------------------------------------------

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from pydantic import ValidationError
-from sqlalchemy import select
+from sqlalchemy import Select, func, select
 from sqlalchemy.orm import Session
 
 from cornerlab.service.errors import InvalidInputError, NotFoundError
@@ -31,6 +31,12 @@ from cornerlab.service.models import (
 
 TYRE_POSITIONS = ("front", "rear")
 SETUP_LOC = ("body", "setup")
+
+
+def page(session: Session, query: Select[Any], limit: int, offset: int) -> tuple[list[Any], int]:
+    """One page of a query's rows and the number of rows of all pages."""
+    total = session.scalar(select(func.count()).select_from(query.order_by(None).subquery()))
+    return list(session.scalars(query.limit(limit).offset(offset))), int(total or 0)
 
 
 # --- setups -----------------------------------------------------------------------------------
@@ -180,17 +186,23 @@ def create_setup(session: Session, body: dict[str, Any], *, author: str, note: s
 
 def add_revision(
     session: Session, setup_id: int, body: dict[str, Any], *, author: str, note: str
-) -> SetupRevision:
-    """A new revision on top of the latest one of setup `setup_id`."""
+) -> tuple[SetupRevision, bool]:
+    """A new revision on top of the latest one of setup `setup_id`, and True; or, when the body
+    is the latest revision's setup (same canonical sha256), that revision and False: nothing new
+    is stored."""
     # Row lock where the database has one, so two writers cannot take the same number.
     setup = session.scalar(select(Setup).where(Setup.id == setup_id).with_for_update())
     if setup is None:
-        raise NotFoundError(f"setup {setup_id} not found")
+        raise NotFoundError(f"setup {setup_id} not found", ("path", "setup_id"))
     checked = check_setup(session, body)
     latest = setup.latest_revision
-    return _add_revision(
+    parent = get_revision(session, setup_id, latest)
+    if parent.sha256 == checked.sha256:
+        return parent, False
+    row = _add_revision(
         session, setup, checked, revision=latest + 1, parent=latest, author=author, note=note
     )
+    return row, True
 
 
 def get_setup(session: Session, setup_id: int) -> Setup:
@@ -214,22 +226,25 @@ def get_revision(session: Session, setup_id: int, revision: int | None = None) -
     return row
 
 
-def list_setups(session: Session, *, include_archived: bool) -> list[Setup]:
+def list_setups(
+    session: Session, *, include_archived: bool, limit: int, offset: int
+) -> tuple[list[Setup], int]:
     query = select(Setup).order_by(Setup.id)
     if not include_archived:
         query = query.where(Setup.archived.is_(False))
-    return list(session.scalars(query))
+    return page(session, query, limit, offset)
 
 
-def list_revisions(session: Session, setup_id: int) -> list[SetupRevision]:
+def list_revisions(
+    session: Session, setup_id: int, *, limit: int, offset: int
+) -> tuple[list[SetupRevision], int]:
     get_setup(session, setup_id)
-    return list(
-        session.scalars(
-            select(SetupRevision)
-            .where(SetupRevision.setup_id == setup_id)
-            .order_by(SetupRevision.revision)
-        )
+    query = (
+        select(SetupRevision)
+        .where(SetupRevision.setup_id == setup_id)
+        .order_by(SetupRevision.revision)
     )
+    return page(session, query, limit, offset)
 
 
 def set_archived(session: Session, setup_id: int, archived: bool) -> Setup:
@@ -292,8 +307,8 @@ def get_tyre(session: Session, sha256: str) -> Tyre:
     return tyre
 
 
-def list_tyres(session: Session) -> list[Tyre]:
-    return list(session.scalars(select(Tyre).order_by(Tyre.created_at, Tyre.sha256)))
+def list_tyres(session: Session, *, limit: int, offset: int) -> tuple[list[Tyre], int]:
+    return page(session, select(Tyre).order_by(Tyre.created_at, Tyre.sha256), limit, offset)
 
 
 # --- results ----------------------------------------------------------------------------------
@@ -307,6 +322,30 @@ def result_bytes(result: Result) -> bytes:
 def result_body(result: Result) -> dict[str, Any]:
     body: dict[str, Any] = json.loads(result_bytes(result))
     return body
+
+
+def list_jobs(
+    session: Session, *, setup_id: int | None, status: str | None, limit: int, offset: int
+) -> tuple[list[Job], int]:
+    """Jobs newest first, optionally of one setup or in one status."""
+    query = select(Job).order_by(Job.id.desc())
+    if setup_id is not None:
+        query = query.join(SetupRevision).where(SetupRevision.setup_id == setup_id)
+    if status is not None:
+        query = query.where(Job.status == status)
+    return page(session, query, limit, offset)
+
+
+def list_results(
+    session: Session, *, setup_id: int | None, kind: str | None, limit: int, offset: int
+) -> tuple[list[Result], int]:
+    """Stored results newest first, optionally of one setup or of one kind."""
+    query = select(Result).order_by(Result.id.desc())
+    if setup_id is not None:
+        query = query.join(SetupRevision).where(SetupRevision.setup_id == setup_id)
+    if kind is not None:
+        query = query.where(Result.kind == kind)
+    return page(session, query, limit, offset)
 
 
 def get_job(session: Session, job_id: int) -> Job:

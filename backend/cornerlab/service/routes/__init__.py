@@ -1,17 +1,32 @@
-"""The REST routes under `/api` (SPEC §7), one module per entity."""
+"""The REST routes under `/api` (SPEC §7), one module per entity.
+
+Every route refuses query parameters it does not take (422 naming them) and answers 4xx with
+the one error body (`schemas.ErrorBody`).
+"""
 
 from __future__ import annotations
 
-from fastapi import APIRouter
+from typing import Any
 
+from fastapi import APIRouter, Depends
+
+from cornerlab.service.deps import reject_unknown_query
 from cornerlab.service.routes.compare import router as compare_router
 from cornerlab.service.routes.health import router as health_router
 from cornerlab.service.routes.jobs import router as jobs_router
 from cornerlab.service.routes.results import router as results_router
 from cornerlab.service.routes.setups import router as setups_router
 from cornerlab.service.routes.tyres import router as tyres_router
+from cornerlab.service.schemas import ErrorBody
 
-api_router = APIRouter(prefix="/api")
+ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
+    400: {"model": ErrorBody, "description": "Malformed request."},
+    422: {"model": ErrorBody, "description": "Bad input; `detail[].loc` names the field."},
+}
+
+api_router = APIRouter(
+    prefix="/api", dependencies=[Depends(reject_unknown_query)], responses=ERROR_RESPONSES
+)
 for _router in (
     health_router,
     setups_router,

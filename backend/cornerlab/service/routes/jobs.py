@@ -10,7 +10,6 @@ from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Query, Request, status
 from fastapi.responses import Response, StreamingResponse
-from sqlalchemy import select
 from starlette.concurrency import run_in_threadpool
 
 from cornerlab.service import store
@@ -18,6 +17,7 @@ from cornerlab.service.db import session_scope
 from cornerlab.service.deps import (
     IdPath,
     IdQuery,
+    PagingDep,
     SessionDep,
     SettingsDep,
     SupervisorDep,
@@ -25,7 +25,8 @@ from cornerlab.service.deps import (
     author_name,
 )
 from cornerlab.service.errors import ConflictError, InvalidInputError, NotFoundError
-from cornerlab.service.models import TERMINAL_STATUSES, Job, SetupRevision
+from cornerlab.service.models import TERMINAL_STATUSES, Job
+from cornerlab.service.routes.head import headers_only
 from cornerlab.service.schemas import JobCreate, JobPublic, JobsPublic, JobStatus
 from cornerlab.service.views import job_public
 
@@ -111,18 +112,15 @@ def submit_job(
 @router.get("", response_model=JobsPublic)
 def list_jobs(
     session: SessionDep,
+    paging: PagingDep,
     setup_id: IdQuery = None,
     status_: Annotated[JobStatus | None, Query(alias="status")] = None,
-    limit: Annotated[int, Query(ge=1, le=1000)] = 100,
 ) -> JobsPublic:
-    """Recent jobs, newest first, optionally of one setup or in one status."""
-    query = select(Job).order_by(Job.id.desc()).limit(limit)
-    if setup_id is not None:
-        query = query.join(SetupRevision).where(SetupRevision.setup_id == setup_id)
-    if status_ is not None:
-        query = query.where(Job.status == status_)
-    rows = list(session.scalars(query))
-    return JobsPublic(data=[job_public(r) for r in rows], count=len(rows))
+    """Jobs newest first, optionally of one setup or in one status, one page at a time."""
+    rows, total = store.list_jobs(
+        session, setup_id=setup_id, status=status_, limit=paging.limit, offset=paging.offset
+    )
+    return JobsPublic(data=[job_public(r) for r in rows], total=total)
 
 
 @router.get("/{job_id}", response_model=JobPublic, responses=_NOT_FOUND)
@@ -207,17 +205,24 @@ def result_response(job: Job, fmt: str) -> Response:
     )
 
 
-@router.get(
-    "/{job_id}/result",
-    responses={
-        200: {"content": {"application/json": {}, "text/csv": {}}},
-        404: {"description": "No such job."},
-        409: {"description": "The job has not finished."},
-    },
-    response_class=Response,
-)
+RESULT_RESPONSES: dict[int | str, dict[str, Any]] = {
+    200: {"content": {"application/json": {}, "text/csv": {}}},
+    404: {"description": "No such job."},
+    409: {"description": "The job has not finished."},
+}
+
+
+@router.get("/{job_id}/result", responses=RESULT_RESPONSES, response_class=Response)
 def get_result(
     job_id: IdPath, session: SessionDep, format: Literal["json", "csv"] = "json"
 ) -> Response:
     """The result JSON of SPEC §7 (the same body the command line writes), or `?format=csv`."""
     return result_response(store.get_job(session, job_id), format)
+
+
+@router.head("/{job_id}/result", responses=RESULT_RESPONSES, response_class=Response)
+def head_result(
+    job_id: IdPath, session: SessionDep, format: Literal["json", "csv"] = "json"
+) -> Response:
+    """The headers of `GET /api/jobs/{id}/result` (type, length, file name) without the body."""
+    return headers_only(result_response(store.get_job(session, job_id), format))

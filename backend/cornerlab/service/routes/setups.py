@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from fastapi import APIRouter, status
+from fastapi import APIRouter, Response, status
 
 from cornerlab.service import store
-from cornerlab.service.deps import IdPath, SessionDep, WriterDep, author_name
+from cornerlab.service.deps import IdPath, PagingDep, SessionDep, WriterDep, author_name
 from cornerlab.service.schemas import (
     SetupCheck,
     SetupCheckPublic,
@@ -50,10 +50,14 @@ def validate_setup(body: SetupCheck, session: SessionDep) -> SetupCheckPublic:
 
 
 @router.get("", response_model=SetupsPublic)
-def list_setups(session: SessionDep, include_archived: bool = False) -> SetupsPublic:
-    """The setup library (archived setups only when asked)."""
-    rows = store.list_setups(session, include_archived=include_archived)
-    return SetupsPublic(data=[setup_summary(r) for r in rows], count=len(rows))
+def list_setups(
+    session: SessionDep, paging: PagingDep, include_archived: bool = False
+) -> SetupsPublic:
+    """The setup library by id (archived setups only when asked), one page at a time."""
+    rows, total = store.list_setups(
+        session, include_archived=include_archived, limit=paging.limit, offset=paging.offset
+    )
+    return SetupsPublic(data=[setup_summary(r) for r in rows], total=total)
 
 
 @router.get("/{setup_id}", response_model=SetupPublic, responses=_NOT_FOUND)
@@ -67,24 +71,41 @@ def get_setup(setup_id: IdPath, session: SessionDep) -> SetupPublic:
     "/{setup_id}/revisions",
     status_code=status.HTTP_201_CREATED,
     response_model=SetupRevisionPublic,
-    responses={**_NOT_FOUND, **_INVALID},
+    responses={
+        **_NOT_FOUND,
+        **_INVALID,
+        200: {
+            "model": SetupRevisionPublic,
+            "description": "The setup is the latest revision's: nothing was stored, and the "
+            "answer is that revision.",
+        },
+    },
 )
 def create_revision(
-    setup_id: IdPath, body: SetupRevisionCreate, session: SessionDep, writer: WriterDep
+    setup_id: IdPath,
+    body: SetupRevisionCreate,
+    session: SessionDep,
+    writer: WriterDep,
+    response: Response,
 ) -> SetupRevisionPublic:
-    """A new revision on top of the latest; earlier revisions never change."""
-    row = store.add_revision(
+    """A new revision on top of the latest (201); earlier revisions never change. A setup equal
+    to the latest revision's (same canonical sha256) stores nothing and answers 200 with it."""
+    row, created = store.add_revision(
         session, setup_id, body.setup, author=author_name(writer, body.author), note=body.note
     )
     session.commit()
+    if not created:
+        response.status_code = status.HTTP_200_OK
     return revision_public(row)
 
 
 @router.get("/{setup_id}/revisions", response_model=SetupRevisionsPublic, responses=_NOT_FOUND)
-def list_revisions(setup_id: IdPath, session: SessionDep) -> SetupRevisionsPublic:
-    """The history of a setup, oldest first (without bodies)."""
-    rows = store.list_revisions(session, setup_id)
-    return SetupRevisionsPublic(data=[revision_summary(r) for r in rows], count=len(rows))
+def list_revisions(
+    setup_id: IdPath, session: SessionDep, paging: PagingDep
+) -> SetupRevisionsPublic:
+    """The history of a setup, oldest first (without bodies), one page at a time."""
+    rows, total = store.list_revisions(session, setup_id, limit=paging.limit, offset=paging.offset)
+    return SetupRevisionsPublic(data=[revision_summary(r) for r in rows], total=total)
 
 
 @router.get(

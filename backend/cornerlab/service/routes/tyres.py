@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import APIRouter, File, Response, UploadFile, status
 from fastapi.responses import PlainTextResponse
 
 from cornerlab.service import store
-from cornerlab.service.deps import SessionDep, WriterDep, author_name
+from cornerlab.service.deps import PagingDep, SessionDep, WriterDep, author_name
 from cornerlab.service.errors import InvalidInputError
+from cornerlab.service.routes.head import headers_only
 from cornerlab.service.schemas import TyrePublic, TyresPublic
 from cornerlab.service.views import tyre_public
 
@@ -49,20 +50,32 @@ def upload_tyre(
 
 
 @router.get("", response_model=TyresPublic)
-def list_tyres(session: SessionDep) -> TyresPublic:
-    """Every stored tyre file."""
-    rows = store.list_tyres(session)
-    return TyresPublic(data=[tyre_public(r) for r in rows], count=len(rows))
+def list_tyres(session: SessionDep, paging: PagingDep) -> TyresPublic:
+    """The stored tyre files, oldest first, one page at a time."""
+    rows, total = store.list_tyres(session, limit=paging.limit, offset=paging.offset)
+    return TyresPublic(data=[tyre_public(r) for r in rows], total=total)
 
 
-@router.get(
-    "/{sha256}",
-    response_class=PlainTextResponse,
-    responses={200: {"content": {"text/plain": {}}}, 404: {"description": "No such tyre file."}},
-)
-def get_tyre_file(sha256: str, session: SessionDep) -> PlainTextResponse:
-    """The stored .tir text, exactly as uploaded."""
+def _tyre_file(sha256: str, session: SessionDep) -> PlainTextResponse:
     tyre = store.get_tyre(session, sha256)
     return PlainTextResponse(
         tyre.text, headers={"Content-Disposition": f'attachment; filename="{tyre.filename}"'}
     )
+
+
+_FILE_RESPONSES: dict[int | str, dict[str, Any]] = {
+    200: {"content": {"text/plain": {}}},
+    404: {"description": "No such tyre file."},
+}
+
+
+@router.get("/{sha256}", response_class=PlainTextResponse, responses=_FILE_RESPONSES)
+def get_tyre_file(sha256: str, session: SessionDep) -> PlainTextResponse:
+    """The stored .tir text, exactly as uploaded."""
+    return _tyre_file(sha256, session)
+
+
+@router.head("/{sha256}", response_class=PlainTextResponse, responses=_FILE_RESPONSES)
+def head_tyre_file(sha256: str, session: SessionDep) -> Response:
+    """The headers of `GET /api/tyres/{sha256}` (length, name) without the file."""
+    return headers_only(_tyre_file(sha256, session))
