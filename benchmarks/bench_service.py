@@ -6,7 +6,8 @@ Prints for the RWD GT reference setup at 100 km/h (beta, steer -10..10 deg):
   `python -c pass` of the same interpreter (the floor);
 - the service on a warm worker pool: `POST /api/jobs` of the 41 x 41 YMD to the downloaded result
   (polling every 20 ms), after one warm-up job;
-- in process: packing the 41 x 41 result (JSON text and zlib, as the worker stores it).
+- in process: packing the 41 x 41 result as the worker does (`cornerlab.results`: convert the
+  arrays, serialise, compress).
 
 Run by hand: `.venv/bin/python benchmarks/bench_service.py`. It starts `cornerlab serve` on a
 free loopback port with a throw-away SQLite database; the code under test is whatever `cornerlab`
@@ -22,7 +23,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import zlib
 from pathlib import Path
 
 import httpx
@@ -109,41 +109,23 @@ def service_figure() -> float:
             server.wait(timeout=30)
 
 
-def packing_figure() -> tuple[float, int, int]:
-    """Seconds to pack the 41 x 41 result as the worker does, its JSON and stored sizes."""
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "ymd.json"
-        run([*CLI, "ymd", str(SETUP), "--speed-kph", "100", *ymd_grid(), "--out", str(out)])
-        try:
-            from cornerlab.results import pack_result  # the one result layer
-        except ImportError:  # the code before it: the worker's own packing
-            from cornerlab.service.jobs import result_json
-
-            def pack_result(result: dict) -> tuple[bytes, bytes]:  # type: ignore[misc]
-                text = result_json(result).encode("utf-8")
-                return text, zlib.compress(text, 6)
-
-        from cornerlab import compute
-
-        result = compute_result(compute)
-        seconds = best_of(lambda: pack_result(result))
-        text, stored = pack_result(result)
-        return seconds, len(text), len(stored)
-
-
-def compute_result(compute):  # type: ignore[no-untyped-def]
-    """The 41 x 41 result as the worker holds it before packing (arrays inside)."""
+def packing_figure() -> tuple[float, int, int] | None:
+    """Seconds the worker spends packing the 41 x 41 result (convert, serialise, compress), its
+    JSON and stored sizes; None for a tree without the result layer."""
+    try:
+        from cornerlab import kinds
+        from cornerlab.results import pack, to_jsonable
+    except ImportError:
+        return None
     from cornerlab.setup import load_setup, to_vehicle
 
     setup, base = load_setup(SETUP)
-    vehicle = to_vehicle(setup, base_dir=base)
+    context = kinds.RunContext(vehicle=to_vehicle(setup, base_dir=base))
     params = {"speed_kph": 100.0, "beta_deg": GRID, "steer_deg": GRID}
-    try:
-        from cornerlab.kinds import compute_raw
-
-        return compute_raw("ymd", vehicle, params)
-    except ImportError:
-        return compute.run("ymd", vehicle, params)
+    result = kinds.run("ymd", context, params)
+    seconds = best_of(lambda: pack(to_jsonable(result)))
+    packed = pack(to_jsonable(result))
+    return seconds, len(packed.text), len(packed.compressed)
 
 
 def ymd_grid(count: int = 41) -> list[str]:
@@ -156,13 +138,15 @@ def main() -> None:
     python = best_of(lambda: run([sys.executable, "-c", "pass"]))
     big = best_of(lambda: run([*CLI, "ymd", str(SETUP), "--speed-kph", "100", *ymd_grid()]))
     one = best_of(lambda: run([*CLI, "ymd", str(SETUP), "--speed-kph", "100", *ymd_grid(1)]))
-    pack, size, stored = packing_figure()
+    packing = packing_figure()
     service = service_figure()
     print(json.dumps({"load_average_1min": os.getloadavg()[0]}))
     print(f"python -c pass                        {python:6.3f} s")
     print(f"cornerlab ymd 41 x 41 (wall)          {big:6.3f} s")
     print(f"cornerlab ymd one point (wall)        {one:6.3f} s")
-    print(f"pack 41 x 41 result (JSON + zlib)     {pack:6.3f} s  ({size} B -> {stored} B)")
+    if packing is not None:
+        seconds, size, stored = packing
+        print(f"pack 41 x 41 result (JSON + zlib)     {seconds:6.3f} s  ({size} B -> {stored} B)")
     print(f"service 41 x 41 POST -> result (warm) {service:6.3f} s")
 
 

@@ -21,7 +21,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cornerlab import SOLVER_VERSION
 from cornerlab.progress import Cancelled, Progress, check_cancelled
 from cornerlab.solver import THROTTLE_LIMIT, OperatingPoints, solve_points
 from cornerlab.solver.model import VehicleModel
@@ -29,7 +28,6 @@ from cornerlab.trim import trim
 from cornerlab.vehicle import GRAVITY, Vehicle
 from cornerlab.ymd import TrimPoint, ymd_metrics
 
-DEG = 180.0 / np.pi
 MAX_LONGITUDINAL_G = 3.5
 """Largest |a_t| searched for the pure longitudinal limits [g]."""
 COARSE_BETA_DEG = np.linspace(-18.0, 18.0, 13)
@@ -722,92 +720,3 @@ def gg_envelopes(
     if progress is not None:
         progress(1.0)
     return envelopes
-
-
-def _grid_json(limit: LevelLimit) -> dict[str, Any]:
-    def axis(a: np.ndarray) -> dict[str, Any]:
-        return {"start": float(a[0] * DEG), "stop": float(a[-1] * DEG), "count": int(a.size)}
-
-    return {"beta_deg": axis(limit.beta_axis), "steer_deg": axis(limit.steer_axis)}
-
-
-def envelope_json(envelope: Envelope) -> dict[str, Any]:
-    """One envelope as the `envelopes` item of the g-g result (SPEC §7, extended)."""
-    e = envelope
-    k = e.level_index(0.0)
-    pure = e.level_limits[k] if k is not None else None
-    return {
-        "speed_mps": e.speed,
-        "speed_kph": round(e.speed * 3.6, 9),  # km/h as asked, without the m/s round trip
-        "ax_mps2": e.tangential_accel,
-        "ay_mps2": e.lateral_accel,
-        "ax_g": e.tangential_accel / GRAVITY,
-        "ay_g": e.lateral_accel / GRAVITY,
-        "side": e.side,
-        "limit": e.limit,
-        "limit_axle": e.axle,
-        "saturation_front": e.saturation_front,
-        "saturation_rear": e.saturation_rear,
-        "throttle": e.throttle,
-        "beta_deg": e.beta * DEG,
-        "steer_deg": e.steer * DEG,
-        "stability_Nm_per_deg": e.stability / DEG,
-        "lateral_limit_mps2": pure[0].lateral_accel if pure else None,
-        "lateral_limit_right_mps2": pure[1].lateral_accel if pure else None,
-        "drive_limit_mps2": e.drive_limit,
-        "braking_limit_mps2": e.braking_limit,
-        "drive_limit": e.limit[e.side.index("drive")],
-        "braking_limit": e.limit[e.side.index("braking")],
-        "levels": [
-            {
-                "tangential_accel_mps2": left.tangential_accel,
-                "left": {**_grid_json(left), "ay_mps2": left.lateral_accel},
-                "right": {**_grid_json(right), "ay_mps2": right.lateral_accel},
-            }
-            for left, right in e.level_limits
-        ],
-    }
-
-
-def _speed_key(speed: float) -> str:
-    return f"{speed * 3.6:g}".replace(".", "_") + "kph"
-
-
-def gg_metrics(envelopes: list[Envelope]) -> dict[str, Any]:
-    """Flat scalar metrics per speed, for comparisons of results."""
-    out: dict[str, Any] = {}
-    for e in envelopes:
-        key = _speed_key(e.speed)
-        k = e.level_index(0.0)
-        lateral = e.level_limits[k][0].lateral_accel if k is not None else np.nan
-        out[f"lateral_limit_{key}_mps2"] = lateral
-        out[f"drive_limit_{key}_mps2"] = e.drive_limit
-        out[f"braking_limit_{key}_mps2"] = e.braking_limit
-    return out
-
-
-def gg_result(
-    vehicle: Vehicle,
-    speed: ArrayLike,
-    *,
-    ax_levels: int = 9,
-    setup_name: str = "",
-    setup_sha256: str = "",
-    progress: Progress | None = None,
-    cancelled: Cancelled | None = None,
-) -> dict[str, Any]:
-    """The g-g result JSON of SPEC §7 (numpy inside; see cli.common.to_jsonable)."""
-    envelopes = gg_envelopes(
-        vehicle, speed, ax_levels=ax_levels, progress=progress, cancelled=cancelled
-    )
-    return {
-        "kind": "gg",
-        "solver_version": SOLVER_VERSION,
-        "setup": {
-            "name": setup_name or vehicle.name,
-            "sha256": setup_sha256,
-            "tyre_sha256": list(vehicle.tyre_hashes),
-        },
-        "envelopes": [envelope_json(e) for e in envelopes],
-        "metrics": gg_metrics(envelopes),
-    }

@@ -12,19 +12,17 @@ limit, and the full model's understeer gradient dδ/d(ay) from its linear range.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cornerlab import SOLVER_VERSION
 from cornerlab.progress import Cancelled, Progress, check_cancelled
 from cornerlab.solver.model import VehicleModel
 from cornerlab.trim import TrimResult, trim_circle
 from cornerlab.tyre import TyreModel
+from cornerlab.units import kph_to_mps
 from cornerlab.vehicle import GRAVITY, Vehicle
 
-DEG = 180.0 / np.pi
 SLIP_STEP = 1e-4
 """Central-difference step of the slip angle for cornering stiffness [rad]: the MF Fy is
 smooth at alpha = 0, so the truncation error is O(h^2) ~ 1e-8 relative."""
@@ -243,33 +241,44 @@ def circular_test(
     )
 
 
-def handling_result(
+@dataclass(frozen=True)
+class HandlingSummary:
+    """The handling summary of a vehicle: linear figures and the circular tests."""
+
+    single_track: SingleTrack
+    static_loads: np.ndarray
+    """Static wheel loads FL, FR, RL, RR [N]."""
+    gain_speeds: np.ndarray
+    """Speeds of the yaw-rate gain curve [m/s]."""
+    gain: np.ndarray
+    """Yaw-rate gain r / delta at each speed [1/s] (NaN beyond a critical speed)."""
+    circles: list[CircularTest]
+
+
+def handling_summary(
     vehicle: Vehicle,
     *,
     radii: ArrayLike = DEFAULT_RADII_M,
     gain_speeds: ArrayLike | None = None,
-    setup_name: str = "",
-    setup_sha256: str = "",
     progress: Progress | None = None,
     cancelled: Cancelled | None = None,
-) -> dict[str, Any]:
-    """The handling-summary result JSON (numpy inside; see cli.common.to_jsonable).
+) -> HandlingSummary:
+    """Single-track figures, the yaw-rate gain curve and a circular test per radius.
 
     Parameters
     ----------
     vehicle : The vehicle.
     radii : Circle radii of the steady-state circular test [m].
     gain_speeds : Speeds of the yaw-rate gain curve [m/s]; default 20..240 km/h.
+    progress, cancelled : Progress over the circles; cancel check.
     """
     radius = np.atleast_1d(np.asarray(radii, dtype=float))
     speeds = (
-        np.asarray(DEFAULT_GAIN_SPEEDS_KPH) / 3.6
+        kph_to_mps(DEFAULT_GAIN_SPEEDS_KPH)
         if gain_speeds is None
         else np.atleast_1d(np.asarray(gain_speeds, dtype=float))
     )
     st = single_track(vehicle)
-    length = vehicle.wheelbase
-    loads = static_wheel_loads(vehicle)
     model = VehicleModel(vehicle)
     circles = []
     for n, r in enumerate(radius):
@@ -277,62 +286,10 @@ def handling_result(
         circles.append(circular_test(model, float(r), cancelled=cancelled))
         if progress is not None:
             progress((n + 1) / radius.size)
-    k_deg_per_g = st.understeer_gradient * DEG * GRAVITY
-    metrics: dict[str, Any] = {
-        "weight_front": st.weight_front,
-        "cornering_stiffness_front_N_per_rad": st.cornering_stiffness_front,
-        "cornering_stiffness_rear_N_per_rad": st.cornering_stiffness_rear,
-        "understeer_gradient_deg_per_g": k_deg_per_g,
-        "characteristic_speed_mps": st.characteristic_speed(length),
-        "critical_speed_mps": st.critical_speed(length),
-    }
-    for c in circles:
-        key = f"{c.radius:g}".replace(".", "_")
-        metrics[f"circle_{key}m_limit_ay_mps2"] = c.limit
-        metrics[f"circle_{key}m_understeer_gradient_deg_per_g"] = (
-            c.understeer_gradient * DEG * GRAVITY
-        )
-    return {
-        "kind": "handling",
-        "solver_version": SOLVER_VERSION,
-        "setup": {
-            "name": setup_name or vehicle.name,
-            "sha256": setup_sha256,
-            "tyre_sha256": list(vehicle.tyre_hashes),
-        },
-        "static": {
-            "weight_front": st.weight_front,
-            "axle_loads_N": [float(loads[0] + loads[1]), float(loads[2] + loads[3])],
-            "wheel_loads_N": loads,
-        },
-        "cornering_stiffness_N_per_rad": {
-            "front": st.cornering_stiffness_front,
-            "rear": st.cornering_stiffness_rear,
-        },
-        "understeer_gradient_deg_per_g": k_deg_per_g,
-        "characteristic_speed_mps": st.characteristic_speed(length),
-        "critical_speed_mps": st.critical_speed(length),
-        "yaw_rate_gain": {
-            "speed_mps": speeds,
-            "gain_per_s": yaw_rate_gain(length, st.understeer_gradient, speeds),
-            "neutral_gain_per_s": speeds / length,
-        },
-        "circular": [
-            {
-                "radius_m": c.radius,
-                "ay_mps2": c.lateral_accel,
-                "ay_g": c.lateral_accel / GRAVITY,
-                "speed_mps": c.speed,
-                "steer_deg": c.steer * DEG,
-                "handwheel_deg": c.steer * DEG * vehicle.steering.ratio,
-                "beta_deg": c.beta * DEG,
-                "throttle": c.throttle,
-                "roll_deg": c.roll * DEG,
-                "limit_ay_mps2": c.limit,
-                "ackermann_steer_deg": np.degrees(np.arctan(length / c.radius)),
-                "understeer_gradient_deg_per_g": c.understeer_gradient * DEG * GRAVITY,
-            }
-            for c in circles
-        ],
-        "metrics": metrics,
-    }
+    return HandlingSummary(
+        single_track=st,
+        static_loads=static_wheel_loads(vehicle),
+        gain_speeds=np.asarray(speeds, dtype=float),
+        gain=yaw_rate_gain(vehicle.wheelbase, st.understeer_gradient, speeds),
+        circles=circles,
+    )

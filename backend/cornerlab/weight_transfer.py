@@ -29,14 +29,11 @@ from typing import Any
 
 import numpy as np
 
-from cornerlab import SOLVER_VERSION
 from cornerlab.aero import aero_loads
 from cornerlab.solver import STATUS_NAMES
 from cornerlab.suspension import chassis_loads
 from cornerlab.trim import TRIM_NOT_SOLVED, TRIM_STATUS_NAMES, trim
 from cornerlab.vehicle import GRAVITY, Vehicle
-
-DEG = 180.0 / np.pi
 
 
 @dataclass(frozen=True)
@@ -277,74 +274,3 @@ def solver_breakdown(
         throttle=float(p.throttle),
         yaw_moment=float(p.yaw_moment),
     )
-
-
-def breakdown_json(b: Breakdown) -> dict[str, Any]:
-    """B of SPEC §7 (`wt`), extended with the aero loads and accelerations."""
-
-    def axle(t: AxleTransfer) -> dict[str, float]:
-        return {
-            "unsprung_N": t.unsprung,
-            "geometric_N": t.geometric,
-            "elastic_N": t.elastic,
-            "total_N": t.total,
-        }
-
-    return {
-        "front": axle(b.front),
-        "rear": axle(b.rear),
-        "lltd_front": b.lltd_front,
-        "roll_deg": b.roll * DEG,
-        "roll_gradient_deg_per_g": b.roll_gradient * DEG * GRAVITY,
-        "wheel_loads_N": b.wheel_loads,
-        "longitudinal_transfer_N": b.longitudinal_transfer,
-        "aero": {
-            "downforce_front_N": b.downforce_front,
-            "downforce_rear_N": b.downforce_rear,
-            "drag_N": b.drag,
-        },
-        "ax_mps2": b.longitudinal_accel,
-        "ay_mps2": b.lateral_accel,
-    }
-
-
-def wt_result(
-    vehicle: Vehicle,
-    speed: float,
-    lateral_accel: float,
-    longitudinal_accel: float = 0.0,
-    *,
-    setup_name: str = "",
-    setup_sha256: str = "",
-) -> dict[str, Any]:
-    """The `wt` result JSON of SPEC §7: {"linear": B, "solver": B} (numpy inside)."""
-    linear = linear_breakdown(vehicle, speed, lateral_accel, longitudinal_accel)
-    solved = solver_breakdown(vehicle, speed, lateral_accel, longitudinal_accel)
-    solver_json: dict[str, Any] | None = None
-    if solved.breakdown is not None:
-        solver_json = breakdown_json(solved.breakdown)
-        solver_json["trim"] = {
-            "beta_deg": solved.beta * DEG,
-            "steer_deg": solved.steer * DEG,
-            "throttle": solved.throttle,
-            "yaw_moment_Nm": solved.yaw_moment,
-        }
-    return {
-        "kind": "wt",
-        "solver_version": SOLVER_VERSION,
-        "setup": {
-            "name": setup_name or vehicle.name,
-            "sha256": setup_sha256,
-            "tyre_sha256": list(vehicle.tyre_hashes),
-        },
-        "condition": {"speed_mps": speed, "ay_mps2": lateral_accel, "ax_mps2": longitudinal_accel},
-        "linear": breakdown_json(linear),
-        "solver": solver_json,
-        "solver_status": solved.status,
-        "metrics": {
-            "lltd_front": linear.lltd_front,
-            "roll_gradient_deg_per_g": linear.roll_gradient * DEG * GRAVITY,
-            "solver_lltd_front": solved.breakdown.lltd_front if solved.breakdown else None,
-            "solver_roll_deg": solved.breakdown.roll * DEG if solved.breakdown else None,
-        },
-    }

@@ -8,17 +8,15 @@ means the car pushes (limit understeer).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cornerlab import SOLVER_VERSION
 from cornerlab.progress import Cancelled, Progress, check_cancelled
-from cornerlab.solver import STATUS_NAMES, OperatingPoints, solve_points
+from cornerlab.solver import OperatingPoints, solve_points
 from cornerlab.solver.core import Method
 from cornerlab.solver.model import VehicleModel
-from cornerlab.vehicle import GRAVITY, Vehicle
+from cornerlab.vehicle import Vehicle
 
 CHUNK_POINTS = 2000
 """Grid points solved per vectorised call: large enough to amortise numpy's per-call overhead,
@@ -232,13 +230,6 @@ def concatenate_points(parts: list[OperatingPoints]) -> OperatingPoints:
     )
 
 
-DEG = 180.0 / np.pi
-
-
-def _per_deg(value: float) -> float:
-    return value / DEG
-
-
 PERTURBATION = 0.05 * np.pi / 180
 """Body slip and steer step for the derivatives at zero ay [rad]: small enough for the linear
 range, large enough for finite differences of a 1e-10 equilibrium."""
@@ -369,139 +360,3 @@ def _slice_points(pts: OperatingPoints, part: slice) -> OperatingPoints:
     return OperatingPoints(
         **{f.name: getattr(pts, f.name)[part] for f in dataclasses.fields(OperatingPoints)}
     )
-
-
-def metrics_json(metrics: YmdMetrics) -> dict[str, Any]:
-    """Metrics with units in their names (SPEC §7)."""
-    m = metrics
-    return {
-        "max_trim_ay_mps2": m.max_trim_ay,
-        "max_trim_ay_g": m.max_trim_ay / GRAVITY,
-        "max_stable_trim_ay_mps2": m.max_stable_trim_ay,
-        "max_ay_mps2": m.max_ay,
-        "limit_yaw_moment_Nm": m.limit_yaw_moment,
-        "understeer_gradient_deg_per_g": m.understeer_gradient * DEG * GRAVITY,
-        "stability_Nm_per_deg": _per_deg(m.stability_zero_ay),
-        "control_Nm_per_deg": _per_deg(m.control_zero_ay),
-        "stability_limit_Nm_per_deg": _per_deg(m.stability_limit),
-        "control_limit_Nm_per_deg": _per_deg(m.control_limit),
-        "max_trim_ay_right_mps2": m.max_trim_ay_right,
-        "max_stable_trim_ay_right_mps2": m.max_stable_trim_ay_right,
-        "max_ay_right_mps2": m.max_ay_right,
-        "limit_yaw_moment_right_Nm": m.limit_yaw_moment_right,
-        "stability_limit_right_Nm_per_deg": _per_deg(m.stability_limit_right),
-        "control_limit_right_Nm_per_deg": _per_deg(m.control_limit_right),
-        "trim_line": {
-            "steer_deg": [t.steer * DEG for t in m.trim_line],
-            "beta_deg": [t.beta * DEG for t in m.trim_line],
-            "ay_mps2": [t.lateral_accel for t in m.trim_line],
-        },
-    }
-
-
-def points_json(vehicle: Vehicle, pts: OperatingPoints) -> tuple[dict[str, Any], dict[str, Any]]:
-    """The `points` and `wheels` blocks of a result (SPEC §7)."""
-    length = vehicle.wheelbase
-    weight = vehicle.mass.total * GRAVITY
-    points = {
-        "ay_mps2": pts.lateral_accel,
-        "ax_mps2": pts.tangential_accel,
-        "ay_g": pts.lateral_accel / GRAVITY,
-        "yaw_moment_Nm": pts.yaw_moment,
-        "yaw_moment_coefficient": pts.yaw_moment / (weight * length),
-        "yaw_rate_radps": pts.yaw_rate,
-        "roll_deg": pts.roll * DEG,
-        "heave_front_m": pts.heave_front,
-        "heave_rear_m": pts.heave_rear,
-        "ax_vehicle_mps2": pts.ax_vehicle,
-        "ay_vehicle_mps2": pts.ay_vehicle,
-        "throttle": pts.throttle,
-        "converged": pts.converged,
-        "status": np.vectorize(STATUS_NAMES.get, otypes=[object])(pts.status)
-        if pts.status.size
-        else pts.status,
-        "iterations": pts.iterations,
-        "residual": pts.residual,
-        "wheel_lift": np.any(pts.wheel_lift, axis=-1),
-        "tyre_warning": pts.tyre_warning,
-        "table_clamped": pts.table_clamped,
-    }
-    wheels = {
-        "fz_N": pts.fz,
-        "fx_N": pts.fx,
-        "fy_N": pts.fy,
-        "mz_Nm": pts.mz,
-        "alpha_deg": pts.alpha * DEG,
-        "kappa": pts.kappa,
-        "gamma_deg": pts.gamma * DEG,
-        "steer_deg": pts.theta * DEG,
-        "torque_Nm": pts.wheel_torque,
-        "lifted": pts.wheel_lift,
-    }
-    return points, wheels
-
-
-def ymd_result(
-    vehicle: Vehicle,
-    speed: float,
-    beta_deg: ArrayLike,
-    steer_deg: ArrayLike,
-    *,
-    throttle: float | None = None,
-    tangential_accel: float | None = None,
-    method: Method = "fast",
-    setup_name: str = "",
-    setup_sha256: str = "",
-    progress: Progress | None = None,
-    cancelled: Cancelled | None = None,
-    rack_mm: ArrayLike | None = None,
-) -> dict[str, Any]:
-    """The YMD result JSON of SPEC §7 (numpy arrays inside; see cli.common.to_jsonable).
-
-    With `rack_mm` the grid's second axis is rack travel; `grid.steer_deg` then holds the mean
-    road-wheel angle at each rack position (zero wheel travel).
-    """
-    b = np.asarray(beta_deg, dtype=float).reshape(-1)
-    rack = None if rack_mm is None else np.asarray(rack_mm, dtype=float).reshape(-1) / 1000.0
-    d = np.asarray(steer_deg, dtype=float).reshape(-1) if rack is None else np.zeros(0)
-    pts, metrics = yaw_moment_diagram(
-        vehicle,
-        speed,
-        b / DEG,
-        d / DEG,
-        throttle=throttle,
-        tangential_accel=tangential_accel,
-        method=method,
-        progress=progress,
-        cancelled=cancelled,
-        rack=rack,
-    )
-    if rack is not None:
-        d = pts.steer[0] * DEG
-    points, wheels = points_json(vehicle, pts)
-    return {
-        "kind": "ymd",
-        "solver_version": SOLVER_VERSION,
-        "setup": {
-            "name": setup_name or vehicle.name,
-            "sha256": setup_sha256,
-            "tyre_sha256": list(vehicle.tyre_hashes),
-        },
-        "grid": {
-            "speed_mps": speed,
-            "beta_deg": b,
-            "steer_deg": d,
-            "rack_mm": None if rack is None else rack * 1000.0,
-            "throttle": throttle,
-            "tangential_accel_mps2": tangential_accel,
-            "method": method,
-        },
-        "points": points,
-        "wheels": wheels,
-        "metrics": metrics_json(metrics),
-        "summary": {
-            "points": int(pts.converged.size),
-            "converged": int(np.count_nonzero(pts.converged)),
-            "converged_share": float(np.mean(pts.converged)) if pts.converged.size else 0.0,
-        },
-    }

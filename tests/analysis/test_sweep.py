@@ -10,10 +10,12 @@ from typing import Any
 
 import pytest
 
-from cornerlab import compute
+from cornerlab import compute, kinds
 from cornerlab.cli.setup_io import load_vehicle
+from cornerlab.kinds.sweep import MAX_SWEEP_VALUES, SweepParams
 from cornerlab.progress import JobCancelled
-from cornerlab.sweep import MAX_SWEEP_VALUES, sweep_result, sweep_setups
+from cornerlab.setup.schema import Setup
+from cornerlab.sweep import sweep_setups
 from tests.analysis.conftest import EXAMPLES
 
 GT = EXAMPLES / "rwd-gt-car.json"
@@ -30,6 +32,13 @@ CORNERLAB = Path(sys.executable).with_name("cornerlab")
 def _gt() -> dict[str, Any]:
     body: dict[str, Any] = json.loads(GT.read_text())
     return body
+
+
+def _setups(params: dict[str, Any]) -> tuple[Setup, list[Setup]]:
+    """The parameters checked as a job's, then against the setup (ParamError either way)."""
+    p = kinds.parse("sweep", params)
+    assert isinstance(p, SweepParams)
+    return sweep_setups(_gt(), p.parameter, p.value_list(), base_dir=GT.parent)
 
 
 def _sweep(values: Any, parameter: str = FRONT_ARB, **kwargs: Any) -> dict[str, Any]:
@@ -85,7 +94,7 @@ def test_a_defaulted_field_can_be_swept() -> None:
     # engine_braking_torque_Nm is not in the file; its default (0) makes it a numeric field.
     assert "engine_braking_torque_Nm" not in _gt()["powertrain"]
     params = {**YMD, "parameter": "powertrain.engine_braking_torque_Nm", "values": [0.0, 150.0]}
-    _, setups = sweep_setups(_gt(), params, base_dir=GT.parent)
+    _, setups = _setups(params)
     assert [s.powertrain.engine_braking_torque_Nm for s in setups] == [0.0, 150.0]
 
 
@@ -132,7 +141,7 @@ def test_bad_parameter_or_value_names_the_field(
 ) -> None:
     params = {**YMD, "parameter": parameter, "values": values}
     with pytest.raises(compute.ParamError) as caught:
-        sweep_setups(_gt(), params, base_dir=GT.parent)
+        _setups(params)
     assert caught.value.field == field
     for word in words:
         assert word in str(caught.value)
@@ -150,7 +159,7 @@ def test_bad_ymd_parameter_names_it_and_run_refuses_a_sweep() -> None:
 
 
 def test_result_is_the_documented_shape_and_csv_has_a_row_per_value() -> None:
-    result = sweep_result(
+    result = compute.run_sweep(
         _gt(), {**YMD, "parameter": FRONT_ARB, "values": [500.0, 1300.0]}, base_dir=GT.parent
     )
     assert set(result) == {

@@ -12,7 +12,7 @@ from cornerlab import compute
 from cornerlab.aero import aero_loads
 from cornerlab.suspension import wheel_loads
 from cornerlab.vehicle import GRAVITY, AxleSuspension, MassProperties, Vehicle
-from cornerlab.weight_transfer import linear_breakdown, solver_breakdown, wt_result
+from cornerlab.weight_transfer import linear_breakdown, solver_breakdown
 from tests.analysis.conftest import REFERENCE_SETUPS, linear_car
 
 HAND_TOL = 1e-9
@@ -186,7 +186,8 @@ def test_solver_loads_balance_weight_and_downforce(vehicles: dict[str, Vehicle])
 
 
 def test_no_trim_is_reported_not_raised(vehicles: dict[str, Vehicle]) -> None:
-    result = wt_result(vehicles["fwd-touring-car"], 30.0, 40.0)
+    # 108 km/h = 30 m/s, 40 m/s^2 of lateral acceleration: beyond any trim of the touring car.
+    result = compute.run("wt", vehicles["fwd-touring-car"], {"speed_kph": 108.0, "ay_mps2": 40.0})
     assert result["solver"] is None
     assert result["solver_status"] != "converged"
     assert result["linear"]["front"]["total_N"] > 0

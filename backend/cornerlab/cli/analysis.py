@@ -11,12 +11,11 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
 from cornerlab.cli.common import CliError, parse_list, parse_range, write_json
-from cornerlab.cli.setup_io import load_vehicle
+from cornerlab.cli.setup_io import run_kind
 
 G = 9.80665
 
@@ -93,20 +92,12 @@ def _one(text: str, flag: str) -> float:
 
 
 def _run(kind: str, setup: str, params: dict[str, Any]) -> tuple[dict[str, Any], float]:
-    from cornerlab import compute
-
-    vehicle, name, sha = load_vehicle(Path(setup))
-    start = time.perf_counter()
-    try:
-        result = compute.run(kind, vehicle, params, setup_name=name, setup_sha256=sha)
-    except compute.ParamError as exc:
-        raise CliError(str(exc)) from exc
-    return result, time.perf_counter() - start
+    return run_kind(kind, setup, params)
 
 
 def _overlay(result: dict[str, Any], args: argparse.Namespace, path: str) -> None:
     """Add the telemetry block (driver usage) to a g-g result in place."""
-    from cornerlab.cli.common import to_jsonable
+    from cornerlab.results import to_jsonable
     from cornerlab.telemetry import TelemetryError, envelope_usage, read_telemetry, usage_json
 
     try:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -47,27 +46,10 @@ def parse_list(text: str, field: str) -> np.ndarray:
     return values
 
 
-def to_jsonable(value: Any) -> Any:
-    """Numpy arrays and scalars to plain JSON values; NaN and inf become null."""
-    if isinstance(value, dict):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, np.bool_):
-        return bool(value)
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, float | np.floating):
-        f = float(value)
-        return f if math.isfinite(f) else None
-    return value
-
-
 def write_json(result: dict[str, Any], out: str | None) -> None:
-    """Write a result as JSON to `out` (a path) or to stdout."""
-    text = json.dumps(to_jsonable(result), allow_nan=False)
+    """Write a result (plain JSON values, `cornerlab.results.to_jsonable`) to `out` (a path) or
+    to stdout."""
+    text = json.dumps(result, allow_nan=False)
     if out:
         Path(out).write_text(text + "\n", encoding="utf-8")
     else:

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from typing import Any
 
 from cornerlab.cli.common import CliError, parse_range, write_json
-from cornerlab.cli.setup_io import load_vehicle
+from cornerlab.cli.setup_io import run_kind
 
 
 def add_longitudinal_arguments(parser: argparse.ArgumentParser) -> None:
@@ -69,13 +68,7 @@ def range_param(text: str, flag: str) -> dict[str, Any]:
 
 
 def _run(kind: str, args: argparse.Namespace, params: dict[str, Any]) -> dict[str, Any]:
-    from cornerlab import compute
-
-    vehicle, name, sha = load_vehicle(Path(args.setup))
-    try:
-        return compute.run(kind, vehicle, params, setup_name=name, setup_sha256=sha)
-    except compute.ParamError as exc:
-        raise CliError(str(exc)) from exc
+    return run_kind(kind, args.setup, params)[0]
 
 
 def _ymd(args: argparse.Namespace) -> int:

@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from typing import Any
 
-import pydantic
-
-from cornerlab.cli.common import CliError, parse_list, parse_range, write_json
+from cornerlab.cli.common import parse_list, parse_range, write_json
+from cornerlab.cli.setup_io import run_kind
 from cornerlab.cli.solve import add_longitudinal_arguments, longitudinal_params, range_param
 
 # Metrics of the summary table: key, column title, decimals.
@@ -57,9 +55,6 @@ def _values(text: str) -> list[float]:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from cornerlab import compute
-    from cornerlab.setup import SetupError, format_errors, parse_setup, read_setup_json, to_vehicle
-
     params = longitudinal_params(args)
     params["parameter"] = args.parameter
     params["values"] = _values(args.values)
@@ -68,19 +63,9 @@ def _sweep(args: argparse.Namespace) -> int:
         params["rack_mm"] = range_param(args.rack_mm, "--rack-mm")
     else:
         params["steer_deg"] = range_param(args.steer_deg, "--steer-deg")
-    path = Path(args.setup)
-    base_dir = path.resolve().parent
-    try:
-        setup = read_setup_json(path)
-        if not isinstance(setup, dict):
-            raise CliError(f"{path}: a setup is a JSON object")
-        # The base setup and its tyre files first, so their errors are not blamed on a value.
-        to_vehicle(parse_setup(setup, base_dir=base_dir), base_dir=base_dir)
-        result = compute.run_sweep(setup, params, base_dir=base_dir)
-    except pydantic.ValidationError as exc:
-        raise CliError("; ".join(format_errors(exc))) from exc
-    except (SetupError, compute.ParamError) as exc:
-        raise CliError(_flag_name(str(exc))) from exc
+    # The base setup and its tyre files are loaded first, so their errors are not blamed on a
+    # value.
+    result, _ = run_kind("sweep", args.setup, params, message=_flag_name)
     write_json(result, args.out)
     if args.out:
         _print_summary(result, args.out)

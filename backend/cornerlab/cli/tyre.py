@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from cornerlab.cli.common import CliError, parse_range, write_json
+from cornerlab.results import to_jsonable
 
 # (flag, dest, output key, help); angles are converted from degrees.
 _INPUTS = (
@@ -144,5 +145,5 @@ def _run(args: argparse.Namespace) -> int:
     }
     if not all(math.isfinite(float(v)) for v in forces.fy.ravel()):
         raise CliError("the tyre model returned non-finite forces for these inputs")
-    write_json(result, args.out)
+    write_json(to_jsonable(result), args.out)
     return 0

@@ -2,23 +2,23 @@
 
 Workers never touch the database. A job payload carries the setup body, the text of every tyre
 file it references (by sha256) and the normalised parameters; the worker rebuilds the Vehicle
-exactly as the command line does and calls the same `cornerlab.compute.run`, so a REST result
-equals the command line's for the same input.
+exactly as the command line does and runs the same kind (`cornerlab.kinds.run`), so a REST
+result equals the command line's for the same input. The result is converted, serialised and
+compressed once, in the worker (`cornerlab.results.pack`); the supervisor stores those bytes.
 """
 
 from __future__ import annotations
 
-import json
-import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from cornerlab.cli.common import to_jsonable
+from cornerlab import results
 
 ProgressCallback = Callable[[float], None]
 CancelledCallback = Callable[[], bool]
 JobFunction = Callable[[dict[str, Any], ProgressCallback, CancelledCallback], dict[str, Any]]
+"""A job: payload, progress and cancel check in, the result JSON (plain values) out."""
 
 
 class JobCancelled(Exception):
@@ -39,48 +39,35 @@ class JobOutput:
 def execute(
     payload: dict[str, Any], progress: ProgressCallback, cancelled: CancelledCallback
 ) -> dict[str, Any]:
-    """Run one job: rebuild the vehicle from the payload and call `cornerlab.compute.run`
-    (`compute.run_sweep` with the setup body for a sweep)."""
-    from cornerlab import compute
-    from cornerlab.setup import parse_setup, to_vehicle
+    """Run one job: the payload's kind on its setup (`cornerlab.kinds.run`); the result JSON as
+    plain values, converted from the kind's arrays once (`cornerlab.results.to_jsonable`)."""
+    from cornerlab import kinds
+    from cornerlab.progress import JobCancelled as Stopped
 
     tyres: dict[str, str] = payload["tyres"]
 
     def tyre_text(sha256: str) -> str:
         return tyres[sha256.lower()]
 
-    result: dict[str, Any]
+    context = kinds.RunContext(
+        setup=payload["setup"],
+        tyre_text=tyre_text,
+        setup_name=payload["setup_name"],
+        setup_sha256=payload["setup_sha256"],
+        progress=progress,
+        cancelled=cancelled,
+    )
     try:
-        if payload["kind"] == "sweep":
-            # A sweep rebuilds the vehicle for every value from the setup body.
-            result = compute.run_sweep(
-                payload["setup"],
-                payload["params"],
-                tyre_text=tyre_text,
-                setup_name=payload["setup_name"],
-                setup_sha256=payload["setup_sha256"],
-                progress=progress,
-                cancelled=cancelled,
-            )
-        else:
-            vehicle = to_vehicle(parse_setup(payload["setup"]), tyre_text=tyre_text)
-            result = compute.run(
-                payload["kind"],
-                vehicle,
-                payload["params"],
-                setup_name=payload["setup_name"],
-                setup_sha256=payload["setup_sha256"],
-                progress=progress,
-                cancelled=cancelled,
-            )
-    except compute.JobCancelled as exc:
+        result = kinds.run(payload["kind"], context, payload["params"])
+    except Stopped as exc:
         raise JobCancelled(str(exc)) from exc
-    return result
+    plain: dict[str, Any] = results.to_jsonable(result)
+    return plain
 
 
 def result_json(result: dict[str, Any]) -> str:
-    """The result as the command line writes it (`cornerlab.cli.common.write_json`)."""
-    return json.dumps(to_jsonable(result), allow_nan=False)
+    """The result as the command line writes it (`cornerlab.results.dumps`)."""
+    return results.dumps(result)
 
 
 def run_and_package(
@@ -89,14 +76,13 @@ def run_and_package(
     progress: ProgressCallback,
     cancelled: CancelledCallback,
 ) -> JobOutput:
-    """Run `job_function` and compress its result (in the worker, off the supervisor's CPU)."""
-    result = job_function(payload, progress, cancelled)
-    text = result_json(result).encode("utf-8")
-    metrics = to_jsonable(result.get("metrics") or {})
+    """Run `job_function` and serialise and compress its result once (in the worker, off the
+    supervisor's CPU); the supervisor stores the bytes as they are."""
+    packed = results.pack(job_function(payload, progress, cancelled))
     return JobOutput(
-        body_zlib=zlib.compress(text, 6),
-        size_bytes=len(text),
-        kind=str(result.get("kind", payload["kind"])),
-        solver_version=str(result.get("solver_version", "")),
-        metrics=metrics if isinstance(metrics, dict) else {},
+        body_zlib=packed.compressed,
+        size_bytes=len(packed.text),
+        kind=packed.kind or str(payload["kind"]),
+        solver_version=packed.solver_version,
+        metrics=packed.metrics,
     )

@@ -18,12 +18,20 @@ import traceback
 from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
+from cornerlab.kinds import KIND_MODULES
 from cornerlab.service.jobs import JobCancelled, JobFunction, JobOutput, run_and_package
 
 EventKind = Literal["progress", "done", "failed", "cancelled"]
 
-# Modules the forkserver imports once, so each forked worker starts warm.
-_PRELOAD = ["numpy", "scipy", "cornerlab.service.jobs", "cornerlab.setup", "cornerlab.compute"]
+# Modules the forkserver imports once, so each forked worker starts warm (scipy.optimize is
+# the reference method's, which a command line run imports only when asked for).
+_PRELOAD = [
+    "numpy",
+    "scipy.optimize",
+    "cornerlab.service.jobs",
+    "cornerlab.setup",
+    *(f"cornerlab.kinds.{name}" for name in KIND_MODULES),
+]
 
 # Least time between two progress messages of one worker [s]; keeps the pipe quiet.
 _PROGRESS_INTERVAL_S = 0.1

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Any, Literal
+from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, RootModel, create_model
+
+from cornerlab import kinds
+from cornerlab.kinds import Kind, KindParams
 
 JobStatus = Literal["queued", "running", "done", "failed", "cancelled"]
 
@@ -231,8 +234,49 @@ class TyresPublic(Page):
 # --- jobs and results -------------------------------------------------------------------------
 
 
-class JobCreate(BaseModel):
-    """Body of `POST /api/jobs`."""
+class JobCreateBase(BaseModel):
+    """What every job body has; each kind's model narrows `kind` and `params`."""
+
+    setup_id: int = Field(ge=1, le=2_147_483_647)
+    revision: int | None = Field(
+        default=None, ge=1, le=2_147_483_647, description="Default: the latest revision."
+    )
+    kind: str
+    params: KindParams
+
+
+def _job_create(kind: Kind[Any, Any]) -> type[JobCreateBase]:
+    """The body of `POST /api/jobs` for one kind: `kind` is its tag, `params` its model."""
+    required = any(f.is_required() for f in kind.params.model_fields.values())
+    params: Any = (
+        Field(description=f"Parameters of a `{kind.name}` job.")
+        if required
+        else Field(default_factory=kind.params, description=f"Parameters of a `{kind.name}` job.")
+    )
+    tag: Any = Literal.__getitem__(kind.name)
+    model: type[JobCreateBase] = create_model(
+        f"{kind.name.title().replace('_', '')}JobCreate",
+        __base__=JobCreateBase,
+        __doc__=f"A `{kind.name}` job: {kind.description}",
+        kind=(tag, Field(description="The job kind.")),
+        params=(kind.params, params),
+    )
+    return model
+
+
+JOB_CREATE_MODELS = tuple(_job_create(kind) for kind in kinds.all_kinds())
+"""One body model per kind of the registry, in its order."""
+_JobCreateUnion: Any = Annotated[Union[JOB_CREATE_MODELS], Field(discriminator="kind")]  # noqa: UP007
+
+
+class JobCreate(RootModel[_JobCreateUnion]):
+    """Body of `POST /api/jobs`: `kind` selects the parameters model (`params`)."""
+
+    @property
+    def job(self) -> JobCreateBase:
+        """The body as its kind's model."""
+        job: JobCreateBase = self.root
+        return job
 
     model_config = ConfigDict(
         json_schema_extra={
@@ -251,14 +295,16 @@ class JobCreate(BaseModel):
         }
     )
 
-    setup_id: int = Field(ge=1, le=2_147_483_647)
-    revision: int | None = Field(
-        default=None, ge=1, le=2_147_483_647, description="Default: the latest revision."
-    )
-    kind: str = Field(
-        description="One of cornerlab.compute.KINDS: ymd, solve, gg, wt, handling, sweep."
-    )
-    params: dict[str, Any] = Field(default_factory=dict, description="Parameters of the kind.")
+
+_ResultUnion: Any = Annotated[
+    Union[tuple(kind.result for kind in kinds.all_kinds())],  # noqa: UP007
+    Field(discriminator="kind"),
+]
+
+
+class ResultBody(RootModel[_ResultUnion]):
+    """The result JSON of SPEC §7 (the body `cornerlab <kind> --out` writes); `kind` says which
+    of the models it is. NaN is written as null."""
 
 
 class ResultPublic(BaseModel):

@@ -134,6 +134,25 @@ class Bound:
         return json_schema
 
 
+@dataclass(frozen=True)
+class Within(Bound):
+    """A closed interval whose message names both ends, the wording of the job parameters:
+    `Annotated[float, Within(ge=1, le=500)]` -> `must be within [1, 500] (got 900)`."""
+
+    def __post_init__(self) -> None:
+        if self.ge is None or self.le is None or self.gt is not None or self.lt is not None:
+            raise ValueError("Within takes ge and le only")
+
+    def problem(self, value: float) -> tuple[str, str] | None:
+        assert self.ge is not None and self.le is not None
+        if math.isfinite(value) and self.ge <= value <= self.le:
+            return None
+        return (
+            "out_of_bounds",
+            f"must be within [{fmt(self.ge)}, {fmt(self.le)}] (got {fmt(value)})",
+        )
+
+
 Finite = Annotated[float, Bound()]
 Positive = Annotated[float, Bound(gt=0.0)]
 NonNegative = Annotated[float, Bound(ge=0.0)]

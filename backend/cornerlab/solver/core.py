@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
-import scipy.optimize
 
 from cornerlab import driveline
 from cornerlab.solver.model import N_UNKNOWNS, Evaluation, PointInputs, VehicleModel
@@ -330,6 +329,8 @@ def reference(
     tol: float = TOLERANCE,
 ) -> RawSolution:
     """Solve each point on its own with scipy.optimize.root (MINPACK hybrd)."""
+    import scipy.optimize  # here, not at the top: only the reference method needs it (0.35 s)
+
     m = x0.shape[0]
     x = x0.copy()
     converged = np.zeros(m, dtype=bool)

@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import asyncio
 import json
-import re
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable, Coroutine, Sequence
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Query, Request, status
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import Response, StreamingResponse
+from fastapi.routing import APIRoute
 from starlette.concurrency import run_in_threadpool
 
+from cornerlab import kinds
+from cornerlab.kinds import ParamError
 from cornerlab.service import store
 from cornerlab.service.db import session_scope
 from cornerlab.service.deps import (
@@ -27,55 +30,57 @@ from cornerlab.service.deps import (
 from cornerlab.service.errors import ConflictError, InvalidInputError, NotFoundError
 from cornerlab.service.models import TERMINAL_STATUSES, Job
 from cornerlab.service.routes.head import headers_only
-from cornerlab.service.schemas import JobCreate, JobPublic, JobsPublic, JobStatus
+from cornerlab.service.schemas import JobCreate, JobPublic, JobsPublic, JobStatus, ResultBody
 from cornerlab.service.views import job_public
-
-router = APIRouter(prefix="/jobs", tags=["jobs"])
 
 _NOT_FOUND: dict[int | str, dict[str, Any]] = {404: {"description": "No such job."}}
 
 
-def _param_error(exc: Exception) -> InvalidInputError:
-    """A 422 whose location is the parameter's path under `body.params`."""
-    field = str(getattr(exc, "field", "") or "")
-    loc: list[str | int] = ["body", "params"]
-    for part in (p for p in field.split(".") if p):
-        # `values[2]` is the item 2 of `values`, as FastAPI writes list locations.
-        match = re.fullmatch(r"(.+)\[(\d+)\]", part)
-        loc += [match[1], int(match[2])] if match else [part]
-    return InvalidInputError([{"loc": loc, "msg": str(exc), "type": "value_error"}])
+def job_errors(errors: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """FastAPI's errors of a job body as the locations a client wrote: without the kind tag
+    pydantic puts after `body`, and `params` problems worded like the command line's
+    (`["body", "params", "beta_deg", "count"]`, `beta_deg.count must be an integer ...`)."""
+    names = set(kinds.KIND_MODULES)
+    out = []
+    for error in errors:
+        loc = list(error["loc"])
+        kind = str(error["type"])
+        if loc == ["body"] and kind in ("union_tag_invalid", "union_tag_not_found"):
+            tag = (error.get("ctx") or {}).get("tag")
+            msg = (
+                "kind is required"
+                if kind == "union_tag_not_found"
+                else f"kind must be one of {', '.join(kinds.KIND_MODULES)} (got {tag!r})"
+            )
+            out.append({"loc": ["body", "kind"], "msg": msg, "type": kind})
+            continue
+        if len(loc) > 1 and loc[0] == "body" and loc[1] in names:
+            del loc[1]
+        if loc[:2] == ["body", "params"] and len(loc) > 2:
+            out += ParamError.from_validation_errors([{**error, "loc": loc[2:]}]).detail(
+                ("body", "params")
+            )
+            continue
+        out.append({"loc": loc, "msg": error["msg"], "type": kind})
+    return out
 
 
-def _check_sweep_setups(setup: dict[str, Any], params: dict[str, Any]) -> None:
-    """A sweep's path must be a number of this setup and every value must keep it valid."""
-    from cornerlab import compute
-    from cornerlab.sweep import sweep_setups
+class JobRoute(APIRoute):
+    """Routes whose validation errors are reported as `job_errors` words them."""
 
-    try:
-        sweep_setups(setup, params)
-    except compute.ParamError as exc:
-        raise _param_error(exc) from exc
+    def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
+        handler = super().get_route_handler()
+
+        async def route(request: Request) -> Response:
+            try:
+                return await handler(request)
+            except RequestValidationError as exc:
+                raise InvalidInputError(job_errors(exc.errors())) from exc
+
+        return route
 
 
-def _checked_params(kind: str, params: dict[str, object], max_points: int) -> tuple[dict, int]:
-    from cornerlab import compute
-
-    if kind not in compute.KINDS:
-        raise InvalidInputError.single(
-            ("body", "kind"), f"kind must be one of {', '.join(compute.KINDS)} (got {kind!r})"
-        )
-    try:
-        normalised = compute.check_params(kind, params)
-    except compute.ParamError as exc:
-        raise _param_error(exc) from exc
-    points = int(compute.grid_points(kind, normalised))
-    if points > max_points:
-        raise InvalidInputError.single(
-            ("body", "params"),
-            f"the job asks for {points} grid points; at most {max_points} are allowed per job",
-            "too_many_points",
-        )
-    return normalised, points
+router = APIRouter(prefix="/jobs", tags=["jobs"], route_class=JobRoute)
 
 
 @router.post(
@@ -94,15 +99,31 @@ def submit_job(
     settings: SettingsDep,
     writer: WriterDep,
 ) -> JobPublic:
-    """Queue a job on a setup revision; it is stored before it runs and survives restarts."""
-    revision = store.get_revision(session, body.setup_id, body.revision)
-    params, points = _checked_params(body.kind, body.params, settings.max_grid_points)
-    if body.kind == "sweep":
-        _check_sweep_setups(revision.body, params)
+    """Queue a job on a setup revision; it is stored before it runs and survives restarts.
+
+    `params` is the kind's parameters model (see the schemas `<Kind>JobCreate`); an unknown
+    parameter name, a value out of its bounds or a grid over the service's point limit is a 422
+    naming it, and a sweep's path and values are checked against the setup revision first."""
+    job = body.job
+    kind = kinds.get(job.kind)
+    revision = store.get_revision(session, job.setup_id, job.revision)
+    points = int(kind.points(job.params))
+    if points > settings.max_grid_points:
+        raise InvalidInputError.single(
+            ("body", "params"),
+            f"the job asks for {points} grid points; at most {settings.max_grid_points} are "
+            "allowed per job",
+            "too_many_points",
+        )
+    if kind.check is not None:
+        try:
+            kind.check(job.params, revision.body)
+        except ParamError as exc:
+            raise InvalidInputError(exc.detail(("body", "params"))) from exc
     job_id = supervisor.submit(
         setup_revision_id=revision.id,
-        kind=body.kind,
-        params=params,
+        kind=kind.name,
+        params=job.params.normalised(),
         grid_points=points,
         author=author_name(writer, None),
     )
@@ -191,10 +212,8 @@ def result_response(job: Job, fmt: str) -> Response:
         raise ConflictError(f"job {job.id} has no result (status {job.status})")
     name = f"{job.kind}-job{job.id}"
     if fmt == "csv":
-        from cornerlab import compute
-
         return Response(
-            compute.result_to_csv(store.result_body(job.result)),
+            kinds.result_to_csv(store.result_body(job.result)),
             media_type="text/csv",
             headers={"Content-Disposition": f'attachment; filename="{name}.csv"'},
         )
@@ -206,7 +225,11 @@ def result_response(job: Job, fmt: str) -> Response:
 
 
 RESULT_RESPONSES: dict[int | str, dict[str, Any]] = {
-    200: {"content": {"application/json": {}, "text/csv": {}}},
+    200: {
+        "model": ResultBody,
+        "description": "The result JSON, or with `?format=csv` its rows as CSV.",
+        "content": {"text/csv": {"schema": {"type": "string"}}},
+    },
     404: {"description": "No such job."},
     409: {"description": "The job has not finished."},
 }

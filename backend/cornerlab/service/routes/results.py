@@ -10,7 +10,7 @@ from fastapi.responses import Response
 from cornerlab.service import store
 from cornerlab.service.deps import IdPath, IdQuery, PagingDep, SessionDep
 from cornerlab.service.routes.head import headers_only
-from cornerlab.service.routes.jobs import result_response
+from cornerlab.service.routes.jobs import RESULT_RESPONSES, result_response
 from cornerlab.service.schemas import ResultPublic, ResultsPublic
 from cornerlab.service.views import result_public
 
@@ -37,10 +37,7 @@ def get_result(result_id: IdPath, session: SessionDep) -> ResultPublic:
     return result_public(store.get_result(session, result_id))
 
 
-_EXPORT: dict[int | str, dict[str, Any]] = {
-    200: {"content": {"application/json": {}, "text/csv": {}}},
-    **_NOT_FOUND,
-}
+_EXPORT: dict[int | str, dict[str, Any]] = {200: RESULT_RESPONSES[200], **_NOT_FOUND}
 
 
 @router.get("/{result_id}/export", responses=_EXPORT, response_class=Response)
