@@ -592,6 +592,8 @@ def test_token_protected_service(
         page.locator("#api-token").fill(token)
         page.locator("#save-token").click()
         page.goto(f"/#/edit/{source}")
+        # A revision equal to its parent stores nothing new (issue 10): change a value.
+        page.locator("#field-suspension-rear-arb_roll_stiffness_Nm_per_deg").fill("420")
         page.locator("#save-note").fill("with jo's token")
         page.locator("#save-setup").click()
         expect(page.get_by_test_id("revision-history")).to_contain_text("with jo's token")
