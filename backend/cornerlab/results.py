@@ -20,8 +20,8 @@ import numpy as np
 from cornerlab import SOLVER_VERSION
 
 ZLIB_LEVEL = 1
-"""Compression of stored results: level 1 packs a 41 x 41 YMD about 3x in a tenth of the time
-of level 6 (which gains only a further ~20 %)."""
+"""Compression of stored results: level 1 packs a 41 x 41 YMD (1.78 MB of JSON) 2.5x in about
+20 ms, a tenth of level 6's time, which would store it only 12 % smaller."""
 
 
 def provenance(kind: str, *, name: str, sha256: str, tyre_sha256: Sequence[str]) -> dict[str, Any]:

@@ -177,6 +177,27 @@ def read_telemetry(
             raise TelemetryError("telemetry", f"cannot read {path}: {exc.strerror or exc}") from exc
     else:
         text = source
+    return parse_telemetry(
+        text,
+        ax_column=ax_column,
+        ay_column=ay_column,
+        speed_column=speed_column,
+        accel_unit=accel_unit,
+        speed_unit=speed_unit,
+    )
+
+
+def parse_telemetry(
+    text: str,
+    *,
+    ax_column: str | None = None,
+    ay_column: str | None = None,
+    speed_column: str | None = None,
+    accel_unit: str | None = None,
+    speed_unit: str | None = None,
+) -> Telemetry:
+    """Read the text of a logged CSV (never a path: text from a request stays text); the
+    arguments and errors are `read_telemetry`'s."""
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
     if not lines:
         raise TelemetryError("telemetry", "the file is empty (no header, no rows)")

@@ -13,6 +13,8 @@ import pytest
 from tests.service.conftest import ServiceProcess, wait_for
 
 LISTS = ("/api/setups", "/api/jobs", "/api/results", "/api/tyres")
+READ_ONLY_POSTS = ("/api/setups/validate", "/api/telemetry/usage")
+"""POSTs that store nothing (a check, a computation over a stored result): no token needed."""
 SMALL_YMD = {
     "speed_kph": 80.0,
     "beta_deg": {"start": -4.0, "stop": 4.0, "count": 3},
@@ -202,7 +204,7 @@ def test_openapi_documents_the_error_body_400_and_401(client: httpx.Client) -> N
         for method, operation in operations.items():
             responses = operation["responses"]
             assert {"400", "422"} <= set(responses), (method, template)
-            if method == "post" and template != "/api/setups/validate":
+            if method == "post" and template not in READ_ONLY_POSTS:
                 # Every write takes a bearer token once tokens exist.
                 assert "401" in responses, (method, template)
             for code, response in responses.items():

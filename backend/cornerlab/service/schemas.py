@@ -386,3 +386,74 @@ class HealthPublic(BaseModel):
     runner: str
     database: str
     auth: bool = Field(description="True once API tokens exist (writes need a bearer token).")
+
+
+# --- telemetry --------------------------------------------------------------------------------
+
+
+class TelemetryUsageCreate(BaseModel):
+    """Body of `POST /api/telemetry/usage`: a logged CSV to lay over a g-g job's envelopes."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "job_id": 1,
+                    "csv": "time_s,speed_kph,ax_g,ay_g\n0.0,120,0.1,0.9\n0.1,121,0.2,0.8\n",
+                    "accel_unit": "g",
+                }
+            ]
+        },
+    )
+
+    job_id: int = Field(ge=1, le=2_147_483_647, description="A finished job of kind `gg`.")
+    csv: str = Field(
+        description="The log: a header and one row per sample with ax, ay and speed; delimiter "
+        "`,`, `;` or tab, `#` comments. Columns are found by name (`ax`, `ay`, `speed` and "
+        "aliases) and units by a suffix or bracket (`ax_g`, `speed [km/h]`)."
+    )
+    ax_column: str | None = Field(default=None, description="Header of the ax column.")
+    ay_column: str | None = Field(default=None, description="Header of the ay column.")
+    speed_column: str | None = Field(default=None, description="Header of the speed column.")
+    accel_unit: Literal["mps2", "g"] | None = Field(
+        default=None, description="Unit of both accelerations when the header does not say."
+    )
+    speed_unit: Literal["mps", "kph"] | None = Field(
+        default=None, description="Unit of the speed when the header does not say."
+    )
+
+
+class UsageStatistics(BaseModel):
+    samples: int = Field(description="Samples (rows with all three values).")
+    valid: int = Field(description="Samples with an envelope radius in their direction.")
+    median_usage: float | None = Field(description="Median of |a| / R(theta, V) [-].")
+    p95_usage: float | None = Field(description="95th percentile of the usage [-].")
+    mean_usage: float | None
+    max_usage: float | None
+    above_envelope_share: float | None = Field(description="Share of samples with usage > 1.")
+
+
+class UsageBin(UsageStatistics):
+    speed_mps: float = Field(description="The envelope speed the samples are nearest to [m/s].")
+
+
+class TelemetryData(BaseModel):
+    ax_mps2: list[float] = Field(description="Logged longitudinal acceleration [m/s^2].")
+    ay_mps2: list[float] = Field(description="Logged lateral acceleration, + left [m/s^2].")
+    speed_mps: list[float] = Field(description="Logged speed [m/s].")
+
+
+class TelemetryUsagePublic(UsageStatistics):
+    """The driver's usage of the envelopes (`cornerlab.telemetry.usage_json`), the `telemetry`
+    block `cornerlab gg --telemetry` adds to a result."""
+
+    source: str = Field(description="Name of the log (empty for a request).")
+    columns: dict[str, str] = Field(description="Header used for `ax`, `ay` and `speed`.")
+    units: dict[str, str] = Field(description="Unit read for each (`mps2`/`g`, `mps`/`kph`).")
+    skipped_rows: int = Field(description="Rows left out for an empty cell.")
+    outside_speed_range: int = Field(description="Samples slower or faster than every envelope.")
+    bins: list[UsageBin] = Field(description="Statistics per nearest envelope speed.")
+    data: TelemetryData = Field(description="The samples in SI.")
+    usage: list[float | None] = Field(description="Usage per sample [-] (null: no radius).")
+    speed_bin: list[int] = Field(description="Index into `bins` per sample.")

@@ -16,6 +16,7 @@ from cornerlab.service.routes.health import router as health_router
 from cornerlab.service.routes.jobs import router as jobs_router
 from cornerlab.service.routes.results import router as results_router
 from cornerlab.service.routes.setups import router as setups_router
+from cornerlab.service.routes.telemetry import router as telemetry_router
 from cornerlab.service.routes.tyres import router as tyres_router
 from cornerlab.service.schemas import ErrorBody
 
@@ -34,5 +35,6 @@ for _router in (
     jobs_router,
     results_router,
     compare_router,
+    telemetry_router,
 ):
     api_router.include_router(_router)
