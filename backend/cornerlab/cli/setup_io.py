@@ -1,22 +1,29 @@
 """Loading a setup file for the computing commands and running a job kind on it, with one-line
-errors naming the field."""
+errors naming the field.
+
+The setup schema and the kinds are imported by the functions that use them: every command
+module imports this one, and `cornerlab tyre` or `cornerlab token` need neither.
+"""
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
-
-import pydantic
+from typing import TYPE_CHECKING, Any
 
 from cornerlab.cli.common import CliError
-from cornerlab.kinds import ParamError, RunContext
-from cornerlab.vehicle import Vehicle
+
+if TYPE_CHECKING:
+    from cornerlab.kinds import RunContext
+    from cornerlab.vehicle import Vehicle
 
 
 def load_context(path: Path) -> RunContext:
     """The setup at `path` as a run context: its JSON, its Vehicle, its name and sha256."""
+    import pydantic
+
+    from cornerlab.kinds import RunContext
     from cornerlab.setup import (
         SetupError,
         format_errors,
@@ -62,6 +69,7 @@ def run_kind(
     """Run a job kind on a setup file: the result JSON (plain values) and the seconds the run
     took. Bad parameters are a CliError with the ParamError's text (passed through `message`)."""
     from cornerlab import kinds
+    from cornerlab.kinds import ParamError
     from cornerlab.results import to_jsonable
 
     context = load_context(Path(setup))

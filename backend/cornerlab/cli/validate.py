@@ -13,7 +13,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pydantic
 
 from cornerlab.cli.common import CliError
 
@@ -135,6 +134,8 @@ def summary_lines(setup: Any, vehicle: Any, sha256: str) -> list[str]:
 
 
 def _validate(args: argparse.Namespace) -> int:
+    import pydantic
+
     from cornerlab.setup import SetupError, format_errors, load_setup, setup_sha256, to_vehicle
 
     lookup = tyre_directory_lookup(Path(args.tyre_dir)) if args.tyre_dir else None
