@@ -34,12 +34,14 @@ MAX_AXIS_COUNT = 401
 
 
 def number_type(value: Any) -> Any:
+    """A before-validator: a JSON number (not a string or a boolean), bounds checked after."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise custom_error("number_type", f"must be a number (got {value!r})")
     return value
 
 
 def finite_number(value: Any) -> Any:
+    """A before-validator: a finite JSON number."""
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise custom_error("finite_number", f"must be a finite number (got {value!r})")
     return value

@@ -120,10 +120,11 @@ def run_sweep(params: SweepParams, context: RunContext) -> list[ValueRun]:
     assert context.setup is not None
 
     def evaluate(vehicle: Vehicle, step: Progress) -> ValueRun:
-        sub = RunContext(vehicle=vehicle, progress=step, cancelled=context.cancelled)
-        converged = (d := diagram(params, sub)).points.converged
-        share = float(np.mean(converged)) if converged.size else 0.0
-        return ValueRun(d.metrics, share)
+        solved = diagram(
+            params, RunContext(vehicle=vehicle, progress=step, cancelled=context.cancelled)
+        )
+        converged = solved.points.converged
+        return ValueRun(solved.metrics, float(np.mean(converged)) if converged.size else 0.0)
 
     return sweep(
         context.setup,

@@ -141,9 +141,9 @@ class Diagram:
     rack_mm: np.ndarray | None
 
 
-def diagram(params: YmdParams, context: RunContext, vehicle: Vehicle | None = None) -> Diagram:
-    """Solve the parameters' grid on `vehicle` (default: the context's)."""
-    vehicle = vehicle or context.vehicle
+def diagram(params: YmdParams, context: RunContext) -> Diagram:
+    """Solve the parameters' grid on the context's vehicle."""
+    vehicle = context.vehicle
     beta = params.beta_deg.values()
     rack = None if params.rack_mm is None else params.rack_mm.values() / MM_PER_M
     if rack is not None:
