@@ -28,6 +28,7 @@ from cornerlab.service.deps import (
     author_name,
 )
 from cornerlab.service.errors import ConflictError, InvalidInputError, NotFoundError
+from cornerlab.service.http import content_disposition
 from cornerlab.service.models import TERMINAL_STATUSES, Job
 from cornerlab.service.routes.head import headers_only
 from cornerlab.service.schemas import JobCreate, JobPublic, JobsPublic, JobStatus, ResultBody
@@ -215,12 +216,12 @@ def result_response(job: Job, fmt: str) -> Response:
         return Response(
             kinds.result_to_csv(store.result_body(job.result)),
             media_type="text/csv",
-            headers={"Content-Disposition": f'attachment; filename="{name}.csv"'},
+            headers={"Content-Disposition": content_disposition("attachment", f"{name}.csv")},
         )
     return Response(
         store.result_bytes(job.result),
         media_type="application/json",
-        headers={"Content-Disposition": f'inline; filename="{name}.json"'},
+        headers={"Content-Disposition": content_disposition("inline", f"{name}.json")},
     )
 
 

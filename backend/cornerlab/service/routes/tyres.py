@@ -10,6 +10,7 @@ from fastapi.responses import PlainTextResponse
 from cornerlab.service import store
 from cornerlab.service.deps import PagingDep, SessionDep, WriterDep, author_name
 from cornerlab.service.errors import InvalidInputError
+from cornerlab.service.http import content_disposition
 from cornerlab.service.routes.head import headers_only
 from cornerlab.service.schemas import TyrePublic, TyresPublic
 from cornerlab.service.views import tyre_public
@@ -59,7 +60,7 @@ def list_tyres(session: SessionDep, paging: PagingDep) -> TyresPublic:
 def _tyre_file(sha256: str, session: SessionDep) -> PlainTextResponse:
     tyre = store.get_tyre(session, sha256)
     return PlainTextResponse(
-        tyre.text, headers={"Content-Disposition": f'attachment; filename="{tyre.filename}"'}
+        tyre.text, headers={"Content-Disposition": content_disposition("attachment", tyre.filename)}
     )
 
 
