@@ -37,6 +37,7 @@ from tests.service.conftest import (
     free_port,
     wait_for,
 )
+from tests.service.test_concurrency import concurrent_revisions, stale_revision_conflicts
 from tests.service.test_migrations import TABLES
 
 TYRE_FILE = REPO / "examples" / "tyres" / "mfeval" / "MagicFormula61_Parameters.tir"
@@ -272,3 +273,11 @@ def test_serve_round_trip_on_postgresql(pg_service: ServiceProcess) -> None:
         }
         listed = client.get("/api/results", params={"setup_id": setup_id, "kind": "ymd"}).json()
         assert sorted(r["id"] for r in listed["data"]) == sorted(j["result"]["id"] for j in jobs)
+
+
+def test_concurrent_revisions_are_serialised_on_postgresql(pg_service: ServiceProcess) -> None:
+    concurrent_revisions(pg_service.url)
+
+
+def test_a_stale_revision_is_a_conflict_on_postgresql(pg_service: ServiceProcess) -> None:
+    stale_revision_conflicts(pg_service.url)

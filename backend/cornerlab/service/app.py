@@ -12,6 +12,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.openapi.docs import get_swagger_ui_html, get_swagger_ui_oauth2_redirect_html
 from fastapi.staticfiles import StaticFiles
+from sqlalchemy.exc import IntegrityError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.responses import HTMLResponse, JSONResponse
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
@@ -95,6 +96,19 @@ def _validation_error(_request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, RequestValidationError)
     detail = [{"loc": list(e["loc"]), "msg": e["msg"], "type": e["type"]} for e in exc.errors()]
     return JSONResponse({"detail": detail}, status_code=422)
+
+
+def _integrity_error(_request: Request, exc: Exception) -> JSONResponse:
+    # A write the database refused for a constraint another writer got to first (the routes
+    # serialise the writers they know of; this is the backstop): the client's request conflicts
+    # with the current state, it may retry, and the error is not the server's.
+    log.warning("write refused by a database constraint: %s", exc)
+    return JSONResponse(
+        error_body(
+            [], "the write conflicts with another one made at the same time: retry", "conflict"
+        ),
+        status_code=409,
+    )
 
 
 def _http_error(request: Request, exc: Exception) -> JSONResponse:
@@ -257,6 +271,7 @@ def create_app(
     app.add_exception_handler(ServiceError, _service_error)
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(StarletteHTTPException, _http_error)
+    app.add_exception_handler(IntegrityError, _integrity_error)
     app.include_router(api_router)
     # After every API route, before the dashboard's catch-all mount.
     app.add_api_route(

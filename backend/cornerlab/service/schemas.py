@@ -145,9 +145,25 @@ class SetupCreate(SetupBase):
 class SetupRevisionCreate(SetupBase):
     """Body of `POST /api/setups/{id}/revisions`: a new revision on top of the latest."""
 
+    parent_revision: int | None = Field(
+        default=None,
+        ge=1,
+        le=2_147_483_647,
+        description="The revision this edit was made on: when another revision has been "
+        "stored on top of it since, the answer is 409 and nothing is stored. Default: on top "
+        "of whatever revision is the latest.",
+    )
+
     model_config = ConfigDict(
         json_schema_extra={
-            "examples": [{"setup": EXAMPLE_SETUP, "author": "jo", "note": "stiffer rear ARB"}]
+            "examples": [
+                {
+                    "setup": EXAMPLE_SETUP,
+                    "author": "jo",
+                    "note": "stiffer rear ARB",
+                    "parent_revision": 1,
+                }
+            ]
         }
     )
 

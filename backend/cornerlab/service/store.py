@@ -15,10 +15,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from pydantic import ValidationError
-from sqlalchemy import Select, func, select
+from sqlalchemy import Select, func, select, update
 from sqlalchemy.orm import Session
 
-from cornerlab.service.errors import InvalidInputError, NotFoundError
+from cornerlab.service.errors import ConflictError, InvalidInputError, NotFoundError
 from cornerlab.service.models import (
     Job,
     Result,
@@ -184,21 +184,66 @@ def create_setup(session: Session, body: dict[str, Any], *, author: str, note: s
     return setup
 
 
+def lock_setup(session: Session, setup_id: int) -> Setup:
+    """Setup `setup_id` with the database's write lock on it, held until the session ends.
+
+    A no-op UPDATE is the first statement of the transaction: PostgreSQL locks the row, SQLite
+    (which ignores SELECT ... FOR UPDATE) takes its database write lock, so a second writer
+    waits here (up to the busy timeout) and then reads the first one's revision.
+    """
+    locked = session.execute(
+        update(Setup)
+        .where(Setup.id == setup_id)
+        .values(latest_revision=Setup.latest_revision)
+        .execution_options(synchronize_session=False)
+    )
+    if not locked.rowcount:  # type: ignore[attr-defined]
+        raise NotFoundError(f"setup {setup_id} not found", ("path", "setup_id"))
+    setup = session.get(Setup, setup_id, populate_existing=True)
+    assert setup is not None
+    return setup
+
+
 def add_revision(
-    session: Session, setup_id: int, body: dict[str, Any], *, author: str, note: str
+    session: Session,
+    setup_id: int,
+    body: dict[str, Any],
+    *,
+    author: str,
+    note: str,
+    parent_revision: int | None = None,
 ) -> tuple[SetupRevision, bool]:
     """A new revision on top of the latest one of setup `setup_id`, and True; or, when the body
     is the latest revision's setup (same canonical sha256), that revision and False: nothing new
-    is stored."""
-    # Row lock where the database has one, so two writers cannot take the same number.
-    setup = session.scalar(select(Setup).where(Setup.id == setup_id).with_for_update())
-    if setup is None:
-        raise NotFoundError(f"setup {setup_id} not found", ("path", "setup_id"))
+    is stored.
+
+    Writers of one setup are serialised (`lock_setup`). `parent_revision`, when given, is the
+    revision the edit was made on: once another revision has been stored on top of it, the
+    edit is a `ConflictError` (409) and nothing is stored.
+    """
+    get_setup(session, setup_id)
+    # The expensive check runs before the lock, so writers wait only for each other's insert.
     checked = check_setup(session, body)
+    setup = lock_setup(session, setup_id)
     latest = setup.latest_revision
     parent = get_revision(session, setup_id, latest)
     if parent.sha256 == checked.sha256:
         return parent, False
+    if parent_revision is not None:
+        loc = ("body", "parent_revision")
+        if parent_revision > latest:
+            raise InvalidInputError.single(
+                loc,
+                f"must be an existing revision of setup {setup_id}, at most {latest} "
+                f"(got {parent_revision})",
+            )
+        if parent_revision != latest:
+            raise ConflictError(
+                f"the edit was made on revision {parent_revision}, but revision {latest} is the "
+                f"latest of setup {setup_id} now: fetch it, apply the edit there and send "
+                f"parent_revision {latest}",
+                loc,
+            )
     row = _add_revision(
         session, setup, checked, revision=latest + 1, parent=latest, author=author, note=note
     )

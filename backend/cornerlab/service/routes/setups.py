@@ -74,6 +74,7 @@ def get_setup(setup_id: IdPath, session: SessionDep) -> SetupPublic:
     responses={
         **_NOT_FOUND,
         **_INVALID,
+        409: {"description": "`parent_revision` is no longer the latest revision."},
         200: {
             "model": SetupRevisionPublic,
             "description": "The setup is the latest revision's: nothing was stored, and the "
@@ -89,9 +90,16 @@ def create_revision(
     response: Response,
 ) -> SetupRevisionPublic:
     """A new revision on top of the latest (201); earlier revisions never change. A setup equal
-    to the latest revision's (same canonical sha256) stores nothing and answers 200 with it."""
+    to the latest revision's (same canonical sha256) stores nothing and answers 200 with it.
+    Concurrent writers are serialised; with `parent_revision`, an edit made on a revision that
+    is no longer the latest is a 409."""
     row, created = store.add_revision(
-        session, setup_id, body.setup, author=author_name(writer, body.author), note=body.note
+        session,
+        setup_id,
+        body.setup,
+        author=author_name(writer, body.author),
+        note=body.note,
+        parent_revision=body.parent_revision,
     )
     session.commit()
     if not created:
