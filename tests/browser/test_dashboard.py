@@ -48,7 +48,8 @@ def run_and_compare(page: Page, served_app: ServedApp, timeout_ms: float) -> str
     before = {job["id"] for job in served_app.get("/api/jobs")["data"]}
     page.locator("#rc-start").click()
     try:
-        page.wait_for_function("location.hash.includes('jobs=')", timeout=timeout_ms)
+        # A function, not an expression: Playwright evals expressions, which the CSP forbids.
+        page.wait_for_function("() => location.hash.includes('jobs=')", timeout=timeout_ms)
     except PlaywrightTimeoutError as exc:
         jobs = [j for j in served_app.get("/api/jobs")["data"] if j["id"] not in before]
         states = [(j["id"], j["status"], j["error"]) for j in jobs]

@@ -23,6 +23,11 @@ from cornerlab.service.errors import STATUS_TYPES, AuthenticationError, ServiceE
 from cornerlab.service.jobs import JobFunction, execute
 from cornerlab.service.routes import api_router
 from cornerlab.service.runner import Runner, make_runner
+from cornerlab.service.security import (
+    CrossSiteWriteRefusal,
+    SecurityHeaders,
+    policy_allowing_inline_scripts,
+)
 from cornerlab.service.settings import Settings, get_settings
 from cornerlab.service.supervisor import Supervisor
 
@@ -204,20 +209,30 @@ def _offline_docs(app: FastAPI) -> None:
 
     @app.get("/docs", include_in_schema=False)
     def swagger_ui() -> HTMLResponse:
-        return get_swagger_ui_html(
-            openapi_url=app.openapi_url or "/openapi.json",
-            title=f"{app.title} API",
-            swagger_js_url=f"{SWAGGER_UI_ASSETS}/swagger-ui-bundle.js",
-            swagger_css_url=f"{SWAGGER_UI_ASSETS}/swagger-ui.css",
-            swagger_favicon_url=f"{SWAGGER_UI_ASSETS}/favicon-32x32.png",
-            oauth2_redirect_url=oauth2_redirect,
-            # The default online validator would fetch a badge from validator.swagger.io.
-            swagger_ui_parameters={"validatorUrl": None},
+        return _with_inline_scripts(
+            get_swagger_ui_html(
+                openapi_url=app.openapi_url or "/openapi.json",
+                title=f"{app.title} API",
+                swagger_js_url=f"{SWAGGER_UI_ASSETS}/swagger-ui-bundle.js",
+                swagger_css_url=f"{SWAGGER_UI_ASSETS}/swagger-ui.css",
+                swagger_favicon_url=f"{SWAGGER_UI_ASSETS}/favicon-32x32.png",
+                oauth2_redirect_url=oauth2_redirect,
+                # The default online validator would fetch a badge from validator.swagger.io.
+                swagger_ui_parameters={"validatorUrl": None},
+            )
         )
 
     @app.get(oauth2_redirect, include_in_schema=False)
     def swagger_ui_redirect() -> HTMLResponse:
-        return get_swagger_ui_oauth2_redirect_html()
+        return _with_inline_scripts(get_swagger_ui_oauth2_redirect_html())
+
+
+def _with_inline_scripts(page: HTMLResponse) -> HTMLResponse:
+    """The generated Swagger UI pages start with an inline script: allow it by its hash only."""
+    page.headers["Content-Security-Policy"] = policy_allowing_inline_scripts(
+        bytes(page.body).decode()
+    )
+    return page
 
 
 def create_app(
@@ -283,6 +298,9 @@ def create_app(
     )
     _document_errors(app)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
+    # Added last, so they run first: a cross-site write is refused before its body is read.
+    app.add_middleware(CrossSiteWriteRefusal, trusted_origins=settings.trusted_origins)
+    app.add_middleware(SecurityHeaders)
     frontend = settings.frontend_dir
     if frontend.is_dir():
         app.mount("/", StaticFiles(directory=frontend, html=True), name="frontend")

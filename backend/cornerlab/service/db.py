@@ -6,12 +6,13 @@ foreign keys) are connection pragmas applied here, so any SQLAlchemy URL works.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import Engine, create_engine, event, func, select
+from sqlalchemy import Engine, create_engine, event, func, make_url, select
 from sqlalchemy.orm import DeclarativeBase, Session, sessionmaker
 
 
@@ -19,11 +20,34 @@ class Base(DeclarativeBase):
     """Declarative base; alembic's env.py targets `Base.metadata`."""
 
 
+def create_private_sqlite_file(url: str) -> Path | None:
+    """Create the file of a SQLite URL readable and writable by its owner only (0600), when it
+    does not exist yet; returns its path (None for other databases and in-memory ones).
+
+    SQLite would create it with the umask's mode (often world-readable), and the setups in it
+    may be proprietary; its `-wal` and `-shm` files take the database file's mode.
+    """
+    parsed = make_url(url)
+    database = parsed.database
+    if parsed.get_backend_name() != "sqlite" or not database or database == ":memory:":
+        return None
+    if database.startswith("file:") or parsed.query.get("mode") == "memory":
+        return None
+    path = Path(database)
+    try:
+        os.close(os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
+    except FileExistsError:
+        pass
+    return path
+
+
 def make_engine(url: str, *, busy_timeout_ms: int = 10_000) -> Engine:
-    """An engine for `url`; SQLite files get WAL, a busy timeout and foreign keys."""
+    """An engine for `url`; SQLite files are created 0600 and get WAL, a busy timeout and
+    foreign keys."""
     is_sqlite = url.startswith("sqlite")
     connect_args: dict[str, Any] = {}
     if is_sqlite:
+        create_private_sqlite_file(url)
         # Request threads and the supervisor thread share the pool.
         connect_args = {"check_same_thread": False, "timeout": busy_timeout_ms / 1000.0}
     engine = create_engine(url, connect_args=connect_args, pool_pre_ping=not is_sqlite)

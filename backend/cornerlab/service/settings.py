@@ -52,6 +52,12 @@ class Settings(BaseSettings):
     cancel_grace_s: float = Field(
         default=5.0, ge=0, description="Time a running job gets to stop before it is killed [s]."
     )
+    trusted_origins: list[str] = Field(
+        default_factory=list,
+        description="Origins besides the service's own (the `Host` a request is sent to) whose "
+        'pages may write, as a JSON list, e.g. `["https://cornerlab.example.com"]` behind a '
+        "proxy that rewrites `Host`.",
+    )
     frontend_dir: Path = Field(
         default=_REPO_ROOT / "frontend", description="Static dashboard served at `/`."
     )
