@@ -204,3 +204,11 @@ def test_the_sqlite_file_is_created_private(tmp_path: Path) -> None:
 def test_the_served_database_is_private(served: ServiceProcess) -> None:
     path = Path(served.database_url.removeprefix("sqlite:///"))
     assert _mode(path) == 0o600
+
+
+def test_openapi_documents_the_refusal_on_every_write(client: httpx.Client) -> None:
+    spec = client.get("/openapi.json").json()
+    for template, operations in spec["paths"].items():
+        for method, operation in operations.items():
+            writes = method in ("post", "put", "patch", "delete")
+            assert ("403" in operation["responses"]) == writes, (method, template)

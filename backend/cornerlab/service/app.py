@@ -24,6 +24,7 @@ from cornerlab.service.jobs import JobFunction, execute
 from cornerlab.service.routes import api_router
 from cornerlab.service.runner import Runner, make_runner
 from cornerlab.service.security import (
+    SAFE_METHODS,
     CrossSiteWriteRefusal,
     SecurityHeaders,
     policy_allowing_inline_scripts,
@@ -170,7 +171,8 @@ _GENERIC_ERRORS = {
 
 def _document_errors(app: FastAPI) -> None:
     """Every operation documents its 4xx answers with the one error body: 400 and 422
-    everywhere, 401 where a bearer token is taken, 413 where there is a body."""
+    everywhere, 401 where a bearer token is taken, 403 on writes (cross-site refusal), 413
+    where there is a body."""
     build = app.openapi
 
     def openapi() -> dict[str, Any]:
@@ -178,8 +180,13 @@ def _document_errors(app: FastAPI) -> None:
             return app.openapi_schema
         schema = build()
         for operations in schema.get("paths", {}).values():
-            for operation in operations.values():
+            for method, operation in operations.items():
                 responses = operation.setdefault("responses", {})
+                if method.upper() not in SAFE_METHODS:
+                    responses.setdefault(
+                        "403",
+                        {"description": "Sent by a browser page of another origin (`Origin`)."},
+                    )
                 for code, text in _GENERIC_ERRORS.items():
                     responses.setdefault(code, {"description": text})
                 if operation.get("security"):
