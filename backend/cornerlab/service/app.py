@@ -20,6 +20,7 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 from cornerlab import SOLVER_VERSION
 from cornerlab.service.db import make_engine, make_session_factory
 from cornerlab.service.errors import STATUS_TYPES, AuthenticationError, ServiceError, error_body
+from cornerlab.service.events import JobEvents
 from cornerlab.service.jobs import JobFunction, execute
 from cornerlab.service.routes import api_router
 from cornerlab.service.runner import Runner, make_runner
@@ -269,6 +270,7 @@ def create_app(
             poll_interval_s=settings.poll_interval_s,
             progress_write_interval_s=settings.progress_write_interval_s,
             cancel_grace_s=settings.cancel_grace_s,
+            events=JobEvents(max_per_client=settings.max_event_streams_per_client),
         )
         app.state.supervisor = supervisor
         supervisor.start()

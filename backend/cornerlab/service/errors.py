@@ -20,6 +20,7 @@ STATUS_TYPES = {
     405: "method_not_allowed",
     409: "conflict",
     413: "too_large",
+    429: "too_many_requests",
 }
 
 
@@ -86,3 +87,9 @@ class AuthenticationError(ServiceError):
 
     def __init__(self, message: str) -> None:
         super().__init__(message, ("header", "Authorization"))
+
+
+class TooManyRequestsError(ServiceError):
+    """More of something at once than one client may have (e.g. event streams)."""
+
+    status_code = 429

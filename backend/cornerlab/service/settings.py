@@ -44,7 +44,20 @@ class Settings(BaseSettings):
         default=10_000, ge=0, description="How long SQLite waits on a locked database [ms]."
     )
     poll_interval_s: float = Field(
-        default=0.2, gt=0, le=5, description="Supervisor and event-stream polling period [s]."
+        default=0.2, gt=0, le=5, description="Supervisor's polling period of its workers [s]."
+    )
+    max_event_streams_per_client: int = Field(
+        default=8,
+        ge=1,
+        le=1000,
+        description="Event streams (`GET /api/jobs/{id}/events`) one client address may hold "
+        "open at once; more get 429.",
+    )
+    event_keepalive_s: float = Field(
+        default=15.0,
+        gt=0,
+        le=300,
+        description="Longest silence of an event stream; a comment line is sent then [s].",
     )
     progress_write_interval_s: float = Field(
         default=0.25, ge=0, description="Least time between two progress writes of one job [s]."

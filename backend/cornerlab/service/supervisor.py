@@ -18,6 +18,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from cornerlab.service.db import session_scope
 from cornerlab.service.errors import ConflictError, NotFoundError
+from cornerlab.service.events import JobEvents, JobState
 from cornerlab.service.jobs import JobOutput
 from cornerlab.service.models import TERMINAL_STATUSES, Job, Result, SetupRevision, utcnow
 from cornerlab.service.runner import Runner, RunnerEvent
@@ -26,6 +27,11 @@ from cornerlab.service.store import revision_tyres, tyre_texts
 log = logging.getLogger("cornerlab.service")
 
 _LOOK_INTERVAL_S = 5.0
+
+
+def job_state(job: Job) -> JobState:
+    """What an event stream says about a job."""
+    return {"id": job.id, "status": job.status, "progress": job.progress, "error": job.error}
 
 
 class Supervisor:
@@ -39,8 +45,11 @@ class Supervisor:
         poll_interval_s: float = 0.2,
         progress_write_interval_s: float = 0.25,
         cancel_grace_s: float = 5.0,
+        events: JobEvents | None = None,
     ) -> None:
         self._sessions = session_factory
+        self.events = events or JobEvents()
+        """Where job changes are pushed to the event streams."""
         self.runner = runner
         self._poll_interval = poll_interval_s
         self._progress_interval = progress_write_interval_s
@@ -73,6 +82,7 @@ class Supervisor:
             self._thread.join(timeout=30)
             self._thread = None
         self.runner.shutdown()
+        self.events.close()
 
     def recover(self) -> int:
         """Jobs left `running` by a previous process go back to `queued`; returns how many."""
@@ -138,8 +148,11 @@ class Supervisor:
                 job.status = "cancelled"
                 job.finished_at = utcnow()
             running = job.status == "running"
+            state = job_state(job)
         if running:
             self._cancel_requests.put(job_id)
+        else:
+            self.events.publish(state)
 
     # --- the loop -----------------------------------------------------------------------------
 
@@ -198,6 +211,8 @@ class Supervisor:
             job.attempts += 1
             job.runner = self.runner.name
             job_id = job.id
+            state = job_state(job)
+        self.events.publish(state)
         try:
             self.runner.start(job_id, payload)
         except Exception as exc:
@@ -211,6 +226,15 @@ class Supervisor:
         for event in events:
             if event.kind == "progress" and event.progress is not None:
                 self._pending_progress[event.job_id] = event.progress
+                # Streams get every progress message; the database only a throttled share.
+                self.events.publish(
+                    {
+                        "id": event.job_id,
+                        "status": "running",
+                        "progress": event.progress,
+                        "error": None,
+                    }
+                )
             elif event.kind == "done" and event.output is not None:
                 self._finish(event.job_id, "done", output=event.output)
             elif event.kind == "cancelled":
@@ -260,6 +284,11 @@ class Supervisor:
             job = session.get(Job, job_id)
             if job is None:
                 return
+            state = job_state(job) | {
+                "status": status,
+                "progress": 1.0 if status == "done" else job.progress,
+                "error": error,
+            }
             job.status = status
             job.finished_at = utcnow()
             job.error = error
@@ -282,6 +311,7 @@ class Supervisor:
                         created_at=utcnow(),
                     )
                 )
+        self.events.publish(state)
 
     def _apply_cancel_requests(self) -> None:
         while True:

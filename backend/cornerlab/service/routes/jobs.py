@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import asyncio
 import json
 from collections.abc import AsyncIterator, Callable, Coroutine, Sequence
 from typing import Annotated, Any, Literal
@@ -27,11 +26,18 @@ from cornerlab.service.deps import (
     WriterDep,
     author_name,
 )
-from cornerlab.service.errors import ConflictError, InvalidInputError, NotFoundError
+from cornerlab.service.errors import (
+    ConflictError,
+    InvalidInputError,
+    NotFoundError,
+    TooManyRequestsError,
+)
+from cornerlab.service.events import JobState, TooManyStreams
 from cornerlab.service.http import content_disposition
 from cornerlab.service.models import TERMINAL_STATUSES, Job
 from cornerlab.service.routes.head import headers_only
 from cornerlab.service.schemas import JobCreate, JobPublic, JobsPublic, JobStatus, ResultBody
+from cornerlab.service.supervisor import job_state
 from cornerlab.service.views import job_public
 
 _NOT_FOUND: dict[int | str, dict[str, Any]] = {404: {"description": "No such job."}}
@@ -164,41 +170,68 @@ def cancel_job(
     return job_public(store.get_job(session, job_id))
 
 
-def _event_state(request: Request, job_id: int) -> dict[str, object] | None:
+def _event_state(request: Request, job_id: int) -> JobState | None:
     with session_scope(request.app.state.sessions) as session:
         job = session.get(Job, job_id)
-        if job is None:
-            return None
-        return {"id": job.id, "status": job.status, "progress": job.progress, "error": job.error}
+        return job_state(job) if job is not None else None
+
+
+def _event(state: JobState) -> str:
+    name = "end" if state["status"] in TERMINAL_STATUSES else "progress"
+    return f"event: {name}\ndata: {json.dumps(state)}\n\n"
 
 
 @router.get(
     "/{job_id}/events",
-    responses={200: {"content": {"text/event-stream": {}}}, **_NOT_FOUND},
+    responses={
+        200: {"content": {"text/event-stream": {}}},
+        **_NOT_FOUND,
+        429: {"description": "The client already has as many event streams open as allowed."},
+    },
     response_class=StreamingResponse,
 )
-def job_events(job_id: IdPath, request: Request, settings: SettingsDep) -> Response:
-    """Server-sent events: `progress` on every change, then one `end` with the final status."""
-    # Each poll opens its own short session: a stream must not hold a transaction open.
-    if _event_state(request, job_id) is None:
+async def job_events(
+    job_id: IdPath, request: Request, settings: SettingsDep, supervisor: SupervisorDep
+) -> Response:
+    """Server-sent events: `progress` on every change, then one `end` with the final status,
+    after which the stream closes (at once for a finished job). Changes are pushed by the job
+    supervisor; a client may follow at most `CORNERLAB_MAX_EVENT_STREAMS_PER_CLIENT` jobs at
+    once (429 beyond)."""
+    client = request.client.host if request.client is not None else "unknown"
+    try:
+        # Subscribed before the state is read, so no change between the two is missed.
+        subscription = supervisor.events.subscribe(job_id, client)
+    except TooManyStreams as exc:
+        raise TooManyRequestsError(str(exc)) from exc
+    try:
+        first = await run_in_threadpool(_event_state, request, job_id)
+    except BaseException:
+        supervisor.events.unsubscribe(subscription)
+        raise
+    if first is None:
+        supervisor.events.unsubscribe(subscription)
         raise NotFoundError(f"job {job_id} not found")
-    interval = settings.poll_interval_s
+    keepalive = settings.event_keepalive_s
 
     async def stream() -> AsyncIterator[str]:
-        last: dict[str, object] | None = None
-        while True:
-            state = await run_in_threadpool(_event_state, request, job_id)
-            if state is None:
-                return
-            if state != last:
-                last = state
-                final = state["status"] in TERMINAL_STATUSES
-                yield f"event: {'end' if final else 'progress'}\ndata: {json.dumps(state)}\n\n"
-                if final:
+        try:
+            state: JobState | None = first
+            last: JobState | None = None
+            while True:
+                if state is not None and state != last:
+                    last = state
+                    yield _event(state)
+                    if state["status"] in TERMINAL_STATUSES:
+                        return
+                if subscription.closed:
                     return
-            if await request.is_disconnected():
-                return
-            await asyncio.sleep(interval)
+                state = await subscription.next(keepalive)
+                if state is None and not subscription.closed:
+                    # A comment line: keeps proxies from timing the stream out, and finds
+                    # clients that went away without closing.
+                    yield ": keep-alive\n\n"
+        finally:
+            supervisor.events.unsubscribe(subscription)
 
     return StreamingResponse(
         stream(),
