@@ -61,6 +61,12 @@ def _serve(args: argparse.Namespace) -> int:
     engine = make_engine(settings.database_url, busy_timeout_ms=settings.sqlite_busy_timeout_ms)
     try:
         with session_scope(make_session_factory(engine)) as session:
+            if settings.require_token_for_reads and not tokens_exist(session):
+                raise CliError(
+                    "CORNERLAB_REQUIRE_TOKEN_FOR_READS is on and no API token exists: nobody "
+                    "could use the service. Create one first with `cornerlab token create "
+                    "--name NAME`"
+                )
             if not tokens_exist(session) and not is_loopback(args.host):
                 raise CliError(
                     f"--host {args.host} is not a loopback address and no API token exists: "

@@ -131,6 +131,25 @@ def get_writer(
 WriterDep = Annotated[str | None, Depends(get_writer)]
 
 
+def get_reader(
+    session: SessionDep,
+    settings: SettingsDep,
+    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
+) -> str | None:
+    """The token owner's name for any request when `require_token_for_reads` is on (a team
+    server holding proprietary setups); None when it is off (reads are open)."""
+    if not settings.require_token_for_reads:
+        return None
+    if credentials is None or credentials.scheme.lower() != "bearer":
+        raise AuthenticationError(
+            "this service needs a token for reads too: send Authorization: Bearer <token>"
+        )
+    name = author_of(session, credentials.credentials)
+    if name is None:
+        raise AuthenticationError("unknown API token")
+    return name
+
+
 def author_name(writer: str | None, claimed: str | None) -> str:
     """Who a write is recorded under: the token's name, else the body's author, else anonymous."""
     if writer is not None:

@@ -402,6 +402,9 @@ class HealthPublic(BaseModel):
     runner: str
     database: str
     auth: bool = Field(description="True once API tokens exist (writes need a bearer token).")
+    reads_need_token: bool = Field(
+        description="True when every request but this one needs a bearer token."
+    )
 
 
 # --- telemetry --------------------------------------------------------------------------------

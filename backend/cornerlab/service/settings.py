@@ -65,6 +65,12 @@ class Settings(BaseSettings):
     cancel_grace_s: float = Field(
         default=5.0, ge=0, description="Time a running job gets to stop before it is killed [s]."
     )
+    require_token_for_reads: bool = Field(
+        default=False,
+        description="Every API request needs a valid `Authorization: Bearer` token, reads "
+        "included (a team server holding proprietary setups); `GET /api/health` stays open. "
+        "Off: reads are open and writes need a token once one exists.",
+    )
     trusted_origins: list[str] = Field(
         default_factory=list,
         description="Origins besides the service's own (the `Host` a request is sent to) whose "

@@ -10,7 +10,7 @@ from typing import Any
 
 from fastapi import APIRouter, Depends
 
-from cornerlab.service.deps import reject_unknown_query
+from cornerlab.service.deps import get_reader, reject_unknown_query
 from cornerlab.service.routes.compare import router as compare_router
 from cornerlab.service.routes.health import router as health_router
 from cornerlab.service.routes.jobs import router as jobs_router
@@ -28,8 +28,11 @@ ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
 api_router = APIRouter(
     prefix="/api", dependencies=[Depends(reject_unknown_query)], responses=ERROR_RESPONSES
 )
+# Health stays open (liveness probes, the dashboard's token page); the rest takes a token for
+# reads too when the service is set to (`CORNERLAB_REQUIRE_TOKEN_FOR_READS`).
+api_router.include_router(health_router)
+_protected = APIRouter(dependencies=[Depends(get_reader)])
 for _router in (
-    health_router,
     setups_router,
     tyres_router,
     jobs_router,
@@ -37,4 +40,5 @@ for _router in (
     compare_router,
     telemetry_router,
 ):
-    api_router.include_router(_router)
+    _protected.include_router(_router)
+api_router.include_router(_protected)
