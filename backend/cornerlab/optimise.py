@@ -7,16 +7,17 @@ output of an analysis, keeps other outputs within bounds, and takes continuous (
 and discrete (`values`) parameters; parameters, analyses and outputs are those of a study
 (`cornerlab.study`), and so are the checks made before the first evaluation.
 
-Methods (see docs/decisions.md for the comparison that chose the default):
+Methods (docs/decisions.md has the comparison on the worked examples that chose `auto`):
 
-- `tpe` (default): optuna's multivariate Tree-structured Parzen Estimator with its constraint
-  handling; continuous and discrete parameters; proposes `batch` points at a time (constant
-  liar), so a batch runs in parallel.
-- `differential_evolution`: scipy's, one generation of `population` members per batch (deferred
-  updating), discrete parameters as integer indices, constraints by a feasibility-first penalty
-  (every feasible point beats every infeasible one, infeasible ones rank by violation).
-- `cobyqa`: scipy's derivative-free trust-region method with the constraints as such;
-  continuous parameters only, one evaluation at a time, from the base setup.
+- `cobyqa`: scipy's derivative-free trust-region method (quadratic models) with the
+  constraints as such; continuous parameters only, one evaluation at a time, from the base
+  setup (a local method); the fewest evaluations on the worked examples.
+- `tpe`: optuna's multivariate Tree-structured Parzen Estimator with its constraint handling;
+  continuous and discrete parameters; proposes `batch` points at a time (constant liar), so a
+  batch runs in parallel; stops when `patience` evaluations bring no better feasible point.
+- `differential_evolution`: scipy's, one generation (the population) per batch, discrete
+  parameters as integer indices, constraints by scipy's feasibility rules.
+- `auto` (default): `cobyqa` when every parameter is continuous, else `tpe`.
 
 Every evaluation is kept (`evaluations`); failed points (no equilibrium, no trim line) are
 infeasible, never an exception. Seeded: the same spec gives the same evaluations on any executor
@@ -55,8 +56,9 @@ from cornerlab.study import (
 )
 from cornerlab.sweep import set_parameter
 
-Method = Literal["tpe", "differential_evolution", "cobyqa"]
-DEFAULT_METHOD: Method = "tpe"
+Method = Literal["auto", "tpe", "differential_evolution", "cobyqa"]
+DEFAULT_METHOD: Method = "auto"
+"""`cobyqa` when every parameter is continuous, else `tpe` (docs/decisions.md)."""
 MAX_BUDGET = 5000
 """Most evaluations of one optimisation (each is a full analysis)."""
 PROPOSALS_PER_EVALUATION = 10
@@ -68,10 +70,6 @@ setup schema before the first evaluation (its bounds between fields are linear, 
 decide); above it each parameter's ends are checked alone."""
 MISSING_MARGIN = 1.0e3
 """Constraint margin given to the methods where the output is missing: far outside any band."""
-INFEASIBLE_OFFSET = 1.0e9
-"""Differential evolution's penalty: an infeasible point's energy is this plus its violation, a
-failed one twice this; physical objectives are far smaller, so every feasible point ranks
-first."""
 
 __all__ = [
     "DEFAULT_METHOD",
@@ -156,7 +154,7 @@ class OptimiseSpec(BaseModel):
         ge=1,
         le=MAX_BUDGET,
         description="tpe: stop (converged) after this many evaluations without a better "
-        "feasible point; default a quarter of the budget, at least 20.",
+        "feasible point; default a third of the budget, at least 25.",
     )
     tolerance: float = Field(
         1e-4,
@@ -165,6 +163,13 @@ class OptimiseSpec(BaseModel):
         description="Relative change of the objective that counts as no improvement (tpe), "
         "differential_evolution's population tolerance, cobyqa's final trust radius.",
     )
+
+    @property
+    def resolved_method(self) -> Method:
+        """The method that runs: `auto` is cobyqa for continuous parameters only, else tpe."""
+        if self.method != "auto":
+            return self.method
+        return "tpe" if any(p.values is not None for p in self.parameters) else "cobyqa"
 
     @model_validator(mode="after")
     def _checks(self) -> OptimiseSpec:
@@ -367,7 +372,7 @@ def _run_tpe(
     study = optuna.create_study(direction="minimize", sampler=sampler)
     if start is not None:
         study.enqueue_trial(dict(zip(names, start, strict=True)))
-    patience = spec.patience or max(20, spec.budget // 4)
+    patience = spec.patience or max(25, spec.budget // 3)
     best = math.inf
     since = 0
     worst = 0.0
@@ -497,17 +502,24 @@ def _run_cobyqa(
         # COBYQA asks for the objective and the constraints of a point separately.
         return ev.known.get(values) or ev.run([values])[0]
 
+    worst: list[float] = []
+
     def fun(u: np.ndarray) -> float:
+        # A failed point is worse than any seen, but not by so much that it wrecks the
+        # quadratic model the method fits through it.
         e = at(u)
-        return e.loss if math.isfinite(e.loss) else INFEASIBLE_OFFSET
+        if math.isfinite(e.loss):
+            worst[:] = [max(worst[0], e.loss) if worst else e.loss]
+            return e.loss
+        high = worst[0] if worst else 0.0
+        return high + 0.1 * abs(high) + 1.0
 
     constraints = []
     if spec.constraints:
         constraints.append(
             NonlinearConstraint(
-                lambda u: np.array(
-                    [m if math.isfinite(m) else MISSING_MARGIN for m in at(u).margins]
-                ),
+                # A missing constraint output counts as one band width outside.
+                lambda u: np.array([m if math.isfinite(m) else 1.0 for m in at(u).margins]),
                 -np.inf,
                 0.0,
             )
@@ -617,13 +629,13 @@ def optimise_result(
         ev.record(base_values, base_outcome)
         start = base_values
     try:
-        converged = _METHODS[s.method](ev, parameters, start)
+        converged = _METHODS[s.resolved_method](ev, parameters, start)
         stop_reason = "converged" if converged else "budget"
     except _Stop as stop:
         # Every point of a discrete space evaluated: the best is the optimum.
         converged = stop.reason == "space_evaluated"
         stop_reason = stop.reason
-    if stop_reason == "budget" and len(ev.history) < s.budget and s.method != "tpe":
+    if stop_reason == "budget" and len(ev.history) < s.budget and s.resolved_method != "tpe":
         # The method ended on its own iteration limit before spending the budget.
         stop_reason = "iterations"
     best = ev.best()
@@ -657,7 +669,7 @@ def optimise_result(
             "tyre_sha256": prepared.tyre_sha256,
         },
         "spec": s.model_dump(mode="json"),
-        "method": s.method,
+        "method": s.resolved_method,
         "analysis": {"kind": context.kind, "params": context.params},
         "parameters": [
             {"path": p.path, "target": p.target, "base": p.base}
@@ -758,7 +770,8 @@ def _note(
     state = "converged" if converged else "not converged"
     held = "all constraints hold" if best.feasible else "constraints NOT satisfied"
     return (
-        f"cornerlab optimise ({spec.method}, seed {spec.seed}, {evaluations} of {spec.budget} "
-        f"evaluations, {state}): {sense} {spec.objective.output} of {spec.analysis.kind}"
-        f"{subject}; best {best.objective:.6g} at evaluation {best.index}, {held}; {changes}."
+        f"cornerlab optimise ({spec.resolved_method}, seed {spec.seed}, {evaluations} of "
+        f"{spec.budget} evaluations, {state}): {sense} {spec.objective.output} of "
+        f"{spec.analysis.kind}{subject}; best {best.objective:.6g} at evaluation "
+        f"{best.index}, {held}; {changes}."
     )

@@ -37,7 +37,7 @@ import pydantic
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from cornerlab import SOLVER_VERSION
-from cornerlab.compute import ParamError, check_params
+from cornerlab.compute import ParamError
 from cornerlab.parallel import Executor, SerialExecutor
 from cornerlab.progress import Cancelled, Progress
 from cornerlab.setup import SetupError, format_errors, parse_setup, to_vehicle
@@ -78,6 +78,7 @@ __all__ = [
     "StudyAnalysis",
     "StudyContext",
     "StudySpec",
+    "check_analysis_params",
     "check_study_spec",
     "design_values",
     "evaluate",
@@ -182,8 +183,18 @@ ANALYSES: dict[str, StudyAnalysis] = {
 `"lap": StudyAnalysis(lambda params: ("lap_time_s",))`."""
 
 
+# The only two calls from studies into the analysis kinds (`cornerlab.compute`).
+
+
+def check_analysis_params(kind: str, params: dict[str, Any]) -> dict[str, Any]:
+    """The kind's normalised parameters (every name it takes); ParamError naming the field."""
+    from cornerlab import compute
+
+    return compute.check_params(kind, params)
+
+
 def run_analysis(kind: str, vehicle: Vehicle, params: dict[str, Any]) -> dict[str, Any]:
-    """The one call from studies into the analysis kinds (`compute.run`)."""
+    """The result JSON of one analysis of a vehicle."""
     from cornerlab import compute
 
     return compute.run(kind, vehicle, params)
@@ -509,7 +520,7 @@ def prepare(
         parameters.append(Parameter(spec.path, target, key, low, high, values, spec.count, value))
 
     try:
-        normalised = check_params(analysis.kind, base_params)
+        normalised = check_analysis_params(analysis.kind, base_params)
     except ParamError as exc:
         raise ParamError(f"analysis.params.{exc.field}", exc.message) from exc
     for n, p in enumerate(parameters):
@@ -519,9 +530,10 @@ def prepare(
                 f"{p.path!r} is not a parameter of {analysis.kind}; it has "
                 + ", ".join(ANALYSIS_PREFIX + k for k in sorted(normalised)),
             )
-        _check_values(n, p, analysis.kind, base_params, portable)
-
     available = ANALYSES[analysis.kind].output_names(normalised)
+    for n, p in enumerate(parameters):
+        _check_values(n, p, analysis.kind, base_params, portable, available)
+
     for n, name in enumerate(outputs):
         if name not in available:
             raise ParamError(
@@ -552,9 +564,16 @@ def prepare(
 
 
 def _check_values(
-    n: int, p: Parameter, kind: str, base_params: dict[str, Any], portable: dict[str, Any]
+    n: int,
+    p: Parameter,
+    kind: str,
+    base_params: dict[str, Any],
+    portable: dict[str, Any],
+    names: tuple[str, ...],
 ) -> None:
-    """Each end of a range (every discrete value) is valid with the others at their base."""
+    """Each end of a range (every discrete value) is valid with the others at their base, and
+    an analysis parameter leaves the names of the outputs as they are (a g-g's metrics are
+    named after its speeds)."""
     checks = (
         [(f"parameters[{n}].values[{j}]", v) for j, v in enumerate(p.values)]
         if p.values is not None
@@ -563,9 +582,15 @@ def _check_values(
     for where, value in checks:
         if p.target == "analysis":
             try:
-                check_params(kind, {**base_params, p.key: value})
+                normalised = check_analysis_params(kind, {**base_params, p.key: value})
             except ParamError as exc:
                 raise ParamError(where, f"({value:g}) is refused by the analysis: {exc}") from exc
+            if ANALYSES[kind].output_names(normalised) != names:
+                raise ParamError(
+                    f"parameters[{n}].path",
+                    f"{p.path!r} changes the names of the outputs of {kind}, so samples could "
+                    "not be compared; keep it fixed in analysis.params",
+                )
         else:
             try:
                 parse_setup(set_parameter(portable, p.key, value))

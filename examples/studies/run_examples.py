@@ -1,6 +1,6 @@
 """The worked examples of studies and optimisation (issue 14), run by hand; prints figures.
 
-    .venv/bin/python examples/studies/run_examples.py [--workers 2] [--seeds 1,2,3] [--only 1,2,3]
+    .venv/bin/python examples/studies/run_examples.py [--workers 2] [--seeds 1,2,3] [--only 1,2,3,4]
 
 1. Aero balance and CG position of the GT car for the most trimmed lateral acceleration at
    160 km/h with the understeer gradient in [0.5, 1.5] deg/g (`aero-balance-cg-*.json`): a
@@ -11,6 +11,8 @@
    YMD's maximum trimmed ay on a 17 x 17 grid and on a grid three times finer.
 3. A 5 x 5 front x rear anti-roll bar grid (`anti-roll-bar-grid.json`): every sample against a
    separate YMD of that setup.
+4. The comparison that chose the default method: example 1 with an active constraint
+   (K >= 0.8 deg/g), and with both bars as discrete blades.
 
 Times are wall times on this machine (note whether it was shared); evaluations are counted by
 the optimiser.
@@ -107,11 +109,13 @@ def example_1(executor: Executor, seeds: list[int]) -> None:
             result, seconds = optimise(spec, executor)
             value = result["best"]["outputs"]["max_trim_ay_mps2"]
             hit = first_within(result, "max_trim_ay_mps2", target, 0.005)
+            close = first_within(result, "max_trim_ay_mps2", target, 0.0005)
             print(
                 f"   {method:22s} seed {seed}: {value:.4f} ({(value / target - 1) * 100:+.3f} % "
                 f"of the grid's best), feasible {result['best']['feasible']}, "
                 f"{result['summary']['evaluations']} evaluations ({result['stop_reason']}), "
-                f"within 0.5 % from evaluation {hit}, {seconds:.1f} s; "
+                f"within 0.5 % from evaluation {hit}, within 0.05 % from {close}, "
+                f"{seconds:.1f} s; "
                 f"at {_short(result['best']['values'])}"
             )
 
@@ -183,6 +187,43 @@ def example_3(executor: Executor) -> None:
         print(f"   {name}: SRC {_short(entry['regression']['src'])}")
 
 
+def example_4(executor: Executor, seeds: list[int]) -> None:
+    """The method comparison beyond the worked examples: an active constraint, and bar blades
+    (discrete) with the two continuous parameters."""
+    print("4. method comparison: example 1 with K >= 0.8 deg/g (active), and with bar blades")
+    active = load("aero-balance-cg-optimise.json") | {
+        "constraints": [{"output": "understeer_gradient_deg_per_g", "min": 0.8, "max": 1.5}]
+    }
+    blades = load("aero-balance-cg-optimise.json")
+    blades["parameters"] = blades["parameters"] + [
+        {
+            "path": "suspension.front.arb_roll_stiffness_Nm_per_deg",
+            "values": [300.0, 600.0, 900.0, 1200.0, 1500.0],
+        },
+        {
+            "path": "suspension.rear.arb_roll_stiffness_Nm_per_deg",
+            "values": [200.0, 400.0, 600.0, 800.0, 1000.0],
+        },
+    ]
+    for label, base_spec, methods in (
+        ("K >= 0.8", active, METHODS),
+        ("blades", blades, ("tpe", "differential_evolution")),
+    ):
+        for method in methods:
+            for seed in seeds:
+                spec = base_spec | {"method": method, "seed": seed}
+                result, seconds = optimise(spec, executor)
+                best = result["best"]
+                print(
+                    f"   {label:9s} {method:22s} seed {seed}: "
+                    f"{best['outputs']['max_trim_ay_mps2']:.4f}, K "
+                    f"{best['outputs']['understeer_gradient_deg_per_g']:.3f}, feasible "
+                    f"{best['feasible']}, best at evaluation {best['index']} of "
+                    f"{result['summary']['evaluations']} ({result['stop_reason']}), "
+                    f"{seconds:.1f} s; at {_short(best['values'])}"
+                )
+
+
 def _short(values: dict[str, float]) -> str:
     return ", ".join(f"{'.'.join(k.split('.')[-2:])}={v:.4g}" for k, v in values.items())
 
@@ -191,7 +232,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--seeds", default="1,2,3")
-    parser.add_argument("--only", default="1,2,3")
+    parser.add_argument("--only", default="1,2,3,4")
     args = parser.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
     only = {int(s) for s in args.only.split(",")}
@@ -204,6 +245,8 @@ def main() -> None:
             example_2(executor, seeds)
         if 3 in only:
             example_3(executor)
+        if 4 in only:
+            example_4(executor, seeds)
     finally:
         executor.close()
 

@@ -136,6 +136,20 @@ def test_bad_spec_names_the_field(changes: dict[str, Any], field: str, words: li
     _refused(lambda: _study([parameter], **changes), field, *words)
 
 
+def test_an_analysis_parameter_that_renames_the_outputs_is_refused() -> None:
+    # A g-g's metrics carry its speed in their names (lateral_limit_100kph_mps2).
+    spec = {
+        "parameters": [{"path": "params.speed_kph", "values": [100.0, 160.0]}],
+        "analysis": {"kind": "gg", "params": {"ax_levels": 1}},
+        "outputs": ["lateral_limit_100kph_mps2"],
+    }
+    _refused(
+        lambda: study_result(gt(), spec, base_dir=GT.parent, progress=_no_sample),
+        "parameters[0].path",
+        "changes the names of the outputs of gg",
+    )
+
+
 def test_lhs_refuses_a_grid_count() -> None:
     parameter = {"path": BALANCE, "min": 0.4, "max": 0.45, "count": 2}
     _refused(
@@ -185,7 +199,7 @@ def _optimise(**changes: Any) -> dict[str, Any]:
             ["<="],
         ),
         ({"budget": 1}, "budget", [">= 2"]),
-        ({"method": "simplex"}, "method", ["'tpe', 'differential_evolution' or 'cobyqa'"]),
+        ({"method": "simplex"}, "method", ["'differential_evolution' or 'cobyqa'"]),
         (
             {"method": "cobyqa", "parameters": [{"path": FRONT_ARB, "values": [500.0, 900.0]}]},
             "parameters[0].values",

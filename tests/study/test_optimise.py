@@ -160,7 +160,7 @@ def test_constraints_that_cannot_hold_are_reported() -> None:
 
 
 def test_seeded_runs_repeat_on_any_executor() -> None:
-    spec = DRIVER_INPUT | {"budget": 24, "seed": 5, "batch": 8}
+    spec = DRIVER_INPUT | {"budget": 24, "seed": 5, "batch": 8, "method": "tpe"}
     first = _optimise(spec)
     again = _optimise(spec)
     with ProcessExecutor(2) as pool:
