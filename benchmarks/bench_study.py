@@ -6,11 +6,15 @@ balance, CG position):
 
 - the single-setup time: one 17 x 17 YMD of the base in this process (best of 3), and the mean
   direct cost of a sample (setup validation, `to_vehicle`, the YMD) over a spread subset of the
-  design, measured before and after the study (the machine may be shared: the two bracket it);
-- the study end to end on the cluster (cluster start-up excluded), its wall time per sample
-  and the worker time per sample (wall x workers / samples);
-- the overhead of the study machinery: worker time per sample over the direct cost per sample,
-  minus 1 (target <= 10 %), and the time of the sensitivity analysis alone.
+  design, wall and CPU time, measured before and after the study;
+- the study end to end on the cluster (cluster start-up excluded), its wall time per sample,
+  and the CPU time it took: every worker process's (`getrusage`, Dask's own work included) plus
+  this process's (client, scheduler, the base run, the sensitivity analysis);
+- the overhead of the study machinery: the CPU time beyond that of the analyses themselves
+  (each sample's thread CPU time inside `study.evaluate`) over the latter (target <= 10 %),
+  and the CPU per sample against the direct run (machinery and contention together). CPU time,
+  because on a shared machine the wall time of two workers mostly measures the other users'
+  load (printed too).
 
 Run by hand: `.venv/bin/python benchmarks/bench_study.py [--samples 1000] [--workers 2]`.
 """
@@ -19,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -50,8 +55,10 @@ OUTPUTS = [
     "understeer_gradient_deg_per_g",
     "stability_Nm_per_deg",
 ]
-SUBSET = 24
-"""Design samples timed directly (spread over the design)."""
+IDLE_S = 10.0
+"""Seconds the idle cluster's CPU use is measured for."""
+SUBSET = 100
+"""Design samples timed directly (spread over the design; their cost varies with the setup)."""
 
 
 def setup() -> dict[str, Any]:
@@ -59,11 +66,12 @@ def setup() -> dict[str, Any]:
     return body
 
 
-def direct_cost(rows: np.ndarray) -> float:
-    """Mean time of validating, converting and solving each row's setup in this process [s]."""
-    times = []
+def direct_cost(rows: np.ndarray) -> tuple[float, float]:
+    """Mean wall and CPU time of validating, converting and solving each row's setup in this
+    process [s]."""
+    wall, cpu = [], []
     for row in rows:
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         body = setup()
         for spec, value in zip(PARAMETERS, row, strict=True):
             body = set_parameter(body, spec["path"], float(value))
@@ -71,8 +79,16 @@ def direct_cost(rows: np.ndarray) -> float:
             parse_setup(body, base_dir=SETUP_PATH.parent), base_dir=SETUP_PATH.parent
         )
         compute.run("ymd", vehicle, YMD)
-        times.append(time.perf_counter() - start)
-    return float(np.mean(times))
+        wall.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    return float(np.mean(wall)), float(np.mean(cpu))
+
+
+def _worker_cpu() -> float:
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return float(usage.ru_utime + usage.ru_stime)
 
 
 def main() -> None:
@@ -107,6 +123,7 @@ def main() -> None:
         compute.run("ymd", base_vehicle, YMD)
         single.append(time.perf_counter() - start)
     before = direct_cost(subset)
+    load_before = os.getloadavg()[0]
 
     start = time.perf_counter()
     cluster = distributed.LocalCluster(
@@ -118,18 +135,37 @@ def main() -> None:
     startup = time.perf_counter() - start
     try:
         executor = DaskExecutor(client)
-        start = time.perf_counter()
-        result = study_result(setup(), spec, base_dir=SETUP_PATH.parent, executor=executor)
+        # The cluster's own activity while idle (event loops, heartbeats): it grows with the
+        # wall time, which the other users of a shared machine stretch.
+        idle_workers = sum(client.run(_worker_cpu).values())
+        idle_start = time.process_time()
+        time.sleep(IDLE_S)
+        idle_rate = (
+            sum(client.run(_worker_cpu).values()) - idle_workers + time.process_time() - idle_start
+        ) / IDLE_S
+        workers_before = sum(client.run(_worker_cpu).values())
+        start, start_cpu = time.perf_counter(), time.process_time()
+        inside: list[float] = []
+        result = study_result(
+            setup(),
+            spec,
+            base_dir=SETUP_PATH.parent,
+            executor=executor,
+            on_sample=lambda index, outcome: inside.append(outcome.cpu_seconds),
+        )
         wall = time.perf_counter() - start
+        parent_cpu = time.process_time() - start_cpu
+        workers_cpu = sum(client.run(_worker_cpu).values()) - workers_before
     finally:
         client.close()
         cluster.close()
+    load_after = os.getloadavg()[0]
     after = direct_cost(subset)
 
     n = result["summary"]["samples"]
-    per_sample_wall = wall / n
-    worker_time = wall * args.workers / n
-    direct = 0.5 * (before + after)
+    direct_wall = 0.5 * (before[0] + after[0])
+    direct_cpu = 0.5 * (before[1] + after[1])
+    study_cpu = (workers_cpu + parent_cpu) / n
     values = np.array([[smp["values"][p["path"]] for p in PARAMETERS] for smp in result["samples"]])
     found = np.array(
         [
@@ -146,23 +182,54 @@ def main() -> None:
     print(
         f"GT car, {n}-sample lhs study of 17 x 17 YMD metrics at 160 km/h, "
         f"{len(PARAMETERS)} parameters, Dask LocalCluster of {args.workers} workers "
-        f"(start-up {startup:.1f} s, excluded)"
+        f"(start-up {startup:.1f} s, excluded); load average {load_before:.1f} before, "
+        f"{load_after:.1f} after ({os.cpu_count()} cores)"
     )
-    print(f"  single-setup YMD (base, in-process, best of 3) {min(single):8.3f} s")
+    print(f"  single-setup YMD (base, in-process, best of 3)  {min(single):8.3f} s")
     print(
-        f"  direct cost per sample (validate, convert, YMD; mean of {SUBSET}) "
-        f"{before:.3f} s before, {after:.3f} s after the study"
+        f"  direct cost per sample (validate, convert, YMD; mean of {SUBSET}): wall "
+        f"{before[0]:.3f} / {after[0]:.3f} s, CPU {before[1]:.3f} / {after[1]:.3f} s "
+        "(before / after the study)"
     )
-    print(f"  study end to end                               {wall:8.1f} s")
-    print(f"  wall time per sample                           {per_sample_wall:8.3f} s")
-    print(f"  worker time per sample (wall x workers / n)    {worker_time:8.3f} s")
-    overhead = (worker_time / direct - 1) * 100
+    print(f"  study end to end (wall)                         {wall:8.1f} s")
+    print(f"  wall time per sample                            {wall / n:8.3f} s")
+    print(f"  speed-up over one process (direct wall)         {n * direct_wall / wall:8.2f} x")
+    analysis_cpu = float(np.sum(inside)) / n
     print(
-        f"  overhead of the study machinery                {overhead:+7.1f} %"
-        "  (worker time per sample / direct cost - 1)"
+        f"  CPU per sample: the analyses in the workers {analysis_cpu:.3f} s "
+        f"({(analysis_cpu / direct_cpu - 1) * 100:+.0f} % against in-process: two busy workers "
+        "share the cores with each other and the other users)"
     )
-    print(f"  speed-up over one process                      {n * direct / wall:8.2f} x")
-    print(f"  sensitivity (SRC + HDMR Sobol, {len(OUTPUTS)} outputs)     {sens_time:8.2f} s")
+    print(
+        f"    + the rest of the worker processes (Dask) {workers_cpu / n - analysis_cpu:.4f} s"
+        f" + this process (client, scheduler, base run, sensitivity) {parent_cpu / n:.4f} s"
+        f" = {study_cpu:.3f} s"
+    )
+    machinery = (study_cpu - analysis_cpu) / analysis_cpu * 100
+    idle = idle_rate * wall / n
+    # On a machine of its own the study would take about n x (analysis CPU) / workers.
+    dedicated_wall = n * analysis_cpu / args.workers
+    per_task = study_cpu - analysis_cpu - idle
+    dedicated = (per_task + idle_rate * dedicated_wall / n) / analysis_cpu * 100
+    print(
+        f"  overhead of the study machinery                 {machinery:+7.1f} %"
+        "  (CPU beyond the analyses / CPU of the analyses)"
+    )
+    print(
+        f"    of which the idle cluster's own activity       {idle / analysis_cpu * 100:+7.1f} %"
+        f"  ({idle_rate:.3f} CPU s/s over the {wall:.0f} s wall time)"
+    )
+    rest = per_task / analysis_cpu * 100
+    print(f"    the rest (tasks, transfers, base, sensitivity) {rest:+7.1f} %")
+    print(
+        f"  projected on a dedicated machine                {dedicated:+7.1f} %"
+        f"  (idle activity over {dedicated_wall:.0f} s)"
+    )
+    print(
+        f"  CPU per sample against the direct run           "
+        f"{(study_cpu / direct_cpu - 1) * 100:+7.1f} %  (machinery and contention together)"
+    )
+    print(f"  sensitivity (SRC + HDMR Sobol, {len(OUTPUTS)} outputs)      {sens_time:8.2f} s")
     print(
         f"  samples done {result['summary']['done']}, without output "
         f"{result['summary']['missing_output']}, failed {result['summary']['failed']}"

@@ -565,7 +565,10 @@ def _check_box(context: StudyContext) -> None:
         row = base.copy()
         row[columns] = ends
         corners.append(row)
-    check_samples(context, np.array(corners), "parameters (a corner of their box)")
+    try:
+        check_samples(context, np.array(corners), "corner")
+    except ParamError as exc:
+        raise ParamError("parameters", f"a corner of their box {exc.message}") from exc
 
 
 def optimise_result(
@@ -638,6 +641,8 @@ def optimise_result(
     if stop_reason == "budget" and len(ev.history) < s.budget and s.resolved_method != "tpe":
         # The method ended on its own iteration limit before spending the budget.
         stop_reason = "iterations"
+    if progress is not None and stop_reason != "cancelled":
+        progress(1.0)  # a method that converged early is done
     best = ev.best()
     names = context.outputs
 

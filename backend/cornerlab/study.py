@@ -644,6 +644,8 @@ class Outcome:
     error: str | None = None
     seconds: float = 0.0
     """Wall time of the evaluation [s] (machine-dependent: kept out of results)."""
+    cpu_seconds: float = 0.0
+    """CPU time of the evaluating thread [s] (machine-dependent: kept out of results)."""
 
 
 _VEHICLES: OrderedDict[tuple[str, tuple[float, ...]], Vehicle] = OrderedDict()
@@ -672,8 +674,18 @@ def _vehicle(context: StudyContext, values: Sequence[float]) -> Vehicle:
 
 def evaluate(context: StudyContext, values: Sequence[float]) -> Outcome:
     """Run the analysis on one sample; a sample that fails is flagged, never raised."""
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.thread_time()
     nan = tuple(math.nan for _ in context.outputs)
+
+    def outcome(outputs: tuple[float, ...], status: SampleStatus, error: str | None) -> Outcome:
+        return Outcome(
+            outputs,
+            status,
+            error,
+            time.perf_counter() - start,
+            time.thread_time() - start_cpu,
+        )
+
     try:
         vehicle = _vehicle(context, values)
         params = dict(context.params)
@@ -684,17 +696,15 @@ def evaluate(context: StudyContext, values: Sequence[float]) -> Outcome:
         found = ANALYSES[context.kind].outputs(result)
     except (ParamError, SetupError, ValueError) as exc:
         message = format_errors(exc) if isinstance(exc, pydantic.ValidationError) else [str(exc)]
-        return Outcome(nan, "failed", "; ".join(message), time.perf_counter() - start)
+        return outcome(nan, "failed", "; ".join(message))
     except Exception as exc:  # a solver bug must not take the other samples down
         where = traceback.extract_tb(exc.__traceback__)[-1:] if exc.__traceback__ else []
         at = f" (at {Path(where[0].filename).name}:{where[0].lineno})" if where else ""
-        return Outcome(
-            nan, "failed", f"{type(exc).__name__}: {exc}{at}", time.perf_counter() - start
-        )
+        return outcome(nan, "failed", f"{type(exc).__name__}: {exc}{at}")
     picked = [found.get(name) for name in context.outputs]
     outputs = tuple(math.nan if v is None else float(v) for v in picked)
     status: SampleStatus = "done" if all(math.isfinite(v) for v in outputs) else "missing_output"
-    return Outcome(outputs, status, None, time.perf_counter() - start)
+    return outcome(outputs, status, None)
 
 
 @dataclass(frozen=True)
@@ -958,6 +968,7 @@ def study_result(
     executor: Executor | None = None,
     progress: Progress | None = None,
     cancelled: Cancelled | None = None,
+    on_sample: Callable[[int, Outcome], None] | None = None,
 ) -> dict[str, Any]:
     """Run a study (SPEC §9) and return its result JSON (NaN inside; see `to_jsonable`).
 
@@ -972,6 +983,8 @@ def study_result(
     progress : Finished share in [0, 1], called as each sample finishes.
     cancelled : Polled between chunks; a cancelled study returns the samples it finished
         (`"cancelled": true`, the others with status `cancelled`).
+    on_sample : Called with (row, outcome) as each sample finishes: rows are the design's
+        samples, then the one-at-a-time runs (per-sample events, timings).
 
     Returns
     -------
@@ -1004,6 +1017,11 @@ def study_result(
     rows = np.concatenate([values, extra[1:]]) if s.tornado else values
     tally = _Tally(total=1 + len(rows), progress=progress)
 
+    def finished(index: int, outcome: Outcome) -> None:
+        tally.step()
+        if on_sample is not None:
+            on_sample(index, outcome)
+
     # The base first, here: its outputs anchor the tornado, its time sizes the chunks.
     base = evaluate(context, extra[0])
     tally.step()
@@ -1012,7 +1030,7 @@ def study_result(
         rows,
         executor,
         seconds_per_sample=base.seconds,
-        on_outcome=lambda index, outcome: tally.step(),
+        on_outcome=finished,
         cancelled=cancelled,
     )
     was_cancelled = any(o is None for o in outcomes)

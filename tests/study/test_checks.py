@@ -222,8 +222,11 @@ def _optimise(**changes: Any) -> dict[str, Any]:
                     {"path": "geometry.wheelbase_m", "min": 1.9, "max": 2.6},
                 ]
             },
-            "parameters (a corner of their box)[2]",
-            ["makes the setup invalid"],
+            "parameters",
+            [
+                "a corner of their box (mass.cg_to_front_axle_m=2, geometry.wheelbase_m=1.9) "
+                "makes the setup invalid"
+            ],
         ),
     ],
 )

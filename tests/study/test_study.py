@@ -19,6 +19,7 @@ from cornerlab.parallel import DaskExecutor, ProcessExecutor, SerialExecutor
 from cornerlab.setup import vehicle_from_file
 from cornerlab.study import (
     ANALYSES,
+    SOBOL_MIN_SAMPLES,
     SOLVE_OUTPUTS,
     Parameter,
     design_values,
@@ -222,3 +223,39 @@ def test_analysis_parameters_and_missing_outputs_are_flagged() -> None:
     assert near["status"] == "done" and near["outputs"]["ay_mps2"] > 0.0
     # Without a given beta the base is the value nearest the middle of the discrete list.
     assert result["base"]["values"] == {"params.beta_deg": -30.0}
+
+
+def test_a_sampled_study_of_enough_samples_has_sobol_indices() -> None:
+    # Steady points in the linear range at 100 km/h (beta within 1 deg, steer within 1 deg):
+    # ay responds almost linearly, so the regression explains it (R^2 near 1) and the first-order
+    # and total indices agree with SRC^2 to within the estimator's confidence.
+    spec = {
+        "parameters": [
+            {"path": "params.beta_deg", "min": -1.0, "max": 1.0},
+            {"path": "params.steer_deg", "min": 0.0, "max": 1.0},
+        ],
+        "design": "lhs",
+        "samples": SOBOL_MIN_SAMPLES,
+        "seed": 3,
+        "analysis": {
+            "kind": "solve",
+            "params": {"speed_kph": 100.0, "tangential_accel_mps2": 0.0},
+        },
+        "outputs": ["ay_mps2"],
+        "tornado": False,
+    }
+    result = _run(spec)
+    assert result["summary"]["done"] == SOBOL_MIN_SAMPLES
+    entry = result["sensitivity"]["ay_mps2"]
+    regression, sobol = entry["regression"], entry["sobol"]
+    assert regression["r2"] > 0.99 and sobol is not None
+    assert sobol["samples"] == SOBOL_MIN_SAMPLES and sobol["estimator"] == "hdmr"
+    for path, src in regression["src"].items():
+        # HDMR's 95 % half-width here is below 0.02; 0.05 also covers the 1 % of variance the
+        # linear fit leaves out.
+        assert abs(sobol["S1"][path] - src**2) < 0.05, path
+        assert abs(sobol["ST"][path] - sobol["S1"][path]) < 0.05, path
+    # Fewer samples (here a Sobol' sequence): the ranking only.
+    small = _run(spec | {"design": "sobol", "samples": 64})
+    assert small["sensitivity"]["ay_mps2"]["sobol"] is None
+    assert small["sensitivity"]["ay_mps2"]["regression"]["rank"] == regression["rank"]
