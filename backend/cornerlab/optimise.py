@@ -38,7 +38,7 @@ import pydantic
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from cornerlab import SOLVER_VERSION
-from cornerlab.compute import ParamError
+from cornerlab.kinds.base import ParamError
 from cornerlab.parallel import Executor, SerialExecutor
 from cornerlab.progress import Cancelled, Progress
 from cornerlab.study import (
@@ -50,6 +50,7 @@ from cornerlab.study import (
     StudyContext,
     check_samples,
     evaluate,
+    param_error,
     prepare,
     run_samples,
     spec_error,
@@ -195,7 +196,7 @@ def check_optimise_spec(spec: Any) -> OptimiseSpec:
     if isinstance(spec, OptimiseSpec):
         return spec
     if not isinstance(spec, dict):
-        raise ParamError("spec", "must be a JSON object")
+        raise param_error("spec", "must be a JSON object")
     try:
         return OptimiseSpec.model_validate(spec)
     except pydantic.ValidationError as exc:
@@ -426,7 +427,7 @@ def _run_differential_evolution(
     popsize = max(1, math.ceil(max(spec.batch, 4 * k) / k))
     generations = spec.budget // (popsize * k)
     if generations < 2:
-        raise ParamError(
+        raise param_error(
             "budget",
             f"is too small for differential_evolution: one generation is {popsize * k} "
             f"evaluations; give at least {2 * popsize * k}",
@@ -568,7 +569,7 @@ def _check_box(context: StudyContext) -> None:
     try:
         check_samples(context, np.array(corners), "corner")
     except ParamError as exc:
-        raise ParamError("parameters", f"a corner of their box {exc.message}") from exc
+        raise param_error("parameters", f"a corner of their box {exc.message}") from exc
 
 
 def optimise_result(

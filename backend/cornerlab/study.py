@@ -37,13 +37,14 @@ import pydantic
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from cornerlab import SOLVER_VERSION
-from cornerlab.compute import ParamError
+from cornerlab.kinds.base import ParamError
+from cornerlab.kinds.sweep import _PATH
 from cornerlab.parallel import Executor, SerialExecutor
 from cornerlab.progress import Cancelled, Progress
 from cornerlab.setup import SetupError, format_errors, parse_setup, to_vehicle
 from cornerlab.setup import setup_sha256 as canonical_sha256
 from cornerlab.setup.schema import Setup
-from cornerlab.sweep import _PATH, _check_numeric, set_parameter
+from cornerlab.sweep import _check_numeric, set_parameter
 from cornerlab.vehicle import Vehicle
 
 ANALYSIS_PREFIX = "params."
@@ -82,6 +83,7 @@ __all__ = [
     "check_study_spec",
     "design_values",
     "evaluate",
+    "param_error",
     "prepare",
     "regression_ranking",
     "run_analysis",
@@ -89,6 +91,17 @@ __all__ = [
     "sobol_indices",
     "study_result",
 ]
+
+
+def param_error(field: str, message: str) -> ParamError:
+    """A ParamError at a dotted field path with list indices (`parameters[0].min`)."""
+    loc: list[str | int] = []
+    for part in field.split("."):
+        name, *indices = part.split("[")
+        if name:
+            loc.append(name)
+        loc += [int(i.rstrip("]")) for i in indices]
+    return ParamError(tuple(loc), message)
 
 
 # --- the analyses a study can run -------------------------------------------------------------
@@ -124,7 +137,8 @@ def point_scalars(result: dict[str, Any]) -> dict[str, float | None]:
 
 
 def _ymd_names(params: dict[str, Any]) -> tuple[str, ...]:
-    from cornerlab.ymd import YmdMetrics, metrics_json
+    from cornerlab.kinds.ymd import metrics_json
+    from cornerlab.ymd import YmdMetrics
 
     return tuple(k for k, v in metrics_json(YmdMetrics()).items() if _is_scalar(v))
 
@@ -153,7 +167,7 @@ def _solve_names(params: dict[str, Any]) -> tuple[str, ...]:
 
 
 def _gg_names(params: dict[str, Any]) -> tuple[str, ...]:
-    from cornerlab.gg import _speed_key
+    from cornerlab.kinds.gg import _speed_key
     from cornerlab.units import kph_to_mps
 
     names: list[str] = []
@@ -183,21 +197,21 @@ ANALYSES: dict[str, StudyAnalysis] = {
 `"lap": StudyAnalysis(lambda params: ("lap_time_s",))`."""
 
 
-# The only two calls from studies into the analysis kinds (`cornerlab.compute`).
+# The only two calls from studies into the analysis kinds (the registry `cornerlab.kinds`).
 
 
 def check_analysis_params(kind: str, params: dict[str, Any]) -> dict[str, Any]:
     """The kind's normalised parameters (every name it takes); ParamError naming the field."""
-    from cornerlab import compute
+    from cornerlab import kinds
 
-    return compute.check_params(kind, params)
+    return kinds.parse(kind, params).normalised()
 
 
 def run_analysis(kind: str, vehicle: Vehicle, params: dict[str, Any]) -> dict[str, Any]:
-    """The result JSON of one analysis of a vehicle."""
-    from cornerlab import compute
+    """The result JSON of one analysis of a vehicle (numpy values inside)."""
+    from cornerlab import kinds
 
-    return compute.run(kind, vehicle, params)
+    return kinds.run(kind, kinds.RunContext(vehicle=vehicle), params)
 
 
 # --- the input (pydantic models) --------------------------------------------------------------
@@ -316,8 +330,8 @@ def spec_error(exc: pydantic.ValidationError) -> ParamError:
     if not path:
         # format_error writes "setup <message>" without a location; the message names the field.
         field, _, message = line.split(" ", 1)[-1].partition(" ")
-        return ParamError(field, message)
-    return ParamError(path, line[len(path) :].lstrip())
+        return param_error(field, message)
+    return param_error(path, line[len(path) :].lstrip())
 
 
 def check_study_spec(spec: Any) -> StudySpec:
@@ -325,7 +339,7 @@ def check_study_spec(spec: Any) -> StudySpec:
     if isinstance(spec, StudySpec):
         return spec
     if not isinstance(spec, dict):
-        raise ParamError("spec", "must be a JSON object")
+        raise param_error("spec", "must be a JSON object")
     try:
         return StudySpec.model_validate(spec)
     except pydantic.ValidationError as exc:
@@ -482,7 +496,7 @@ def prepare(
     """
     directory = Path(base_dir) if base_dir is not None else None
     if analysis.kind not in ANALYSES:
-        raise ParamError(
+        raise param_error(
             "analysis.kind",
             f"must be one of {', '.join(sorted(ANALYSES))} (got {analysis.kind!r})",
         )
@@ -507,7 +521,7 @@ def prepare(
             key = spec.path
             target = "setup"
             if not _PATH.fullmatch(key):
-                raise ParamError(
+                raise param_error(
                     f"parameters[{n}].path",
                     f"must be the dotted path of a numeric setup field or {ANALYSIS_PREFIX}"
                     f"<name> (got {key!r})",
@@ -515,17 +529,21 @@ def prepare(
             try:
                 _check_numeric(setup_dict, key, base)
             except ParamError as exc:
-                raise ParamError(f"parameters[{n}].path", exc.message) from exc
+                raise param_error(f"parameters[{n}].path", exc.message) from exc
             value = _setup_value(portable, key)
         parameters.append(Parameter(spec.path, target, key, low, high, values, spec.count, value))
 
     try:
         normalised = check_analysis_params(analysis.kind, base_params)
     except ParamError as exc:
-        raise ParamError(f"analysis.params.{exc.field}", exc.message) from exc
+        for n, p in enumerate(parameters):
+            if p.target == "analysis" and exc.loc[:1] == (p.key,):
+                # The value came from the parameter: blame its path.
+                raise param_error(f"parameters[{n}].path", f"{p.path!r} {exc.message}") from exc
+        raise param_error(f"analysis.params.{exc.field}", exc.message) from exc
     for n, p in enumerate(parameters):
         if p.target == "analysis" and p.key not in normalised:
-            raise ParamError(
+            raise param_error(
                 f"parameters[{n}].path",
                 f"{p.path!r} is not a parameter of {analysis.kind}; it has "
                 + ", ".join(ANALYSIS_PREFIX + k for k in sorted(normalised)),
@@ -536,7 +554,7 @@ def prepare(
 
     for n, name in enumerate(outputs):
         if name not in available:
-            raise ParamError(
+            raise param_error(
                 output_field(n),
                 f"{name!r} is not an output of {analysis.kind}; it has " + ", ".join(available),
             )
@@ -584,9 +602,9 @@ def _check_values(
             try:
                 normalised = check_analysis_params(kind, {**base_params, p.key: value})
             except ParamError as exc:
-                raise ParamError(where, f"({value:g}) is refused by the analysis: {exc}") from exc
+                raise param_error(where, f"({value:g}) is refused by the analysis: {exc}") from exc
             if ANALYSES[kind].output_names(normalised) != names:
-                raise ParamError(
+                raise param_error(
                     f"parameters[{n}].path",
                     f"{p.path!r} changes the names of the outputs of {kind}, so samples could "
                     "not be compared; keep it fixed in analysis.params",
@@ -595,7 +613,7 @@ def _check_values(
             try:
                 parse_setup(set_parameter(portable, p.key, value))
             except pydantic.ValidationError as exc:
-                raise ParamError(
+                raise param_error(
                     where, f"({value:g}) makes the setup invalid: {_invalid(exc)}"
                 ) from exc
 
@@ -616,7 +634,7 @@ def check_samples(context: StudyContext, values: np.ndarray, field_name: str = "
             parse_setup(sample_setup(context.setup, context.parameters, row))
         except pydantic.ValidationError as exc:
             shown = ", ".join(f"{context.parameters[k].path}={row[k]:g}" for k in setup_columns)
-            raise ParamError(
+            raise param_error(
                 f"{field_name}[{n}]", f"({shown}) makes the setup invalid: {_invalid(exc)}"
             ) from exc
 
@@ -776,7 +794,7 @@ def design_values(
     elif design == "sobol":
         engine = qmc.Sobol(d=k, scramble=True, rng=rng)
     else:
-        raise ParamError("design", f"must be grid, lhs or sobol (got {design!r})")
+        raise param_error("design", f"must be grid, lhs or sobol (got {design!r})")
     unit = engine.random(count)
     return np.column_stack([p.from_unit(unit[:, j]) for j, p in enumerate(parameters)])
 

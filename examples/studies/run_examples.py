@@ -28,9 +28,9 @@ from pathlib import Path
 from typing import Any
 
 from cornerlab import compute
-from cornerlab.cli.common import to_jsonable
 from cornerlab.optimise import optimise_result
 from cornerlab.parallel import Executor, make_executor
+from cornerlab.results import to_jsonable
 from cornerlab.setup import parse_setup, to_vehicle
 from cornerlab.study import study_result
 from cornerlab.sweep import set_parameter

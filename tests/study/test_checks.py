@@ -74,7 +74,7 @@ def _refused(call: Any, field: str, *words: str) -> None:
         (
             {"path": "params.wheel_count", "min": 1.0, "max": 2.0, "count": 2},
             "parameters[0].path",
-            ["not a parameter of ymd", "params.speed_kph"],
+            ["'params.wheel_count' is not a parameter of the ymd kind", "speed_kph"],
         ),
         ({"path": BALANCE, "min": 0.5, "max": 0.4, "count": 2}, "parameters[0]", ["min must be <"]),
         ({"path": BALANCE, "min": 0.4, "count": 2}, "parameters[0]", ["needs min and max"]),

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from cornerlab.cli.common import to_jsonable
+from cornerlab.results import to_jsonable
 from cornerlab.setup import load_setup
 from cornerlab.study import study_result
 from tests.study.conftest import FRONT_ARB, GT, REAR_ARB, gt, ymd_analysis

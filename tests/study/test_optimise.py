@@ -8,9 +8,9 @@ from typing import Any
 import pytest
 
 from cornerlab import compute
-from cornerlab.cli.common import to_jsonable
 from cornerlab.optimise import optimise_result
 from cornerlab.parallel import ProcessExecutor
+from cornerlab.results import to_jsonable
 from cornerlab.setup import parse_setup, vehicle_from_file
 from cornerlab.study import study_result
 from tests.study.conftest import FRONT_ARB, GT, REAR_ARB, gt, ymd_analysis

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from cornerlab import compute
-from cornerlab.cli.common import to_jsonable
 from cornerlab.parallel import DaskExecutor, ProcessExecutor, SerialExecutor
+from cornerlab.results import to_jsonable
 from cornerlab.setup import vehicle_from_file
 from cornerlab.study import (
     ANALYSES,

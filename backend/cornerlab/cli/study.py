@@ -18,8 +18,6 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-import pydantic
-
 from cornerlab.cli.common import CliError, write_json
 
 EXIT_CANCELLED = 130
@@ -122,7 +120,9 @@ def _run(
     compute: Callable[..., dict[str, Any]],
     label: str,
 ) -> tuple[dict[str, Any], dict[str, Any], Path, float]:
-    from cornerlab.compute import ParamError
+    import pydantic
+
+    from cornerlab.kinds import ParamError
     from cornerlab.parallel import make_executor
     from cornerlab.setup import SetupError, format_errors, read_setup_json
 
