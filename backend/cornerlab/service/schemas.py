@@ -292,17 +292,55 @@ class CompareJob(BaseModel):
     setup_id: int
     revision: int
     setup_name: str
+    solver_version: str | None = Field(description="Solver version of the job's result.")
+    conditions: dict[str, Any] = Field(
+        description="What the job ran under: `kind`, its normalised parameters "
+        "(speed_kph, grid ranges, throttle or tangential_accel_mps2, method, ...) and "
+        "`solver_version`."
+    )
+
+
+class CompareWarning(BaseModel):
+    """A run condition that differs between the compared jobs."""
+
+    condition: str = Field(
+        description="speed, grid, throttle mode, method, track, kind, solver version, ..."
+    )
+    parameters: list[str] = Field(description="The job parameters this condition covers.")
+    values: list[Any] = Field(description="The condition of each job, in the order asked.")
+    msg: str
 
 
 class MetricComparison(BaseModel):
     values: list[Any] = Field(description="The metric of each job, in the order asked.")
-    deltas: list[float | None] = Field(description="Each value less the first job's value.")
+    deltas: list[float | None] = Field(
+        description="Each value less the reference job's; 0 below the metric's resolution."
+    )
+    percent: list[float | None] = Field(
+        default_factory=list, description="Each delta in percent of the reference's magnitude."
+    )
+    better: list[Literal["better", "worse", "same"] | None] = Field(
+        default_factory=list,
+        description="Against the reference, for metrics with a better direction (grip: a "
+        "larger magnitude); None for balance metrics.",
+    )
+    resolution: float | None = Field(
+        default=None, description="Smallest meaningful difference, in the metric's SI unit."
+    )
+    comparable: bool = Field(
+        default=True, description="False when the jobs ran under different conditions."
+    )
 
 
 class ComparePublic(BaseModel):
-    """Metric deltas relative to the first job and the parameter diff of the setup revisions."""
+    """Metric deltas against a reference job, the jobs' conditions and the setups' diff."""
 
     jobs: list[CompareJob]
+    reference: int = Field(description="Id of the job the deltas are taken against.")
+    warnings: list[CompareWarning] = Field(
+        description="One per run condition that differs between the jobs (empty when all match)."
+    )
+    comparable: bool = Field(description="True when every condition matches (no warnings).")
     metrics: dict[str, MetricComparison]
     parameters: dict[str, list[Any]] = Field(
         description="Dotted setup path -> the value in each revision (only paths that differ)."
