@@ -2,6 +2,8 @@
 
 Exit 0 with a short summary on stdout, or exit 2 with one line per problem on stderr, each
 naming the field path and the bound (`suspension.rear.motion_ratio must be > 0 (got -0.5)`).
+A valid setup with values no circuit car has (a 130 t car, a 1.6 MN/mm spring) still exits 0,
+with a `warning:` line per implausible value.
 """
 
 from __future__ import annotations
@@ -148,7 +150,12 @@ def _validate(args: argparse.Namespace) -> int:
     except SetupError as exc:
         print(str(exc), file=sys.stderr)
         return 2
+    from cornerlab.setup.plausibility import plausibility_warnings
+
     print("\n".join(summary_lines(setup, vehicle, setup_sha256(setup))))
     for line in tyre_warnings(vehicle):
         print(f"warning: {line}")
+    # Soft checks: a setup no circuit car has is still valid (exit 0), but said so.
+    for warning in plausibility_warnings(setup):
+        print(f"warning: {'.'.join(warning.loc)}: {warning.msg}")
     return 0

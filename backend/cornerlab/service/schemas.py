@@ -125,13 +125,73 @@ class SetupCheck(BaseModel):
     setup: dict[str, Any] = Field(description="The setup JSON (SPEC §3); tyres by `tir_sha256`.")
 
 
+class SetupWarningPublic(BaseModel):
+    """A plausibility warning: never blocking, about a value no circuit car has."""
+
+    loc: list[str | int] = Field(description="Path of the field, as in a 422 (`body.setup...`).")
+    msg: str = Field(description="What is implausible, in engineering units.")
+
+
 class SetupCheckPublic(BaseModel):
-    """A setup that passed every check, as it would be stored."""
+    """A setup that passed every check, as it would be stored, with plausibility warnings."""
 
     valid: Literal[True]
     name: str
     sha256: str
     tyre_sha256: dict[str, str]
+    warnings: list[SetupWarningPublic] = Field(
+        description="Soft checks (mass, spring and bar rates, ride frequencies, weight "
+        "distribution, CG height) against what circuit cars have; empty when all are plausible."
+    )
+
+
+class AxleSheet(BaseModel):
+    """Derived values of one axle (linear rates, rigid tyres unless stated)."""
+
+    wheel_rate_N_per_m: float = Field(description="Spring rate · motion ratio² [N/m].")
+    ride_rate_N_per_m: float = Field(description="Wheel rate in series with the tyre [N/m].")
+    sprung_corner_mass_kg: float = Field(description="Sprung mass over one wheel [kg].")
+    ride_frequency_Hz: float | None = Field(description="√(ride rate / corner mass) / 2π [Hz].")
+    spring_roll_stiffness_Nm_per_deg: float = Field(description="Wheel rate · t²/2 [N·m/deg].")
+    roll_stiffness_Nm_per_deg: float = Field(description="Springs plus bar [N·m/deg].")
+    static_load_N: float = Field(description="Static axle load without downforce [N].")
+
+
+class SheetDerived(BaseModel):
+    """What a setup sheet shows beside the entered values."""
+
+    front: AxleSheet
+    rear: AxleSheet
+    sprung_mass_kg: float
+    sprung_cg_height_m: float
+    front_weight_share: float = Field(description="Static front axle load / weight [-].")
+    cross_weight_share: float = Field(description="(FL + RR) / total static load [-].")
+    roll_stiffness_front_share: float = Field(description="Front share of roll stiffness [-].")
+    aero_balance_front: float = Field(description="Front share of the downforce [-].")
+    lift_to_drag: float | None = Field(description="C_L·A / C_D·A [-].")
+    yaw_inertia_ratio: float = Field(description="I_z / (m·a·b), the dynamic index [-].")
+    lltd_front: float | None = Field(
+        description="Front share of the lateral load transfer, closed form of SPEC §6 [-]."
+    )
+    roll_gradient_deg_per_g: float | None = Field(description="Closed-form roll gradient.")
+    effective_roll_stiffness_front_Nm_per_deg: float | None = Field(
+        description="Front roll stiffness with a compliant chassis in series [N·m/deg]."
+    )
+    effective_roll_stiffness_rear_Nm_per_deg: float | None = None
+    roll_axis_to_sprung_cg_m: float | None = Field(
+        description="Sprung CG height above the roll axis, d [m]."
+    )
+
+
+class SetupSheetPublic(BaseModel):
+    """The read-only setup sheet of one revision: its body, derived values and warnings."""
+
+    setup_id: int
+    revision: int
+    name: str
+    setup: dict[str, Any]
+    derived: SheetDerived
+    warnings: list[SetupWarningPublic]
 
 
 class SetupRevisionSummary(BaseModel):

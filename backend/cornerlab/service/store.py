@@ -44,6 +44,10 @@ class CheckedSetup:
     name: str
     sha256: str
     tyre_sha256: dict[str, str]
+    warnings: list[dict[str, Any]]
+    """Plausibility warnings (`cornerlab.setup.plausibility`), locations inside the body."""
+    sheet: dict[str, Any]
+    """Derived values (`cornerlab.setup.sheet.setup_sheet`)."""
 
 
 def _json_loc(loc: Sequence[str | int]) -> list[str | int]:
@@ -107,6 +111,7 @@ def tyre_texts(session: Session, hashes: Sequence[str]) -> dict[str, str]:
 def check_setup(session: Session, body: dict[str, Any]) -> CheckedSetup:
     """Check a setup body as the command line does; `InvalidInputError` names the field."""
     from cornerlab.setup import SetupError, parse_setup, setup_sha256, to_vehicle
+    from cornerlab.setup.sheet import setup_sheet
 
     try:
         setup = parse_setup(body)
@@ -119,7 +124,7 @@ def check_setup(session: Session, body: dict[str, Any]) -> CheckedSetup:
         return texts[sha256.lower()]  # KeyError: to_vehicle reports the field
 
     try:
-        to_vehicle(setup, tyre_text=tyre_text)
+        vehicle = to_vehicle(setup, tyre_text=tyre_text)
     except SetupError as exc:
         field = str(getattr(exc, "field", "") or "")
         loc = [*SETUP_LOC, *[p for p in field.split(".") if p]]
@@ -128,11 +133,14 @@ def check_setup(session: Session, body: dict[str, Any]) -> CheckedSetup:
         # A combination the schema let through but the vehicle model cannot take: still the
         # client's input, so a 422 rather than a 500.
         raise InvalidInputError.single(SETUP_LOC, f"cannot build a vehicle: {exc}") from exc
+    sheet = setup_sheet(setup, vehicle)
     return CheckedSetup(
         body=copy.deepcopy(body),
         name=str(getattr(setup, "name", None) or body.get("name") or "unnamed"),
         sha256=setup_sha256(setup),
         tyre_sha256=refs,
+        warnings=sheet["warnings"],
+        sheet=sheet,
     )
 
 

@@ -16,7 +16,10 @@ from cornerlab.service.schemas import (
     SetupRevisionCreate,
     SetupRevisionPublic,
     SetupRevisionsPublic,
+    SetupSheetPublic,
     SetupsPublic,
+    SetupWarningPublic,
+    SheetDerived,
 )
 from cornerlab.service.views import revision_public, revision_summary, setup_public, setup_summary
 
@@ -45,8 +48,16 @@ def validate_setup(body: SetupCheck, session: SessionDep) -> SetupCheckPublic:
     """Check a setup exactly as `POST /api/setups` would, without storing anything."""
     checked = store.check_setup(session, body.setup)
     return SetupCheckPublic(
-        valid=True, name=checked.name, sha256=checked.sha256, tyre_sha256=checked.tyre_sha256
+        valid=True,
+        name=checked.name,
+        sha256=checked.sha256,
+        tyre_sha256=checked.tyre_sha256,
+        warnings=[_warning(w) for w in checked.warnings],
     )
+
+
+def _warning(warning: dict[str, Any]) -> SetupWarningPublic:
+    return SetupWarningPublic(loc=[*store.SETUP_LOC, *warning["loc"]], msg=warning["msg"])
 
 
 @router.get("", response_model=SetupsPublic)
@@ -93,6 +104,26 @@ def list_revisions(setup_id: IdPath, session: SessionDep) -> SetupRevisionsPubli
 def get_revision(setup_id: IdPath, revision: IdPath, session: SessionDep) -> SetupRevisionPublic:
     """One revision with its body."""
     return revision_public(store.get_revision(session, setup_id, revision))
+
+
+@router.get(
+    "/{setup_id}/revisions/{revision}/sheet",
+    response_model=SetupSheetPublic,
+    responses={**_NOT_FOUND, **_INVALID},
+)
+def get_sheet(setup_id: IdPath, revision: IdPath, session: SessionDep) -> SetupSheetPublic:
+    """The setup sheet of a revision: derived values (wheel rates, ride frequencies, roll
+    stiffness split, weight split, closed-form LLTD) and plausibility warnings."""
+    row = store.get_revision(session, setup_id, revision)
+    checked = store.check_setup(session, row.body)
+    return SetupSheetPublic(
+        setup_id=setup_id,
+        revision=row.revision,
+        name=row.name,
+        setup=row.body,
+        derived=SheetDerived(**checked.sheet["derived"]),
+        warnings=[_warning(w) for w in checked.warnings],
+    )
 
 
 @router.post("/{setup_id}/archive", response_model=SetupPublic, responses=_NOT_FOUND)
