@@ -95,3 +95,40 @@ def test_upgrade_from_0001_keeps_results_and_fills_stored_bytes(tmp_path: Path) 
         assert row[0] == 9
     finally:
         engine.dispose()
+
+
+def test_upgrade_from_0002_files_existing_setups_and_downgrades_with_data(
+    tmp_path: Path,
+) -> None:
+    url = f"sqlite:///{tmp_path / 'records.db'}"
+    config = alembic_config(url, ALEMBIC_DIR)
+    command.upgrade(config, "0002")
+    engine = make_engine(url)
+    try:
+        with engine.begin() as connection:
+            now = "2026-01-01 00:00:00"
+            connection.exec_driver_sql(
+                "INSERT INTO setups VALUES (1, 's', 'a', ?, 0, NULL, 2)", (now,)
+            )
+            for revision, parent in ((1, None), (2, 1)):
+                connection.exec_driver_sql(
+                    "INSERT INTO setup_revisions VALUES (?, 1, ?, ?, 'a', '', ?, 's', ?, '{}')",
+                    (revision, revision, parent, now, "0" * 64),
+                )
+        migrate(url, ALEMBIC_DIR)
+        with engine.connect() as connection:
+            setup = connection.exec_driver_sql(
+                "SELECT car, event, session_name, tags, source_setup_id FROM setups"
+            ).one()
+            based_on = connection.exec_driver_sql(
+                "SELECT based_on_revision FROM setup_revisions ORDER BY revision"
+            ).all()
+        assert tuple(setup) == ("", "", "", "[]", None)
+        assert [row[0] for row in based_on] == [None, 1]
+        # Down again with the rows in place (no table rebuild that the foreign keys refuse).
+        command.downgrade(config, "0002")
+        with engine.connect() as connection:
+            columns = {c["name"] for c in inspect(connection).get_columns("setups")}
+        assert "tags" not in columns and "car" not in columns
+    finally:
+        engine.dispose()

@@ -69,3 +69,93 @@ def test_setup_sheet_of_a_revision(client: httpx.Client) -> None:
     assert 0.0 < derived["lltd_front"] < 1.0
     assert derived["front_weight_share"] == pytest.approx(0.6, rel=1e-12)
     assert client.get(f"/api/setups/{detail['id']}/revisions/99/sheet").status_code == 404
+
+
+def test_setup_record_copy_source_filters_and_paging(client: httpx.Client) -> None:
+    gt = _setup(client, "RWD GT car")
+    body = {**gt["latest"]["setup"], "name": "Spa FP2 GT"}
+    created = client.post(
+        "/api/setups",
+        json={
+            "setup": body,
+            "car": "GT #7",
+            "event": "Spa 2026",
+            "session": "FP2",
+            "tags": ["#wet", "baseline", "wet", " "],
+            "source": {"setup_id": gt["id"], "revision": 1},
+        },
+    )
+    assert created.status_code == 201, created.text
+    record = created.json()
+    assert (record["car"], record["event"], record["session"]) == ("GT #7", "Spa 2026", "FP2")
+    # Tags are kept without `#`, once each, blanks dropped.
+    assert record["tags"] == ["wet", "baseline"]
+    assert (record["source_setup_id"], record["source_revision"]) == (gt["id"], 1)
+    # The record is not physics: the setup JSON is the body as sent.
+    assert record["latest"]["setup"] == body
+    missing = client.post(
+        "/api/setups", json={"setup": body, "source": {"setup_id": gt["id"], "revision": 99}}
+    )
+    assert missing.status_code == 404
+
+    patched = client.patch(f"/api/setups/{record['id']}", json={"session": "Q", "tags": ["dry"]})
+    assert patched.status_code == 200, patched.text
+    assert patched.json()["session"] == "Q" and patched.json()["car"] == "GT #7"
+    assert patched.json()["revision"] == 1  # filing it made no revision
+
+    def names(**params: Any) -> list[str]:
+        listing = client.get("/api/setups", params=params)
+        assert listing.status_code == 200, listing.text
+        return [row["name"] for row in listing.json()["data"]]
+
+    assert names(car="GT #7") == ["Spa FP2 GT"]
+    assert names(session="Q", event="Spa 2026") == ["Spa FP2 GT"]
+    assert names(tag="dry") == ["Spa FP2 GT"] and names(tag="wet") == []
+    # Text search: name, car, event, session, tags and notes, any case.
+    assert "Spa FP2 GT" in names(q="gt #7") and "Formula Student car" in names(q="FORMULA")
+
+    everything = client.get("/api/setups", params={"limit": 1000}).json()
+    first_page = client.get("/api/setups", params={"limit": 2}).json()
+    second_page = client.get("/api/setups", params={"limit": 2, "offset": 2}).json()
+    assert first_page["total"] == everything["total"] == len(everything["data"])
+    assert [r["id"] for r in first_page["data"] + second_page["data"]] == [
+        r["id"] for r in everything["data"][:4]
+    ]
+    # The listing carries what the library page shows: no request per setup is needed.
+    row = next(r for r in everything["data"] if r["id"] == record["id"])
+    assert row["notes"] == body.get("notes", "") and row["latest_author"] == "anonymous"
+
+
+def test_edit_from_an_older_revision_and_revert(client: httpx.Client) -> None:
+    fwd = _setup(client, "FWD touring car")
+    body = copy.deepcopy(fwd["latest"]["setup"])
+    created = client.post("/api/setups", json={"setup": {**body, "name": "Revert car"}}).json()
+    setup_id = created["id"]
+    first = created["latest"]["setup"]
+    second = copy.deepcopy(first)
+    second["suspension"]["front"]["arb_roll_stiffness_Nm_per_deg"] = 900.0
+    r2 = client.post(f"/api/setups/{setup_id}/revisions", json={"setup": second, "note": "bar"})
+    assert r2.json()["based_on_revision"] == 1 and r2.json()["parent_revision"] == 1
+    # Edited from r1 while r2 is the latest: r3's parent is r2, its base r1.
+    third = copy.deepcopy(first)
+    third["mass"]["total_kg"] = 1190.0
+    r3 = client.post(
+        f"/api/setups/{setup_id}/revisions",
+        json={"setup": third, "note": "from r1", "based_on_revision": 1},
+    ).json()
+    assert (r3["revision"], r3["parent_revision"], r3["based_on_revision"]) == (3, 2, 1)
+    bad = client.post(
+        f"/api/setups/{setup_id}/revisions", json={"setup": third, "based_on_revision": 7}
+    )
+    assert bad.status_code == 422
+    assert bad.json()["detail"][0]["loc"] == ["body", "based_on_revision"]
+
+    reverted = client.post(f"/api/setups/{setup_id}/revisions/2/revert", json={})
+    assert reverted.status_code == 201, reverted.text
+    r4 = reverted.json()
+    assert (r4["revision"], r4["parent_revision"], r4["based_on_revision"]) == (4, 3, 2)
+    assert r4["note"] == "revert to r2" and r4["setup"] == second
+    assert r4["sha256"] == r2.json()["sha256"]
+    history = client.get(f"/api/setups/{setup_id}/revisions").json()["data"]
+    assert [h["revision"] for h in history] == [1, 2, 3, 4]
+    assert client.post(f"/api/setups/{setup_id}/revisions/9/revert", json={}).status_code == 404

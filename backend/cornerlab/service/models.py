@@ -22,6 +22,7 @@ from sqlalchemy import (
     Text,
     TypeDecorator,
     UniqueConstraint,
+    text,
 )
 from sqlalchemy.engine import Dialect
 from sqlalchemy.orm import Mapped, mapped_column, relationship
@@ -59,7 +60,12 @@ class UtcDateTime(TypeDecorator[datetime]):
 
 
 class Setup(Base):
-    """A named setup: the head of a chain of revisions. Archived, never deleted."""
+    """A named setup: the head of a chain of revisions. Archived, never deleted.
+
+    Car, event, session and tags organise the library; they belong to the record, not to the
+    physics (the setup JSON), so changing them makes no new revision. A copy records the setup
+    and revision it was made from.
+    """
 
     __tablename__ = "setups"
 
@@ -70,6 +76,14 @@ class Setup(Base):
     archived: Mapped[bool] = mapped_column(Boolean, default=False)
     archived_at: Mapped[datetime | None] = mapped_column(UtcDateTime(), nullable=True)
     latest_revision: Mapped[int] = mapped_column(Integer, default=1)
+    car: Mapped[str] = mapped_column(String(200), default="", server_default="")
+    event: Mapped[str] = mapped_column(String(200), default="", server_default="")
+    session_name: Mapped[str] = mapped_column(String(200), default="", server_default="")
+    tags: Mapped[list[str]] = mapped_column(JSON, default=list, server_default=text("'[]'"))
+    # No foreign key: SQLite can add one only by rebuilding `setups`, which the revisions'
+    # own foreign keys forbid; setups are never deleted, so the id stays valid anyway.
+    source_setup_id: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    source_revision: Mapped[int | None] = mapped_column(Integer, nullable=True)
 
     revisions: Mapped[list[SetupRevision]] = relationship(
         back_populates="setup", order_by="SetupRevision.revision"
@@ -86,6 +100,9 @@ class SetupRevision(Base):
     setup_id: Mapped[int] = mapped_column(ForeignKey("setups.id"), index=True)
     revision: Mapped[int] = mapped_column(Integer)
     parent_revision: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    based_on_revision: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    """The revision whose body was edited into this one (the parent, unless an older revision
+    was edited or reverted to)."""
     author: Mapped[str] = mapped_column(String(200))
     note: Mapped[str] = mapped_column(Text, default="")
     created_at: Mapped[datetime] = mapped_column(UtcDateTime(), default=utcnow)

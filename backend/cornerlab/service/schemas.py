@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, StringConstraints
 
 JobStatus = Literal["queued", "running", "done", "failed", "cancelled"]
 
@@ -99,14 +99,60 @@ class SetupBase(BaseModel):
     note: str = Field(default="", max_length=5000, description="Why this revision was made.")
 
 
-class SetupCreate(SetupBase):
-    """Body of `POST /api/setups`: the first revision of a new setup."""
+Tag = Annotated[str, StringConstraints(min_length=1, max_length=50)]
+RecordText = Annotated[str, StringConstraints(max_length=200)]
+
+
+class SetupRecordBase(BaseModel):
+    """How a setup is filed in the library: not physics, so not part of the setup JSON, and
+    changing it makes no revision."""
+
+    car: RecordText = Field(default="", description="The car (chassis) the setup is for.")
+    event: RecordText = Field(default="", description="Event or test, e.g. `Spa 6h 2026`.")
+    session: RecordText = Field(default="", description="Session, e.g. `FP2`, `Q`, `race`.")
+    tags: list[Tag] = Field(
+        default_factory=list, max_length=30, description="Free tags (`wet`, `baseline`)."
+    )
+
+
+class SetupSource(BaseModel):
+    """The setup revision a copy was made from."""
+
+    setup_id: int = Field(ge=1, le=2_147_483_647)
+    revision: int = Field(ge=1, le=2_147_483_647)
+
+
+class SetupCreate(SetupBase, SetupRecordBase):
+    """Body of `POST /api/setups`: the first revision of a new setup and its record."""
 
     model_config = ConfigDict(
         json_schema_extra={
-            "examples": [{"setup": EXAMPLE_SETUP, "author": "jo", "note": "baseline"}]
+            "examples": [
+                {
+                    "setup": EXAMPLE_SETUP,
+                    "author": "jo",
+                    "note": "baseline",
+                    "car": "GT #7",
+                    "event": "Spa 2026",
+                    "session": "FP1",
+                    "tags": ["baseline"],
+                }
+            ]
         }
     )
+
+    source: SetupSource | None = Field(
+        default=None, description="The revision this setup copies (recorded, not applied)."
+    )
+
+
+class SetupUpdate(BaseModel):
+    """Body of `PATCH /api/setups/{id}`: the record fields to change (absent ones stay)."""
+
+    car: RecordText | None = None
+    event: RecordText | None = None
+    session: RecordText | None = None
+    tags: list[Tag] | None = Field(default=None, max_length=30)
 
 
 class SetupRevisionCreate(SetupBase):
@@ -117,6 +163,20 @@ class SetupRevisionCreate(SetupBase):
             "examples": [{"setup": EXAMPLE_SETUP, "author": "jo", "note": "stiffer rear ARB"}]
         }
     )
+
+    based_on_revision: int | None = Field(
+        default=None,
+        ge=1,
+        le=2_147_483_647,
+        description="The revision the body was edited from (default: the latest).",
+    )
+
+
+class SetupRevert(BaseModel):
+    """Body of `POST /api/setups/{id}/revisions/{n}/revert`."""
+
+    author: str | None = Field(default=None, max_length=200)
+    note: str = Field(default="", max_length=5000, description="Default: `revert to rN`.")
 
 
 class SetupCheck(BaseModel):
@@ -200,6 +260,10 @@ class SetupRevisionSummary(BaseModel):
     setup_id: int
     revision: int
     parent_revision: int | None
+    based_on_revision: int | None = Field(
+        description="The revision the body was edited from (the parent unless an older one "
+        "was edited or reverted to)."
+    )
     author: str
     note: str
     created_at: datetime
@@ -215,7 +279,7 @@ class SetupRevisionPublic(SetupRevisionSummary):
 
 
 class SetupSummary(BaseModel):
-    """A setup in the library listing."""
+    """A setup in the library listing, with what the library shows of its latest revision."""
 
     id: int
     name: str
@@ -224,6 +288,16 @@ class SetupSummary(BaseModel):
     archived: bool
     archived_at: datetime | None
     revision: int = Field(description="Number of the latest revision.")
+    car: str
+    event: str
+    session: str
+    tags: list[str]
+    source_setup_id: int | None = Field(description="The setup this one was copied from.")
+    source_revision: int | None
+    latest_author: str | None = Field(description="Author of the latest revision.")
+    latest_note: str | None = Field(description="Note of the latest revision.")
+    latest_created_at: datetime | None
+    notes: str = Field(description="The latest revision's setup notes.")
 
 
 class SetupPublic(SetupSummary):
@@ -234,7 +308,8 @@ class SetupPublic(SetupSummary):
 
 class SetupsPublic(BaseModel):
     data: list[SetupSummary]
-    count: int
+    count: int = Field(description="Number of items in `data`.")
+    total: int = Field(description="Number of setups that match, over all pages.")
 
 
 class SetupRevisionsPublic(BaseModel):

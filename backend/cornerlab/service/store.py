@@ -151,6 +151,7 @@ def _add_revision(
     *,
     revision: int,
     parent: int | None,
+    based_on: int | None,
     author: str,
     note: str,
 ) -> SetupRevision:
@@ -158,6 +159,7 @@ def _add_revision(
         setup_id=setup.id,
         revision=revision,
         parent_revision=parent,
+        based_on_revision=based_on,
         author=author,
         note=note,
         created_at=utcnow(),
@@ -176,28 +178,138 @@ def _add_revision(
     return row
 
 
-def create_setup(session: Session, body: dict[str, Any], *, author: str, note: str) -> Setup:
-    """A new setup with `body` as revision 1."""
+@dataclass(frozen=True)
+class SetupRecord:
+    """How a setup is filed in the library (not physics): car, event, session, tags."""
+
+    car: str = ""
+    event: str = ""
+    session: str = ""
+    tags: tuple[str, ...] = ()
+
+
+def normalise_tags(tags: Sequence[str]) -> list[str]:
+    """Tags without a leading `#` or surrounding blanks, empty ones dropped, first of each kept."""
+    out: list[str] = []
+    for tag in tags:
+        text = tag.strip().lstrip("#").strip()
+        if text and text not in out:
+            out.append(text)
+    return out
+
+
+def create_setup(
+    session: Session,
+    body: dict[str, Any],
+    *,
+    author: str,
+    note: str,
+    record: SetupRecord | None = None,
+    source: tuple[int, int] | None = None,
+) -> Setup:
+    """A new setup with `body` as revision 1; `source` is the (setup id, revision) it copies."""
     checked = check_setup(session, body)
-    setup = Setup(name=checked.name, author=author, created_at=utcnow(), latest_revision=1)
+    if source is not None:
+        get_revision(session, *source)  # NotFoundError names what is missing
+    record = record or SetupRecord()
+    setup = Setup(
+        name=checked.name,
+        author=author,
+        created_at=utcnow(),
+        latest_revision=1,
+        car=record.car,
+        event=record.event,
+        session_name=record.session,
+        tags=normalise_tags(record.tags),
+        source_setup_id=source[0] if source else None,
+        source_revision=source[1] if source else None,
+    )
     session.add(setup)
     session.flush()
-    _add_revision(session, setup, checked, revision=1, parent=None, author=author, note=note)
+    _add_revision(
+        session,
+        setup,
+        checked,
+        revision=1,
+        parent=None,
+        based_on=None,
+        author=author,
+        note=note,
+    )
+    return setup
+
+
+def update_record(
+    session: Session,
+    setup_id: int,
+    *,
+    car: str | None = None,
+    event: str | None = None,
+    session_name: str | None = None,
+    tags: Sequence[str] | None = None,
+) -> Setup:
+    """Change how a setup is filed; None leaves a field as it is. Makes no revision."""
+    setup = get_setup(session, setup_id)
+    if car is not None:
+        setup.car = car.strip()
+    if event is not None:
+        setup.event = event.strip()
+    if session_name is not None:
+        setup.session_name = session_name.strip()
+    if tags is not None:
+        setup.tags = normalise_tags(tags)
+    session.flush()
     return setup
 
 
 def add_revision(
-    session: Session, setup_id: int, body: dict[str, Any], *, author: str, note: str
+    session: Session,
+    setup_id: int,
+    body: dict[str, Any],
+    *,
+    author: str,
+    note: str,
+    based_on: int | None = None,
 ) -> SetupRevision:
-    """A new revision on top of the latest one of setup `setup_id`."""
+    """A new revision on top of the latest one of setup `setup_id`.
+
+    `based_on` is the revision the body was edited from (default: the latest).
+    """
     # Row lock where the database has one, so two writers cannot take the same number.
     setup = session.scalar(select(Setup).where(Setup.id == setup_id).with_for_update())
     if setup is None:
         raise NotFoundError(f"setup {setup_id} not found")
-    checked = check_setup(session, body)
     latest = setup.latest_revision
+    if based_on is not None and not 1 <= based_on <= latest:
+        raise InvalidInputError.single(
+            ("body", "based_on_revision"),
+            f"based_on_revision must be an existing revision in [1, {latest}] (got {based_on})",
+        )
+    checked = check_setup(session, body)
     return _add_revision(
-        session, setup, checked, revision=latest + 1, parent=latest, author=author, note=note
+        session,
+        setup,
+        checked,
+        revision=latest + 1,
+        parent=latest,
+        based_on=latest if based_on is None else based_on,
+        author=author,
+        note=note,
+    )
+
+
+def revert(
+    session: Session, setup_id: int, revision: int, *, author: str, note: str
+) -> SetupRevision:
+    """A new revision whose body is revision `revision`'s (history is never rewritten)."""
+    old = get_revision(session, setup_id, revision)
+    return add_revision(
+        session,
+        setup_id,
+        copy.deepcopy(old.body),
+        author=author,
+        note=note or f"revert to r{revision}",
+        based_on=revision,
     )
 
 
@@ -222,11 +334,66 @@ def get_revision(session: Session, setup_id: int, revision: int | None = None) -
     return row
 
 
-def list_setups(session: Session, *, include_archived: bool) -> list[Setup]:
-    query = select(Setup).order_by(Setup.id)
-    if not include_archived:
+@dataclass(frozen=True)
+class SetupFilter:
+    """Library filters: exact car, event, session and tag; `text` anywhere (case-insensitive)
+    in the name, car, event, session, tags or the latest revision's notes."""
+
+    include_archived: bool = False
+    car: str | None = None
+    event: str | None = None
+    session: str | None = None
+    tag: str | None = None
+    text: str | None = None
+
+
+def _matches(setup: Setup, latest: SetupRevision | None, where: SetupFilter) -> bool:
+    tags = list(setup.tags or [])
+    notes = str((latest.body if latest is not None else {}).get("notes") or "")
+    if where.tag is not None and where.tag.strip().lstrip("#") not in tags:
+        return False
+    if where.text:
+        needle = where.text.strip().lower()
+        haystack = [setup.name, setup.car, setup.event, setup.session_name, notes, *tags]
+        return any(needle in str(value).lower() for value in haystack)
+    return True
+
+
+def list_setups(
+    session: Session,
+    *,
+    include_archived: bool = False,
+    where: SetupFilter | None = None,
+    limit: int | None = None,
+    offset: int = 0,
+) -> tuple[list[tuple[Setup, SetupRevision | None]], int]:
+    """Setups (oldest first) with their latest revision, one page of them, and how many match."""
+    where = where or SetupFilter(include_archived=include_archived)
+    query = (
+        select(Setup, SetupRevision)
+        .outerjoin(
+            SetupRevision,
+            (SetupRevision.setup_id == Setup.id)
+            & (SetupRevision.revision == Setup.latest_revision),
+        )
+        .order_by(Setup.id)
+    )
+    if not (where.include_archived or include_archived):
         query = query.where(Setup.archived.is_(False))
-    return list(session.scalars(query))
+    for column, value in (
+        (Setup.car, where.car),
+        (Setup.event, where.event),
+        (Setup.session_name, where.session),
+    ):
+        if value is not None:
+            query = query.where(column == value.strip())
+    rows: list[tuple[Setup, SetupRevision | None]] = [
+        (setup, latest)
+        for setup, latest in session.execute(query).tuples()
+        if _matches(setup, latest, where)
+    ]
+    page = rows[offset:] if limit is None else rows[offset : offset + limit]
+    return page, len(rows)
 
 
 def list_revisions(session: Session, setup_id: int) -> list[SetupRevision]:

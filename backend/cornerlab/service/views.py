@@ -20,6 +20,7 @@ def revision_summary(row: SetupRevision) -> SetupRevisionSummary:
         setup_id=row.setup_id,
         revision=row.revision,
         parent_revision=row.parent_revision,
+        based_on_revision=row.based_on_revision,
         author=row.author,
         note=row.note,
         created_at=row.created_at,
@@ -33,7 +34,9 @@ def revision_public(row: SetupRevision) -> SetupRevisionPublic:
     return SetupRevisionPublic(**revision_summary(row).model_dump(), setup=row.body)
 
 
-def setup_summary(row: Setup) -> SetupSummary:
+def setup_summary(row: Setup, latest: SetupRevision | None = None) -> SetupSummary:
+    body = latest.body if latest is not None else {}
+    notes = body.get("notes") if isinstance(body, dict) else None
     return SetupSummary(
         id=row.id,
         name=row.name,
@@ -42,11 +45,21 @@ def setup_summary(row: Setup) -> SetupSummary:
         archived=row.archived,
         archived_at=row.archived_at,
         revision=row.latest_revision,
+        car=row.car,
+        event=row.event,
+        session=row.session_name,
+        tags=list(row.tags or []),
+        source_setup_id=row.source_setup_id,
+        source_revision=row.source_revision,
+        latest_author=latest.author if latest is not None else None,
+        latest_note=latest.note if latest is not None else None,
+        latest_created_at=latest.created_at if latest is not None else None,
+        notes=notes if isinstance(notes, str) else "",
     )
 
 
 def setup_public(row: Setup, latest: SetupRevision) -> SetupPublic:
-    return SetupPublic(**setup_summary(row).model_dump(), latest=revision_public(latest))
+    return SetupPublic(**setup_summary(row, latest).model_dump(), latest=revision_public(latest))
 
 
 def tyre_public(row: Tyre) -> TyrePublic:

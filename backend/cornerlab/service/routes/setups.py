@@ -2,22 +2,24 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any
 
-from fastapi import APIRouter, status
+from fastapi import APIRouter, Query, status
 
 from cornerlab.service import store
-from cornerlab.service.deps import IdPath, SessionDep, WriterDep, author_name
+from cornerlab.service.deps import MAX_ID, IdPath, SessionDep, WriterDep, author_name
 from cornerlab.service.schemas import (
     SetupCheck,
     SetupCheckPublic,
     SetupCreate,
     SetupPublic,
+    SetupRevert,
     SetupRevisionCreate,
     SetupRevisionPublic,
     SetupRevisionsPublic,
     SetupSheetPublic,
     SetupsPublic,
+    SetupUpdate,
     SetupWarningPublic,
     SheetDerived,
 )
@@ -37,7 +39,17 @@ _INVALID: dict[int | str, dict[str, Any]] = {
 def create_setup(body: SetupCreate, session: SessionDep, writer: WriterDep) -> SetupPublic:
     """Store a new setup as revision 1."""
     setup = store.create_setup(
-        session, body.setup, author=author_name(writer, body.author), note=body.note
+        session,
+        body.setup,
+        author=author_name(writer, body.author),
+        note=body.note,
+        record=store.SetupRecord(
+            car=body.car.strip(),
+            event=body.event.strip(),
+            session=body.session.strip(),
+            tags=tuple(body.tags),
+        ),
+        source=(body.source.setup_id, body.source.revision) if body.source else None,
     )
     session.commit()
     return setup_public(setup, store.get_revision(session, setup.id))
@@ -60,17 +72,68 @@ def _warning(warning: dict[str, Any]) -> SetupWarningPublic:
     return SetupWarningPublic(loc=[*store.SETUP_LOC, *warning["loc"]], msg=warning["msg"])
 
 
+_FILTER = Annotated[str | None, Query(max_length=200)]
+
+
 @router.get("", response_model=SetupsPublic)
-def list_setups(session: SessionDep, include_archived: bool = False) -> SetupsPublic:
-    """The setup library (archived setups only when asked)."""
-    rows = store.list_setups(session, include_archived=include_archived)
-    return SetupsPublic(data=[setup_summary(r) for r in rows], count=len(rows))
+def list_setups(
+    session: SessionDep,
+    include_archived: bool = False,
+    car: _FILTER = None,
+    event: _FILTER = None,
+    session_name: Annotated[str | None, Query(alias="session", max_length=200)] = None,
+    tag: _FILTER = None,
+    q: Annotated[
+        str | None,
+        Query(
+            max_length=200,
+            description="Text anywhere in the name, car, event, session, tags or notes.",
+        ),
+    ] = None,
+    limit: Annotated[int, Query(ge=1, le=1000)] = 100,
+    offset: Annotated[int, Query(ge=0, le=MAX_ID)] = 0,
+) -> SetupsPublic:
+    """The setup library, oldest first, one page at a time (archived setups only when asked);
+    filters by car, event, session and tag, and a text search."""
+    rows, total = store.list_setups(
+        session,
+        where=store.SetupFilter(
+            include_archived=include_archived,
+            car=car,
+            event=event,
+            session=session_name,
+            tag=tag,
+            text=q,
+        ),
+        limit=limit,
+        offset=offset,
+    )
+    return SetupsPublic(
+        data=[setup_summary(row, latest) for row, latest in rows], count=len(rows), total=total
+    )
 
 
 @router.get("/{setup_id}", response_model=SetupPublic, responses=_NOT_FOUND)
 def get_setup(setup_id: IdPath, session: SessionDep) -> SetupPublic:
     """A setup with its latest revision."""
     setup = store.get_setup(session, setup_id)
+    return setup_public(setup, store.get_revision(session, setup_id))
+
+
+@router.patch("/{setup_id}", response_model=SetupPublic, responses={**_NOT_FOUND, **_INVALID})
+def update_setup(
+    setup_id: IdPath, body: SetupUpdate, session: SessionDep, writer: WriterDep
+) -> SetupPublic:
+    """File a setup under a car, event, session and tags (no new revision)."""
+    setup = store.update_record(
+        session,
+        setup_id,
+        car=body.car,
+        event=body.event,
+        session_name=body.session,
+        tags=body.tags,
+    )
+    session.commit()
     return setup_public(setup, store.get_revision(session, setup_id))
 
 
@@ -85,7 +148,29 @@ def create_revision(
 ) -> SetupRevisionPublic:
     """A new revision on top of the latest; earlier revisions never change."""
     row = store.add_revision(
-        session, setup_id, body.setup, author=author_name(writer, body.author), note=body.note
+        session,
+        setup_id,
+        body.setup,
+        author=author_name(writer, body.author),
+        note=body.note,
+        based_on=body.based_on_revision,
+    )
+    session.commit()
+    return revision_public(row)
+
+
+@router.post(
+    "/{setup_id}/revisions/{revision}/revert",
+    status_code=status.HTTP_201_CREATED,
+    response_model=SetupRevisionPublic,
+    responses=_NOT_FOUND,
+)
+def revert_to_revision(
+    setup_id: IdPath, revision: IdPath, body: SetupRevert, session: SessionDep, writer: WriterDep
+) -> SetupRevisionPublic:
+    """A new revision with the body of revision `revision`; the history stays as it was."""
+    row = store.revert(
+        session, setup_id, revision, author=author_name(writer, body.author), note=body.note
     )
     session.commit()
     return revision_public(row)
