@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import logging
+import multiprocessing
+import threading
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from multiprocessing import forkserver
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -78,6 +81,14 @@ class BodySizeLimit:
         await response(scope, receive, send)
 
 
+def _warm_up(runner: Runner) -> None:
+    """Start the local pool's forkserver now, in the background, so it imports numpy, scipy and
+    the solver before the first job rather than during it (issue 15: the first job after start
+    was several times slower than the next)."""
+    if runner.name == "local" and "forkserver" in multiprocessing.get_all_start_methods():
+        threading.Thread(target=forkserver.ensure_running, name="warm-up", daemon=True).start()
+
+
 def _service_error(_request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, ServiceError)
     if isinstance(exc, InvalidInputError):
@@ -142,6 +153,7 @@ def create_app(
         )
         app.state.supervisor = supervisor
         supervisor.start()
+        _warm_up(job_runner)
         log.info("cornerlab service up: runner %s, database %s", job_runner.name, engine.url)
         try:
             yield
