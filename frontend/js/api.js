@@ -86,8 +86,41 @@ async function request(method, path, body, { raw = false } = {}) {
   return response.json();
 }
 
+function withQuery(path, params = {}) {
+  const query = new URLSearchParams();
+  for (const [key, value] of Object.entries(params)) {
+    if (value !== undefined && value !== null && value !== "") query.set(key, String(value));
+  }
+  const text = query.toString();
+  return text ? `${path}${path.includes("?") ? "&" : "?"}${text}` : path;
+}
+
+/**
+ * One page of a list endpoint (SPEC §7: `limit`, `offset`, answer `{"data", "total"}`).
+ * @returns {Promise<{data: Object[], total: number}>}
+ */
+async function page(path, { limit = 50, offset = 0, ...filters } = {}) {
+  const body = await request("GET", withQuery(path, { ...filters, limit, offset }));
+  const data = body.data ?? body;
+  return { data, total: typeof body.total === "number" ? body.total : data.length };
+}
+
+/** Every item of a list endpoint, fetched page by page (team history beyond one page). */
+async function all(path, filters = {}, pageSize = 500) {
+  const items = [];
+  for (;;) {
+    const { data, total } = await page(path, { ...filters, limit: pageSize, offset: items.length });
+    items.push(...data);
+    if (!data.length || items.length >= total || data.length < pageSize) return items;
+  }
+}
+
 export const api = {
   get: (path) => request("GET", path),
   post: (path, body) => request("POST", path, body ?? {}),
+  patch: (path, body) => request("PATCH", path, body ?? {}),
   raw: (path) => request("GET", path, undefined, { raw: true }),
+  page,
+  all,
+  withQuery,
 };

@@ -1,12 +1,13 @@
 // Hash router of the dashboard. Each view renders into <main>; errors are shown as text.
 
 import { ApiError } from "./api.js";
-import { clear, el, setStatus } from "./dom.js";
+import { clear, el, navigation, setStatus } from "./dom.js";
 import { renderCompare } from "./views/compare.js";
 import { renderEditor } from "./views/editor.js";
 import { renderLibrary, renderSetup } from "./views/library.js";
 import { renderResult } from "./views/result.js";
 import { renderResults } from "./views/run.js";
+import { renderSheets } from "./views/sheet.js";
 import { renderToken } from "./views/token.js";
 
 const ROUTES = [
@@ -17,6 +18,7 @@ const ROUTES = [
   [/^\/results$/, (view) => renderResults(view)],
   [/^\/results\/(\d+)$/, (view, query, id) => renderResult(view, id)],
   [/^\/compare$/, (view, query) => renderCompare(view, query)],
+  [/^\/sheets$/, (view, query) => renderSheets(view, query)],
   [/^\/token$/, (view) => renderToken(view)],
 ];
 
@@ -62,5 +64,27 @@ document.querySelector(".skip")?.addEventListener("click", (event) => {
   event.preventDefault();
   document.getElementById("view").focus();
 });
-window.addEventListener("hashchange", route);
+// Leaving a page with unsaved changes asks first; "stay" puts the address back.
+let currentHash = location.hash;
+let restoring = false;
+const dirty = () => Boolean(navigation.leaveGuard?.());
+window.addEventListener("hashchange", () => {
+  if (restoring) {
+    restoring = false;
+    return;
+  }
+  if (dirty() && !window.confirm("This setup has unsaved changes. Leave the editor and lose them?")) {
+    restoring = true;
+    location.hash = currentHash;
+    return;
+  }
+  navigation.leaveGuard = null;
+  currentHash = location.hash;
+  route();
+});
+window.addEventListener("beforeunload", (event) => {
+  if (!dirty()) return;
+  event.preventDefault();
+  event.returnValue = "";
+});
 route();

@@ -34,6 +34,14 @@ export function append(node, children) {
   return node;
 }
 
+/**
+ * Text for plotly labels, names and templates: plotly renders a small HTML subset there, so user
+ * text (setup names) is written as character references and stays text.
+ */
+export function escapeForPlotly(text) {
+  return String(text).replace(/[&<>"']/g, (c) => `&#${c.charCodeAt(0)};`);
+}
+
 /** Remove every child of a node. */
 export function clear(node) {
   while (node.firstChild) node.removeChild(node.firstChild);
@@ -88,3 +96,9 @@ export function downloadText(filename, text, mime = "text/csv") {
   link.remove();
   setTimeout(() => URL.revokeObjectURL(url), 1000);
 }
+
+/**
+ * What stops the router from leaving the page: a view with unsaved work sets `leaveGuard` to a
+ * function that answers true while there is something to lose (the editor does).
+ */
+export const navigation = { leaveGuard: null };

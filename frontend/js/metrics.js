@@ -1,24 +1,6 @@
 // Labels and display units of result metrics, read from the SI unit suffix of their names.
 
-import { STANDARD_GRAVITY_MPS2, fmt } from "./units.js";
-
-// Longest suffixes first so `_Nm_per_deg` wins over `_deg`.
-const SUFFIXES = [
-  ["_deg_per_g", "deg/g", 1],
-  ["_Nm_per_deg", "N·m/deg", 1],
-  ["_N_per_deg", "N/deg", 1],
-  ["_N_per_rad", "N/deg", Math.PI / 180],
-  ["_mps2", "g", 1 / STANDARD_GRAVITY_MPS2],
-  ["_radps", "rad/s", 1],
-  ["_mps", "km/h", 3.6],
-  ["_kph", "km/h", 1],
-  ["_Nm", "N·m", 1],
-  ["_deg", "deg", 1],
-  ["_N", "N", 1],
-  ["_m", "mm", 1000],
-  ["_W", "kW", 1e-3],
-  ["_g", "g", 1],
-];
+import { fmt, unitOfName } from "./units.js";
 
 const LABELS = {
   max_trim_ay: "Max trimmed ay",
@@ -28,26 +10,32 @@ const LABELS = {
   understeer_gradient: "Understeer gradient",
   stability: "Stability ∂N/∂β",
   control: "Control ∂N/∂δ",
+  lltd_front: "LLTD (front share), linear",
+  solver_lltd_front: "LLTD (front share), solver",
+  roll_gradient: "Roll gradient, linear",
+  solver_roll: "Roll angle, solver",
+  weight_front: "Static front weight share",
+  cornering_stiffness_front: "Front axle cornering stiffness",
+  cornering_stiffness_rear: "Rear axle cornering stiffness",
+  characteristic_speed: "Characteristic speed",
+  critical_speed: "Critical speed",
 };
+
+// Dimensionless shares that engineers read in percent.
+const SHARES = new Set(["lltd_front", "solver_lltd_front", "weight_front"]);
 
 /**
  * Describe one metric for display.
  * @param {string} key SI-suffixed name, e.g. `max_trim_ay_mps2`, `stability_limit_Nm_per_deg`,
  *   `max_ay_right_mps2` (`right`: the right-turn value of an asymmetric car).
  * @param {number} value SI value.
- * @returns {{label: string, unit: string, value: number}} engineering-unit value.
+ * @returns {{label: string, unit: string, value: number, factor: number}} engineering-unit value.
  */
 export function describeMetric(key, value) {
-  let stem = key;
-  let unit = "";
-  let factor = 1;
-  for (const [suffix, displayUnit, scale] of SUFFIXES) {
-    if (stem.length > suffix.length && stem.endsWith(suffix)) {
-      stem = stem.slice(0, -suffix.length);
-      unit = displayUnit;
-      factor = scale;
-      break;
-    }
+  let { stem, unit, factor } = unitOfName(key);
+  if (SHARES.has(stem)) {
+    unit = "%";
+    factor = 100;
   }
   const qualifiers = [];
   if (stem.endsWith("_right")) {
@@ -59,7 +47,7 @@ export function describeMetric(key, value) {
     qualifiers.unshift("at the limit");
   } else if (stem === "stability" || stem === "control") qualifiers.unshift("at zero ay");
   const label = (LABELS[stem] ?? humanise(stem)) + (qualifiers.length ? ` (${qualifiers.join(", ")})` : "");
-  return { label, unit, value: typeof value === "number" ? value * factor : value };
+  return { label, unit, factor, value: typeof value === "number" ? value * factor : value };
 }
 
 function humanise(stem) {
@@ -71,19 +59,21 @@ function humanise(stem) {
   return text.charAt(0).toUpperCase() + text.slice(1);
 }
 
+/** Display order: the known metrics first, in the order of LABELS. */
+export function metricRank(key) {
+  const known = Object.keys(LABELS);
+  const index = known.findIndex((stem) => key.startsWith(stem));
+  return index < 0 ? known.length : index;
+}
+
 /** The scalar (numeric or null) metrics of a result, in display order. */
 export function scalarMetrics(metrics) {
   if (!metrics) return [];
-  const known = Object.keys(LABELS);
-  const rank = (key) => {
-    const index = known.findIndex((stem) => key.startsWith(stem));
-    return index < 0 ? known.length : index;
-  };
   return Object.entries(metrics)
     .filter(([, value]) => typeof value === "number" || value === null)
     // `x_g` duplicates `x_mps2`, which is shown in g already.
     .filter(([key]) => !(key.endsWith("_g") && `${key.slice(0, -2)}_mps2` in metrics))
-    .sort(([a], [b]) => rank(a) - rank(b) || (a < b ? -1 : a > b ? 1 : 0))
+    .sort(([a], [b]) => metricRank(a) - metricRank(b) || (a < b ? -1 : a > b ? 1 : 0))
     .map(([key, value]) => ({ key, ...describeMetric(key, value) }));
 }
 

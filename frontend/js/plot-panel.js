@@ -1,8 +1,19 @@
-// A plot with its export toolbar: PNG through plotly, CSV of the plotted data.
+// A plot with its export toolbar: a PNG that says what it shows, and a CSV of the plotted data
+// with a metadata header.
 
-import { downloadText, el } from "./dom.js";
+import { downloadText, el, escapeForPlotly } from "./dom.js";
 
 const PLOT_CONFIG = { responsive: true, displaylogo: false, toImageButtonOptions: { format: "png" } };
+
+/** `ay [g]` -> `ay_g`, `C_N = N / (m·g·L) [-]` -> `C_N`: one naming style (SI-suffix names). */
+export function columnName(title) {
+  const text = String(title ?? "").replace(/<[^>]*>/g, "");
+  const match = text.match(/^\s*([^[=]+?)\s*(?:=[^[]*)?(?:\[([^\]]*)\])?\s*$/);
+  const stem = (match?.[1] ?? text).trim().replace(/[^\p{L}\p{N}]+/gu, "_").replace(/^_+|_+$/g, "");
+  const unit = (match?.[2] ?? "").trim();
+  const suffix = { g: "g", "N·m": "Nm", "km/h": "kph", deg: "deg", mm: "mm", N: "N", "1/s": "per_s", m: "m" }[unit];
+  return suffix ? `${stem}_${suffix}` : stem;
+}
 
 function axisTitle(layout, axis) {
   const title = layout?.[axis]?.title;
@@ -10,33 +21,67 @@ function axisTitle(layout, axis) {
   return typeof title === "string" ? title : title.text ?? axis;
 }
 
-function csvCell(value) {
-  if (value === null || value === undefined) return "";
-  const text = String(value);
-  return /[",\n]/.test(text) ? `"${text.replaceAll('"', '""')}"` : text;
+/** HTML character references written for plotly (`&#60;`) back to the text they stand for. */
+export function unescapeEntities(text) {
+  return String(text)
+    .replace(/&#(\d+);/g, (_, code) => String.fromCodePoint(Number(code)))
+    .replace(/&lt;/g, "<")
+    .replace(/&gt;/g, ">")
+    .replace(/&quot;/g, '"')
+    .replace(/&amp;/g, "&");
 }
 
 /**
- * The plotted data as CSV: one row per point, `trace` naming its line.
- *
- * Traces may carry `meta.columns` naming their `customdata` columns, which are appended.
+ * One CSV cell. Text that a spreadsheet would run as a formula (leading `=`, `+`, `-`, `@`, tab
+ * or carriage return) gets a leading apostrophe (OWASP's CSV-injection advice); numbers are
+ * written as numbers.
  */
-export function figureToCsv(data, layout) {
+export function csvCell(value) {
+  if (value === null || value === undefined) return "";
+  if (typeof value === "number") return Number.isFinite(value) ? String(value) : "";
+  let text = String(value);
+  if (/^[=+\-@\t\r]/.test(text)) text = `'${text}`;
+  return /[",\n\r]/.test(text) ? `"${text.replaceAll('"', '""')}"` : text;
+}
+
+/**
+ * The plotted data as CSV: `# key: value` metadata lines, a header of SI-suffix names, then
+ * one row per plotted point with the name of its trace. Rows repeated exactly (a closed loop's
+ * first point) are written once; traces marked `meta.csv === false` (the same points drawn
+ * again along another family of lines) are left out. `meta.columns` name a trace's
+ * `customdata` columns, which are appended.
+ * @param {Object[]} data plotly traces.
+ * @param {Object} layout plotly layout; `layout.meta.csv` may name the axis columns.
+ * @param {Object<string, string>} [metadata] header lines, in order.
+ */
+export function figureToCsv(data, layout, metadata = {}) {
   const scene = layout?.scene ?? {};
+  const named = layout?.meta?.csv ?? {};
   const is3d = data.some((trace) => trace.type === "surface" || trace.type === "scatter3d");
-  const headers = is3d
-    ? ["trace", axisTitle(scene, "xaxis"), axisTitle(scene, "yaxis"), axisTitle(scene, "zaxis")]
-    : ["trace", axisTitle(layout, "xaxis"), axisTitle(layout, "yaxis")];
-  const extra = [...new Set(data.flatMap((trace) => trace.meta?.columns ?? []))];
-  const lines = [[...headers, ...extra].map(csvCell).join(",")];
+  const axes = is3d
+    ? [named.x ?? columnName(axisTitle(scene, "xaxis")), named.y ?? columnName(axisTitle(scene, "yaxis")), named.z ?? columnName(axisTitle(scene, "zaxis"))]
+    : [named.x ?? columnName(axisTitle(layout, "xaxis")), named.y ?? columnName(axisTitle(layout, "yaxis"))];
+  const extra = [...new Set(data.filter((t) => t.meta?.csv !== false).flatMap((trace) => trace.meta?.columns ?? []))].filter((c) => !axes.includes(c));
+  const lines = Object.entries(metadata)
+    .filter(([, value]) => value !== undefined && value !== null && value !== "")
+    .map(([key, value]) => `# ${key}: ${unescapeEntities(value).replace(/[\r\n]+/g, " ")}`);
+  lines.push(["trace", ...axes, ...extra].map(csvCell).join(","));
+  const seen = new Set();
+  const push = (cells) => {
+    const line = cells.map(csvCell).join(",");
+    if (seen.has(line)) return;
+    seen.add(line);
+    lines.push(line);
+  };
   for (const trace of data) {
-    const name = trace.name ?? trace.type ?? "";
+    if (trace.meta?.csv === false) continue;
+    const name = unescapeEntities(trace.meta?.label ?? trace.name ?? trace.type ?? "");
     if (trace.type === "surface") {
       trace.z.forEach((row, i) =>
         row.forEach((z, j) => {
           const x = Array.isArray(trace.x?.[0]) ? trace.x[i][j] : trace.x?.[j];
           const y = Array.isArray(trace.y?.[0]) ? trace.y[i][j] : trace.y?.[i];
-          lines.push([name, x, y, z].map(csvCell).join(","));
+          push([name, x, y, z]);
         }),
       );
       continue;
@@ -51,10 +96,43 @@ export function figureToCsv(data, layout) {
         const index = columns.indexOf(column);
         return index >= 0 && Array.isArray(custom) ? custom[index] : "";
       });
-      lines.push([...cells, ...customCells].map(csvCell).join(","));
+      push([...cells, ...customCells]);
     });
   }
   return `${lines.join("\n")}\n`;
+}
+
+/** What an export says about itself: title, setup(s), conditions, solver, date. */
+function describeExport(title, context = {}) {
+  return {
+    plot: title,
+    setup: context.setup,
+    conditions: context.conditions,
+    "solver version": context.solver,
+    source: context.source,
+    exported: new Date().toISOString().replace(/\.\d+Z$/, "Z"),
+  };
+}
+
+/** The PNG's title block: the plot's title, then setup, conditions and date in small type. */
+export function exportTitle(title, context = {}) {
+  const about = describeExport(title, context);
+  const small = [about.setup, about.conditions, about["solver version"] ? `solver ${about["solver version"]}` : null, `exported ${about.exported}`]
+    .filter(Boolean)
+    .map((text) => escapeForPlotly(unescapeEntities(text)));
+  return `${escapeForPlotly(unescapeEntities(title))}<br><span style="font-size:12px">${small.join(" · ")}</span>`;
+}
+
+async function exportPng(plot, filename, title, context, height) {
+  const layout = JSON.parse(JSON.stringify(plot.layout ?? {}));
+  layout.title = { text: exportTitle(title, context), x: 0.01, xanchor: "left", font: { size: 18 } };
+  layout.margin = { ...(layout.margin ?? {}), t: 96 };
+  plot.dataset.exportTitle = layout.title.text;
+  const url = await window.Plotly.toImage({ data: plot.data, layout }, { format: "png", width: 1400, height: height + 70 });
+  const link = el("a", { href: url, download: `${filename}.png` });
+  document.body.append(link);
+  link.click();
+  link.remove();
 }
 
 /**
@@ -62,26 +140,26 @@ export function figureToCsv(data, layout) {
  * @param {string} title visible heading (text).
  * @param {{data: Object[], layout: Object}} figure
  * @param {string} name base name of the exported files (sanitised).
- * @param {Object} [options] `height` in px, `testid` for tests.
+ * @param {Object} [options] `height` in px, `testid` for tests, `context` ({setup, conditions,
+ *   solver, source}: what the exports say about themselves), `tools` (nodes for the toolbar).
  * @returns {HTMLElement} the panel; the plot is drawn once it is attached.
  */
 export function plotPanel(title, figure, name, options = {}) {
   // Setup names are user text: keep file names to letters, digits, dot, dash, underscore.
   const filename = String(name).replace(/[^\p{L}\p{N}._-]+/gu, "_").replace(/^_+|_+$/g, "") || "plot";
+  const height = options.height ?? 520;
   const plot = el("div", { class: "plot", "data-testid": options.testid ?? "plot", role: "img", "aria-label": title });
-  plot.style.height = `${options.height ?? 520}px`;
-  const pngButton = el("button", {
-    type: "button",
-    onclick: () => window.Plotly.downloadImage(plot, { format: "png", filename, width: 1400, height: options.height ?? 520 }),
-  }, "Export PNG");
+  plot.style.height = `${height}px`;
+  const pngButton = el("button", { type: "button", onclick: () => exportPng(plot, filename, title, options.context, height) }, "Export PNG");
   const csvButton = el("button", {
     type: "button",
-    onclick: () => downloadText(`${filename}.csv`, figureToCsv(plot.data ?? figure.data, plot.layout ?? figure.layout)),
+    onclick: () =>
+      downloadText(`${filename}.csv`, figureToCsv(plot.data ?? figure.data, plot.layout ?? figure.layout, describeExport(title, options.context))),
   }, "Export CSV");
   const panel = el(
     "section",
     { class: "panel plot-panel" },
-    el("div", { class: "panel-head" }, el("h3", {}, title), el("div", { class: "toolbar" }, pngButton, csvButton)),
+    el("div", { class: "panel-head" }, el("h3", {}, title), el("div", { class: "toolbar" }, options.tools ?? null, pngButton, csvButton)),
     plot,
   );
   const layout = { margin: { l: 70, r: 20, t: 30, b: 60 }, ...figure.layout };
@@ -95,6 +173,7 @@ export function plotPanel(title, figure, name, options = {}) {
     }
     window.Plotly.newPlot(plot, figure.data, layout, PLOT_CONFIG).then(() => {
       plot.dataset.ready = "true";
+      options.onDrawn?.(plot);
     });
   };
   queueMicrotask(draw);

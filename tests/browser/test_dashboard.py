@@ -208,11 +208,15 @@ def test_run_ymd_and_see_plot_with_traces(page: Page, served_app: ServedApp) -> 
             "button", name="Export CSV"
         ).click()
     csv_text = open(download_info.value.path(), encoding="utf-8").read()
-    header, *rows = csv_text.strip().split("\n")
-    assert header.startswith("trace,ay [g],C_N")
+    lines = csv_text.strip().split("\n")
+    header, *rows = [line for line in lines if not line.startswith("#")]
+    # Issue 15 changed the export on purpose: one naming style (the SI-suffix names of the
+    # result JSON; was "trace,ay [g],C_N = N / (m·g·L) [-],beta_deg,..."), a metadata header,
+    # and each grid point once (was 2 * 9 * 9 rows: every point on its iso-β and iso-δ line).
+    assert header.startswith("trace,ay_g,yaw_moment_coefficient")
     assert "fz_N_FL" in header
-    # 9 iso-β + 9 iso-steer lines of 9 converged points each, plus trim and metric markers.
-    assert len([r for r in rows if "β =" in r or "δ =" in r]) == 2 * 9 * 9
+    assert len([r for r in rows if "β =" in r or "δ =" in r]) == 9 * 9
+    assert "# setup: RWD GT car r1" in lines[1]
 
     with page.expect_download() as png_info:
         page.locator(".plot-panel", has=page.get_by_test_id("ymd-plot")).get_by_role(
@@ -380,6 +384,14 @@ def test_revision_with_tyre_upload_history_diff_and_archive(
     )
     screenshot(page, "05-revision-history-diff")
 
+    # Issue 15: "Edit from here" on r1 was titled "(new revision on r2)".
+    first = page.get_by_test_id("revision-history").locator(".revision", has_text="baseline")
+    first.get_by_role("link", name="Edit from here").click()
+    expect(page.get_by_test_id("editor-title")).to_have_text(
+        "Edit History car from r1 (saves r3, after r2)"
+    )
+    page.goto(f"/#/setups/{setup_id}")
+
     page.get_by_role("button", name="Archive").click()
     expect(page.get_by_role("button", name="Restore")).to_be_visible()
     page.goto("/#/setups")
@@ -433,6 +445,21 @@ def test_gg_viewer_with_measured_overlay(page: Page, served_app: ServedApp) -> N
         # The loop is closed by repeating the first point.
         assert trace["x"][:-1] == pytest.approx(expected, rel=ROUNDING)
         assert trace["x"][-1] == trace["x"][0]
+    # Issue 15: the plot spanned -4..4 g for about +-1.3 g of data (equal scales widened ay).
+    span = page.locator('[data-testid="gg-plot"]').evaluate(
+        "gd => ({x: gd._fullLayout.xaxis.range, y: gd._fullLayout.yaxis.range})"
+    )
+    ay_values = [
+        a / GRAVITY_MPS2 for e in result["envelopes"] for a in e["ay_mps2"] if a is not None
+    ]
+    ax_values = [
+        a / GRAVITY_MPS2 for e in result["envelopes"] for a in e["ax_mps2"] if a is not None
+    ]
+    data_x = max(*ay_values, 0.0) - min(*ay_values, 0.0)
+    data_y = max(*ax_values, 0.0) - min(*ax_values, 0.0)
+    # The axes cover the data with at most a 6 % margin each side (plus plotly's rounding).
+    assert span["x"][1] - span["x"][0] <= 1.2 * data_x
+    assert span["y"][1] - span["y"][0] <= 1.2 * data_y
     limits = {t["name"].split("limit: ")[1] for t in traces if "limit: " in t["name"]}
     assert limits == {v for e in result["envelopes"] for v in e["limit"] if v is not None}
     surface = [t for t in plot_data(page, "ggv-plot") if t["type"] == "surface"]
@@ -489,6 +516,13 @@ def test_weight_transfer_view(page: Page, served_app: ServedApp) -> None:
     # Left turn: the right-hand wheels (FR, RR) carry more than the left ones.
     fl, fr, rl, rr = result["solver"]["wheel_loads_N"]
     assert fr > fl and rr > rl
+    # Issue 15: a literal "null" was appended under the condition line of every page.
+    condition_block = page.get_by_test_id("result-wt").evaluate(
+        "node => [...node.childNodes].filter(n => n.nodeType === Node.TEXT_NODE)"
+        ".map(n => n.textContent).join('')"
+    )
+    assert condition_block == ""
+    assert "null" not in (page.locator("main").text_content() or "")
     screenshot(page, "07-weight-transfer")
 
     # Beyond the car's grip the solver has no equilibrium: only the linear values are shown.
@@ -530,7 +564,14 @@ def test_parameter_sweep(page: Page, served_app: ServedApp) -> None:
 def test_ymd_over_rack_travel(page: Page, served_app: ServedApp) -> None:
     setup_id = served_app.setup_id("RWD GT car (tabled)")
     page.goto(f"/#/setups/{setup_id}")
+    steer_rows = page.locator(".range", has=page.locator("#ymd-steer-start"))
+    rack_rows = page.locator(".range", has=page.locator("#ymd-rack-start"))
+    expect(steer_rows).to_be_visible()
+    expect(rack_rows).to_be_hidden()
     page.locator("#ymd-steer-axis").select_option("rack")
+    # Issue 15: `.run-panel .range {display: flex}` overrode `hidden`, showing both rows.
+    expect(steer_rows).to_be_hidden()
+    expect(rack_rows).to_be_visible()
     page.locator("#ymd-beta-count").fill("5")
     page.locator("#ymd-rack-start").fill("-20")
     page.locator("#ymd-rack-stop").fill("20")
@@ -598,6 +639,16 @@ def test_token_protected_service(
         latest = app.get(f"/api/setups/{source}")["latest"]
         # Once tokens exist the author is the token's name, whatever the form says.
         assert latest["revision"] == 2 and latest["author"] == "jo"
+
+        # Issue 15: jobs the dashboard submitted with a token were recorded as "anonymous".
+        page.locator("#ymd-beta-count").fill("3")
+        page.locator("#ymd-steer-count").fill("3")
+        page.locator("#run-start").click()
+        expect(page.get_by_test_id("job-status").first).to_contain_text("done", timeout=120_000)
+        job_id = int(page.locator(".job-row").first.get_attribute("data-job-id") or 0)
+        assert app.get(f"/api/jobs/{job_id}")["author"] == "jo"
+        row = page.get_by_test_id("jobs-table").locator(f'tr[data-job-id="{job_id}"]')
+        expect(row).to_contain_text("jo")
         context.close()
     # The refused save is the one failed request the browser logs.
     assert [e for e in errors if "status of 401" not in e] == []

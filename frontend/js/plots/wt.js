@@ -121,3 +121,53 @@ export function planViewFigure(result, setup) {
     },
   };
 }
+
+/**
+ * Weight-transfer comparison: the front share of the lateral load transfer (LLTD, linear and
+ * solver) and the four wheel loads of each result, side by side.
+ * @param {Object[]} results wt result JSON bodies.
+ * @param {string[]} labels one per result (plotly-escaped).
+ * @param {string[]} colors one per result.
+ * @returns {{lltd: Object, loads: Object}} two figures.
+ */
+export function wtCompareFigures(results, labels, colors) {
+  const lltd = {
+    data: results.map((result, k) => ({
+      type: "bar",
+      name: labels[k],
+      x: ["linear", "solver"],
+      y: [result.linear?.lltd_front, result.solver?.lltd_front].map((v) => (typeof v === "number" ? 100 * v : null)),
+      marker: { color: colors[k] },
+      meta: { label: labels[k] },
+      hovertemplate: `${labels[k]}: %{y:.2f} % front (%{x})<extra></extra>`,
+    })),
+    layout: {
+      barmode: "group",
+      xaxis: { title: { text: "model" } },
+      yaxis: { title: { text: "LLTD front share [%]" } },
+      meta: { csv: { x: "model", y: "lltd_front_percent" } },
+    },
+  };
+  const wheels = ["FL", "FR", "RL", "RR"];
+  const loads = {
+    data: results.map((result, k) => {
+      const source = result.solver ? "solver" : "linear";
+      return {
+        type: "bar",
+        name: `${labels[k]} (${source})`,
+        x: wheels,
+        y: result[source]?.wheel_loads_N ?? [],
+        marker: { color: colors[k] },
+        meta: { label: `${labels[k]} (${source})` },
+        hovertemplate: `${labels[k]} %{x}: %{y:.0f} N<extra>${source}</extra>`,
+      };
+    }),
+    layout: {
+      barmode: "group",
+      xaxis: { title: { text: "wheel" } },
+      yaxis: { title: { text: "wheel load Fz [N]" } },
+      meta: { csv: { x: "wheel", y: "fz_N" } },
+    },
+  };
+  return { lltd, loads };
+}

@@ -2,16 +2,18 @@
 // shown next to the field it names; tyre files are uploaded to the tyre library.
 
 import { ApiError, api } from "../api.js";
-import { clear, el, setStatus } from "../dom.js";
+import { clear, el, navigation, setStatus } from "../dom.js";
 import {
   DIFFERENTIAL_TYPES,
   FIELD_GROUPS,
   TYRE_MODEL_FIELDS,
   deletePath,
   getPath,
+  labelOfPath,
   setPath,
+  unitOfPath,
 } from "../setup-fields.js";
-import { fromDisplay, toDisplay } from "../units.js";
+import { displayMessage, fromDisplay, parseDecimal, toDisplay } from "../units.js";
 
 const MF_SCALING_KEYS = ["LMUX", "LMUY", "LKY", "LKX"];
 
@@ -35,32 +37,45 @@ function inputId(path) {
 class EditorState {
   constructor(setup) {
     this.setup = structuredClone(setup);
-    this.errorSlots = new Map(); // path -> {slot, input}
+    this.saved = JSON.stringify(setup);
+    this.errorSlots = new Map(); // path -> {slot, warning, input}
+    this.typing = new Map(); // path -> message of text that is not a number
+  }
+
+  /** True while the form holds changes that are not saved. */
+  dirty() {
+    return this.typing.size > 0 || JSON.stringify(this.setup) !== this.saved;
   }
 }
 
 function numberInput(state, path, unit, { nullable = false, onchange } = {}) {
   const current = getPath(state.setup, path);
   const shown = typeof current === "number" ? toDisplay(current, unit) : "";
+  // Text, not type=number: Chromium's number input drops a decimal comma without a word, so
+  // `1450,5` became 14505 (issue 15). parseDecimal takes the comma or refuses the text clearly.
   const input = el("input", {
-    type: "number",
-    step: "any",
+    type: "text",
     id: inputId(path),
     name: path,
     value: shown === null ? "" : String(shown),
     "data-path": path,
     inputmode: "decimal",
+    autocomplete: "off",
+    class: "number",
   });
   input.dataset.initial = input.value;
   input.addEventListener("input", () => {
+    state.typing.delete(path);
     if (input.value === input.dataset.initial) {
       // Unchanged text: keep the original SI value bit for bit.
       if (current !== undefined) setPath(state.setup, path, current);
-    } else if (input.value.trim() === "") {
-      if (nullable) setPath(state.setup, path, null);
-      else deletePath(state.setup, path);
-    } else if (Number.isFinite(input.valueAsNumber)) {
-      setPath(state.setup, path, fromDisplay(input.valueAsNumber, unit));
+    } else {
+      const { value, error } = parseDecimal(input.value);
+      if (error) state.typing.set(path, error);
+      else if (value === null) {
+        if (nullable) setPath(state.setup, path, null);
+        else deletePath(state.setup, path);
+      } else setPath(state.setup, path, fromDisplay(value, unit));
     }
     onchange?.();
   });
@@ -69,8 +84,9 @@ function numberInput(state, path, unit, { nullable = false, onchange } = {}) {
 
 function fieldRow(state, field, control) {
   const errorSlot = el("p", { class: "field-error", id: `${inputId(field.path)}-error`, role: "alert", hidden: true });
-  state.errorSlots.set(field.path, { slot: errorSlot, input: control });
-  control.setAttribute("aria-describedby", errorSlot.id);
+  const warningSlot = el("p", { class: "field-warning", id: `${inputId(field.path)}-warning`, hidden: true });
+  state.errorSlots.set(field.path, { slot: errorSlot, warning: warningSlot, input: control });
+  control.setAttribute("aria-describedby", `${errorSlot.id} ${warningSlot.id}`);
   const unit = field.unit ? el("span", { class: "unit" }, field.unit) : null;
   return el(
     "div",
@@ -78,6 +94,7 @@ function fieldRow(state, field, control) {
     el("label", { for: control.id }, field.label),
     el("div", { class: "control" }, control, unit),
     errorSlot,
+    warningSlot,
   );
 }
 
@@ -256,8 +273,25 @@ function differentialControl(state, field, onchange) {
   return box;
 }
 
-/** Clear all messages, then show each error next to the field it names (longest path prefix). */
+/** The form field a location belongs to: the longest field path that is a prefix of it. */
+function slotPath(state, path) {
+  let prefix = path;
+  while (prefix && !state.errorSlots.has(prefix)) prefix = prefix.includes(".") ? prefix.slice(0, prefix.lastIndexOf(".")) : "";
+  return prefix;
+}
+
+/** A service message in the field's display unit, e.g. "must be > 0 N/mm (got -50)". */
+function inDisplayUnits(path, message) {
+  const unit = unitOfPath(path);
+  return unit ? displayMessage(message, unit) : message;
+}
+
+/**
+ * Clear all messages, then show each error next to the field it names (longest path prefix),
+ * in the field's display unit, and list them above the form by field label.
+ */
 export function showErrors(state, errors) {
+  const all = [...errors, ...[...state.typing].map(([path, message]) => ({ path, message, local: true }))];
   for (const { slot, input } of state.errorSlots.values()) {
     slot.hidden = true;
     slot.textContent = "";
@@ -265,16 +299,20 @@ export function showErrors(state, errors) {
     slot.closest(".field")?.classList.remove("invalid");
   }
   const unplaced = [];
-  for (const error of errors) {
-    let path = error.path;
-    while (path && !state.errorSlots.has(path)) path = path.includes(".") ? path.slice(0, path.lastIndexOf(".")) : "";
+  const shown = [];
+  for (const error of all) {
+    const path = slotPath(state, error.path);
+    const message = error.local ? error.message : inDisplayUnits(error.path, error.message);
+    shown.push({ ...error, message, field: path });
     const entry = state.errorSlots.get(path);
     if (!entry) {
       unplaced.push(error);
       continue;
     }
-    const detail = error.path !== path ? `${error.path.slice(path.length + 1)}: ${error.message}` : error.message;
-    entry.slot.textContent = entry.slot.textContent ? `${entry.slot.textContent}; ${detail}` : detail;
+    const detail = error.path !== path ? `${error.path.slice(path.length + 1)}: ${message}` : message;
+    if (!entry.slot.textContent.includes(detail)) {
+      entry.slot.textContent = entry.slot.textContent ? `${entry.slot.textContent}; ${detail}` : detail;
+    }
     entry.slot.hidden = false;
     entry.input.setAttribute("aria-invalid", "true");
     entry.slot.closest(".field")?.classList.add("invalid");
@@ -282,21 +320,23 @@ export function showErrors(state, errors) {
   const summary = document.getElementById("editor-errors");
   if (summary) {
     clear(summary);
-    summary.hidden = errors.length === 0;
-    if (errors.length) {
+    summary.hidden = shown.length === 0;
+    if (shown.length) {
       summary.append(
-        el("strong", {}, `${errors.length} problem${errors.length > 1 ? "s" : ""}:`),
+        el("strong", {}, `${shown.length} problem${shown.length > 1 ? "s" : ""}:`),
         el(
           "ul",
           {},
-          errors.map((error) => {
-            const target = [...state.errorSlots.keys()].find((p) => error.path === p || error.path.startsWith(`${p}.`));
-            const text = `${error.path || "setup"}: ${error.message}`;
+          shown.map((error) => {
+            const label = error.field ? labelOfPath(error.field) : "Setup";
+            const where = error.path && error.path !== error.field ? ` ${error.path.slice(error.field.length + 1)}` : "";
+            // The label first; the JSON path after it, for scripts and the service's docs.
+            const text = `${label}${where} (${error.path || "setup"}): ${error.message}`;
             return el(
               "li",
               {},
-              target
-                ? el("a", { href: `#${inputId(target)}`, onclick: (event) => { event.preventDefault(); state.errorSlots.get(target).input.focus(); } }, text)
+              error.field
+                ? el("a", { href: `#${inputId(error.field)}`, onclick: (event) => { event.preventDefault(); state.errorSlots.get(error.field).input.focus(); } }, text)
                 : text,
             );
           }),
@@ -307,43 +347,81 @@ export function showErrors(state, errors) {
   return unplaced;
 }
 
+/** Plausibility warnings (never blocking) beside their fields and counted above the form. */
+export function showWarnings(state, warnings) {
+  for (const { warning } of state.errorSlots.values()) {
+    warning.hidden = true;
+    warning.textContent = "";
+    warning.closest(".field")?.classList.remove("implausible");
+  }
+  for (const item of warnings) {
+    const path = slotPath(state, item.path);
+    const entry = state.errorSlots.get(path);
+    if (!entry) continue;
+    entry.warning.textContent = entry.warning.textContent ? `${entry.warning.textContent}; ${item.message}` : item.message;
+    entry.warning.hidden = false;
+    entry.warning.closest(".field")?.classList.add("implausible");
+  }
+  const summary = document.getElementById("editor-warnings");
+  if (summary) {
+    clear(summary);
+    summary.hidden = warnings.length === 0;
+    if (warnings.length) {
+      summary.append(
+        el("strong", {}, `${warnings.length} value${warnings.length > 1 ? "s" : ""} no circuit car has (saving is still allowed):`),
+        el("ul", {}, warnings.map((w) => el("li", {}, `${labelOfPath(slotPath(state, w.path)) || "Setup"}: ${w.message}`))),
+      );
+    }
+  }
+}
+
 /**
- * #/edit/new[?from=ID], #/edit/:id[?revision=n] — edit a setup and save a revision.
+ * #/edit/new[?from=ID[&revision=N]], #/edit/:id[?revision=n] — edit a setup and save a revision.
  * @param {HTMLElement} view
  * @param {string} id setup id or "new".
  * @param {URLSearchParams} query
  */
 export async function renderEditor(view, id, query) {
   const isNew = id === "new";
-  const [listing, tyres, openapi] = await Promise.all([
-    api.get("/api/setups"),
-    api.get("/api/tyres").then((r) => r.data ?? r),
+  const [setups, tyres, openapi] = await Promise.all([
+    api.all("/api/setups"),
+    api.all("/api/tyres"),
     api.get("/openapi.json").catch(() => null),
   ]);
-  const setups = listing.data ?? listing;
   let base;
   let detail = null;
+  let source = null;
+  const revisionParam = query.get("revision");
   if (!isNew) {
     detail = await api.get(`/api/setups/${id}`);
-    const revision = query.get("revision");
-    base = revision ? (await api.get(`/api/setups/${id}/revisions/${revision}`)).setup : detail.latest.setup;
+    base = revisionParam ? (await api.get(`/api/setups/${id}/revisions/${revisionParam}`)).setup : detail.latest.setup;
   } else {
     const from = query.get("from") ?? (setups[0] ? String(setups[0].id) : null);
-    base = from ? structuredClone((await api.get(`/api/setups/${from}`)).latest.setup) : { schema_version: 1, name: "" };
-    if (from) base.name = `${base.name} (copy)`;
+    if (from) {
+      const original = await api.get(`/api/setups/${from}`);
+      const revision = revisionParam ? await api.get(`/api/setups/${from}/revisions/${revisionParam}`) : original.latest;
+      base = structuredClone(revision.setup);
+      base.name = `${base.name} (copy)`;
+      source = { setup_id: Number(from), revision: revision.revision, name: original.name, record: original };
+    } else base = { schema_version: 1, name: "" };
   }
+  const editedRevision = !isNew && revisionParam ? Number(revisionParam) : detail?.revision;
   const validatePath = openapi?.paths?.["/api/setups/validate"] ? "/api/setups/validate" : null;
   const state = new EditorState(base);
   clear(view);
+  navigation.leaveGuard = () => state.dirty();
 
   let timer = null;
   const validateSoon = () => {
     if (!validatePath) return;
     clearTimeout(timer);
+    // Text that is not a number is shown at once; the service checks the rest.
+    showErrors(state, []);
     timer = setTimeout(async () => {
       try {
-        await api.post(validatePath, { setup: state.setup });
+        const checked = await api.post(validatePath, { setup: state.setup });
         showErrors(state, []);
+        showWarnings(state, (checked.warnings ?? []).flatMap((w) => fieldErrorsOf(w)));
       } catch (error) {
         if (error instanceof ApiError && error.status === 422) showErrors(state, error.fieldErrors);
       }
@@ -365,6 +443,20 @@ export async function renderEditor(view, id, query) {
     form.append(fieldset);
   }
 
+  // A new setup is filed on creation; an existing one is filed on its page (no revision).
+  const record = isNew
+    ? Object.fromEntries(
+        [
+          ["car", "Car"],
+          ["event", "Event"],
+          ["session", "Session"],
+          ["tags", "Tags (comma separated)"],
+        ].map(([key, label]) => {
+          const initial = source?.record ? (key === "tags" ? (source.record.tags ?? []).join(", ") : source.record[key] ?? "") : "";
+          return [key, { label, input: el("input", { type: "text", id: `new-${key}`, value: initial, size: key === "tags" ? 22 : 12, maxlength: 200 }) }];
+        }),
+      )
+    : null;
   const author = el("input", { type: "text", id: "save-author", value: localStorage.getItem("cornerlab.author") ?? "" });
   const note = el("input", { type: "text", id: "save-note", placeholder: "what changed and why", size: 50 });
   const save = el("button", { type: "submit", class: "primary", id: "save-setup" }, isNew ? "Create setup" : "Save new revision");
@@ -388,14 +480,25 @@ export async function renderEditor(view, id, query) {
 
   form.addEventListener("submit", async (event) => {
     event.preventDefault();
+    if (state.typing.size) {
+      showErrors(state, []);
+      setStatus("Some fields are not numbers: see the messages next to them", "error");
+      return;
+    }
     save.disabled = true;
     localStorage.setItem("cornerlab.author", author.value);
     const body = { setup: state.setup, author: author.value || null, note: note.value };
+    if (isNew) {
+      for (const key of ["car", "event", "session"]) body[key] = record[key].input.value.trim();
+      body.tags = record.tags.input.value.split(/[,;]/).map((t) => t.trim()).filter(Boolean);
+      if (source) body.source = { setup_id: source.setup_id, revision: source.revision };
+    } else if (editedRevision !== detail.revision) body.based_on_revision = editedRevision;
     try {
       const saved = isNew ? await api.post("/api/setups", body) : await api.post(`/api/setups/${id}/revisions`, body);
       showErrors(state, []);
       const setupId = saved.id ?? saved.setup_id ?? id;
       setStatus(`Saved ${state.setup.name} r${saved.revision}`);
+      navigation.leaveGuard = null;
       location.hash = `#/setups/${setupId}`;
     } catch (error) {
       if (error instanceof ApiError && (error.status === 422 || error.status === 400)) {
@@ -412,6 +515,7 @@ export async function renderEditor(view, id, query) {
   const saveBar = el(
     "div",
     { class: "savebar" },
+    record ? Object.values(record).map(({ label, input }) => el("label", { class: "inline", for: input.id }, `${label} `, input)) : null,
     el("label", { for: author.id }, "Author "),
     author,
     el("label", { for: note.id }, " Revision note "),
@@ -419,20 +523,33 @@ export async function renderEditor(view, id, query) {
     " ",
     save,
   );
-  form.prepend(el("div", { id: "editor-errors", class: "errors", role: "alert", hidden: true }));
+  form.prepend(
+    el("div", { id: "editor-errors", class: "errors", role: "alert", hidden: true }),
+    el("div", { id: "editor-warnings", class: "warnings", "data-testid": "editor-warnings", hidden: true }),
+  );
   form.append(saveBar);
+  const title = isNew
+    ? source
+      ? `New setup (a copy of ${source.name} r${source.revision})`
+      : "New setup"
+    : editedRevision !== detail.revision
+      ? `Edit ${detail.name} from r${editedRevision} (saves r${detail.revision + 1}, after r${detail.revision})`
+      : `Edit ${detail.name} (new revision r${detail.revision + 1} on r${detail.revision})`;
   view.append(
     el(
       "section",
       { class: "panel" },
-      el(
-        "div",
-        { class: "panel-head" },
-        el("h2", {}, isNew ? "New setup" : `Edit ${detail.name} (new revision on r${detail.revision})`),
-        el("div", { class: "toolbar" }, templatePicker),
-      ),
-      el("p", { class: "muted" }, "Engineering units on screen; the service stores SI. Fields not shown here (kinematic tables, aero map) are kept as they are."),
+      el("div", { class: "panel-head" }, el("h2", { "data-testid": "editor-title" }, title), el("div", { class: "toolbar" }, templatePicker)),
+      el("p", { class: "muted" }, "Engineering units on screen (a decimal comma is fine); the service stores SI. Fields not shown here (kinematic tables, aero map) are kept as they are."),
       form,
     ),
   );
+  validateSoon();
+}
+
+/** A plausibility warning `{loc, msg}` as the editor's `{path, message}`. */
+function fieldErrorsOf(warning) {
+  const loc = (warning.loc ?? []).map(String);
+  while (loc.length && (loc[0] === "body" || loc[0] === "setup")) loc.shift();
+  return [{ path: loc.join("."), message: warning.msg }];
 }

@@ -1,14 +1,15 @@
-// Result viewers: YMD, g-g-V (with measured overlay) and weight transfer.
+// Result viewers: YMD, g-g-V (with measured overlay), weight transfer, handling, sweep.
 
 import { api } from "../api.js";
-import { clear, el, table } from "../dom.js";
+import { conditionsText, kindTitle } from "../conditions.js";
+import { clear, el, escapeForPlotly, table } from "../dom.js";
 import { describeMetric, scalarMetrics } from "../metrics.js";
 import { plotPanel } from "../plot-panel.js";
 import { envelopeUsage, ggLayout, ggTraces, ggvFigure, measuredTrace, parseMeasuredCsv } from "../plots/gg.js";
 import { breakdowns, planViewFigure, transferBarsFigure } from "../plots/wt.js";
-import { escapeForPlotly, ymdFigure } from "../plots/ymd.js";
+import { limitRegion, ymdFigure } from "../plots/ymd.js";
 import { labelOfPath, unitOfPath } from "../setup-fields.js";
-import { STANDARD_GRAVITY_MPS2, fmt, toDisplay } from "../units.js";
+import { fmt, inG, kph, toDisplay } from "../units.js";
 
 /** Metrics as a table in engineering units. */
 export function metricsTable(metrics, testid = "metrics") {
@@ -29,7 +30,36 @@ function provenance(job, result, setupName) {
   );
 }
 
-function renderYmd(container, result, setup, name) {
+/** Buttons that zoom a YMD plot to its limit region and back to the whole diagram. */
+export function zoomButtons(getPlot, getRegion) {
+  const zoom = el(
+    "button",
+    {
+      type: "button",
+      "data-testid": "zoom-limit",
+      onclick: () => {
+        const region = getRegion();
+        const plot = getPlot();
+        if (region && plot) window.Plotly.relayout(plot, { "xaxis.range": region.x, "yaxis.range": region.y });
+      },
+    },
+    "Zoom to the limit",
+  );
+  const full = el(
+    "button",
+    {
+      type: "button",
+      onclick: () => {
+        const plot = getPlot();
+        if (plot) window.Plotly.relayout(plot, { "xaxis.autorange": true, "yaxis.autorange": true });
+      },
+    },
+    "Whole diagram",
+  );
+  return [zoom, full];
+}
+
+function renderYmd(container, result, setup, name, context) {
   const holder = el("div");
   const axis = el(
     "select",
@@ -37,9 +67,13 @@ function renderYmd(container, result, setup, name) {
     el("option", { value: "cn" }, "C_N (N / m·g·L)"),
     el("option", { value: "n" }, "N [N·m]"),
   );
+  let plot = null;
   const draw = () => {
     const figure = ymdFigure(result, { setup, label: name, yAxis: axis.value });
-    clear(holder).append(plotPanel(`YMD — ${name}`, figure, `ymd-${name}`, { height: 640, testid: "ymd-plot" }));
+    const tools = zoomButtons(() => plot, () => limitRegion(result, { setup, yAxis: axis.value }));
+    const panel = plotPanel(`YMD — ${name}`, figure, `ymd-${name}`, { height: 640, testid: "ymd-plot", context, tools });
+    plot = panel.querySelector(".plot");
+    clear(holder).append(panel);
   };
   axis.addEventListener("change", draw);
   const converged = (result.points.converged ?? []).flat();
@@ -74,7 +108,7 @@ function renderYmd(container, result, setup, name) {
   draw();
 }
 
-function renderGg(container, result, name) {
+function renderGg(container, result, name, context) {
   const holder2d = el("div");
   const usageText = el("p", { "data-testid": "usage", "aria-live": "polite" });
   let measured = null;
@@ -89,15 +123,16 @@ function renderGg(container, result, name) {
           ? "No sample lies in a direction the envelopes cover."
           : `Driver usage of the envelope over ${measured.ax_mps2.length} samples: median ${pct(usage.median)}, mean ${pct(usage.mean)}, 95th percentile ${pct(usage.p95)}, max ${pct(usage.max)}; ${pct(usage.aboveShare)} of the samples beyond it.`;
     }
-    clear(holder2d).append(plotPanel(`g-g envelopes — ${name}`, { data, layout: ggLayout() }, `gg-${name}`, { height: 620, testid: "gg-plot" }));
+    const source = measured ? `${context.source} with measured ${measured.file}` : context.source;
+    clear(holder2d).append(plotPanel(`g-g envelopes — ${name}`, { data, layout: ggLayout("", data) }, `gg-${name}`, { height: 620, testid: "gg-plot", context: { ...context, source } }));
   };
   const upload = el("input", { type: "file", accept: ".csv,text/csv", id: "measured-csv" });
-  const uploadError = el("p", { class: "field-error", role: "alert", hidden: true });
+  const uploadError = el("p", { class: "field-error", role: "alert", hidden: true, "data-testid": "measured-error" });
   upload.addEventListener("change", async () => {
     uploadError.hidden = true;
     if (!upload.files.length) return;
     try {
-      measured = parseMeasuredCsv(await upload.files[0].text());
+      measured = { ...parseMeasuredCsv(await upload.files[0].text()), file: upload.files[0].name };
       draw2d();
     } catch (error) {
       uploadError.textContent = error.message;
@@ -114,18 +149,17 @@ function renderGg(container, result, name) {
       usageText,
     ),
     holder2d,
-    plotPanel(`g-g-V surface — ${name}`, ggvFigure(result), `ggv-${name}`, { height: 620, testid: "ggv-plot" }),
+    plotPanel(`g-g-V surface — ${name}`, ggvFigure(result), `ggv-${name}`, { height: 620, testid: "ggv-plot", context }),
     envelopeTable(result),
   );
   draw2d();
 }
 
 function envelopeTable(result) {
-  const g = STANDARD_GRAVITY_MPS2;
   const rows = (result.envelopes ?? []).map((e) => {
     const ay = e.ay_mps2.filter((v) => v !== null);
     const ax = e.ax_mps2.filter((v) => v !== null);
-    return [fmt(e.speed_mps * 3.6, 4), fmt(Math.max(...ay) / g), fmt(Math.max(...ax) / g), fmt(Math.min(...ax) / g)];
+    return [fmt(kph(e.speed_mps), 4), fmt(inG(Math.max(...ay))), fmt(inG(Math.max(...ax))), fmt(inG(Math.min(...ax)))];
   });
   return el(
     "section",
@@ -135,8 +169,7 @@ function envelopeTable(result) {
   );
 }
 
-function renderWt(container, result, setup, name) {
-  const g = STANDARD_GRAVITY_MPS2;
+function renderWt(container, result, setup, name, context) {
   const cases = breakdowns(result);
   const line = (label, pick, unit) => [label, ...cases.map(([, B]) => fmt(pick(B))), unit];
   const rows = [
@@ -154,38 +187,39 @@ function renderWt(container, result, setup, name) {
   ];
   const condition = result.condition ?? result.params ?? {};
   const trim = result.solver?.trim;
-  const speedKph = condition.speed_mps !== undefined ? condition.speed_mps * 3.6 : condition.speed_kph;
-  container.append(
+  const speedKph = condition.speed_mps !== undefined ? kph(condition.speed_mps) : condition.speed_kph;
+  // DOM append() writes null as the text "null" (issue 15): only nodes that exist are added.
+  const parts = [
     el(
       "p",
       { "data-testid": "wt-condition" },
-      `At V ${fmt(speedKph, 4)} km/h, ay ${fmt(condition.ay_mps2 / g, 3)} g, ax ${fmt((condition.ax_mps2 ?? 0) / g, 3)} g.`,
+      `At V ${fmt(speedKph, 4)} km/h, ay ${fmt(inG(condition.ay_mps2), 3)} g, ax ${fmt(inG(condition.ax_mps2 ?? 0), 3)} g.`,
       trim ? ` Solver's trimmed point: β ${fmt(trim.beta_deg, 3)} deg, δ ${fmt(trim.steer_deg, 3)} deg, u ${fmt(trim.throttle, 3)}` : "",
       result.solver_status ? ` (${result.solver_status}).` : "",
     ),
     result.solver
       ? null
       : el("p", { class: "error", "data-testid": "wt-no-solver" }, `The solver found no equilibrium at this condition (${result.solver_status ?? "no status"}); only the linear breakdown is shown.`),
-    plotPanel(`Lateral load transfer per axle — ${name}`, transferBarsFigure(result), `wt-bars-${name}`, { height: 460, testid: "wt-bars" }),
+    plotPanel(`Lateral load transfer per axle — ${name}`, transferBarsFigure(result), `wt-bars-${name}`, { height: 460, testid: "wt-bars", context }),
     el(
       "section",
       { class: "panel" },
       el("h3", {}, "Breakdown"),
       table(["Quantity", ...cases.map(([key]) => key), "Unit"], rows, { class: "grid", "data-testid": "wt-table" }),
     ),
-    plotPanel(`Wheel loads — ${name}`, planViewFigure(result, setup), `wt-plan-${name}`, { height: 560, testid: "wt-plan" }),
-  );
+    plotPanel(`Wheel loads — ${name}`, planViewFigure(result, setup), `wt-plan-${name}`, { height: 560, testid: "wt-plan", context }),
+  ];
+  container.append(...parts.filter(Boolean));
 }
 
-function renderHandling(container, result, name) {
-  const g = STANDARD_GRAVITY_MPS2;
+function renderHandling(container, result, name, context) {
   const gain = result.yaw_rate_gain ?? {};
   const gainFigure = {
     data: [
-      { type: "scatter", mode: "lines+markers", name: "yaw-rate gain r/δ", x: (gain.speed_mps ?? []).map((v) => v * 3.6), y: gain.gain_per_s ?? [] },
-      { type: "scatter", mode: "lines", name: "neutral steer V/L", x: (gain.speed_mps ?? []).map((v) => v * 3.6), y: gain.neutral_gain_per_s ?? [], line: { dash: "dash" } },
+      { type: "scatter", mode: "lines+markers", name: "yaw-rate gain r/δ", x: (gain.speed_mps ?? []).map(kph), y: gain.gain_per_s ?? [] },
+      { type: "scatter", mode: "lines", name: "neutral steer V/L", x: (gain.speed_mps ?? []).map(kph), y: gain.neutral_gain_per_s ?? [], line: { dash: "dash" } },
     ],
-    layout: { xaxis: { title: { text: "V [km/h]" } }, yaxis: { title: { text: "r/δ [1/s]" } } },
+    layout: { xaxis: { title: { text: "V [km/h]" } }, yaxis: { title: { text: "r/δ [1/s]" } }, meta: { csv: { x: "speed_kph", y: "yaw_rate_gain_per_s" } } },
   };
   const circles = result.circular ?? [];
   const circleFigure = {
@@ -194,9 +228,9 @@ function renderHandling(container, result, name) {
         type: "scatter",
         mode: "lines+markers",
         name: `R = ${fmt(circle.radius_m, 4)} m`,
-        x: circle.ay_mps2.map((a) => a / g),
+        x: circle.ay_mps2.map(inG),
         y: circle.steer_deg,
-        customdata: circle.speed_mps.map((v, i) => [v * 3.6, circle.handwheel_deg?.[i] ?? null]),
+        customdata: circle.speed_mps.map((v, i) => [kph(v), circle.handwheel_deg?.[i] ?? null]),
         meta: { columns: ["speed_kph", "handwheel_deg"] },
         hovertemplate: "ay %{x:.3f} g, δ %{y:.2f} deg<br>V %{customdata[0]:.1f} km/h, handwheel %{customdata[1]:.1f} deg<extra></extra>",
         line: { color: COLORS[k % COLORS.length] },
@@ -205,12 +239,12 @@ function renderHandling(container, result, name) {
         type: "scatter",
         mode: "lines",
         name: `R = ${fmt(circle.radius_m, 4)} m Ackermann L/R`,
-        x: [0, Math.max(...circle.ay_mps2) / g],
+        x: [0, inG(Math.max(...circle.ay_mps2))],
         y: [circle.ackermann_steer_deg, circle.ackermann_steer_deg],
         line: { color: COLORS[k % COLORS.length], dash: "dot" },
       },
     ]),
-    layout: { xaxis: { title: { text: "ay [g]" } }, yaxis: { title: { text: "mean road-wheel steer δ [deg]" } } },
+    layout: { xaxis: { title: { text: "ay [g]" } }, yaxis: { title: { text: "mean road-wheel steer δ [deg]" } }, meta: { csv: { x: "ay_g", y: "steer_deg" } } },
   };
   const staticLoads = result.static?.wheel_loads_N ?? [];
   container.append(
@@ -221,12 +255,12 @@ function renderHandling(container, result, name) {
       metricsTable(result.metrics, "handling-metrics"),
       staticLoads.length ? el("p", {}, `Static wheel loads FL, FR, RL, RR: ${staticLoads.map((v) => fmt(v, 4)).join(", ")} N.`) : null,
     ),
-    plotPanel(`Steady-state circular test — ${name}`, circleFigure, `circular-${name}`, { height: 480, testid: "circular-plot" }),
-    plotPanel(`Yaw-rate gain — ${name}`, gainFigure, `yaw-gain-${name}`, { height: 420, testid: "gain-plot" }),
+    plotPanel(`Steady-state circular test — ${name}`, circleFigure, `circular-${name}`, { height: 480, testid: "circular-plot", context }),
+    plotPanel(`Yaw-rate gain — ${name}`, gainFigure, `yaw-gain-${name}`, { height: 420, testid: "gain-plot", context }),
   );
 }
 
-function renderSweep(container, result, name) {
+function renderSweep(container, result, name, context) {
   const unit = unitOfPath(result.parameter) ?? "";
   const xs = result.values.map((v) => (unit ? toDisplay(v, unit) : v));
   const metricNames = Object.keys(result.metrics ?? {}).filter((key) => !(key.endsWith("_g") && `${key.slice(0, -2)}_mps2` in result.metrics));
@@ -258,7 +292,7 @@ function renderSweep(container, result, name) {
         yaxis: { title: { text: `${described.label}${described.unit ? ` [${described.unit}]` : ""}` } },
       },
     };
-    clear(holder).append(plotPanel(`${described.label} against ${labelOfPath(result.parameter)} — ${name}`, figure, `sweep-${key}`, { height: 460, testid: "sweep-plot" }));
+    clear(holder).append(plotPanel(`${described.label} against ${labelOfPath(result.parameter)} — ${name}`, figure, `sweep-${key}`, { height: 460, testid: "sweep-plot", context }));
   };
   choice.addEventListener("change", draw);
   const rows = metricNames.map((key) => {
@@ -294,13 +328,28 @@ export async function renderResult(view, jobId) {
   const setup = revision.setup;
   const name = `${revision.name ?? setup?.name ?? "setup"} r${job.revision}`;
   const kind = result.kind ?? job.kind;
-  const titles = { ymd: "Yaw moment diagram", gg: "g-g-V envelopes", wt: "Weight transfer", handling: "Handling summary", sweep: "Parameter sweep" };
   const body = el("div", { "data-testid": `result-${kind}` });
   clear(view).append(
-    el("section", { class: "panel" }, el("h2", {}, `${titles[kind] ?? kind} — `, el("span", {}, name)), provenance(job, result, revision.name)),
+    el(
+      "section",
+      { class: "panel" },
+      el("h2", {}, `${kindTitle(kind)} — `, el("span", {}, name)),
+      el("p", { "data-testid": "result-conditions" }, conditionsText(job.params)),
+      provenance(job, result, revision.name),
+    ),
     body,
   );
-  renderResultBody(body, kind, result, setup, name);
+  renderResultBody(body, kind, result, setup, name, job);
+}
+
+/** What a result's exports say about it: setup, conditions, solver, job. */
+export function exportContext(job, result, name) {
+  return {
+    setup: `${name} (setup ${job.setup_id})`,
+    conditions: conditionsText(job.params),
+    solver: result.solver_version,
+    source: `job ${job.id}`,
+  };
 }
 
 /**
@@ -310,12 +359,14 @@ export async function renderResult(view, jobId) {
  * @param {Object} result the result JSON (SPEC §7).
  * @param {Object|null} setup the setup revision's body (C_N, plan view).
  * @param {string} name label of the result in titles and legends.
+ * @param {Object} job the job (JobPublic) the result belongs to.
  */
-export function renderResultBody(body, kind, result, setup, name) {
-  if (kind === "ymd") renderYmd(body, result, setup, name);
-  else if (kind === "gg") renderGg(body, result, name);
-  else if (kind === "wt") renderWt(body, result, setup, name);
-  else if (kind === "handling") renderHandling(body, result, name);
-  else if (kind === "sweep") renderSweep(body, result, name);
+export function renderResultBody(body, kind, result, setup, name, job) {
+  const context = exportContext(job, result, name);
+  if (kind === "ymd") renderYmd(body, result, setup, name, context);
+  else if (kind === "gg") renderGg(body, result, name, context);
+  else if (kind === "wt") renderWt(body, result, setup, name, context);
+  else if (kind === "handling") renderHandling(body, result, name, context);
+  else if (kind === "sweep") renderSweep(body, result, name, context);
   else body.append(el("pre", {}, JSON.stringify(result, null, 1)));
 }

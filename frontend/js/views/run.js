@@ -1,9 +1,10 @@
 // Run panel: start YMD, g-g-V and weight-transfer jobs; live progress; cancel. Job tables.
 
 import { ApiError, api } from "../api.js";
+import { conditionsText, kindTitle } from "../conditions.js";
 import { clear, el, formatTime, setStatus, table } from "../dom.js";
 import { FIELD_GROUPS } from "../setup-fields.js";
-import { STANDARD_GRAVITY_MPS2, fmt, fromDisplay } from "../units.js";
+import { STANDARD_GRAVITY_MPS2, fmt, fromDisplay, inG } from "../units.js";
 
 const TERMINAL = new Set(["done", "failed", "cancelled"]);
 
@@ -212,18 +213,29 @@ export function followJob(jobId, onUpdate) {
   };
 }
 
-function progressView(job) {
+function progressView(job, startedAt) {
   const percent = Math.round(100 * (job.progress ?? 0));
+  const points = job.grid_points ?? null;
+  const running = job.status === "running" || job.status === "queued";
+  const seconds = startedAt ? Math.round((Date.now() - startedAt) / 1000) : null;
+  const detail = [
+    points ? `${Math.round(points * (job.progress ?? 0))} of ${points} points` : null,
+    running && seconds !== null ? `${seconds} s` : null,
+  ].filter(Boolean);
+  // No value: an indeterminate (moving) bar until the first progress arrives.
+  const bar = el("progress", { max: "100", "aria-label": `job ${job.id} progress` });
+  if (!running || percent > 0) bar.value = percent;
   return el(
     "div",
     { class: "job-progress", "data-status": job.status },
-    el("progress", { max: "100", value: String(percent), "aria-label": `job ${job.id} progress` }),
+    bar,
     el("span", { class: "status", "data-testid": "job-status" }, `${job.status} ${percent} %`),
+    detail.length ? el("span", { class: "muted", "data-testid": "job-detail" }, `(${detail.join(", ")})`) : null,
     job.error ? el("span", { class: "error" }, job.error) : null,
   );
 }
 
-/** The run panel of a setup (latest revision). */
+/** The run panel of a setup (latest revision); a finished job's result opens below it. */
 export function runPanel(detail, onFinished) {
   const kinds = [
     ["ymd", "Yaw moment diagram"],
@@ -243,6 +255,7 @@ export function runPanel(detail, onFinished) {
   });
   const errors = el("p", { class: "field-error", role: "alert", hidden: true, id: "run-errors" });
   const live = el("div", { class: "live", "aria-live": "polite", "data-testid": "run-live" });
+  const opened = el("div", { "data-testid": "run-result" });
   const start = el("button", { type: "submit", class: "primary", id: "run-start" }, "Start");
   const panel = el(
     "form",
@@ -261,10 +274,11 @@ export function runPanel(detail, onFinished) {
     try {
       job = await api.post("/api/jobs", { setup_id: detail.id, revision: detail.revision, kind: kindSelect.value, params: form.params() });
     } catch (error) {
-      errors.textContent = error instanceof ApiError ? error.message : String(error);
+      errors.textContent = error instanceof ApiError ? error.message : String(error.message ?? error);
       errors.hidden = false;
       return;
     }
+    const startedAt = Date.now();
     const row = el("div", { class: "job-row", "data-job-id": job.id });
     const cancel = el(
       "button",
@@ -277,58 +291,119 @@ export function runPanel(detail, onFinished) {
       },
       "Cancel",
     );
-    const statusHolder = el("div", {}, progressView(job));
+    let last = job;
+    const statusHolder = el("div", {}, progressView(job, startedAt));
     row.append(el("strong", {}, `Job ${job.id} (${kindSelect.value})`), statusHolder, cancel);
     live.prepend(row);
-    followJob(job.id, (update) => {
-      clear(statusHolder).append(progressView(update));
+    // The elapsed time moves even while the service has no new progress to report.
+    const ticker = setInterval(() => {
+      if (!row.isConnected || TERMINAL.has(last.status)) clearInterval(ticker);
+      else clear(statusHolder).append(progressView(last, startedAt));
+    }, 1000);
+    followJob(job.id, async (update) => {
+      last = { ...job, ...update };
+      clear(statusHolder).append(progressView(last, startedAt));
       if (TERMINAL.has(update.status)) {
+        clearInterval(ticker);
         cancel.remove();
         if (update.status === "done") {
           row.append(el("a", { href: `#/results/${job.id}`, class: "button primary", "data-testid": "open-result" }, "Open result"));
           setStatus(`Job ${job.id} done`);
+          if (row.isConnected) await openResult(opened, job.id);
         }
         onFinished?.(update);
       }
     });
   });
-  return panel;
+  return el("div", {}, panel, opened);
 }
 
-function paramSummary(job) {
-  const p = job.params ?? {};
-  const parts = [];
-  if (p.speed_kph !== undefined) parts.push(`${Array.isArray(p.speed_kph) ? p.speed_kph.join("/") : fmt(p.speed_kph)} km/h`);
-  if (p.beta_deg?.count) parts.push(`β ${p.beta_deg.start}..${p.beta_deg.stop} (${p.beta_deg.count})`);
-  if (p.steer_deg?.count) parts.push(`δ ${p.steer_deg.start}..${p.steer_deg.stop} (${p.steer_deg.count})`);
-  if (p.rack_mm?.count) parts.push(`rack ${p.rack_mm.start}..${p.rack_mm.stop} mm (${p.rack_mm.count})`);
-  if (typeof p.ay_mps2 === "number") parts.push(`ay ${fmt(p.ay_mps2 / STANDARD_GRAVITY_MPS2, 3)} g`);
-  if (typeof p.tangential_accel_mps2 === "number" && p.tangential_accel_mps2 !== 0) parts.push(`at ${fmt(p.tangential_accel_mps2 / STANDARD_GRAVITY_MPS2, 3)} g`);
-  if (typeof p.throttle === "number" && p.throttle !== 0) parts.push(`u ${p.throttle}`);
-  if (p.parameter) parts.unshift(`${p.parameter} × ${Array.isArray(p.values) ? p.values.length : "?"}`);
-  return parts.join(", ");
+/** The viewer of a finished job, opened in place under the run panel. */
+async function openResult(holder, jobId) {
+  const { renderResultBody } = await import("./result.js");
+  const [job, result] = await Promise.all([api.get(`/api/jobs/${jobId}`), api.get(`/api/jobs/${jobId}/result`)]);
+  const revision = await api.get(`/api/setups/${job.setup_id}/revisions/${job.revision}`);
+  const name = `${revision.name} r${job.revision}`;
+  const body = el("div", { "data-testid": `result-${job.kind}` });
+  clear(holder).append(
+    el(
+      "section",
+      { class: "panel opened-result" },
+      el(
+        "div",
+        { class: "panel-head" },
+        el("h3", {}, `Result of job ${job.id}: ${kindTitle(job.kind)} — `, el("span", {}, name)),
+        el("a", { href: `#/results/${job.id}`, class: "button" }, "Open on its own page"),
+      ),
+      el("p", { class: "muted" }, conditionsText(job.params)),
+      body,
+    ),
+  );
+  renderResultBody(body, job.kind, result, revision.setup, name, job);
 }
+
+// Key metrics of a result as list columns: [header, pick(job) -> text].
+const KEY_COLUMNS = [
+  [
+    "Grip [g]",
+    (job) => {
+      const m = job.result?.metrics ?? {};
+      if (typeof m.max_trim_ay_mps2 === "number") return fmt(inG(m.max_trim_ay_mps2));
+      const lateral = Object.keys(m).find((k) => k.startsWith("lateral_limit_") && k.endsWith("_mps2"));
+      if (lateral && typeof m[lateral] === "number") return `${fmt(inG(m[lateral]))} (${lateral.replace(/^lateral_limit_|_mps2$/g, "").replace("kph", " km/h")})`;
+      const circle = Object.keys(m).find((k) => k.startsWith("circle_") && k.endsWith("_limit_ay_mps2"));
+      return circle && typeof m[circle] === "number" ? fmt(inG(m[circle])) : "";
+    },
+  ],
+  [
+    "Limit N [N·m]",
+    (job) => {
+      const value = job.result?.metrics?.limit_yaw_moment_Nm;
+      return typeof value === "number" ? fmt(value) : "";
+    },
+  ],
+  [
+    "US gradient [deg/g]",
+    (job) => {
+      const value = job.result?.metrics?.understeer_gradient_deg_per_g;
+      return typeof value === "number" ? fmt(value, 3) : "";
+    },
+  ],
+  [
+    "LLTD front [%]",
+    (job) => {
+      const value = job.result?.metrics?.lltd_front;
+      return typeof value === "number" ? fmt(100 * value, 3) : "";
+    },
+  ],
+];
 
 /**
  * A table of jobs with links to their results; with `compare`, checkboxes and a Compare button.
  * @param {Object[]} jobs JobPublic bodies.
- * @param {Object} options `compare` (bool), `names` (setup id -> name).
+ * @param {Object} options `compare` (bool), `names` (setup id -> name), `checked` (a Set of
+ *   job ids kept across pages).
  */
 export function jobsTable(jobs, options = {}) {
   if (!jobs.length) return el("p", { class: "muted" }, "No results yet: start a computation.");
   const sorted = jobs.slice().sort((a, b) => b.id - a.id);
   const compareButton = el("button", { type: "button", class: "primary", disabled: true, "data-testid": "compare-selected" }, "Compare selected");
-  const checked = new Set();
+  const checked = options.checked ?? new Set();
+  const sync = () => {
+    compareButton.disabled = checked.size < 2;
+    compareButton.textContent = checked.size ? `Compare selected (${checked.size})` : "Compare selected";
+  };
   const rows = sorted.map((job) => {
     const box = el("input", {
       type: "checkbox",
       "aria-label": `select job ${job.id} for comparison`,
       disabled: job.status !== "done",
+      checked: checked.has(job.id),
       "data-job-id": job.id,
       onchange: (event) => {
         if (event.target.checked) checked.add(job.id);
         else checked.delete(job.id);
-        compareButton.disabled = checked.size < 2;
+        sync();
       },
     });
     return el(
@@ -339,7 +414,8 @@ export function jobsTable(jobs, options = {}) {
       el("td", {}, job.kind),
       options.names ? el("td", {}, el("a", { href: `#/setups/${job.setup_id}` }, options.names.get(job.setup_id) ?? `setup ${job.setup_id}`)) : null,
       el("td", { class: "num" }, `r${job.revision}`),
-      el("td", {}, paramSummary(job)),
+      el("td", {}, conditionsText(job.params)),
+      KEY_COLUMNS.map(([, pick]) => el("td", { class: "num" }, pick(job))),
       el("td", {}, job.status, job.error ? el("div", { class: "error" }, job.error) : null),
       el("td", {}, job.author ?? ""),
       el("td", {}, formatTime(job.finished_at ?? job.created_at)),
@@ -348,13 +424,15 @@ export function jobsTable(jobs, options = {}) {
   compareButton.addEventListener("click", () => {
     location.hash = `#/compare?jobs=${[...checked].sort((a, b) => a - b).join(",")}`;
   });
+  sync();
   const headers = [
     ...(options.compare ? ["Pick"] : []),
     "Job",
     "Kind",
     ...(options.names ? ["Setup"] : []),
     "Rev",
-    "Parameters",
+    "Conditions",
+    ...KEY_COLUMNS.map(([header]) => header),
     "Status",
     "Author",
     "Finished",
@@ -362,17 +440,73 @@ export function jobsTable(jobs, options = {}) {
   return el("div", {}, table(headers, rows, { class: "grid", "data-testid": "jobs-table" }), options.compare ? el("div", { class: "toolbar" }, compareButton) : null);
 }
 
+const PAGE_SIZE = 50;
+
+/**
+ * The team's jobs, newest first, with filters (kind, status, text in the setup name, author or
+ * conditions) and pages of 50; every job of the history is reachable, not only the newest 100.
+ * @param {Object} options `setupId`, `status`, `names` (setup id -> name), `compare`.
+ */
+export async function jobsBrowser(options = {}) {
+  const jobs = await api.all("/api/jobs", { setup_id: options.setupId, status: options.status });
+  const names = options.names;
+  const checked = new Set();
+  const holder = el("div");
+  const kind = el(
+    "select",
+    { id: `jobs-kind${options.setupId ?? ""}`, "aria-label": "kind" },
+    el("option", { value: "" }, "every kind"),
+    [...new Set(jobs.map((j) => j.kind))].sort().map((k) => el("option", { value: k }, k)),
+  );
+  const status = el(
+    "select",
+    { "aria-label": "status", disabled: Boolean(options.status) },
+    el("option", { value: "" }, options.status ?? "every status"),
+    ["done", "running", "queued", "failed", "cancelled"].map((k) => el("option", { value: k }, k)),
+  );
+  const search = el("input", { type: "search", placeholder: "setup, author, conditions", "aria-label": "search results", "data-testid": "jobs-search" });
+  const pager = el("div", { class: "toolbar pager", "data-testid": "jobs-pager" });
+  let pageIndex = 0;
+  const filtered = () => {
+    const needle = search.value.trim().toLowerCase();
+    return jobs.filter((job) => {
+      if (kind.value && job.kind !== kind.value) return false;
+      if (status.value && job.status !== status.value) return false;
+      if (!needle) return true;
+      const text = [names?.get(job.setup_id), job.author, conditionsText(job.params), job.kind, `#${job.id}`].join(" ").toLowerCase();
+      return text.includes(needle);
+    });
+  };
+  const render = () => {
+    const rows = filtered();
+    const pages = Math.max(1, Math.ceil(rows.length / PAGE_SIZE));
+    pageIndex = Math.min(pageIndex, pages - 1);
+    const shown = rows.slice(pageIndex * PAGE_SIZE, (pageIndex + 1) * PAGE_SIZE);
+    clear(holder).append(jobsTable(shown, { compare: options.compare, names, checked }));
+    clear(pager).append(
+      el("button", { type: "button", disabled: pageIndex === 0, onclick: () => { pageIndex -= 1; render(); } }, "Newer"),
+      el("span", { "data-testid": "jobs-range" }, rows.length ? `${pageIndex * PAGE_SIZE + 1}–${pageIndex * PAGE_SIZE + shown.length} of ${rows.length}` : "0 of 0"),
+      el("button", { type: "button", disabled: pageIndex >= pages - 1, onclick: () => { pageIndex += 1; render(); } }, "Older"),
+    );
+  };
+  for (const control of [kind, status]) control.addEventListener("change", () => { pageIndex = 0; render(); });
+  search.addEventListener("input", () => { pageIndex = 0; render(); });
+  render();
+  return el("div", { class: "jobs-browser" }, el("div", { class: "toolbar" }, kind, status, search), holder, pager);
+}
+
 /** #/results — every job of every setup; pick results to compare. */
 export async function renderResults(view) {
-  const [jobs, setups] = await Promise.all([api.get("/api/jobs"), api.get("/api/setups?include_archived=true")]);
-  const names = new Map((setups.data ?? setups).map((s) => [s.id, s.name]));
+  const setups = await api.all("/api/setups", { include_archived: true });
+  const names = new Map(setups.map((s) => [s.id, s.name]));
+  const browser = await jobsBrowser({ names, compare: true });
   clear(view).append(
     el(
       "section",
       { class: "panel" },
       el("h2", {}, "Results"),
       el("p", { class: "muted" }, "Tick two or more finished results of the same kind (different setups or revisions) and press “Compare selected”."),
-      jobsTable(jobs.data ?? jobs, { compare: true, names }),
+      browser,
     ),
   );
 }
