@@ -290,6 +290,12 @@ def test_compare_two_reference_setups(page: Page, served_app: ServedApp) -> None
     assert float(row.locator("td").nth(2).text_content() or "nan") == pytest.approx(
         delta_g, rel=1e-3
     )  # shown to 4 significant digits
+    # The difference of the two envelopes: along θ = 0 (pure cornering) the envelope's vertex
+    # is the level ax = 0, so the radius difference is the lateral-limit delta, to rounding.
+    difference = plot_data(page, "compare-gg-delta")
+    assert len(difference) == 1
+    at_zero = difference[0]["y"][difference[0]["x"].index(0)]
+    assert at_zero == pytest.approx(delta_g, rel=1e-9)
     screenshot(page, "04-compare-gg")
 
 

@@ -27,7 +27,8 @@ function deltaText(key, delta) {
   if (typeof delta !== "number") return "–";
   if (delta === 0) return "0";
   const value = describeMetric(key, delta).value;
-  return `${value > 0 ? "+" : ""}${fmt(value)}`;
+  // Plain decimals (0.0002329, not 2.329e-4): deltas below the resolution are 0 already.
+  return `${value > 0 ? "+" : ""}${String(Number(value.toPrecision(4)))}`;
 }
 
 function metricDeltaTable(compare, labels, referenceIndex) {
@@ -319,7 +320,9 @@ async function renderComparison(container, ids, requestedReference) {
     conditionsPanel(compare, labels),
   );
   const drawn = (plot) => plots.push(plot);
-  const tag = (traces, k) => traces.map((trace) => ({ ...trace, meta: { ...(trace.meta ?? {}), job: jobs[k].id } }));
+  // Each trace knows its job (for the toggles); the legend lists the setups in the page's order
+  // whatever order they are drawn in.
+  const tag = (traces, k) => traces.map((trace) => ({ ...trace, legendrank: 1000 + k, meta: { ...(trace.meta ?? {}), job: jobs[k].id } }));
 
   const ymd = jobs.map((job, k) => k).filter((k) => jobs[k].kind === "ymd");
   if (ymd.length) {
@@ -412,7 +415,7 @@ function runAndCompare(setups, container) {
       "div",
       { class: "pick" },
       el("span", { class: "pick-name" }, s.name),
-      Array.from({ length: s.revision }, (_, n) => s.revision - n).map((revision) =>
+      Array.from({ length: s.revision }, (_, n) => n + 1).map((revision) =>
         el(
           "label",
           { class: "inline" },
@@ -436,7 +439,7 @@ function runAndCompare(setups, container) {
     "form",
     { class: "panel", novalidate: true, "data-testid": "run-and-compare" },
     el("h3", {}, "Run and compare setups"),
-    el("p", { class: "muted" }, "Tick the setup revisions, choose what to compute, press the button: the comparison opens when every job is done, with the first ticked as the reference."),
+    el("p", { class: "muted" }, "Tick the setup revisions, choose what to compute, press the button: the comparison opens when every job is done, with the first ticked (the oldest revision of the first setup) as the reference, which the comparison lets you change."),
     el("div", { class: "picks" }, picks),
     el(
       "div",

@@ -448,7 +448,8 @@ const PAGE_SIZE = 50;
  * @param {Object} options `setupId`, `status`, `names` (setup id -> name), `compare`.
  */
 export async function jobsBrowser(options = {}) {
-  const jobs = await api.all("/api/jobs", { setup_id: options.setupId, status: options.status });
+  // Pages of 100, the list endpoints' default page, until `total` is reached.
+  const jobs = await api.all("/api/jobs", { setup_id: options.setupId, status: options.status }, 100);
   const names = options.names;
   const checked = new Set();
   const holder = el("div");

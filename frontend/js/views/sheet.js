@@ -73,7 +73,8 @@ function sheet(data, summary, tyreNames) {
       el("h4", {}, group.title),
       table(
         ["Field", "Value"],
-        group.fields.map((field) => [field.label, enteredValue(setup, field, tyreNames)]),
+        // Shares are shown in percent: the editor's "(0..1)" hint does not apply here.
+        group.fields.map((field) => [field.label.replace(" (0..1)", ""), enteredValue(setup, field, tyreNames)]),
         { class: "grid compact" },
       ),
     ),
