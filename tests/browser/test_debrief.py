@@ -559,7 +559,7 @@ def test_any_two_revisions_diff_revert_and_filing(
     page.locator("#record-session").fill("FP3")
     page.locator("#record-tags").fill("debrief, dry")
     page.locator("#record-save").click()
-    expect(page.get_by_test_id("setup-record").locator("#record-session")).to_have_value("FP3")
+    expect(page.locator("#status")).to_contain_text("Filed Debrief GT: GT #7 · Spa · FP3")
     filed = served_app.get(f"/api/setups/{setup_id}")
     assert filed["session"] == "FP3" and filed["tags"] == ["debrief", "dry"]
     assert filed["revision"] == 3

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from pydantic import ValidationError
-from sqlalchemy import select
+from sqlalchemy import Select, func, select
 from sqlalchemy.orm import Session
 
 from cornerlab.service.errors import InvalidInputError, NotFoundError
@@ -31,6 +31,12 @@ from cornerlab.service.models import (
 
 TYRE_POSITIONS = ("front", "rear")
 SETUP_LOC = ("body", "setup")
+
+
+def page(session: Session, query: Select[Any], limit: int, offset: int) -> tuple[list[Any], int]:
+    """One page of a query's rows and the number of rows of all pages."""
+    total = session.scalar(select(func.count()).select_from(query.order_by(None).subquery()))
+    return list(session.scalars(query.limit(limit).offset(offset))), int(total or 0)
 
 
 # --- setups -----------------------------------------------------------------------------------
@@ -270,15 +276,17 @@ def add_revision(
     author: str,
     note: str,
     based_on: int | None = None,
-) -> SetupRevision:
-    """A new revision on top of the latest one of setup `setup_id`.
+) -> tuple[SetupRevision, bool]:
+    """A new revision on top of the latest one of setup `setup_id`, and True; or, when the body
+    is the latest revision's setup (same canonical sha256), that revision and False: nothing new
+    is stored.
 
     `based_on` is the revision the body was edited from (default: the latest).
     """
     # Row lock where the database has one, so two writers cannot take the same number.
     setup = session.scalar(select(Setup).where(Setup.id == setup_id).with_for_update())
     if setup is None:
-        raise NotFoundError(f"setup {setup_id} not found")
+        raise NotFoundError(f"setup {setup_id} not found", ("path", "setup_id"))
     latest = setup.latest_revision
     if based_on is not None and not 1 <= based_on <= latest:
         raise InvalidInputError.single(
@@ -286,7 +294,10 @@ def add_revision(
             f"based_on_revision must be an existing revision in [1, {latest}] (got {based_on})",
         )
     checked = check_setup(session, body)
-    return _add_revision(
+    parent = get_revision(session, setup_id, latest)
+    if parent.sha256 == checked.sha256:
+        return parent, False
+    row = _add_revision(
         session,
         setup,
         checked,
@@ -296,12 +307,14 @@ def add_revision(
         author=author,
         note=note,
     )
+    return row, True
 
 
 def revert(
     session: Session, setup_id: int, revision: int, *, author: str, note: str
-) -> SetupRevision:
-    """A new revision whose body is revision `revision`'s (history is never rewritten)."""
+) -> tuple[SetupRevision, bool]:
+    """A new revision whose body is revision `revision`'s (history is never rewritten), and
+    True; the latest revision and False when it already has that body."""
     old = get_revision(session, setup_id, revision)
     return add_revision(
         session,
@@ -392,19 +405,20 @@ def list_setups(
         for setup, latest in session.execute(query).tuples()
         if _matches(setup, latest, where)
     ]
-    page = rows[offset:] if limit is None else rows[offset : offset + limit]
-    return page, len(rows)
+    chosen = rows[offset:] if limit is None else rows[offset : offset + limit]
+    return chosen, len(rows)
 
 
-def list_revisions(session: Session, setup_id: int) -> list[SetupRevision]:
+def list_revisions(
+    session: Session, setup_id: int, *, limit: int, offset: int
+) -> tuple[list[SetupRevision], int]:
     get_setup(session, setup_id)
-    return list(
-        session.scalars(
-            select(SetupRevision)
-            .where(SetupRevision.setup_id == setup_id)
-            .order_by(SetupRevision.revision)
-        )
+    query = (
+        select(SetupRevision)
+        .where(SetupRevision.setup_id == setup_id)
+        .order_by(SetupRevision.revision)
     )
+    return page(session, query, limit, offset)
 
 
 def set_archived(session: Session, setup_id: int, archived: bool) -> Setup:
@@ -467,8 +481,8 @@ def get_tyre(session: Session, sha256: str) -> Tyre:
     return tyre
 
 
-def list_tyres(session: Session) -> list[Tyre]:
-    return list(session.scalars(select(Tyre).order_by(Tyre.created_at, Tyre.sha256)))
+def list_tyres(session: Session, *, limit: int, offset: int) -> tuple[list[Tyre], int]:
+    return page(session, select(Tyre).order_by(Tyre.created_at, Tyre.sha256), limit, offset)
 
 
 # --- results ----------------------------------------------------------------------------------
@@ -482,6 +496,30 @@ def result_bytes(result: Result) -> bytes:
 def result_body(result: Result) -> dict[str, Any]:
     body: dict[str, Any] = json.loads(result_bytes(result))
     return body
+
+
+def list_jobs(
+    session: Session, *, setup_id: int | None, status: str | None, limit: int, offset: int
+) -> tuple[list[Job], int]:
+    """Jobs newest first, optionally of one setup or in one status."""
+    query = select(Job).order_by(Job.id.desc())
+    if setup_id is not None:
+        query = query.join(SetupRevision).where(SetupRevision.setup_id == setup_id)
+    if status is not None:
+        query = query.where(Job.status == status)
+    return page(session, query, limit, offset)
+
+
+def list_results(
+    session: Session, *, setup_id: int | None, kind: str | None, limit: int, offset: int
+) -> tuple[list[Result], int]:
+    """Stored results newest first, optionally of one setup or of one kind."""
+    query = select(Result).order_by(Result.id.desc())
+    if setup_id is not None:
+        query = query.join(SetupRevision).where(SetupRevision.setup_id == setup_id)
+    if kind is not None:
+        query = query.where(Result.kind == kind)
+    return page(session, query, limit, offset)
 
 
 def get_job(session: Session, job_id: int) -> Job:

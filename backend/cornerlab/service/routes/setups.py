@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Query, status
+from fastapi import APIRouter, Query, Response, status
 
 from cornerlab.service import store
-from cornerlab.service.deps import MAX_ID, IdPath, SessionDep, WriterDep, author_name
+from cornerlab.service.deps import IdPath, PagingDep, SessionDep, WriterDep, author_name
 from cornerlab.service.schemas import (
     SetupCheck,
     SetupCheckPublic,
@@ -78,6 +78,7 @@ _FILTER = Annotated[str | None, Query(max_length=200)]
 @router.get("", response_model=SetupsPublic)
 def list_setups(
     session: SessionDep,
+    paging: PagingDep,
     include_archived: bool = False,
     car: _FILTER = None,
     event: _FILTER = None,
@@ -90,11 +91,10 @@ def list_setups(
             description="Text anywhere in the name, car, event, session, tags or notes.",
         ),
     ] = None,
-    limit: Annotated[int, Query(ge=1, le=1000)] = 100,
-    offset: Annotated[int, Query(ge=0, le=MAX_ID)] = 0,
 ) -> SetupsPublic:
-    """The setup library, oldest first, one page at a time (archived setups only when asked);
-    filters by car, event, session and tag, and a text search."""
+    """The setup library by id, one page at a time (archived setups only when asked); filters
+    by car, event, session and tag, and a text search. Each row carries what the library shows
+    of the latest revision, so the page needs no request per setup."""
     rows, total = store.list_setups(
         session,
         where=store.SetupFilter(
@@ -105,12 +105,10 @@ def list_setups(
             tag=tag,
             text=q,
         ),
-        limit=limit,
-        offset=offset,
+        limit=paging.limit,
+        offset=paging.offset,
     )
-    return SetupsPublic(
-        data=[setup_summary(row, latest) for row, latest in rows], count=len(rows), total=total
-    )
+    return SetupsPublic(data=[setup_summary(row, latest) for row, latest in rows], total=total)
 
 
 @router.get("/{setup_id}", response_model=SetupPublic, responses=_NOT_FOUND)
@@ -141,13 +139,27 @@ def update_setup(
     "/{setup_id}/revisions",
     status_code=status.HTTP_201_CREATED,
     response_model=SetupRevisionPublic,
-    responses={**_NOT_FOUND, **_INVALID},
+    responses={
+        **_NOT_FOUND,
+        **_INVALID,
+        200: {
+            "model": SetupRevisionPublic,
+            "description": "The setup is the latest revision's: nothing was stored, and the "
+            "answer is that revision.",
+        },
+    },
 )
 def create_revision(
-    setup_id: IdPath, body: SetupRevisionCreate, session: SessionDep, writer: WriterDep
+    setup_id: IdPath,
+    body: SetupRevisionCreate,
+    session: SessionDep,
+    writer: WriterDep,
+    response: Response,
 ) -> SetupRevisionPublic:
-    """A new revision on top of the latest; earlier revisions never change."""
-    row = store.add_revision(
+    """A new revision on top of the latest (201); earlier revisions never change. A setup equal
+    to the latest revision's (same canonical sha256) stores nothing and answers 200 with it.
+    `based_on_revision` records the revision the body was edited from."""
+    row, created = store.add_revision(
         session,
         setup_id,
         body.setup,
@@ -156,6 +168,8 @@ def create_revision(
         based_on=body.based_on_revision,
     )
     session.commit()
+    if not created:
+        response.status_code = status.HTTP_200_OK
     return revision_public(row)
 
 
@@ -163,24 +177,39 @@ def create_revision(
     "/{setup_id}/revisions/{revision}/revert",
     status_code=status.HTTP_201_CREATED,
     response_model=SetupRevisionPublic,
-    responses=_NOT_FOUND,
+    responses={
+        **_NOT_FOUND,
+        200: {
+            "model": SetupRevisionPublic,
+            "description": "The latest revision already has that setup: nothing was stored.",
+        },
+    },
 )
 def revert_to_revision(
-    setup_id: IdPath, revision: IdPath, body: SetupRevert, session: SessionDep, writer: WriterDep
+    setup_id: IdPath,
+    revision: IdPath,
+    body: SetupRevert,
+    session: SessionDep,
+    writer: WriterDep,
+    response: Response,
 ) -> SetupRevisionPublic:
     """A new revision with the body of revision `revision`; the history stays as it was."""
-    row = store.revert(
+    row, created = store.revert(
         session, setup_id, revision, author=author_name(writer, body.author), note=body.note
     )
     session.commit()
+    if not created:
+        response.status_code = status.HTTP_200_OK
     return revision_public(row)
 
 
 @router.get("/{setup_id}/revisions", response_model=SetupRevisionsPublic, responses=_NOT_FOUND)
-def list_revisions(setup_id: IdPath, session: SessionDep) -> SetupRevisionsPublic:
-    """The history of a setup, oldest first (without bodies)."""
-    rows = store.list_revisions(session, setup_id)
-    return SetupRevisionsPublic(data=[revision_summary(r) for r in rows], count=len(rows))
+def list_revisions(
+    setup_id: IdPath, session: SessionDep, paging: PagingDep
+) -> SetupRevisionsPublic:
+    """The history of a setup, oldest first (without bodies), one page at a time."""
+    rows, total = store.list_revisions(session, setup_id, limit=paging.limit, offset=paging.offset)
+    return SetupRevisionsPublic(data=[revision_summary(r) for r in rows], total=total)
 
 
 @router.get(
