@@ -5,7 +5,7 @@ Each test saves a screenshot under test-output/screenshots/.
 
 from __future__ import annotations
 
-import math
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -299,57 +299,6 @@ def test_compare_two_reference_setups(page: Page, served_app: ServedApp) -> None
     screenshot(page, "04-compare-gg")
 
 
-def test_envelope_usage_of_measured_data(page: Page) -> None:
-    """The driver-usage figure of the g-g overlay, computed in the page's own module."""
-    page.goto("/")
-    expect(page.get_by_test_id("setup-table")).to_be_visible()
-    usage = page.evaluate(
-        """async () => {
-        const gg = await import('/js/plots/gg.js');
-        // Circular envelopes: radius 10 m/s² at 20 m/s and 14 m/s² at 40 m/s, 5° apart.
-        const circle = (r, v, half) => {
-          const n = half ? 37 : 72;
-          const first = half ? -Math.PI / 2 : 0;
-          const t = Array.from({length: n}, (_, k) => first + k * 5 * Math.PI / 180);
-          return {
-            speed_mps: v,
-            ay_mps2: t.map(a => r * Math.cos(a)),
-            ax_mps2: t.map(a => r * Math.sin(a)),
-          };
-        };
-        const full = {envelopes: [circle(10, 20, false), circle(14, 40, false)]};
-        const half = {envelopes: [circle(10, 20, true), circle(14, 40, true)]};
-        const csv = 'time,ax_g,ay_g,speed_kph\\n0,0,0.5,72\\n1,0.2,0,108\\n';
-        const measured = gg.parseMeasuredCsv(csv);
-        // Sample 2 lies at 47.5°, half way between two vertices, at half the radius.
-        const mid = 47.5 * Math.PI / 180;
-        const samples = {
-          ax_mps2: [0, 0, 7 * Math.sin(mid), 0],
-          ay_mps2: [5, 12, 7 * Math.cos(mid), -5],
-          speed_mps: [20, 30, 40, 20],
-        };
-        return {
-          measured,
-          full: gg.envelopeUsage(full, samples).usage,
-          half: gg.envelopeUsage(half, samples).usage,
-        };
-    }"""
-    )
-    # CSV units from the column suffix: g -> m/s², km/h -> m/s.
-    assert usage["measured"]["ay_mps2"] == pytest.approx([0.5 * GRAVITY_MPS2, 0.0], rel=ROUNDING)
-    assert usage["measured"]["ax_mps2"] == pytest.approx([0.0, 0.2 * GRAVITY_MPS2], rel=ROUNDING)
-    assert usage["measured"]["speed_mps"] == pytest.approx([20.0, 30.0], rel=ROUNDING)
-    # On a vertex the polygon radius is the circle's; half way between two vertices 5° apart
-    # the edge is at R·cos(2.5°). Midway in speed the radius is interpolated (12 m/s²).
-    # Closed forms, so only rounding separates the numbers.
-    for result in (usage["full"], usage["half"]):
-        assert result[0] == pytest.approx(0.5, rel=ROUNDING)
-        assert result[1] == pytest.approx(1.0, rel=ROUNDING)
-        assert result[2] == pytest.approx(0.5 / math.cos(math.radians(2.5)), rel=ROUNDING)
-        # A right turn (ay < 0) on a left-turn half envelope is read mirrored.
-        assert result[3] == pytest.approx(0.5, rel=ROUNDING)
-
-
 def test_revision_with_tyre_upload_history_diff_and_archive(
     page: Page, served_app: ServedApp
 ) -> None:
@@ -429,7 +378,11 @@ def test_run_panel_cancels_a_job(page: Page, served_app: ServedApp, console: Con
     assert served_app.get(f"/api/jobs/{job_id}")["status"] == "cancelled"
 
 
-def test_gg_viewer_with_measured_overlay(page: Page, served_app: ServedApp) -> None:
+def test_gg_viewer_with_measured_overlay(
+    page: Page, served_app: ServedApp, console: ConsoleLog, tmp_path: Path
+) -> None:
+    # The service's 422 for the unreadable log below is logged by the browser as a resource.
+    console.expected.append("status of 422")
     from cornerlab.telemetry import envelope_usage, read_telemetry
 
     setup_id = served_app.setup_id("RWD GT car")
@@ -472,7 +425,11 @@ def test_gg_viewer_with_measured_overlay(page: Page, served_app: ServedApp) -> N
     assert len(surface) == 1
 
     log = REPO / "examples" / "telemetry" / "synthetic-gt-lap.csv"
-    page.locator("#measured-csv").set_input_files(str(log))
+    # Issue 10: the page asks the service for the usage instead of parsing the CSV itself.
+    with page.expect_request("**/api/telemetry/usage") as usage_request:
+        page.locator("#measured-csv").set_input_files(str(log))
+    assert usage_request.value.method == "POST"
+    assert usage_request.value.post_data_json["job_id"] == job_id
     usage_text = page.get_by_test_id("usage")
     expect(usage_text).to_contain_text("Driver usage of the envelope over 221 samples")
     traces = plot_data(page, "gg-plot")
@@ -485,6 +442,14 @@ def test_gg_viewer_with_measured_overlay(page: Page, served_app: ServedApp) -> N
     median = sorted(reference)[len(reference) // 2]
     expect(usage_text).to_contain_text(f"median {100 * median:.3g} %")
     screenshot(page, "06-gg-viewer-measured")
+
+    # A log the service cannot read: its 422 names the column, shown beside the upload.
+    bad = tmp_path / "no-speed.csv"
+    bad.write_text("time_s,ax_g,ay_g\n0,0.1,0.9\n1,0.2,0.8\n", encoding="utf-8")
+    page.locator("#measured-csv").set_input_files(str(bad))
+    expect(page.get_by_test_id("measured-error")).to_contain_text(
+        "no speed column in the header (time_s, ax_g, ay_g)"
+    )
 
 
 def test_weight_transfer_view(page: Page, served_app: ServedApp) -> None:

@@ -1,7 +1,9 @@
-// g-g and g-g-V envelope figures and the measured-data overlay with driver usage (SPEC §6).
+// g-g and g-g-V envelope figures and the measured-data overlay (SPEC §6). The driver usage of a
+// measured log is computed by the service (`POST /api/telemetry/usage`, cornerlab.telemetry);
+// this module only draws it.
 
 import { escapeForPlotly } from "../dom.js";
-import { DEG_PER_RAD, KPH_PER_MPS, STANDARD_GRAVITY_MPS2, fmt, inG, kph } from "../units.js";
+import { DEG_PER_RAD, fmt, inG, kph } from "../units.js";
 
 const LIMIT_SYMBOLS = ["circle", "square", "diamond", "triangle-up", "cross", "x", "star", "hexagon"];
 
@@ -218,123 +220,6 @@ export function envelopeDifference(reference, other, stepDeg = 5) {
     delta.push(r0 === null || r1 === null ? null : inG(r1 - r0));
   }
   return { theta_deg: thetaDeg, delta_g: delta };
-}
-
-const COLUMN_NAMES = {
-  ax: ["ax", "a_x", "accel_x", "long_accel", "longitudinal_accel", "longitudinal_acceleration", "g_long"],
-  ay: ["ay", "a_y", "accel_y", "lat_accel", "lateral_accel", "lateral_acceleration", "g_lat"],
-  speed: ["speed", "v", "velocity", "vcar", "ground_speed", "speed_car"],
-};
-const ACCEL_UNITS = { mps2: 1, "m/s2": 1, "m/s^2": 1, "m/s²": 1, g: STANDARD_GRAVITY_MPS2 };
-const SPEED_UNITS = { mps: 1, "m/s": 1, kph: 1 / KPH_PER_MPS, kmh: 1 / KPH_PER_MPS, "km/h": 1 / KPH_PER_MPS, kmph: 1 / KPH_PER_MPS };
-
-/** Split a header cell into (name, unit): `ay_g`, `ay [g]`, `v (km/h)`, `speed_kph`. */
-function splitHeader(cell, units) {
-  const text = cell.trim().toLowerCase();
-  const bracket = text.match(/^(.*?)\s*[[(]\s*([^\])]+?)\s*[\])]$/);
-  if (bracket) return [bracket[1].trim(), bracket[2]];
-  for (const unit of Object.keys(units)) {
-    if (text.endsWith(`_${unit}`)) return [text.slice(0, -unit.length - 1), unit];
-  }
-  return [text, null];
-}
-
-/**
- * Parse a logged CSV of ax, ay and speed into SI arrays.
- *
- * Lines starting with `#` are comments. Columns are found by name (`ax`, `ay`, `speed` and
- * common aliases, case-insensitive) with the unit as a suffix or in brackets (`ax_g`,
- * `ay [m/s^2]`, `speed_kph`, `v (km/h)`); without one, m/s² and m/s.
- * @returns {{ax_mps2: number[], ay_mps2: number[], speed_mps: number[]}}
- */
-export function parseMeasuredCsv(text) {
-  const lines = text.split(/\r?\n/).filter((line) => line.trim() !== "" && !line.trimStart().startsWith("#"));
-  if (lines.length < 2) throw new Error("measured CSV: needs a header line and at least one row");
-  const cells = lines[0].split(/[,;\t]/);
-  const columns = {};
-  const factors = {};
-  for (const [quantity, names] of Object.entries(COLUMN_NAMES)) {
-    const units = quantity === "speed" ? SPEED_UNITS : ACCEL_UNITS;
-    const index = cells.findIndex((cell) => names.includes(splitHeader(cell, units)[0]));
-    if (index < 0) throw new Error(`measured CSV: no ${quantity} column (one of ${names.join(", ")}) in "${lines[0]}"`);
-    const unit = splitHeader(cells[index], units)[1];
-    if (unit !== null && !(unit in units)) {
-      throw new Error(`measured CSV: unit "${unit}" of column ${cells[index].trim()} is not one of ${Object.keys(units).join(", ")}`);
-    }
-    columns[quantity] = index;
-    factors[quantity] = unit === null ? 1 : units[unit];
-  }
-  const out = { ax_mps2: [], ay_mps2: [], speed_mps: [] };
-  lines.slice(1).forEach((line, row) => {
-    const values = line.split(/[,;\t]/);
-    const ax = Number(values[columns.ax]);
-    const ay = Number(values[columns.ay]);
-    const v = Number(values[columns.speed]);
-    if (![ax, ay, v].every(Number.isFinite)) throw new Error(`measured CSV: data row ${row + 1} is not numeric: "${line}"`);
-    out.ax_mps2.push(ax * factors.ax);
-    out.ay_mps2.push(ay * factors.ay);
-    out.speed_mps.push(v * factors.speed);
-  });
-  return out;
-}
-
-/**
- * Driver usage of the envelope: per sample |a| / R(θ, V) where R is the envelope radius in the
- * sample's direction, interpolated linearly in speed between the bracketing envelopes (clamped
- * outside them). Envelopes that cover only left turns (ay ≥ 0) are used mirrored for right turns.
- * @returns {{usage: number[], mean: number, median: number, p95: number, max: number,
- *   aboveShare: number}} usage as fractions (1 = on the envelope); `aboveShare` the share of
- *   samples beyond it.
- */
-export function envelopeUsage(result, measured) {
-  const envelopes = [...(result.envelopes ?? [])].sort((a, b) => a.speed_mps - b.speed_mps);
-  if (!envelopes.length) throw new Error("no envelopes in the g-g result");
-  const halfOnly = envelopes.every((e) => e.ay_mps2.every((a) => a === null || a >= -1e-9));
-  const radiusAt = (envelope, ax, ay) => {
-    const lateral = halfOnly ? Math.abs(ay) : ay;
-    let xs = envelope.ay_mps2;
-    let ys = envelope.ax_mps2;
-    if (halfOnly) {
-      // Close the half envelope along the ax axis so the ray always meets an edge.
-      xs = [0, ...xs, 0];
-      ys = [ys[0], ...ys, ys[ys.length - 1]];
-    }
-    return rayRadius(xs, ys, Math.atan2(ax, lateral));
-  };
-  const usage = measured.ax_mps2.map((ax, k) => {
-    const ay = measured.ay_mps2[k];
-    const v = measured.speed_mps[k];
-    const magnitude = Math.hypot(ax, ay);
-    let upper = envelopes.findIndex((e) => e.speed_mps >= v);
-    if (upper < 0) upper = envelopes.length - 1;
-    const lower = Math.max(0, envelopes[upper].speed_mps > v ? upper - 1 : upper);
-    const r0 = radiusAt(envelopes[lower], ax, ay);
-    const r1 = radiusAt(envelopes[upper], ax, ay);
-    let radius = r0 ?? r1;
-    if (r0 !== null && r1 !== null && upper !== lower) {
-      const t = Math.min(1, Math.max(0, (v - envelopes[lower].speed_mps) / (envelopes[upper].speed_mps - envelopes[lower].speed_mps)));
-      radius = r0 + t * (r1 - r0);
-    }
-    return radius ? magnitude / radius : null;
-  });
-  const valid = usage.filter((u) => u !== null).sort((a, b) => a - b);
-  if (!valid.length) return { usage, mean: null, median: null, p95: null, max: null, aboveShare: null };
-  return {
-    usage,
-    mean: valid.reduce((sum, u) => sum + u, 0) / valid.length,
-    median: percentile(valid, 50),
-    p95: percentile(valid, 95),
-    max: valid[valid.length - 1],
-    aboveShare: valid.filter((u) => u > 1).length / valid.length,
-  };
-}
-
-/** Percentile of sorted values, linear between neighbours (as numpy's default). */
-function percentile(sorted, q) {
-  const position = ((sorted.length - 1) * q) / 100;
-  const low = Math.floor(position);
-  const high = Math.min(sorted.length - 1, low + 1);
-  return sorted[low] + (position - low) * (sorted[high] - sorted[low]);
 }
 
 /**

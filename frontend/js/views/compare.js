@@ -11,7 +11,7 @@ import { envelopeDifference, ggLayout, ggTraces } from "../plots/gg.js";
 import { wtCompareFigures } from "../plots/wt.js";
 import { limitRegion, unionRegion, ymdLayout, ymdTraces } from "../plots/ymd.js";
 import { labelOfPath, unitOfPath } from "../setup-fields.js";
-import { fmt, inG, kph, parseDecimal, parseList, toDisplay } from "../units.js";
+import { fmt, fromG, inG, kph, parseDecimal, parseList, toDisplay } from "../units.js";
 import { parameterText } from "./library.js";
 import { zoomButtons } from "./result.js";
 import { followJob, jobsBrowser } from "./run.js";
@@ -480,7 +480,7 @@ function runAndCompare(setups, container) {
         ? { speed_kph: speeds[0], beta_deg: { start: -8, stop: 8, count }, steer_deg: { start: -8, stop: 8, count }, tangential_accel_mps2: 0 }
         : kind.value === "gg"
           ? { speed_kph: speeds }
-          : { speed_kph: speeds[0], ay_mps2: 9.80665, ax_mps2: 0 };
+          : { speed_kph: speeds[0], ay_mps2: fromG(1), ax_mps2: 0 };
     start.disabled = true;
     clear(live);
     try {

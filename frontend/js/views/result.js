@@ -1,11 +1,11 @@
 // Result viewers: YMD, g-g-V (with measured overlay), weight transfer, handling, sweep.
 
-import { api } from "../api.js";
+import { ApiError, api } from "../api.js";
 import { conditionsText, kindTitle } from "../conditions.js";
 import { clear, el, escapeForPlotly, table } from "../dom.js";
 import { describeMetric, scalarMetrics } from "../metrics.js";
 import { plotPanel } from "../plot-panel.js";
-import { envelopeUsage, ggLayout, ggTraces, ggvFigure, measuredTrace, parseMeasuredCsv } from "../plots/gg.js";
+import { ggLayout, ggTraces, ggvFigure, measuredTrace } from "../plots/gg.js";
 import { breakdowns, planViewFigure, transferBarsFigure } from "../plots/wt.js";
 import { limitRegion, ymdFigure } from "../plots/ymd.js";
 import { labelOfPath, unitOfPath } from "../setup-fields.js";
@@ -108,22 +108,21 @@ function renderYmd(container, result, setup, name, context) {
   draw();
 }
 
-function renderGg(container, result, name, context) {
+function renderGg(container, result, name, context, job) {
   const holder2d = el("div");
   const usageText = el("p", { "data-testid": "usage", "aria-live": "polite" });
-  let measured = null;
+  let telemetry = null;
   const draw2d = () => {
     const data = ggTraces(result, { label: name });
-    if (measured) {
-      const usage = envelopeUsage(result, measured);
-      data.push(measuredTrace(measured, usage.usage));
+    if (telemetry) {
+      data.push(measuredTrace(telemetry.data, telemetry.usage));
       const pct = (u) => `${fmt(100 * u, 3)} %`;
       usageText.textContent =
-        usage.mean === null
+        telemetry.median_usage === null
           ? "No sample lies in a direction the envelopes cover."
-          : `Driver usage of the envelope over ${measured.ax_mps2.length} samples: median ${pct(usage.median)}, mean ${pct(usage.mean)}, 95th percentile ${pct(usage.p95)}, max ${pct(usage.max)}; ${pct(usage.aboveShare)} of the samples beyond it.`;
+          : `Driver usage of the envelope over ${telemetry.samples} samples: median ${pct(telemetry.median_usage)}, mean ${pct(telemetry.mean_usage)}, 95th percentile ${pct(telemetry.p95_usage)}, max ${pct(telemetry.max_usage)}; ${pct(telemetry.above_envelope_share)} of the samples beyond it.`;
     }
-    const source = measured ? `${context.source} with measured ${measured.file}` : context.source;
+    const source = telemetry ? `${context.source} with measured ${telemetry.file}` : context.source;
     clear(holder2d).append(plotPanel(`g-g envelopes — ${name}`, { data, layout: ggLayout("", data) }, `gg-${name}`, { height: 620, testid: "gg-plot", context: { ...context, source } }));
   };
   const upload = el("input", { type: "file", accept: ".csv,text/csv", id: "measured-csv" });
@@ -131,11 +130,15 @@ function renderGg(container, result, name, context) {
   upload.addEventListener("change", async () => {
     uploadError.hidden = true;
     if (!upload.files.length) return;
+    const file = upload.files[0];
     try {
-      measured = { ...parseMeasuredCsv(await upload.files[0].text()), file: upload.files[0].name };
+      // The service reads the log and computes the usage (cornerlab.telemetry), exactly as
+      // `cornerlab gg --telemetry` does: one definition of columns, units and usage (issue 10).
+      telemetry = { ...(await api.post("/api/telemetry/usage", { job_id: job.id, csv: await file.text() })), file: file.name };
       draw2d();
     } catch (error) {
-      uploadError.textContent = error.message;
+      const message = error instanceof ApiError ? error.fieldErrors.map((e) => e.message).join("; ") || error.message : String(error.message ?? error);
+      uploadError.textContent = `${file.name}: ${message}`;
       uploadError.hidden = false;
     }
   });
@@ -143,7 +146,7 @@ function renderGg(container, result, name, context) {
     el(
       "section",
       { class: "panel" },
-      el("label", { for: upload.id }, "Measured g-g overlay (CSV with ax, ay and speed columns; units as a suffix or in brackets, e.g. ax_g, speed_kph; default m/s², m/s) "),
+      el("label", { for: upload.id }, "Measured g-g overlay (a logged CSV with ax, ay and speed columns; units as the command line reads them, e.g. ax_g, speed_kph) "),
       upload,
       uploadError,
       usageText,
@@ -364,7 +367,7 @@ export function exportContext(job, result, name) {
 export function renderResultBody(body, kind, result, setup, name, job) {
   const context = exportContext(job, result, name);
   if (kind === "ymd") renderYmd(body, result, setup, name, context);
-  else if (kind === "gg") renderGg(body, result, name, context);
+  else if (kind === "gg") renderGg(body, result, name, context, job);
   else if (kind === "wt") renderWt(body, result, setup, name, context);
   else if (kind === "handling") renderHandling(body, result, name, context);
   else if (kind === "sweep") renderSweep(body, result, name, context);
