@@ -281,6 +281,13 @@ def test_compare_two_reference_setups(page: Page, served_app: ServedApp) -> None
     traces = plot_data(page, "compare-gg")
     assert len({t["color"] for t in traces}) == 2
     assert len(traces) == 2  # one speed per setup
+    # Issue 15: the last setup drawn covered the others; now transparent, one legend group each.
+    styles = page.locator('[data-testid="compare-gg"]').evaluate(
+        "gd => gd.data.map(t => [t.opacity, t.legendgroup, t.legendgrouptitle.text])"
+    )
+    assert all(opacity < 1 for opacity, _, _ in styles)
+    assert len({group for _, group, _ in styles}) == 2
+    assert all(group == title for _, group, title in styles)
     expect(page.locator("ul.legend")).to_contain_text("RWD GT car")
     compare = served_app.get(f"/api/compare?jobs={gg_ids}")
     row = page.get_by_test_id("metric-deltas").locator(
