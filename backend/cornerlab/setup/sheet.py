@@ -36,7 +36,7 @@ def setup_sheet(setup: Setup, vehicle: Vehicle) -> dict[str, Any]:
     try:
         terms = linear_terms(vehicle)
         linear = linear_breakdown(vehicle, 0.0, GRAVITY)
-    except ArithmeticError:
+    except (ArithmeticError, ValueError):
         # A roll stiffness that exactly cancels m_s g d: the closed form has no roll angle.
         terms = linear = None
     values.update(
