@@ -226,12 +226,12 @@ function revisionCompare(id, revisionList, loadBody, tyreNames) {
 export async function renderSetup(view, id) {
   const [detail, revisions, tyres] = await Promise.all([
     api.get(`/api/setups/${id}`),
-    api.get(`/api/setups/${id}/revisions`),
+    api.all(`/api/setups/${id}/revisions`),
     api.all("/api/tyres"),
   ]);
   const tyreNames = new Map(tyres.map((t) => [t.sha256, t.filename]));
   const latest = detail.latest;
-  const revisionList = (revisions.data ?? revisions).slice().sort((a, b) => b.revision - a.revision);
+  const revisionList = revisions.slice().sort((a, b) => b.revision - a.revision);
   clear(view);
 
   const archiveButton = el(
