@@ -5,7 +5,6 @@ from __future__ import annotations
 import copy
 import csv
 import hashlib
-import io
 import json
 import subprocess
 import threading
@@ -37,6 +36,11 @@ SMALL_YMD = {
 def client(served: ServiceProcess) -> Any:
     with httpx.Client(base_url=served.url, timeout=30) as http:
         yield http
+
+
+def _data_lines(text: str) -> list[str]:
+    """The CSV rows of an export, without its `#` metadata lines."""
+    return [line for line in text.splitlines() if not line.startswith("#")]
 
 
 def _setup_id(client: httpx.Client, name: str) -> int:
@@ -149,12 +153,20 @@ def test_round_trip_setup_revisions_job_result_compare(client: httpx.Client) -> 
     assert len(result["wheels"]["fz_N"][3][2]) == 4
     rows = list(
         csv.DictReader(
-            io.StringIO(
+            _data_lines(
                 client.get(f"/api/jobs/{jobs[0]['id']}/result", params={"format": "csv"}).text
             )
         )
     )
     assert len(rows) == 35
+    # The export says what it is: kind, setup, job and revision, and the conditions it ran with.
+    exported_csv = client.get(f"/api/jobs/{jobs[0]['id']}/result", params={"format": "csv"}).text
+    meta = dict(
+        line[2:].split(": ", 1) for line in exported_csv.splitlines() if line.startswith("# ")
+    )
+    assert meta["result"] == "ymd" and meta["setup"] == result["setup"]["name"]
+    assert meta["job"] == str(jobs[0]["id"]) and meta["setup_revision"].startswith("setup ")
+    assert json.loads(meta["params"])["speed_kph"] == result["params"]["speed_kph"]
     exported = client.get(f"/api/results/{jobs[0]['result']['id']}/export")
     assert exported.json() == result
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import io
 import json
 import subprocess
 from pathlib import Path
@@ -86,7 +85,11 @@ def test_rest_sweep_equals_command_line(client: httpx.Client, tmp_path: Path) ->
     assert job["result"]["metrics"]["limit_yaw_moment_Nm"] == limit
     rows = list(
         csv.DictReader(
-            io.StringIO(client.get(f"/api/jobs/{job['id']}/result", params={"format": "csv"}).text)
+            line
+            for line in client.get(
+                f"/api/jobs/{job['id']}/result", params={"format": "csv"}
+            ).text.splitlines()
+            if not line.startswith("#")
         )
     )
     assert [float(r[FRONT_ARB]) for r in rows] == SWEEP["values"]

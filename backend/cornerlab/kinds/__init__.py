@@ -32,6 +32,7 @@ __all__ = [
     "Problem",
     "RunContext",
     "all_kinds",
+    "csv_metadata",
     "get",
     "parse",
     "points",
@@ -71,13 +72,34 @@ def run(name: str, context: RunContext, params: Mapping[str, Any] | BaseModel) -
     return get(name).run(params, context)
 
 
-def result_to_csv(result: Mapping[str, Any]) -> str:
+def csv_metadata(result: Mapping[str, Any], **extra: Any) -> list[str]:
+    """`# key: value` lines that say what a CSV export is: its kind, setup, solver version and
+    the parameters it ran with (the speed and conditions among them), plus `extra` (e.g. the
+    job and revision the service knows). Spreadsheets and pandas (`comment="#"`) skip them."""
+    import json
+
+    setup = result.get("setup") or {}
+    items: dict[str, Any] = {
+        "result": result.get("kind"),
+        "setup": setup.get("name"),
+        "setup_sha256": setup.get("sha256"),
+        **extra,
+        "solver_version": result.get("solver_version"),
+        "params": json.dumps(result.get("params"), separators=(",", ":"), sort_keys=True),
+    }
+    # One line per item: a name with a line break must not start a data row.
+    return [f"# {key}: {' '.join(str(value).split())}" for key, value in items.items() if value]
+
+
+def result_to_csv(result: Mapping[str, Any], *, metadata: Mapping[str, Any] | None = None) -> str:
     """A result JSON (plain values) as CSV, with the rows its kind gives: one per grid point
     (YMD), per envelope point (g-g), per circular-test point (handling), per value (sweep), or
-    one row."""
+    one row. With `metadata` (possibly empty), `csv_metadata` lines come first."""
     rows = get(str(result.get("kind"))).csv_rows(result)
     fields = list(dict.fromkeys(key for row in rows for key in row))
     buf = io.StringIO()
+    if metadata is not None:
+        buf.writelines(line + "\n" for line in csv_metadata(result, **metadata))
     writer = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
     writer.writeheader()
     for row in rows:

@@ -206,6 +206,11 @@ def job_events(job_id: IdPath, request: Request, settings: SettingsDep) -> Respo
     )
 
 
+def _revision_label(job: Job) -> str:
+    revision = job.setup_revision
+    return f"setup {revision.setup_id} revision {revision.revision}"
+
+
 def result_response(job: Job, fmt: str) -> Response:
     """A finished job's result as JSON (the command line's bytes) or CSV."""
     if job.status != "done" or job.result is None:
@@ -213,7 +218,10 @@ def result_response(job: Job, fmt: str) -> Response:
     name = f"{job.kind}-job{job.id}"
     if fmt == "csv":
         return Response(
-            kinds.result_to_csv(store.result_body(job.result)),
+            kinds.result_to_csv(
+                store.result_body(job.result),
+                metadata={"job": job.id, "setup_revision": _revision_label(job)},
+            ),
             media_type="text/csv",
             headers={"Content-Disposition": f'attachment; filename="{name}.csv"'},
         )
