@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cornerlab.tyre.base import TyreForces
+from cornerlab.tyre.base import TyreDerivatives, TyreForces, TyrePartials
 
 
 def check_side(side: str) -> None:
@@ -38,4 +38,29 @@ def unloaded_to_zero(
         mz=np.where(loaded, mz, 0.0),
         my=np.where(loaded, my, 0.0),
         mx=np.where(loaded, mx, 0.0),
+    )
+
+
+def partials_to_zero(loaded: np.ndarray, partials: TyrePartials) -> TyrePartials:
+    """`partials` with every entry exactly zero where the wheel carries no load."""
+    return TyrePartials(
+        fz=np.where(loaded, partials.fz, 0.0),
+        kappa=np.where(loaded, partials.kappa, 0.0),
+        alpha=np.where(loaded, partials.alpha, 0.0),
+        gamma=np.where(loaded, partials.gamma, 0.0),
+    )
+
+
+def zero_partials(shape: tuple[int, ...]) -> TyrePartials:
+    """Partials of a quantity that does not vary (four separate zero arrays)."""
+    return TyrePartials(np.zeros(shape), np.zeros(shape), np.zeros(shape), np.zeros(shape))
+
+
+def unloaded_derivatives_to_zero(loaded: np.ndarray, d: TyreDerivatives) -> TyreDerivatives:
+    """`d` with every partial exactly zero where the wheel carries no load."""
+    return TyreDerivatives(
+        fx=partials_to_zero(loaded, d.fx),
+        fy=partials_to_zero(loaded, d.fy),
+        my=partials_to_zero(loaded, d.my),
+        mz=partials_to_zero(loaded, d.mz),
     )

@@ -20,6 +20,11 @@ small slip Fx -> K_x kappa and Fy -> -K_y alpha - C_gamma gamma Fz / Fz0. Becaus
 with semi-axes D_x and D_y (a Kamm circle when mu_x = mu_y). The grip factor is floored at
 0.1 so a strongly negative load sensitivity never makes the friction vanish or change sign.
 Mz, My and Mx are zero (the vehicle's rolling-resistance coefficient applies).
+
+Partials: with h(rho) = g(rho) / rho, Fx = D_x h_x(rho) s_x gives
+dFx = dD_x h_x s_x + D_x (h_x'(rho) drho s_x + h_x ds_x), drho = (s_x ds_x + s_y ds_y) / rho,
+h'(rho) = (g'(rho) - h(rho)) / rho (zero at rho = 0, where h is even), and likewise Fy. The load
+enters D (dD/dFz = mu + Fz dmu/dFz) and B = K / (C D) ~ 1 / mu(Fz); past the grip floor dmu/dFz = 0.
 """
 
 from __future__ import annotations
@@ -30,8 +35,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cornerlab.tyre._common import broadcast_inputs, check_side, unloaded_to_zero
-from cornerlab.tyre.base import Side, TyreForces
+from cornerlab.tyre._common import (
+    broadcast_inputs,
+    check_side,
+    unloaded_derivatives_to_zero,
+    unloaded_to_zero,
+    zero_partials,
+)
+from cornerlab.tyre.base import Side, TyreDerivatives, TyreForces, TyrePartials
 
 MIN_GRIP_FACTOR = 0.1
 """Floor of 1 + load_sensitivity * dfz [-]."""
@@ -115,6 +126,34 @@ class SimpleMagicFormulaTyre:
         The model is its own mirror image (Fy is odd in alpha and gamma together), so `side`
         changes nothing.
         """
+        return self._evaluate(fz, kappa, alpha, gamma, side, derivatives=False)[0]
+
+    def forces_and_derivatives(
+        self,
+        fz: ArrayLike,
+        kappa: ArrayLike,
+        alpha: ArrayLike,
+        gamma: ArrayLike,
+        *,
+        pressure: ArrayLike | None = None,
+        speed: ArrayLike | None = None,
+        side: Side = "left",
+        moments: bool = True,
+    ) -> tuple[TyreForces, TyreDerivatives]:
+        """`forces` and its partials (see `TyreModel.forces_and_derivatives`)."""
+        forces, derivatives = self._evaluate(fz, kappa, alpha, gamma, side, derivatives=True)
+        assert derivatives is not None
+        return forces, derivatives
+
+    def _evaluate(
+        self,
+        fz: ArrayLike,
+        kappa: ArrayLike,
+        alpha: ArrayLike,
+        gamma: ArrayLike,
+        side: Side,
+        derivatives: bool,
+    ) -> tuple[TyreForces, TyreDerivatives | None]:
         check_side(side)
         fz_a, kappa_a, alpha_a, gamma_a = broadcast_inputs(fz, kappa, alpha, gamma)
         loaded = fz_a > 0.0
@@ -126,15 +165,63 @@ class SimpleMagicFormulaTyre:
         # B = K / (C D) with K and D both proportional to Fz: no division by the load.
         bx = self.longitudinal_stiffness / (cx * mux * fz0)
         by = self.cornering_stiffness / (cy * muy * fz0)
-        alpha_eq = alpha_a + (self.camber_stiffness / self.cornering_stiffness) * gamma_a
+        camber_ratio = self.camber_stiffness / self.cornering_stiffness
+        alpha_eq = alpha_a + camber_ratio * gamma_a
         sx = bx * kappa_a
         sy = by * alpha_eq
         rho = np.hypot(sx, sy)
         safe_rho = np.maximum(rho, _TINY_SLIP)
-        gx = np.sin(cx * np.arctan(rho - ex * (rho - np.arctan(rho))))
-        gy = np.sin(cy * np.arctan(rho - ey * (rho - np.arctan(rho))))
+        atan_rho = np.arctan(rho)
+        wx = rho - ex * (rho - atan_rho)
+        wy = rho - ey * (rho - atan_rho)
+        gx = np.sin(cx * np.arctan(wx))
+        gy = np.sin(cy * np.arctan(wy))
         # g(rho) / rho -> C as rho -> 0; use the limit where rho is exactly zero.
-        fx = mux * load * np.where(rho > 0.0, gx / safe_rho, cx) * sx
-        fy = -muy * load * np.where(rho > 0.0, gy / safe_rho, cy) * sy
+        moving = rho > 0.0
+        hx = np.where(moving, gx / safe_rho, cx)
+        hy = np.where(moving, gy / safe_rho, cy)
+        fx = mux * load * hx * sx
+        fy = -muy * load * hy * sy
         zeros = np.zeros_like(fx)
-        return unloaded_to_zero(loaded, fx, fy, zeros, zeros, zeros)
+        forces = unloaded_to_zero(loaded, fx, fy, zeros, zeros, zeros)
+        if not derivatives:
+            return forces, None
+
+        grip_slope = np.where(
+            1.0 + self.load_sensitivity * (load - fz0) / fz0 > MIN_GRIP_FACTOR,
+            self.load_sensitivity / fz0,
+            0.0,
+        )
+        grip = mux / self.mu_x
+        relative_slope = grip_slope / grip  # d ln(mu) / dFz = -d ln(B) / dFz [1/N]
+        dsx = (-sx * relative_slope, bx, 0.0, 0.0)  # per Fz, kappa, alpha, gamma
+        dsy = (-sy * relative_slope, 0.0, by, by * camber_ratio)
+        # g'(rho) = C cos(C atan w) / (1 + w²) (1 - E + E / (1 + rho²)); h' = (g' - h) / rho.
+        through = 1.0 / (1.0 + rho * rho)
+        dgx = cx * np.cos(cx * np.arctan(wx)) / (1.0 + wx * wx) * (1.0 - ex + ex * through)
+        dgy = cy * np.cos(cy * np.arctan(wy)) / (1.0 + wy * wy) * (1.0 - ey + ey * through)
+        # h'(rho) / rho -> h''(0), finite; below 1e-100 (where rho² would underflow) the term it
+        # multiplies, of order rho², is nil anyway.
+        curving = rho > 1e-100
+        rho2 = np.where(curving, rho * rho, 1.0)
+        dhx_rho = np.where(curving, (dgx - hx) / rho2, 0.0)
+        dhy_rho = np.where(curving, (dgy - hy) / rho2, 0.0)
+        dx_load = mux * load
+        dy_load = muy * load
+        ddx_dfz = mux + load * self.mu_x * grip_slope
+        ddy_dfz = muy + load * self.mu_y * grip_slope
+        fx_p, fy_p = [], []
+        for i in range(4):
+            rho_rho = sx * dsx[i] + sy * dsy[i]  # rho drho
+            fx_p.append(dx_load * (dhx_rho * rho_rho * sx + hx * dsx[i]))
+            fy_p.append(-dy_load * (dhy_rho * rho_rho * sy + hy * dsy[i]))
+        fx_p[0] = fx_p[0] + ddx_dfz * hx * sx
+        fy_p[0] = fy_p[0] - ddy_dfz * hy * sy
+        shape = fx.shape
+        d = TyreDerivatives(
+            TyrePartials(*(np.broadcast_to(p, shape) + 0.0 for p in fx_p)),
+            TyrePartials(*(np.broadcast_to(p, shape) + 0.0 for p in fy_p)),
+            zero_partials(shape),
+            zero_partials(shape),
+        )
+        return forces, unloaded_derivatives_to_zero(loaded, d)
