@@ -1,16 +1,20 @@
-"""Checks of a tyre model over the load range it will be used in.
+"""Checks of a tyre model: over the load range it will be used in, and of its partials.
 
 A property file can be valid as a file and still describe an unphysical tyre at some loads: the
 FSAE default file's longitudinal slip stiffness Fz (PKX1 + PKX2 dfz) turns negative above
 1.625 FNOMIN, for instance. Such a range is reported so an engineer knows before trusting a
 result that relies on it (the solver flags the points: `tyre_warning`).
+
+`finite_difference_derivatives` estimates the partials of any model numerically, to check the
+analytic ones (`TyreModel.forces_and_derivatives`) or a Jacobian assembled from them.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from cornerlab.tyre.base import TyreModel
+from cornerlab.tyre.base import Side, TyreDerivatives, TyreModel, TyrePartials
 
 SLIP_STEP = 1e-4
 """Slip ratio and slip-angle step for the stiffness at free rolling [-], [rad]."""
@@ -48,3 +52,58 @@ def load_range_warnings(tyre: TyreModel, max_load: float, *, samples: int = 400)
                 f"{max_load:.0f} N): the tyre data are unphysical there"
             )
     return problems
+
+
+def finite_difference_derivatives(
+    tyre: TyreModel,
+    fz: ArrayLike,
+    kappa: ArrayLike,
+    alpha: ArrayLike,
+    gamma: ArrayLike,
+    *,
+    pressure: ArrayLike | None = None,
+    speed: ArrayLike | None = None,
+    side: Side = "left",
+    moments: bool = True,
+    step: float = 1e-5,
+) -> TyreDerivatives:
+    """Partials of `tyre.forces` by fourth-order central differences (a check of the
+    analytic `forces_and_derivatives`, or of a Jacobian built from it).
+
+    (8 (f(x + h) - f(x - h)) - (f(x + 2h) - f(x - 2h))) / (12 h) has an error of order
+    h⁴ f⁽⁵⁾ plus the round-off eps |f| / h. `step` is h for kappa [-], alpha and gamma [rad]; for
+    Fz it is `step` times the tyre's nominal load (4000 N when it has none). 1e-5 balances the two
+    for tyre forces (length scales of slip ~0.01-0.1, of load ~Fz0); at a kink (|gamma| at
+    gamma = 0, a clamp) the difference straddles two branches and is only first-order accurate.
+    """
+    fz_a, kappa_a, alpha_a, gamma_a = np.broadcast_arrays(
+        *(np.asarray(v, dtype=float) for v in (fz, kappa, alpha, gamma))
+    )
+    nominal = float(getattr(tyre, "nominal_load", 4000.0))
+    steps = {"fz": step * nominal, "kappa": step, "alpha": step, "gamma": step}
+    base = {"fz": fz_a, "kappa": kappa_a, "alpha": alpha_a, "gamma": gamma_a}
+    names = ("fx", "fy", "my", "mz")
+    partials: dict[str, dict[str, np.ndarray]] = {name: {} for name in names}
+    for variable, h in steps.items():
+        shifted = []
+        for offset in (h, -h, 2.0 * h, -2.0 * h):
+            moved = dict(base)
+            moved[variable] = base[variable] + offset
+            shifted.append(
+                tyre.forces(
+                    moved["fz"],
+                    moved["kappa"],
+                    moved["alpha"],
+                    moved["gamma"],
+                    pressure=pressure,
+                    speed=speed,
+                    side=side,
+                    moments=moments,
+                )
+            )
+        plus, minus, plus2, minus2 = shifted
+        for name in names:
+            near = getattr(plus, name) - getattr(minus, name)
+            far = getattr(plus2, name) - getattr(minus2, name)
+            partials[name][variable] = (8.0 * near - far) / (12.0 * h)
+    return TyreDerivatives(*(TyrePartials(**partials[name]) for name in names))
