@@ -85,6 +85,30 @@ def test_malformed_files_name_the_line(text: str, line: int, fragment: str) -> N
     assert fragment in str(info.value)
 
 
+@pytest.mark.parametrize(
+    "value", ["nan", "NaN", "inf", "-inf", "+Infinity", "1e309", "-1e309", "1.0D+309"]
+)
+def test_non_finite_numbers_are_refused_naming_key_file_and_line(value: str) -> None:
+    # issue 16 item 8: such a file parsed and gave NaN forces; the reader refuses it at once.
+    text = MF61_REFERENCE_TIR.read_text().replace("PDY1 = ", f"PDY1 = {value} $ was ", 1)
+    line = 1 + next(i for i, row in enumerate(text.splitlines()) if row.startswith("PDY1 ="))
+    with pytest.raises(TirError) as info:
+        parse_tir(text, "upload.tir")
+    assert str(info.value) == (f"upload.tir:{line}: PDY1 must be a finite number (got {value!r})")
+    with pytest.raises(TirError, match=rf"^upload.tir:{line}: PDY1 must be a finite number"):
+        MagicFormulaTyre.from_text(text, source="upload.tir")
+
+
+def test_non_finite_numbers_are_refused_in_any_key_and_table_row() -> None:
+    # Not only coefficients: a key no model reads, and a bare table row.
+    with pytest.raises(TirError, match=r"^t.tir:2: MY_OWN_KEY must be a finite number"):
+        parse_tir("[MODEL]\nMY_OWN_KEY = inf\n", "t.tir")
+    with pytest.raises(TirError, match=r"^t.tir:3: table row values must be finite numbers"):
+        parse_tir("[SHAPE]\n{radial width}\n 1.0 nan\n", "t.tir")
+    # Large finite numbers are still numbers.
+    assert parse_tir("[MODEL]\nFZMAX = 1e308\n").number("FZMAX") == 1e308
+
+
 def test_every_example_file_parses_and_builds() -> None:
     versions = {}
     for path in ALL_EXAMPLE_TIR:

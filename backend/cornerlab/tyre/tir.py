@@ -11,6 +11,7 @@ non-coefficient sections `[UNITS]` and `[MDI_HEADER]`. Unknown keys and sections
 from __future__ import annotations
 
 import hashlib
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -125,20 +126,28 @@ def _parse_value(raw: str, source: str, line: int, key: str) -> TirValue:
             raise TirError(f"{source}:{line}: unexpected text after the quoted value of {key}")
         return raw[1:end].strip()
     try:
-        return float(_FORTRAN_EXPONENT_RE.sub("e", raw))
+        number = float(_FORTRAN_EXPONENT_RE.sub("e", raw))
     except ValueError:
         # A bare word (e.g. FILE_FORMAT = ASCII) is kept as text; a coefficient that must be a
         # number is checked, with this line number, when a model reads it.
         if " " in raw or "=" in raw:
             raise TirError(f"{source}:{line}: cannot read the value of {key}: {raw!r}") from None
         return raw
+    if not math.isfinite(number):
+        # nan, inf or a number beyond the float range (1e309): no tyre property is one, and
+        # it would silently turn the forces into NaN.
+        raise TirError(f"{source}:{line}: {key} must be a finite number (got {raw!r})")
+    return number
 
 
-def _table_row(text: str) -> tuple[float, ...] | None:
+def _table_row(text: str, source: str, line: int) -> tuple[float, ...] | None:
     try:
-        return tuple(float(_FORTRAN_EXPONENT_RE.sub("e", t)) for t in text.split())
+        row = tuple(float(_FORTRAN_EXPONENT_RE.sub("e", t)) for t in text.split())
     except ValueError:
         return None
+    if not all(math.isfinite(value) for value in row):
+        raise TirError(f"{source}:{line}: table row values must be finite numbers (got {text!r})")
+    return row
 
 
 def parse_tir(text: str, source: str = "<tir>") -> TirFile:
@@ -156,7 +165,8 @@ def parse_tir(text: str, source: str = "<tir>") -> TirFile:
     Raises
     ------
     TirError : `source:line: reason` for a malformed line, a key outside any section, a key
-        repeated within one section, or a file without any section.
+        repeated within one section, a number that is not finite (nan, inf, 1e309), or a file
+        without any section.
     """
     sections: dict[str, dict[str, TirValue]] = {}
     line_numbers: dict[tuple[str, str], int] = {}
@@ -181,7 +191,7 @@ def parse_tir(text: str, source: str = "<tir>") -> TirFile:
                 raise TirError(f"{source}:{number}: malformed table header {body!r}")
             continue
         if "=" not in body:
-            row = _table_row(body)
+            row = _table_row(body, source, number)
             if row is None or current is None:
                 raise TirError(f"{source}:{number}: expected KEY = value (got {body!r})")
             tables.setdefault(current, []).append(row)
