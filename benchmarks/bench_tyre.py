@@ -4,11 +4,13 @@ For each model (the MF 6.1, MF 5.2 and MF 6.2 sample files, the simple and the l
 times `forces` with the moments (the default call) and without (the solver's call), and
 `forces_and_derivatives` the same two ways, at 1 element and at 4,096 elements. The fixed cost is
 the time of a one-element call less one element's cost; the cost per element is the slope between
-the two sizes. Each figure is the minimum of 3 repeats of a loop of calls; the ratios are taken
-within the run, since the 2-core machine is shared and absolute times move with its load.
+the two sizes. Times are the CPU time of the timing thread (`time.thread_time`), so that time the
+process spends descheduled on the shared 2-core machine does not count; each figure is the
+minimum over 3 rounds of a loop of calls, and the ratios are taken within the run.
 
 `--baseline REV` also measures the `forces` calls of git revision REV (its `backend/` exported to
-a temporary directory and timed in a subprocess, right after this tree) and prints the ratios.
+a temporary directory and timed in a subprocess), interleaved round by round with this tree's, so
+that both see the same load.
 
 Run by hand: `.venv/bin/python benchmarks/bench_tyre.py [--baseline REV]`.
 """
@@ -34,7 +36,7 @@ REPO = Path(__file__).resolve().parents[1]
 REPEATS = 3
 SMALL, LARGE = 1, 4096
 SOLVER_SIZE = 2 * 41 * 41  # one axle's two wheels over a 41 x 41 grid
-CALL_TIME = 0.15  # seconds per timed loop, so that a one-element loop has ~1,000 calls
+CALL_TIME = 0.1  # CPU seconds per timed loop, so that a one-element loop has ~1,000 calls
 
 
 def models() -> dict[str, Any]:
@@ -73,19 +75,20 @@ def inputs(size: int, nominal_load: float) -> tuple[np.ndarray, ...]:
 
 
 def seconds_per_call(call: Callable[[], object]) -> float:
+    """CPU seconds per call of the best of a few loops of about CALL_TIME."""
     call()
-    start = time.perf_counter()
+    start = time.thread_time()
     count = 0
-    while time.perf_counter() - start < 0.02:
+    while time.thread_time() - start < 0.02:
         call()
         count += 1
     number = max(1, int(count * CALL_TIME / 0.02))
     best = float("inf")
-    for _ in range(REPEATS):
-        start = time.perf_counter()
+    for _ in range(2):
+        start = time.thread_time()
         for _ in range(number):
             call()
-        best = min(best, (time.perf_counter() - start) / number)
+        best = min(best, (time.thread_time() - start) / number)
     return best
 
 
@@ -119,31 +122,31 @@ def fixed_and_slope(row: dict[str, float], what: str) -> tuple[float, float]:
     return small - SMALL * slope, slope
 
 
-def baseline(revision: str) -> dict[str, dict[str, float]]:
-    """The `forces` figures of `revision`, measured in a subprocess on its exported backend."""
-    archive = subprocess.run(
-        ["git", "-C", str(REPO), "archive", "--format=tar", revision, "backend"],
+def measure_revision(tree: Path) -> dict[str, dict[str, float]]:
+    """`measure` run in a subprocess on the exported backend `tree`."""
+    done = subprocess.run(
+        [sys.executable, __file__, "--json"],
         check=True,
         capture_output=True,
-    ).stdout
-    with tempfile.TemporaryDirectory() as tmp:
-        with tarfile.open(fileobj=BytesIO(archive)) as tar:
-            tar.extractall(tmp, filter="data")
-        done = subprocess.run(
-            [sys.executable, __file__, "--json"],
-            check=True,
-            capture_output=True,
-            text=True,
-            env={"PYTHONPATH": str(Path(tmp) / "backend"), "PATH": "/usr/bin:/bin"},
-        )
+        text=True,
+        env={"PYTHONPATH": str(tree), "PATH": "/usr/bin:/bin"},
+    )
     result: dict[str, dict[str, float]] = json.loads(done.stdout)
     return result
 
 
+def best(rounds: list[dict[str, dict[str, float]]]) -> dict[str, dict[str, float]]:
+    """The minimum of each figure over the rounds."""
+    return {
+        name: {key: min(r[name][key] for r in rounds) for key in rounds[0][name]}
+        for name in rounds[0]
+    }
+
+
 def report(figures: dict[str, dict[str, float]], before: dict[str, dict[str, float]]) -> None:
     us = 1e6
-    print(f"Tyre evaluation, min of {REPEATS}; fixed = 1-element call less one element, ")
-    print(f"per element = slope from {SMALL} to {LARGE} elements (speed given, pressure nominal)")
+    print(f"Tyre evaluation, CPU time, min of {REPEATS} rounds (speed given, pressure nominal);")
+    print(f"fixed = 1-element call less one element, per element = slope {SMALL} to {LARGE}")
     for name, row in figures.items():
         print(f"\n{name}")
         for tag, label in (("moments", "with Mz, Mx"), ("solver", "moments=False")):
@@ -172,12 +175,24 @@ def main() -> None:
     parser.add_argument("--baseline", metavar="REV", help="also time revision REV's forces")
     parser.add_argument("--json", action="store_true", help="print the raw figures as JSON")
     args = parser.parse_args()
-    figures = measure()
     if args.json:
-        print(json.dumps(figures))
+        print(json.dumps(measure()))
         return
-    before = baseline(args.baseline) if args.baseline else {}
-    report(figures, before)
+    with tempfile.TemporaryDirectory() as tmp:
+        if args.baseline:
+            archive = subprocess.run(
+                ["git", "-C", str(REPO), "archive", "--format=tar", args.baseline, "backend"],
+                check=True,
+                capture_output=True,
+            ).stdout
+            with tarfile.open(fileobj=BytesIO(archive)) as tar:
+                tar.extractall(tmp, filter="data")
+        now, then = [], []
+        for _ in range(REPEATS):
+            now.append(measure())
+            if args.baseline:
+                then.append(measure_revision(Path(tmp) / "backend"))
+    report(best(now), best(then) if then else {})
 
 
 if __name__ == "__main__":

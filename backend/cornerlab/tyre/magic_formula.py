@@ -61,6 +61,7 @@ from cornerlab.tyre.mf.pure_slip import (
     pure_lateral,
     pure_longitudinal,
 )
+from cornerlab.tyre.mf.shape import ZERO
 from cornerlab.tyre.tir import TirError, TirFile, parse_tir, read_tir_text, sha256_of_text
 
 
@@ -341,9 +342,9 @@ class MagicFormulaTyre:
         gamma_a = np.asarray(gamma, dtype=float)
         p_a = None if pressure is None else np.asarray(pressure, dtype=float)
         v_a = None if speed is None else np.asarray(speed, dtype=float)
-        if p_a is not None and (p_a <= 0.0).any():
+        if p_a is not None and (p_a <= ZERO).any():
             raise ValueError(f"pressure must be > 0 Pa (got min {np.min(p_a):g})")
-        if v_a is not None and (v_a < 0.0).any():
+        if v_a is not None and (v_a < ZERO).any():
             raise ValueError(f"speed must be >= 0 m/s (got min {np.min(v_a):g}); no reversing")
         shape = fz_a.shape
         if not (
@@ -379,7 +380,7 @@ class MagicFormulaTyre:
         if mirror:
             alpha_f = -alpha_f
             gamma_f = -gamma_f
-        loaded = fz_f > 0.0
+        loaded = fz_f > ZERO
         all_loaded = bool(loaded.all())
         result = evaluate(
             self._terms,
@@ -395,18 +396,23 @@ class MagicFormulaTyre:
             overturning=self._has_mx,
             derivatives=derivatives,
         )
+        one_d = len(shape) == 1  # the evaluation's own shape: nothing to reshape
+
+        def out(a: np.ndarray) -> np.ndarray:
+            return a if one_d else a.reshape(shape)
+
         fx, fy = result.fx, result.fy
         zeros = np.zeros(shape)
-        my = zeros if result.my is None else result.my.reshape(shape)
-        mz = zeros if result.mz is None else result.mz.reshape(shape)
-        mx = zeros if result.mx is None else result.mx.reshape(shape)
+        my = zeros if result.my is None else out(result.my)
+        mz = zeros if result.mz is None else out(result.mz)
+        mx = zeros if result.mx is None else out(result.mx)
         if mirror:
             fy = -fy
             if result.mz is not None:
                 mz = -mz
             if result.mx is not None:
                 mx = -mx
-        forces = TyreForces(fx.reshape(shape), fy.reshape(shape), mz, my, mx)
+        forces = TyreForces(out(fx), out(fy), mz, my, mx)
         if not all_loaded:
             forces = unloaded_to_zero(loaded.reshape(shape), *_fields(forces))
         if result.partials is None:
@@ -423,10 +429,7 @@ class MagicFormulaTyre:
                 fz_p, kappa_p = -fz_p, -kappa_p
             elif mirror:
                 alpha_p, gamma_p = -alpha_p, -gamma_p
-            return TyrePartials(
-                fz_p.reshape(shape), kappa_p.reshape(shape), alpha_p.reshape(shape),
-                gamma_p.reshape(shape),
-            )  # fmt: skip
+            return TyrePartials(out(fz_p), out(kappa_p), out(alpha_p), out(gamma_p))
 
         fx_p, fy_p, my_p, mz_p = result.partials
         derivatives_out = TyreDerivatives(

@@ -187,41 +187,38 @@ class SimpleMagicFormulaTyre:
         if not derivatives:
             return forces, None
 
-        grip_slope = np.where(
-            1.0 + self.load_sensitivity * (load - fz0) / fz0 > MIN_GRIP_FACTOR,
-            self.load_sensitivity / fz0,
-            0.0,
-        )
-        grip = mux / self.mu_x
-        relative_slope = grip_slope / grip  # d ln(mu) / dFz = -d ln(B) / dFz [1/N]
-        dsx = (-sx * relative_slope, bx, 0.0, 0.0)  # per Fz, kappa, alpha, gamma
-        dsy = (-sy * relative_slope, 0.0, by, by * camber_ratio)
-        # g'(rho) = C cos(C atan w) / (1 + w²) (1 - E + E / (1 + rho²)); h' = (g' - h) / rho.
+        # d ln(mu) / dFz = -d ln(B) / dFz [1/N]; zero past the grip floor.
+        free = 1.0 + self.load_sensitivity * (load - fz0) / fz0 > MIN_GRIP_FACTOR
+        grip_slope = np.where(free, self.load_sensitivity / fz0, 0.0)  # d grip / dFz [1/N]
+        relative_slope = grip_slope / (mux / self.mu_x)
+        # g'(rho) = C cos(C atan w) / (1 + w²) (1 - E + E / (1 + rho²)); (h rho)' = g', so
+        # h'(rho) / rho = (g' - h) / rho², finite at 0 (h is even); below 1e-100, where rho²
+        # underflows, the terms it multiplies (of order rho²) are nil anyway.
         through = 1.0 / (1.0 + rho * rho)
         dgx = cx * np.cos(cx * np.arctan(wx)) / (1.0 + wx * wx) * (1.0 - ex + ex * through)
         dgy = cy * np.cos(cy * np.arctan(wy)) / (1.0 + wy * wy) * (1.0 - ey + ey * through)
-        # h'(rho) / rho -> h''(0), finite; below 1e-100 (where rho² would underflow) the term it
-        # multiplies, of order rho², is nil anyway.
         curving = rho > 1e-100
         rho2 = np.where(curving, rho * rho, 1.0)
-        dhx_rho = np.where(curving, (dgx - hx) / rho2, 0.0)
-        dhy_rho = np.where(curving, (dgy - hy) / rho2, 0.0)
+        mx_ = np.where(curving, (dgx - hx) / rho2, 0.0)
+        my_ = np.where(curving, (dgy - hy) / rho2, 0.0)
         dx_load = mux * load
         dy_load = muy * load
-        ddx_dfz = mux + load * self.mu_x * grip_slope
-        ddy_dfz = muy + load * self.mu_y * grip_slope
-        fx_p, fy_p = [], []
-        for i in range(4):
-            rho_rho = sx * dsx[i] + sy * dsy[i]  # rho drho
-            fx_p.append(dx_load * (dhx_rho * rho_rho * sx + hx * dsx[i]))
-            fy_p.append(-dy_load * (dhy_rho * rho_rho * sy + hy * dsy[i]))
-        fx_p[0] = fx_p[0] + ddx_dfz * hx * sx
-        fy_p[0] = fy_p[0] - ddy_dfz * hy * sy
-        shape = fx.shape
-        d = TyreDerivatives(
-            TyrePartials(*(np.broadcast_to(p, shape) + 0.0 for p in fx_p)),
-            TyrePartials(*(np.broadcast_to(p, shape) + 0.0 for p in fy_p)),
-            zero_partials(shape),
-            zero_partials(shape),
+        # With ds_x = (-s_x dln(mu), B_x, 0, 0) and ds_y = (-s_y dln(mu), 0, B_y, B_y C_g / C_a)
+        # per (Fz, kappa, alpha, gamma), and drho = -rho dln(mu) in Fz:
+        fx_alpha = dx_load * mx_ * sx * sy * by
+        fy_alpha = -dy_load * by * (my_ * sy * sy + hy)
+        fx_p = TyrePartials(
+            (mux + load * self.mu_x * grip_slope) * hx * sx - dx_load * sx * relative_slope * dgx,
+            dx_load * bx * (mx_ * sx * sx + hx),
+            fx_alpha,
+            fx_alpha * camber_ratio,
         )
+        fy_p = TyrePartials(
+            -(muy + load * self.mu_y * grip_slope) * hy * sy + dy_load * sy * relative_slope * dgy,
+            -dy_load * my_ * sx * sy * bx,
+            fy_alpha,
+            fy_alpha * camber_ratio,
+        )
+        shape = fx.shape
+        d = TyreDerivatives(fx_p, fy_p, zero_partials(shape), zero_partials(shape))
         return forces, unloaded_derivatives_to_zero(loaded, d)
