@@ -12,7 +12,12 @@ minimum over 3 rounds of a loop of calls, and the ratios are taken within the ru
 a temporary directory and timed in a subprocess), interleaved round by round with this tree's, so
 that both see the same load.
 
-Run by hand: `.venv/bin/python benchmarks/bench_tyre.py [--baseline REV]`.
+`--derivatives` prints instead the agreement of the analytic partials with finite differences
+(`cornerlab.tyre.checks.derivative_errors`): the worst relative error of each partial on each
+sample `.tir` file, over the grid of `tests/tyre/test_tyre_derivatives.py` (use mode 221, both
+sides, 20 m/s).
+
+Run by hand: `.venv/bin/python benchmarks/bench_tyre.py [--baseline REV | --derivatives]`.
 """
 
 from __future__ import annotations
@@ -170,11 +175,43 @@ def report(figures: dict[str, dict[str, float]], before: dict[str, dict[str, flo
                 )
 
 
+def derivative_table() -> None:
+    """Worst relative error per partial per sample file (analytic vs finite differences)."""
+    from cornerlab.tyre import MagicFormulaTyre
+    from cornerlab.tyre.checks import derivative_errors
+
+    files = sorted((REPO / "examples" / "tyres").glob("*/*.tir"))
+    files += sorted((REPO / "tests" / "data" / "tyre_reference").glob("*.tir"))
+    quantities, variables = ("fx", "fy", "my", "mz"), ("fz", "kappa", "alpha", "gamma")
+    header = " ".join(f"d{q}/d{v}"[:9].rjust(9) for q in quantities for v in variables)
+    print(f"{'file (MF version)':50s} {header}")
+    for path in files:
+        tyre = MagicFormulaTyre.from_file(path)
+        loads = np.array([0.3, 0.7, 1.0, 1.4, 2.0]) * tyre.nominal_load
+        kappas = [0.0, 0.02, -0.02, 0.08, -0.08, 0.25, -0.25]
+        alphas = [0.0, 0.01, -0.01, 0.05, -0.05, 0.15, -0.15, 0.4, -0.4]
+        gammas = [0.01, -0.01, 0.04, -0.04, 0.08, -0.08]
+        points = [g.ravel() for g in np.meshgrid(loads, kappas, alphas, gammas, indexing="ij")]
+        worst: dict[tuple[str, str], float] = {}
+        for side in ("left", "right"):
+            for key, error in derivative_errors(tyre, *points, speed=20.0, side=side).items():
+                worst[key] = max(worst.get(key, 0.0), error)
+        cells = " ".join(f"{worst[(q, v)]:9.1e}" for q in quantities for v in variables)
+        name = f"{path.parent.name}/{path.name} ({tyre.version})"
+        print(f"{name:50s} {cells}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", metavar="REV", help="also time revision REV's forces")
     parser.add_argument("--json", action="store_true", help="print the raw figures as JSON")
+    parser.add_argument(
+        "--derivatives", action="store_true", help="print the finite-difference agreement"
+    )
     args = parser.parse_args()
+    if args.derivatives:
+        derivative_table()
+        return
     if args.json:
         print(json.dumps(measure()))
         return

@@ -8,10 +8,11 @@ truncation error, h⁴ f⁽⁵⁾, is below 1e-9 relative where the forces vary 
 or more, and its round-off, eps |F| / h, ~1e-11 |F| per unit slip; a plain central difference
 with h = 1e-5 was found off by 6e-5 at 3 Fz0, where dFy/dkappa has a third derivative of 3e9.
 
-"Relative" is |analytic - difference| / max(|difference|, 1e-3 S), S the larger of the partial's
-peak on the grid and the quantity's peak per unit of the variable (per Fz0 for the load): a
-partial that is nowhere larger than a thousandth of that scale (Fx's camber partial of a file
-without camber terms, ~1e-7 N/rad) is judged against that thousandth, not against round-off.
+"Relative" is that of `derivative_errors`: |analytic - difference| / max(|difference|, 1e-3 S),
+S the larger of the partial's peak on the grid and the quantity's peak per unit of the variable
+(per Fz0 for the load): a partial that is nowhere larger than a thousandth of that scale (Fx's
+camber partial of a file without camber terms, ~1e-7 N/rad) is judged against that thousandth,
+not against the round-off of the difference.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from cornerlab.tyre import (
     TyreForces,
     TyreModel,
 )
-from cornerlab.tyre.checks import finite_difference_derivatives
+from cornerlab.tyre.checks import derivative_errors, finite_difference_derivatives
 from tests.tyre.conftest import ALL_EXAMPLE_TIR, MF61_REFERENCE_TIR
 
 QUANTITIES = ("fx", "fy", "my", "mz")
@@ -72,20 +73,7 @@ def worst_relative_errors(
     **options: object,
 ) -> dict[tuple[str, str], float]:
     """(quantity, variable) -> worst relative difference analytic vs finite difference."""
-    forces, analytic = tyre.forces_and_derivatives(*points, **options)  # type: ignore[arg-type]
-    numeric = finite_difference_derivatives(tyre, *points, **options)  # type: ignore[arg-type]
-    nominal = float(getattr(tyre, "nominal_load", 4000.0))
-    worst = {}
-    for quantity in QUANTITIES:
-        peak_value = float(np.max(np.abs(getattr(forces, quantity))))
-        for variable in VARIABLES:
-            a = getattr(getattr(analytic, quantity), variable)
-            n = getattr(getattr(numeric, quantity), variable)
-            per_unit = peak_value / (nominal if variable == "fz" else 1.0)
-            scale = max(float(np.max(np.abs(n))), per_unit, 1e-300)
-            error = np.abs(a - n) / np.maximum(np.abs(n), 1e-3 * scale)
-            worst[(quantity, variable)] = float(np.max(error))
-    return worst
+    return derivative_errors(tyre, *points, **options)
 
 
 def assert_agree(worst: dict[tuple[str, str], float]) -> None:

@@ -6,10 +6,13 @@ FSAE default file's longitudinal slip stiffness Fz (PKX1 + PKX2 dfz) turns negat
 result that relies on it (the solver flags the points: `tyre_warning`).
 
 `finite_difference_derivatives` estimates the partials of any model numerically, to check the
-analytic ones (`TyreModel.forces_and_derivatives`) or a Jacobian assembled from them.
+analytic ones (`TyreModel.forces_and_derivatives`) or a Jacobian assembled from them;
+`derivative_errors` compares the two.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -107,3 +110,36 @@ def finite_difference_derivatives(
             far = getattr(plus2, name) - getattr(minus2, name)
             partials[name][variable] = (8.0 * near - far) / (12.0 * h)
     return TyreDerivatives(*(TyrePartials(**partials[name]) for name in names))
+
+
+def derivative_errors(
+    tyre: TyreModel,
+    fz: ArrayLike,
+    kappa: ArrayLike,
+    alpha: ArrayLike,
+    gamma: ArrayLike,
+    **options: Any,
+) -> dict[tuple[str, str], float]:
+    """Worst relative difference between the analytic partials and finite differences.
+
+    Returns (quantity, variable) -> max over the points of |analytic - numeric| /
+    max(|numeric|, 1e-3 S), where S is the larger of the partial's peak over the points and the
+    quantity's peak per unit of the variable (per nominal load for Fz). The floor keeps a partial
+    that is nowhere larger than a thousandth of that scale (Fx's camber partial of a tyre without
+    camber terms, ~1e-7 N/rad) from being judged against the round-off of the difference.
+    `options` are those of `forces` (pressure, speed, side, moments).
+    """
+    forces, analytic = tyre.forces_and_derivatives(fz, kappa, alpha, gamma, **options)
+    numeric = finite_difference_derivatives(tyre, fz, kappa, alpha, gamma, **options)
+    nominal = float(getattr(tyre, "nominal_load", 4000.0))
+    worst = {}
+    for quantity in ("fx", "fy", "my", "mz"):
+        peak_value = float(np.max(np.abs(getattr(forces, quantity))))
+        for variable in ("fz", "kappa", "alpha", "gamma"):
+            a = getattr(getattr(analytic, quantity), variable)
+            n = getattr(getattr(numeric, quantity), variable)
+            per_unit = peak_value / (nominal if variable == "fz" else 1.0)
+            scale = max(float(np.max(np.abs(n))), per_unit, 1e-300)
+            error = np.abs(a - n) / np.maximum(np.abs(n), 1e-3 * scale)
+            worst[(quantity, variable)] = float(np.max(error))
+    return worst

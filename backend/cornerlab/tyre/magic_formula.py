@@ -123,7 +123,7 @@ def evaluate(
     alpha: np.ndarray,
     gamma: np.ndarray,
     pf: PressureFactors,
-    speed: np.ndarray | float,
+    speed: np.ndarray,
     *,
     moments: bool,
     rolling_resistance_moment: bool,
@@ -134,7 +134,7 @@ def evaluate(
 
     Inputs are 1-D float arrays of one length: load [N] (>= 0), slip [-], slip angle [rad],
     inclination [rad]; `pf` the pressure factors (`pressure_factors`), `speed` the forward speed
-    [m/s] (>= 0, a float or such an array). Equation numbers in the section modules refer to
+    [m/s] (>= 0, 0-d or such an array). Equation numbers in the section modules refer to
     Pacejka (2012) Appendix 3 (4.E..) and Besselink et al. (2010) (A..).
     """
     c = terms.coefficients
@@ -234,6 +234,8 @@ class MagicFormulaTyre:
         self._has_mx = any(getattr(c, f"QSX{i}") != 0.0 for i in range(1, 15))
         self._terms = precompute(c, mf52=self.version == "5.2")
         self._nominal_factors = pressure_factors(c, self.inflation_pressure, self.use_mode)
+        self._reference_speed = np.asarray(self.reference_speed, dtype=float)
+        self._factor_cache: dict[float, PressureFactors] = {}
 
     @classmethod
     def from_file(
@@ -274,6 +276,16 @@ class MagicFormulaTyre:
     def has_overturning_moment(self) -> bool:
         """True when the file has overturning-moment coefficients (a non-zero QSX1..QSX14)."""
         return self._has_mx
+
+    def _pressure_factors_at(self, pressure: float) -> PressureFactors:
+        """Pressure factors at one pressure [Pa], kept for the last few pressures asked for."""
+        factors = self._factor_cache.get(pressure)
+        if factors is None:
+            if len(self._factor_cache) >= 16:
+                self._factor_cache.clear()
+            factors = pressure_factors(self.coefficients, pressure, self.use_mode)
+            self._factor_cache[pressure] = factors
+        return factors
 
     def forces(
         self,
@@ -357,23 +369,25 @@ class MagicFormulaTyre:
             shapes = [a.shape for a in (fz_a, kappa_a, alpha_a, gamma_a, p_a, v_a) if a is not None]
             shape = np.broadcast_shapes(*shapes)
 
+        one_d = len(shape) == 1  # the evaluation's own shape: nothing to reshape
+
         def flat(a: np.ndarray) -> np.ndarray:
-            return a.reshape(-1) if a.shape == shape else np.broadcast_to(a, shape).reshape(-1)
+            if a.shape == shape:
+                return a if one_d else a.reshape(-1)
+            return np.broadcast_to(a, shape).reshape(-1)
 
         fz_f, kappa_f, alpha_f, gamma_f = flat(fz_a), flat(kappa_a), flat(alpha_a), flat(gamma_a)
-        c = self.coefficients
         if p_a is None:
             pf = self._nominal_factors
         elif p_a.ndim == 0:
-            pf = pressure_factors(c, float(p_a), self.use_mode)
+            pf = self._pressure_factors_at(float(p_a))
         else:
-            pf = pressure_factors(c, flat(p_a), self.use_mode)
-        speed_f: np.ndarray | float
-        # A scalar speed stays a numpy scalar: V = 0 must give inf in VXLOW / V, not an error.
+            pf = pressure_factors(self.coefficients, flat(p_a), self.use_mode)
+        # One speed stays a 0-d array (V = 0 then gives inf in VXLOW / V, not an exception).
         if v_a is None:
-            speed_f = np.float64(self.reference_speed)
+            speed_f = self._reference_speed
         elif v_a.ndim == 0:
-            speed_f = np.float64(v_a)
+            speed_f = v_a
         else:
             speed_f = flat(v_a)
         mirror = side != self.side
@@ -396,7 +410,6 @@ class MagicFormulaTyre:
             overturning=self._has_mx,
             derivatives=derivatives,
         )
-        one_d = len(shape) == 1  # the evaluation's own shape: nothing to reshape
 
         def out(a: np.ndarray) -> np.ndarray:
             return a if one_d else a.reshape(shape)

@@ -99,8 +99,8 @@ class Inputs(NamedTuple):
     """Inclination angle [rad] (clamped in limit modes)."""
     raw_kappa: np.ndarray
     """Longitudinal slip as given [-] (My's locked-wheel fade reads it)."""
-    speed: np.ndarray | float
-    """Forward speed [m/s]."""
+    speed: np.ndarray
+    """Forward speed [m/s] (0-d for one speed)."""
     dfz: np.ndarray
     """Normalised load increment (Fz - Fz0') / Fz0' (4.E2a)."""
     alpha_s: np.ndarray
@@ -143,11 +143,11 @@ def prepare_inputs(
     kappa: np.ndarray,
     alpha: np.ndarray,
     gamma: np.ndarray,
-    speed: np.ndarray | float,
+    speed: np.ndarray,
     derivatives: bool,
 ) -> Inputs:
     """Inputs of the equations from 1-D load [N] (>= 0), slip [-], slip angle [rad],
-    inclination [rad] and speed [m/s] (>= 0; a float or a 1-D array)."""
+    inclination [rad] and speed [m/s] (>= 0; 0-d or 1-D)."""
     raw_kappa = kappa
     smooth: np.ndarray | None = None
     fz_mz = fz

@@ -31,18 +31,21 @@ ONE = constant(1.0)
 TWO = constant(2.0)
 EPS = constant(1e-6)
 """Pacejka's small number (4.E6a) protecting the B-factor and Kya denominators [-]."""
-_TWO_EPS = constant(2e-6)
 
 
 def sign(x: np.ndarray) -> np.ndarray:
-    """MFeval's sign: +1 for x >= 0 (zero included), else -1 (exact, without `np.where`)."""
-    return (x >= ZERO) * TWO - ONE
+    """MFeval's sign: +1 for x >= 0 (zero included), else -1.
+
+    copysign is exact; adding +0 first turns -0 into +0 and changes no other value, so -0
+    counts as zero, as in MFeval's x >= 0 test.
+    """
+    return np.copysign(ONE, x + ZERO)
 
 
 def signed_eps(x: np.ndarray) -> np.ndarray:
     """EPS sign(x) with MFeval's sign(0) = +1, so that a denominator y + EPS sign(x) with
-    y = 0 never vanishes (2 EPS - EPS is exactly EPS)."""
-    return (x >= ZERO) * _TWO_EPS - EPS
+    y = 0 never vanishes."""
+    return np.copysign(EPS, x + ZERO)
 
 
 def sine_shape(
