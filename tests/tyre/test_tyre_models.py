@@ -156,6 +156,22 @@ def test_mf_cornering_stiffness_follows_the_pressure_terms() -> None:
     assert abs(kya(3.0e5) / kya(2.0e5) - 1) > 0.05
 
 
+def test_setting_the_inflation_pressure_is_the_pressure_used_by_default() -> None:
+    # setup.convert sets a setup's pressure on the model after reading the file; the pressure
+    # factors, computed once per tyre, must follow (bit for bit those of pressure=...).
+    tyre = MagicFormulaTyre.from_file(MF61_REFERENCE_TIR)
+    args = (6000.0, np.array([0.0, 0.05]), np.array([0.04, -0.02]), 0.02)
+    given = tyre.forces(*args, pressure=2.2e5)
+    tyre.inflation_pressure = 2.2e5
+    for field in ("fx", "fy", "mz", "my", "mx"):
+        assert np.array_equal(getattr(tyre.forces(*args), field), getattr(given, field)), field
+    assert not np.array_equal(
+        given.fy, MagicFormulaTyre.from_file(MF61_REFERENCE_TIR).forces(*args).fy
+    )
+    with pytest.raises(ValueError, match="inflation_pressure must be > 0 Pa"):
+        tyre.inflation_pressure = 0.0
+
+
 def test_limit_check_mode_clamps_load_and_stops_at_standstill() -> None:
     strict = MagicFormulaTyre.from_file(MF61_EXAMPLE_TIR, use_mode=111)
     fz_max = strict.tir.number("FZMAX")

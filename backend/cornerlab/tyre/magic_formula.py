@@ -214,12 +214,12 @@ class MagicFormulaTyre:
         self.nominal_load = c.FNOMIN
         self.reference_speed = c.LONGVL
         self.nominal_pressure: float | None = tir.number("NOMPRES") if "NOMPRES" in tir else None
-        if "INFLPRES" in tir:
-            self.inflation_pressure = tir.number("INFLPRES")
-        else:
-            self.inflation_pressure = c.NOMPRES
-        if not self.inflation_pressure > 0:
+        inflation = tir.number("INFLPRES") if "INFLPRES" in tir else c.NOMPRES
+        if not inflation > 0:
             raise TirError(f"{tir.source}:{tir.line_of('INFLPRES')}: INFLPRES must be > 0")
+        self._terms = precompute(c, mf52=self.version == "5.2")
+        self._factor_cache: dict[float, PressureFactors] = {}
+        self.inflation_pressure = inflation
         self.vertical_stiffness: float | None = (
             tir.number("VERTICAL_STIFFNESS") if "VERTICAL_STIFFNESS" in tir else None
         )
@@ -232,10 +232,6 @@ class MagicFormulaTyre:
         self.side: Side = "left" if side_text == "LEFT" else "right"
         self._has_my = any(getattr(c, f"QSY{i}") != 0.0 for i in range(1, 7))
         self._has_mx = any(getattr(c, f"QSX{i}") != 0.0 for i in range(1, 15))
-        self._terms = precompute(c, mf52=self.version == "5.2")
-        self._nominal_factors = pressure_factors(c, self.inflation_pressure, self.use_mode)
-        self._reference_speed = np.asarray(self.reference_speed, dtype=float)
-        self._factor_cache: dict[float, PressureFactors] = {}
 
     @classmethod
     def from_file(
@@ -276,6 +272,20 @@ class MagicFormulaTyre:
     def has_overturning_moment(self) -> bool:
         """True when the file has overturning-moment coefficients (a non-zero QSX1..QSX14)."""
         return self._has_mx
+
+    @property
+    def inflation_pressure(self) -> float:
+        """INFLPRES (else NOMPRES) [Pa], or the setup's pressure; used when `forces` gets none."""
+        return self._inflation_pressure
+
+    @inflation_pressure.setter
+    def inflation_pressure(self, value: float) -> None:
+        # A setup may set its own pressure on the model (`setup.convert`): its pressure factors
+        # are computed here, once, as the file's are.
+        if not value > 0:
+            raise ValueError(f"inflation_pressure must be > 0 Pa (got {value!r})")
+        self._inflation_pressure = float(value)
+        self._nominal_factors = pressure_factors(self.coefficients, value, self.use_mode)
 
     def _pressure_factors_at(self, pressure: float) -> PressureFactors:
         """Pressure factors at one pressure [Pa], kept for the last few pressures asked for."""
@@ -385,7 +395,7 @@ class MagicFormulaTyre:
             pf = pressure_factors(self.coefficients, flat(p_a), self.use_mode)
         # One speed stays a 0-d array (V = 0 then gives inf in VXLOW / V, not an exception).
         if v_a is None:
-            speed_f = self._reference_speed
+            speed_f = np.asarray(self.reference_speed, dtype=float)
         elif v_a.ndim == 0:
             speed_f = v_a
         else:

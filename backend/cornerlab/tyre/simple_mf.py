@@ -154,6 +154,7 @@ class SimpleMagicFormulaTyre:
         side: Side,
         derivatives: bool,
     ) -> tuple[TyreForces, TyreDerivatives | None]:
+        """Forces, and their partials when `derivatives` (see the module docstring)."""
         check_side(side)
         fz_a, kappa_a, alpha_a, gamma_a = broadcast_inputs(fz, kappa, alpha, gamma)
         loaded = fz_a > 0.0
@@ -199,23 +200,23 @@ class SimpleMagicFormulaTyre:
         dgy = cy * np.cos(cy * np.arctan(wy)) / (1.0 + wy * wy) * (1.0 - ey + ey * through)
         curving = rho > 1e-100
         rho2 = np.where(curving, rho * rho, 1.0)
-        mx_ = np.where(curving, (dgx - hx) / rho2, 0.0)
-        my_ = np.where(curving, (dgy - hy) / rho2, 0.0)
+        hx_curve = np.where(curving, (dgx - hx) / rho2, 0.0)  # h_x'(rho) / rho
+        hy_curve = np.where(curving, (dgy - hy) / rho2, 0.0)
         dx_load = mux * load
         dy_load = muy * load
         # With ds_x = (-s_x dln(mu), B_x, 0, 0) and ds_y = (-s_y dln(mu), 0, B_y, B_y C_g / C_a)
         # per (Fz, kappa, alpha, gamma), and drho = -rho dln(mu) in Fz:
-        fx_alpha = dx_load * mx_ * sx * sy * by
-        fy_alpha = -dy_load * by * (my_ * sy * sy + hy)
+        fx_alpha = dx_load * hx_curve * sx * sy * by
+        fy_alpha = -dy_load * by * (hy_curve * sy * sy + hy)
         fx_p = TyrePartials(
             (mux + load * self.mu_x * grip_slope) * hx * sx - dx_load * sx * relative_slope * dgx,
-            dx_load * bx * (mx_ * sx * sx + hx),
+            dx_load * bx * (hx_curve * sx * sx + hx),
             fx_alpha,
             fx_alpha * camber_ratio,
         )
         fy_p = TyrePartials(
             -(muy + load * self.mu_y * grip_slope) * hy * sy + dy_load * sy * relative_slope * dgy,
-            -dy_load * my_ * sx * sy * bx,
+            -dy_load * hy_curve * sx * sy * bx,
             fy_alpha,
             fy_alpha * camber_ratio,
         )

@@ -28,10 +28,6 @@ class PressureFactors(NamedTuple):
     factors are 1, so this changes no figure of the reference data).
     """
 
-    pressure: np.ndarray
-    """Inflation pressure after the use-mode limits [Pa]."""
-    dpi: np.ndarray
-    """Normalised pressure increment (p - NOMPRES) / NOMPRES (4.E2b)."""
     mux: np.ndarray
     """(1 + PPX3 dpi + PPX4 dpi²) LMUX (4.E13)."""
     kxk: np.ndarray
@@ -59,15 +55,14 @@ class PressureFactors(NamedTuple):
 def pressure_factors(
     c: MagicFormulaCoefficients, pressure: np.ndarray | float, mode: UseMode
 ) -> PressureFactors:
-    """The pressure factors at `pressure` [Pa] (clamped to PRESMIN..PRESMAX in limit modes)."""
+    """The pressure factors at `pressure` [Pa] (clamped to PRESMIN..PRESMAX in limit modes),
+    from dpi = (p - NOMPRES) / NOMPRES (4.E2b)."""
     p = np.asarray(pressure, dtype=float)
     if mode.limits:
         p = np.clip(p, c.PRESMIN, c.PRESMAX)
     dpi = (p - c.NOMPRES) / c.NOMPRES
     fz0p = c.LFZO * c.FNOMIN
     factors = (
-        p,
-        dpi,
         (1.0 + c.PPX3 * dpi + c.PPX4 * dpi * dpi) * c.LMUX,
         (1.0 + c.PPX1 * dpi + c.PPX2 * dpi * dpi) * c.LKX,
         c.PKY1 * fz0p * (1.0 + c.PPY1 * dpi) * c.LKY,
