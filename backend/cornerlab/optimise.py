@@ -135,13 +135,24 @@ class OptimiseSpec(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
 
-    parameters: list[ParameterSpec] = Field(min_length=1, max_length=MAX_PARAMETERS)
-    analysis: AnalysisSpec
-    objective: ObjectiveSpec
-    constraints: list[ConstraintSpec] = Field(default_factory=list, max_length=20)
+    parameters: list[ParameterSpec] = Field(
+        min_length=1,
+        max_length=MAX_PARAMETERS,
+        description="Setup paths (or `params.<name>`): continuous (`min`, `max`) or discrete "
+        "(`values`).",
+    )
+    analysis: AnalysisSpec = Field(description="The analysis each evaluation runs.")
+    objective: ObjectiveSpec = Field(description="The output to maximise or minimise.")
+    constraints: list[ConstraintSpec] = Field(
+        default_factory=list, max_length=20, description="Bounds on other outputs."
+    )
     budget: int = Field(100, ge=2, le=MAX_BUDGET, description="Most evaluations.")
-    seed: int = Field(0, ge=0, le=2**32 - 1)
-    method: Method = DEFAULT_METHOD
+    seed: int = Field(0, ge=0, le=2**32 - 1, description="Seed of the method.")
+    method: Method = Field(
+        DEFAULT_METHOD,
+        description="`auto` (cobyqa for continuous parameters, else tpe), `cobyqa`, `tpe` or "
+        "`differential_evolution`.",
+    )
     batch: int = Field(
         8,
         ge=1,

@@ -21,6 +21,7 @@ import concurrent.futures
 import multiprocessing
 import os
 import signal
+import sys
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, Protocol, TypeVar
 
@@ -257,6 +258,18 @@ class DaskExecutor:
         self.close()
 
 
+def _in_dask_worker() -> bool:
+    if "distributed" not in sys.modules:  # a Dask worker has imported it; nobody else need
+        return False
+    from distributed import get_worker
+
+    try:
+        get_worker()
+    except ValueError:
+        return False
+    return True
+
+
 def make_executor(workers: int | None = None, *, dask: Any = None) -> Executor:
     """The executor for this process.
 
@@ -265,9 +278,13 @@ def make_executor(workers: int | None = None, *, dask: Any = None) -> Executor:
     workers : Local worker processes; None: one per core. 1 runs in this process.
     dask : A `distributed.Client` or a scheduler address; None reads `CORNERLAB_DASK_SCHEDULER`.
 
-    A Dask scheduler wins; else a daemonic process (the service's job workers may not have
+    A task already running on a Dask worker (a service job) gets the serial executor: it holds
+    a worker thread, and waiting there for tasks of its own could starve the cluster. Else a
+    Dask scheduler wins; else a daemonic process (the service's job workers may not have
     children) or `workers == 1` gets the serial executor; else a local process pool.
     """
+    if dask is None and _in_dask_worker():
+        return SerialExecutor()
     target = dask if dask is not None else os.environ.get(DASK_SCHEDULER_ENV) or None
     if target is not None:
         return DaskExecutor(target)

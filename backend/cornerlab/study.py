@@ -274,12 +274,22 @@ class StudySpec(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
 
-    parameters: list[ParameterSpec] = Field(min_length=1, max_length=MAX_PARAMETERS)
-    design: Literal["grid", "lhs", "sobol"] = "grid"
-    samples: int | None = Field(None, ge=2, le=MAX_SAMPLES, description="lhs and sobol only.")
-    seed: int = Field(0, ge=0, le=2**32 - 1)
-    analysis: AnalysisSpec
-    outputs: list[str] = Field(min_length=1, max_length=50)
+    parameters: list[ParameterSpec] = Field(
+        min_length=1,
+        max_length=MAX_PARAMETERS,
+        description="Setup paths (or `params.<name>`) with a range or discrete values.",
+    )
+    design: Literal["grid", "lhs", "sobol"] = Field(
+        "grid", description="Full factorial, Latin hypercube or scrambled Sobol' sequence."
+    )
+    samples: int | None = Field(
+        None, ge=2, le=MAX_SAMPLES, description="Points of an lhs or sobol design (sobol: 2^m)."
+    )
+    seed: int = Field(0, ge=0, le=2**32 - 1, description="Seed of the sampled designs.")
+    analysis: AnalysisSpec = Field(description="The analysis each sample runs.")
+    outputs: list[str] = Field(
+        min_length=1, max_length=50, description="Scalar outputs of the analysis, by name."
+    )
     tornado: bool = Field(
         True, description="One-at-a-time runs at each parameter's ends (2 per parameter)."
     )

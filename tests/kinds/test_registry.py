@@ -220,6 +220,18 @@ SMALL = {
     "wt": {"speed_kph": 100.0, "ay_mps2": 8.0},
     "handling": {"radius_m": [100.0], "gain_speed_kph": [50.0, 100.0]},
     "sweep": {**YMD, "parameter": "mass.total_kg", "values": [1250.0, 1350.0]},
+    "study": {
+        "parameters": [{"path": "mass.total_kg", "values": [1250.0, 1350.0]}],
+        "analysis": {"kind": "ymd", "params": YMD},
+        "outputs": ["max_trim_ay_mps2"],
+        "tornado": False,
+    },
+    "optimise": {
+        "parameters": [{"path": "mass.total_kg", "values": [1250.0, 1350.0]}],
+        "analysis": {"kind": "ymd", "params": YMD},
+        "objective": {"output": "max_ay_mps2"},
+        "budget": 4,
+    },
 }
 
 
