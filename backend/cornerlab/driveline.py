@@ -1,6 +1,7 @@
 """Powertrain, brakes and differentials: wheel torques from the throttle/brake command u.
 
-u in [-1, 1] is the paper's u_TB: u >= 0 drives with u T_avail(V) through the differentials,
+u in [-1, 1] is the paper's u_TB: u >= 0 drives with u T_avail through the differentials (the
+maximum torque, or the maximum power at the real spin of the driven wheels),
 u < 0 brakes with -u times the maximum brake torque split by the front share, and the
 differentials carry the engine's overrun torque (if the setup gives one).
 """
@@ -23,14 +24,46 @@ OVERRUN_BLEND = 0.05
 """Share of the brake command over which engine braking fades in [-]."""
 
 
-def available_drive_torque(vehicle: Vehicle, speed: ArrayLike) -> np.ndarray:
-    """Total wheel torque the powertrain can deliver, min(T_max, P R_0 / V) [N m].
+def drive_spin_weights(vehicle: Vehicle) -> np.ndarray:
+    """Weights c_i of the drive spin Omega_d = sum c_i Omega_i, FL..RR [-].
 
-    The power limit uses the wheel spin of a free-rolling unloaded wheel, V / R_0.
+    Each axle's differential carrier turns at the mean spin of its two wheels and receives its
+    share of the drive torque, so tau_Sigma Omega_d is the power into the differentials.
     """
-    v = np.maximum(np.asarray(speed, dtype=float), 1e-3)
+    share = front_drive_share(vehicle)
+    return np.array([share, share, 1.0 - share, 1.0 - share]) / 2.0
+
+
+def drive_spin(vehicle: Vehicle, wheel_spin: ArrayLike) -> np.ndarray:
+    """Drive spin Omega_d = sum c_i Omega_i of the wheel spins (last axis FL..RR) [rad/s]."""
+    return np.asarray(wheel_spin, dtype=float) @ drive_spin_weights(vehicle)
+
+
+MIN_DRIVE_SPIN = 1e-3
+"""Smallest drive spin the power limit divides by [rad/s] (a car at rest)."""
+
+
+def drive_torque_limit(vehicle: Vehicle, drive_spin: ArrayLike) -> np.ndarray:
+    """Total wheel torque the powertrain can deliver, min(T_max, P / Omega_d) [N m].
+
+    The power limit acts at the real spin of the driven wheels, Omega_i = (1 + kappa_i) v_x,i /
+    R_e,i, through the drive spin Omega_d (`drive_spin`): the power into the differentials,
+    tau_Sigma Omega_d, never exceeds `max_power`. An open or locked differential passes all of it
+    to the wheels, sum tau_i Omega_i = tau_Sigma Omega_d; a slipping LSD clutch dissipates
+    Delta tau Delta Omega / 2 of it.
+    """
+    spin = np.maximum(np.asarray(drive_spin, dtype=float), MIN_DRIVE_SPIN)
     p = vehicle.powertrain
-    return np.minimum(p.max_wheel_torque, p.max_power * vehicle.tyres.unloaded_radius / v)
+    return np.minimum(p.max_wheel_torque, p.max_power / spin)
+
+
+def drive_torque_limit_slope(vehicle: Vehicle, drive_spin: ArrayLike) -> np.ndarray:
+    """d(drive_torque_limit)/d(Omega_d): -P / Omega_d^2 where the power limit binds, else 0
+    [N m s/rad]."""
+    spin = np.maximum(np.asarray(drive_spin, dtype=float), MIN_DRIVE_SPIN)
+    p = vehicle.powertrain
+    power_bound = p.max_power / spin < p.max_wheel_torque
+    return np.where(power_bound, -p.max_power / spin**2, 0.0)
 
 
 def front_drive_share(vehicle: Vehicle) -> float:
@@ -53,10 +86,17 @@ class AxleTorques:
     """Brake torque per wheel, negative (opposing forward spin), last axis FL..RR [N m]."""
 
 
-def axle_torques(vehicle: Vehicle, throttle: ArrayLike, speed: ArrayLike) -> AxleTorques:
-    """Split the command u into differential input torques and wheel brake torques."""
+def axle_torques(vehicle: Vehicle, throttle: ArrayLike, drive_spin: ArrayLike) -> AxleTorques:
+    """Split the command u into differential input torques and wheel brake torques.
+
+    Parameters
+    ----------
+    vehicle : The vehicle.
+    throttle : Command u in [-1, 1] [-].
+    drive_spin : Drive spin Omega_d of the wheels (`drive_spin`) [rad/s], for the power limit.
+    """
     u = np.asarray(throttle, dtype=float)
-    drive = np.maximum(u, 0.0) * available_drive_torque(vehicle, speed)
+    drive = np.maximum(u, 0.0) * drive_torque_limit(vehicle, drive_spin)
     # Closed throttle: the engine drags the driven wheels (overrun). Blended in over
     # u in [-OVERRUN_BLEND, 0] so the command-to-torque map stays continuous for Newton.
     overrun = vehicle.powertrain.engine_braking_torque * np.clip(-u / OVERRUN_BLEND, 0.0, 1.0)
@@ -69,6 +109,29 @@ def axle_torques(vehicle: Vehicle, throttle: ArrayLike, speed: ArrayLike) -> Axl
         axis=-1,
     )
     return AxleTorques(drive_front=drive * share, drive_rear=drive * (1 - share), brake=brake)
+
+
+def axle_torques_slope(
+    vehicle: Vehicle, throttle: ArrayLike, drive_spin: ArrayLike
+) -> tuple[np.ndarray, np.ndarray]:
+    """d(tau_Sigma)/d(Omega_d) of the front and the rear differential [N m s/rad]."""
+    u = np.asarray(throttle, dtype=float)
+    total = np.maximum(u, 0.0) * drive_torque_limit_slope(vehicle, drive_spin)
+    share = front_drive_share(vehicle)
+    return total * share, total * (1.0 - share)
+
+
+def locking_limit_slope(diff: Differential, axle_torque: ArrayLike) -> np.ndarray:
+    """d(locking_limit)/d(tau_Sigma) [-] (zero for open and locked differentials)."""
+    t = np.asarray(axle_torque, dtype=float)
+    if diff.type != "lsd":
+        return np.zeros_like(t)
+    coast = (
+        diff.ramp_coefficient
+        if diff.coast_ramp_coefficient is None
+        else diff.coast_ramp_coefficient
+    )
+    return np.where(t >= 0, diff.ramp_coefficient, -coast)
 
 
 def locking_limit(diff: Differential, axle_torque: ArrayLike) -> np.ndarray:

@@ -12,6 +12,7 @@ import pytest
 from cornerlab import compute
 from cornerlab.aero import aero_loads
 from cornerlab.gg import CANDIDATE_COMMAND
+from cornerlab.solver import solve_points
 from cornerlab.vehicle import GRAVITY, Vehicle
 
 SPEEDS_KPH = [60.0, 160.0, 250.0]
@@ -84,12 +85,26 @@ def test_power_limits_the_drive_side_at_speed(
     assert fast["drive_limit"] == "powertrain"
     speed = fast["speed_mps"]
     aero = aero_loads(v.aero, speed)
-    rolling = v.tyres.rolling_resistance_coefficient * (
-        v.mass.total * GRAVITY + float(aero.downforce_front + aero.downforce_rear)
+    # The straight-line point at full throttle is where the powertrain-limited drive limit sits.
+    point = solve_points(v, speed, 0.0, 0.0, throttle=1.0)
+    r0 = v.tyres.unloaded_radius
+    r_loaded = r0 - point.fz / v.tyres.vertical_stiffness
+    r_effective = r0 - (r0 - r_loaded) / 3.0
+    free = v.tyres.front.forces(
+        point.fz, 0.0, 0.0, point.gamma * [1, -1, 1, -1], speed=speed, side="left"
     )
-    expected = (v.powertrain.max_power / speed - float(aero.drag) - rolling) / v.mass.total
-    # Power over speed less drag and rolling resistance; left out are the tyres' slip losses and
-    # the loaded radius, a few percent of the 5.3 kN drive force: 0.1 m/s^2.
+    rolling = float(np.sum(-free.my / r_loaded))
+    # The power reaches the ground at the real spin of the driven (rear) wheels,
+    # tau = P R_e / ((1 + kappa) V), as a force tau / R_l.
+    traction = (
+        v.powertrain.max_power * r_effective[2] / ((1.0 + point.kappa[2]) * speed * r_loaded[2])
+    )
+    expected = (traction - float(aero.drag) - rolling) / v.mass.total
+    # Power over speed less drag and the tyres' rolling resistance at free rolling; left out is
+    # the rolling resistance's growth with slip, well under 0.1 m/s^2. Until issue 11 the
+    # expectation was P / V - drag - f_r W (2.060 m/s^2 against the free-rolling power cap's
+    # 2.014); with the power at the real wheel spin the limit is 1.888 m/s^2 and this
+    # expectation 1.89 m/s^2.
     assert fast["drive_limit_mps2"] == pytest.approx(expected, abs=0.1)
 
 

@@ -97,6 +97,8 @@ class OperatingPoints:
     """Total wheel angles (steer, Ackermann, toe) [rad]."""
     wheel_torque: np.ndarray
     """Drive (+) torque each wheel receives from its differential [N m]."""
+    wheel_angular_speed: np.ndarray
+    """Wheel angular speed Omega = (1 + kappa) v_x / R_e [rad/s]."""
     wheel_lift: np.ndarray
     """True per wheel where it carries no load."""
     diff_state: np.ndarray
@@ -233,6 +235,7 @@ def solve_points(
         gamma=wheel(ev.gamma),
         theta=wheel(ev.theta),
         wheel_torque=wheel(ev.wheel_torque),
+        wheel_angular_speed=wheel(ev.omega),
         wheel_lift=(ev.loads.wheel_lift & ok[:, None]).reshape((*shape, 4)),
         diff_state=sol.diff_state.reshape((*shape, 2)),
         rack=ra.reshape(shape),

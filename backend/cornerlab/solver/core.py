@@ -141,6 +141,14 @@ def _jacobian(
             state,
             linear_only=True,
         )
+    # The power limit couples the wheels through the drive spin: d res / d kappa_i gains
+    # d res / d Omega_d * c_i * d Omega_i / d kappa_i.
+    coupling = model.drive_coupling(ev0, state)
+    if np.any(coupling):
+        weights = driveline.drive_spin_weights(model.vehicle)
+        for wheel in range(4):
+            if weights[wheel] != 0.0:
+                jac[:, :, 2 + wheel] += coupling * (weights[wheel] * d_omega[:, wheel])[:, None]
     return jac, sensitivity
 
 

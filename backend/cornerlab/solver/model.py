@@ -89,6 +89,8 @@ class Evaluation:
     """Torque the differential (or nothing) must supply per wheel, t_i [N m]."""
     omega: np.ndarray
     """Wheel spin [rad/s]."""
+    drive_spin: np.ndarray
+    """Drive spin Omega_d of the driven wheels (driveline.drive_spin) [rad/s]."""
     drag: np.ndarray
     drive_front: np.ndarray
     drive_rear: np.ndarray
@@ -338,14 +340,16 @@ class VehicleModel:
             myw = np.where(has, myw, rr)
         torque_needed = fxw * r_loaded - myw
 
-        torques = driveline.axle_torques(v, u, inputs.speed)
+        r_effective = self.radius - (self.radius - r_loaded) / 3.0
+        omega = (1.0 + kappa) * vsx / r_effective
+        # The power limit acts at the wheels' real spin, so the drive torque depends on kappa.
+        spin = driveline.drive_spin(v, omega)
+        torques = driveline.axle_torques(v, u, spin)
         wheel_torque = torque_needed - torques.brake
         # A lifted wheel has no ground force; tie its spin to its torque so the wheel equations
         # stay regular (the point is flagged as wheel-lift).
         lifted = fz <= 0.0
         wheel_torque = np.where(lifted, self.torque_scale * kappa, wheel_torque)
-        r_effective = self.radius - (self.radius - r_loaded) / 3.0
-        omega = (1.0 + kappa) * vsx / r_effective
 
         fx = fxw * ct - fyw * st
         fy = fxw * st + fyw * ct
@@ -385,6 +389,7 @@ class VehicleModel:
             f_tan=f_tan,
             wheel_torque=wheel_torque,
             omega=omega,
+            drive_spin=spin,
             drag=drag,
             drive_front=torques.drive_front,
             drive_rear=torques.drive_rear,
@@ -425,6 +430,30 @@ class VehicleModel:
             out[2][:, cols] = f.my
             out[3][:, cols] = f.mz * mirror
         return out[0], out[1], out[2], out[3]
+
+    def drive_coupling(self, ev: Evaluation, diff_state: np.ndarray) -> np.ndarray:
+        """d(residuals)/d(Omega_d) through the differential input torques, shape (M, 6).
+
+        The power limit makes tau_Sigma depend on the drive spin Omega_d = sum c_i Omega_i, which
+        couples the wheels' slip ratios; zero where the torque limit (or no drive) applies.
+        """
+        slopes = driveline.axle_torques_slope(self.vehicle, ev.throttle, ev.drive_spin)
+        out = np.zeros((ev.residual.shape[0], N_UNKNOWNS))
+        ts = self.torque_scale
+        for axle, (drive, slope) in enumerate(
+            zip((ev.drive_front, ev.drive_rear), slopes, strict=True)
+        ):
+            diff = self.diffs[axle]
+            if not self.driven[axle] or diff is None:
+                continue
+            row = 2 + 2 * axle
+            out[:, row] = -slope / ts
+            state = diff_state[:, axle]
+            slipping = (state == driveline.SLIP_POSITIVE) | (state == driveline.SLIP_NEGATIVE)
+            sign = np.where(state == driveline.SLIP_POSITIVE, 1.0, -1.0)
+            d_limit = driveline.locking_limit_slope(diff, drive)
+            out[:, row + 1] = np.where(slipping, -sign * d_limit * slope / ts, 0.0)
+        return out
 
     def residuals(
         self,
