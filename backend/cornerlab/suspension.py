@@ -5,7 +5,8 @@ the roll centre (m_s,axle ay h_rc / t) and elastic through springs and anti-roll
 (K_axle phi / t), with phi from Gillespie's roll equilibrium about the roll axis including the
 gravity term m_s g d phi. Longitudinal transfer comes from the inertia force at the CG and the
 drag at the centre of pressure. The same function gives the closed form of the weight-transfer
-breakdown (rigid tyres) and the solver's wheel loads (tyre vertical compliance in series).
+breakdown (rigid tyres) and the solver's wheel loads, where each tyre deflects by its wheel's
+whole load change: the axle rolls on its tyres by 2 (dF_u + dF_g + dF_e) / (k_t t).
 """
 
 from __future__ import annotations
@@ -206,6 +207,16 @@ def _distribute(
     return np.maximum(fz, 0.0), lift, tipped
 
 
+def tyre_roll(
+    vehicle: Vehicle, track: float, transfer: ArrayLike, tyre_compliance: bool = True
+) -> np.ndarray:
+    """Axle roll on its tyres from a lateral transfer dF to the right wheel, 2 dF / (k_t t)
+    [rad] (zero with rigid tyres): the right tyre deflects by dF / k_t more, the left by less."""
+    if not tyre_compliance:
+        return np.zeros_like(np.asarray(transfer, dtype=float))
+    return 2.0 * np.asarray(transfer, dtype=float) / (vehicle.tyres.vertical_stiffness * track)
+
+
 def _ground_stiffness(vehicle: Vehicle, axle: AxleSuspension, tyre_compliance: bool) -> float:
     """Vertical stiffness of one corner to the ground (wheel rate and tyre in series) [N/m]."""
     if not tyre_compliance:
@@ -264,9 +275,16 @@ def wheel_loads(
 
     k = roll_stiffness(vehicle, tyre_compliance=tyre_compliance)
     d = s.roll_arm
-    roll = s.mass * ay_ * d / (k.front + k.rear - s.mass * GRAVITY * d)
-    elastic_f = k.front * roll / tf
-    elastic_r = k.rear * roll / tr
+    # Each tyre deflects by its wheel's whole load change (the paper's inner loop), so the
+    # unsprung and geometric transfer roll the axle on its tyres too: per axle
+    # phi = M / K_eff + phi_0 with phi_0 = 2 (dF_u + dF_g) / (k_t t) and M the elastic moment.
+    phi0_f = tyre_roll(vehicle, tf, unsprung_f + geometric_f, tyre_compliance)
+    phi0_r = tyre_roll(vehicle, tr, unsprung_r + geometric_r, tyre_compliance)
+    roll = (s.mass * ay_ * d + k.front * phi0_f + k.rear * phi0_r) / (
+        k.front + k.rear - s.mass * GRAVITY * d
+    )
+    elastic_f = k.front * (roll - phi0_f) / tf
+    elastic_r = k.rear * (roll - phi0_r) / tr
 
     fz, lift, tipped = _distribute(
         fz_front,
@@ -449,7 +467,8 @@ def chassis_loads(
     batched 7 x 7 Newton iteration solves, per axle, the suspension roll phi_s and bump z
     (S(z - phi_s t/2) + S(z + phi_s t/2) = dF_axle; elastic moment
     M = (S_R - S_L) t/2 + A(phi_s) through tyres and chassis segment in series,
-    phi = phi_s + c M), the body roll phi (M_F + M_R = m_s ay d + m_s g d phi) and the two ride
+    phi = phi_s + c M + 2 (dF_u + dF_g) / (k_t t), the tyres deflected by the whole transfer), the
+    body roll phi (M_F + M_R = m_s ay d + m_s g d phi) and the two ride
     heights (rh = rh_static - z - dF/(2 k_t), the aero map read at rh). It starts from `warm`
     (a nearby solution, as in the outer Newton's perturbations) or from the linear solution.
     """
@@ -506,6 +525,13 @@ def chassis_loads(
             arm = s.cg_to_front_axle if i == 0 else length - s.cg_to_front_axle
             compliance[i] += arm / (kc * length)
     inertia_transfer = m.total * ax * m.cg_height / length
+    unsprung = (
+        m.unsprung_front * ay * m.unsprung_cg_height_front / tf,
+        m.unsprung_rear * ay * m.unsprung_cg_height_rear / tr,
+    )
+    # Axle roll on the tyres per newton of transfer to the right wheel, 2 / (k_t t) [rad/N]: the
+    # tyres deflect by the whole load change, unsprung and geometric transfer included.
+    tyre_roll_per_transfer = (2.0 / (kt * tf), 2.0 / (kt * tr))
 
     def aero_at(rh_f: np.ndarray, rh_r: np.ndarray):  # type: ignore[no-untyped-def]
         """Downforce per axle, drag, a function giving their ride-height derivatives (only
@@ -587,7 +613,8 @@ def chassis_loads(
             partials.append((dsl, dsr, dab))
             row = 1 + 2 * i
             res[:, row] = sl + sr - change[i]
-            res[:, row + 1] = ps + compliance[i] * moment - phi
+            direct = unsprung[i] + ms_axle[i] * ay * h_rc / t
+            res[:, row + 1] = ps + compliance[i] * moment + tyre_roll_per_transfer[i] * direct - phi
             # Ride height: static less suspension bump less tyre deflection.
             res[:, 5 + i] = u[:, 5 + i] - (rh_static[i] - z - change[i] / (2.0 * kt))
         h_ra = rc[0] + (rc[1] - rc[0]) * s.cg_to_front_axle / length
@@ -615,7 +642,10 @@ def chassis_loads(
             entries[heave + "5"] = -dchange[i][0]
             entries[heave + "6"] = -dchange[i][1]
             entries[roll + col_ps] = 1.0 + compliance[i] * dm_dps
-            entries[roll + col_z] = compliance[i] * dm_dz
+            entries[roll + col_z] = (
+                compliance[i] * dm_dz
+                + tyre_roll_per_transfer[i] * ms_axle[i] * ay * rc_slope[i] / t
+            )
             entries[ride + "5"] = (1.0 if i == 0 else 0.0) + dchange[i][0] / (2.0 * kt)
             entries[ride + "6"] = (1.0 if i == 1 else 0.0) + dchange[i][1] / (2.0 * kt)
             entries["0" + col_ps] = dm_dps
@@ -628,10 +658,6 @@ def chassis_loads(
     phi = u[:, 0]
     fz_axle = (static[0] + change[0], static[1] + change[1])
     elastic = [moments[0] / tf, moments[1] / tr]
-    unsprung = (
-        m.unsprung_front * ay * m.unsprung_cg_height_front / tf,
-        m.unsprung_rear * ay * m.unsprung_cg_height_rear / tr,
-    )
     geometric = (ms_axle[0] * ay * rc[0] / tf, ms_axle[1] * ay * rc[1] / tr)
     fz, lift, tipped = _distribute(
         fz_axle[0],

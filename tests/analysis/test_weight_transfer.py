@@ -12,7 +12,12 @@ from cornerlab import compute
 from cornerlab.aero import aero_loads
 from cornerlab.suspension import wheel_loads
 from cornerlab.vehicle import GRAVITY, AxleSuspension, MassProperties, Vehicle
-from cornerlab.weight_transfer import linear_breakdown, solver_breakdown, wt_result
+from cornerlab.weight_transfer import (
+    linear_breakdown,
+    linear_terms,
+    solver_breakdown,
+    wt_result,
+)
 from tests.analysis.conftest import REFERENCE_SETUPS, linear_car
 
 HAND_TOL = 1e-9
@@ -161,13 +166,29 @@ def test_solver_agrees_with_closed_form_at_small_ay(
     # well under 1 % of the static load at 0.1 g.
     assert s.roll > rigid.roll
     np.testing.assert_allclose(s.wheel_loads, rigid.wheel_loads, rtol=0.01)
-    # With the tyres put in series by hand, the closed form reproduces the solver's roll and
-    # elastic split; what is left is the roll-dependent camber and the ay/ax projection, < 1 %.
+    # With the tyres put in series by hand, and each axle rolling on its tyres by the unsprung
+    # and geometric transfer too (phi_0 = 2 (dF_u + dF_g) / (k_t t); issue 11: the tyres deflect
+    # by the whole load change), the closed form reproduces the solver's roll and elastic split;
+    # what is left is the roll-dependent camber and the ay/ax projection, < 1 %. (Before issue
+    # 11 the expectation was the series closed form alone; on the GT car the solver's roll here
+    # moves from 0.0950 to 0.1046 deg.)
     compliant = linear_breakdown(_with_tyres_in_series(v), speed, ay)
-    assert s.roll == pytest.approx(compliant.roll, rel=0.01)
-    assert s.front.elastic == pytest.approx(compliant.front.elastic, rel=0.01)
-    assert s.rear.elastic == pytest.approx(compliant.rear.elastic, rel=0.01)
-    assert s.lltd_front == pytest.approx(compliant.lltd_front, abs=0.005)
+    terms = linear_terms(_with_tyres_in_series(v))
+    k_f, k_r = terms.roll_stiffness_front, terms.roll_stiffness_rear
+    kt = v.tyres.vertical_stiffness
+    phi0_f = 2.0 * (rigid.front.unsprung + rigid.front.geometric) / (kt * v.front.track)
+    phi0_r = 2.0 * (rigid.rear.unsprung + rigid.rear.geometric) / (kt * v.rear.track)
+    roll = compliant.roll + (k_f * phi0_f + k_r * phi0_r) / (
+        k_f + k_r - terms.sprung_mass * GRAVITY * terms.roll_arm
+    )
+    elastic_f = k_f * (roll - phi0_f) / v.front.track
+    elastic_r = k_r * (roll - phi0_r) / v.rear.track
+    total_f = rigid.front.unsprung + rigid.front.geometric + elastic_f
+    total_r = rigid.rear.unsprung + rigid.rear.geometric + elastic_r
+    assert s.roll == pytest.approx(roll, rel=0.01)
+    assert s.front.elastic == pytest.approx(elastic_f, rel=0.01)
+    assert s.rear.elastic == pytest.approx(elastic_r, rel=0.01)
+    assert s.lltd_front == pytest.approx(total_f / (total_f + total_r), abs=0.005)
 
 
 def test_solver_loads_balance_weight_and_downforce(vehicles: dict[str, Vehicle]) -> None:

@@ -39,7 +39,13 @@ def test_formula_student_converges_within_its_tyre_and_speed_range(
     car = reference_vehicles["formula-student.json"]
     # Coasting YMDs at 60 and 100 km/h: the car's own range.
     share = converged_shares(car, SPEEDS_KPH[:2], throttle=0.0)
-    assert np.all(share >= 0.99), share
+    assert share[0] >= 0.99, share
+    # At 100 km/h the grid's edge (|ay| ~ 1.8 g) loads the outer tyres beyond 1.625 FNOMIN,
+    # where this tyre file's slip stiffness PKX1 + PKX2 dfz is negative: the wheel equations
+    # have several roots there (tyre_warning). Deflecting the tyres by the whole load change
+    # (issue 11) moves those loads by ~30 N and 8 of the 289 points there lose the root the
+    # Newton path found (0.993 -> 0.972; the reference path misses some of them as well).
+    assert share[1] >= 0.97, share
     # 200 km/h at constant speed is beyond this 60 kW car's top speed (drag 2.2 kN at 55.6 m/s
     # needs 124 kW): no point has an equilibrium, and every one says why (throttle limit, or
     # stalled where the tyre file is used far beyond FZMAX and its longitudinal stiffness

@@ -1,0 +1,101 @@
+"""Chassis equilibrium: each tyre deflects by its wheel's whole load change (issue 11)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from cornerlab.suspension import chassis_loads, sprung_mass, suspension_roll_stiffness
+from cornerlab.tables import Table1D
+from cornerlab.vehicle import GRAVITY, Vehicle
+
+from .conftest import EXAMPLES
+
+AY = np.array([-9.0, -3.0, 2.0, 6.0, 10.0])
+AX = np.array([2.0, -6.0, 0.0, 3.0, -1.0])
+SPEED = np.full(AY.size, 40.0)
+
+
+@pytest.fixture(scope="module")
+def gt() -> Vehicle:
+    from cornerlab.setup import vehicle_from_file
+
+    return vehicle_from_file(EXAMPLES / "rwd-gt-car.json")
+
+
+def with_roll_centre_table(car: Vehicle) -> Vehicle:
+    """Roll centres migrating with heave (and so a chassis solved by Newton)."""
+    travel = np.array([-0.1, 0.0, 0.1])
+    axles = []
+    for axle in (car.front, car.rear):
+        rc = axle.roll_centre_height + np.array([-0.03, 0.0, 0.02])
+        tables = dataclasses.replace(
+            axle.tables or _empty_tables(), roll_centre_height=Table1D(travel, rc, "rc")
+        )
+        axles.append(dataclasses.replace(axle, tables=tables))
+    return dataclasses.replace(car, front=axles[0], rear=axles[1])
+
+
+def _empty_tables():  # type: ignore[no-untyped-def]
+    from cornerlab.vehicle import AxleTables
+
+    return AxleTables()
+
+
+@pytest.mark.parametrize("tabled", [False, True])
+def test_each_tyre_deflects_by_its_whole_load_change(gt: Vehicle, tabled: bool) -> None:
+    car = with_roll_centre_table(gt) if tabled else gt
+    state = chassis_loads(car, AX, AY, SPEED, np.ones(AY.size))
+    assert not state.wheel_lift.any()
+    kt = car.tyres.vertical_stiffness
+    # The linear chassis is a closed form (rounding only); the tabled one is converged to
+    # 1e-12 rad and 1e-6 N m, far below 1e-10 rad.
+    tol = 1e-10
+    fz = state.fz
+    for axle, track, suspension_roll in (
+        (car.front, car.front.track, state.suspension_roll_front),
+        (car.rear, car.rear.track, state.suspension_roll_rear),
+    ):
+        pair = slice(0, 2) if axle is car.front else slice(2, 4)
+        left, right = fz[:, pair].T
+        # Body roll = the axle's roll on its tyres (right tyre compressed by its extra load over
+        # k_t, the left one relieved) + the body's roll on the springs of that axle.
+        on_tyres = (right - left) / (kt * track)
+        np.testing.assert_allclose(state.roll, on_tyres + suspension_roll, rtol=0, atol=tol)
+    # The springs and bars carry the elastic moment: K_s phi_s = dF_e t (linear springs).
+    if not tabled:
+        for axle, elastic, sroll in (
+            (car.front, state.elastic_front, state.suspension_roll_front),
+            (car.rear, state.elastic_rear, state.suspension_roll_rear),
+        ):
+            np.testing.assert_allclose(
+                suspension_roll_stiffness(axle) * sroll, elastic * axle.track, rtol=1e-12
+            )
+    # Roll equilibrium of the sprung mass about the roll axis (gravity term with the body roll):
+    # M_F + M_R = m_s ay d + m_s g d phi, d with the roll centres at the solved heave.
+    s = sprung_mass(car)
+    if tabled:
+        heights = []
+        for axle, pair in ((car.front, slice(0, 2)), (car.rear, slice(2, 4))):
+            assert axle.tables is not None and axle.tables.roll_centre_height is not None
+            heave = state.wheel_travel[:, pair].mean(axis=1)
+            heights.append(axle.tables.roll_centre_height(heave)[0])
+        share = s.cg_to_front_axle / car.wheelbase
+        d = s.cg_height - (heights[0] + (heights[1] - heights[0]) * share)
+    else:
+        d = s.roll_arm
+    moment = state.elastic_front * car.front.track + state.elastic_rear * car.rear.track
+    expected = s.mass * AY * d + s.mass * GRAVITY * d * state.roll
+    np.testing.assert_allclose(moment, expected, rtol=1e-9)
+
+
+def test_rigid_tyres_roll_on_the_springs_only(gt: Vehicle) -> None:
+    # The SPEC section 6 closed form (rigid tyres) stays the reference it is: no roll on tyres.
+    state = chassis_loads(gt, AX, AY, SPEED, np.ones(AY.size), tyre_compliance=False)
+    np.testing.assert_allclose(state.roll, state.suspension_roll_front, rtol=1e-12)
+    np.testing.assert_allclose(state.roll, state.suspension_roll_rear, rtol=1e-12)
+    # With tyres the body rolls more, by the tyres' share of the whole transfer.
+    compliant = chassis_loads(gt, AX, AY, SPEED, np.ones(AY.size))
+    assert np.all(np.abs(compliant.roll) > np.abs(state.roll))
