@@ -233,6 +233,7 @@ def wheel_loads(
     drag_x: ArrayLike,
     *,
     tyre_compliance: bool = True,
+    roll_centre_force: tuple[ArrayLike, ArrayLike] | None = None,
 ) -> LoadState:
     """Wheel loads at steady accelerations (linear springs and anti-roll bars).
 
@@ -244,6 +245,8 @@ def wheel_loads(
     drag_x : Drag component along -x (a positive number slows the car) [N].
     tyre_compliance : Include the tyres' vertical stiffness in series (the solver does; the
         closed form of SPEC §6 uses rigid tyres).
+    roll_centre_force : Lateral force through the front and rear roll centres [N]; default
+        each axle's share of the sprung mass' inertia force, m_s,axle ay (SPEC §6).
 
     Returns
     -------
@@ -270,8 +273,9 @@ def wheel_loads(
     ms_rear = s.mass * s.cg_to_front_axle / length
     unsprung_f = m.unsprung_front * ay_ * m.unsprung_cg_height_front / tf
     unsprung_r = m.unsprung_rear * ay_ * m.unsprung_cg_height_rear / tr
-    geometric_f = ms_front * ay_ * vehicle.front.roll_centre_height / tf
-    geometric_r = ms_rear * ay_ * vehicle.rear.roll_centre_height / tr
+    rc_f, rc_r = (ms_front * ay_, ms_rear * ay_) if roll_centre_force is None else roll_centre_force
+    geometric_f = np.asarray(rc_f, dtype=float) * vehicle.front.roll_centre_height / tf
+    geometric_r = np.asarray(rc_r, dtype=float) * vehicle.rear.roll_centre_height / tr
 
     k = roll_stiffness(vehicle, tyre_compliance=tyre_compliance)
     d = s.roll_arm
@@ -345,6 +349,31 @@ def wheel_loads(
         ride_height_front=np.full(fz_front.shape, np.nan),
         ride_height_rear=np.full(fz_front.shape, np.nan),
     )
+
+
+def roll_centre_forces(
+    vehicle: Vehicle, ay: ArrayLike, lateral_moment: ArrayLike
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lateral force through the front and rear roll centres [N].
+
+    Each axle's own lateral force less its unsprung inertia, F_y,axle - m_u,axle ay. With the
+    axle forces F_y,F + F_y,R = m ay and a F_y,F - b F_y,R = n (the lateral forces' yaw moment
+    about the CG), that is m_s,F ay + n / L and m_s,R ay - n / L: on the trim line of a car
+    whose tyres make no other yaw moment (n = 0) each axle's share of the sprung inertia force.
+
+    Parameters
+    ----------
+    vehicle : The vehicle.
+    ay : Lateral acceleration in vehicle axes [m/s^2].
+    lateral_moment : Yaw moment of the tyres' lateral forces about the CG, sum x_i F_y,i [N m].
+    """
+    s = sprung_mass(vehicle)
+    length = vehicle.wheelbase
+    a_y = np.asarray(ay, dtype=float)
+    shift = np.asarray(lateral_moment, dtype=float) / length
+    front = s.mass * (length - s.cg_to_front_axle) / length * a_y + shift
+    rear = s.mass * s.cg_to_front_axle / length * a_y - shift
+    return front, rear
 
 
 def has_suspension_tables(vehicle: Vehicle) -> bool:
@@ -458,6 +487,7 @@ def chassis_loads(
     *,
     tyre_compliance: bool = True,
     warm: LoadState | None = None,
+    roll_centre_force: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> LoadState:
     """The solver's chassis equilibrium: wheel loads, attitude and aero loads at steady
     accelerations (flat arrays of M points).
@@ -471,6 +501,8 @@ def chassis_loads(
     body roll phi (M_F + M_R = m_s ay d + m_s g d phi) and the two ride
     heights (rh = rh_static - z - dF/(2 k_t), the aero map read at rh). It starts from `warm`
     (a nearby solution, as in the outer Newton's perturbations) or from the linear solution.
+    `roll_centre_force` replaces each axle's share of the sprung inertia force m_s,axle ay as the
+    lateral force through its roll centre [N] (see `wheel_loads`).
     """
     aero = vehicle.aero
     q = 0.5 * aero.air_density * speed * speed
@@ -480,7 +512,14 @@ def chassis_loads(
         dff = q * aero.downforce_area * aero.balance_front
         dfr = q * aero.downforce_area * (1.0 - aero.balance_front)
         state = wheel_loads(
-            vehicle, ax, ay, dff, dfr, drag * cos_beta, tyre_compliance=tyre_compliance
+            vehicle,
+            ax,
+            ay,
+            dff,
+            dfr,
+            drag * cos_beta,
+            tyre_compliance=tyre_compliance,
+            roll_centre_force=roll_centre_force,
         )
         return dataclasses.replace(
             state,
@@ -532,6 +571,9 @@ def chassis_loads(
     # Axle roll on the tyres per newton of transfer to the right wheel, 2 / (k_t t) [rad/N]: the
     # tyres deflect by the whole load change, unsprung and geometric transfer included.
     tyre_roll_per_transfer = (2.0 / (kt * tf), 2.0 / (kt * tr))
+    rc_force = (
+        (ms_axle[0] * ay, ms_axle[1] * ay) if roll_centre_force is None else roll_centre_force
+    )
 
     def aero_at(rh_f: np.ndarray, rh_r: np.ndarray):  # type: ignore[no-untyped-def]
         """Downforce per axle, drag, a function giving their ride-height derivatives (only
@@ -574,7 +616,14 @@ def chassis_loads(
     else:
         dff, dfr, drag, _, _ = aero_at(np.full(n, rh_static[0]), np.full(n, rh_static[1]))
         lin = wheel_loads(
-            vehicle, ax, ay, dff, dfr, drag * cos_beta, tyre_compliance=tyre_compliance
+            vehicle,
+            ax,
+            ay,
+            dff,
+            dfr,
+            drag * cos_beta,
+            tyre_compliance=tyre_compliance,
+            roll_centre_force=roll_centre_force,
         )
         u[:, 0] = lin.roll
         u[:, 1] = lin.suspension_roll_front
@@ -613,7 +662,7 @@ def chassis_loads(
             partials.append((dsl, dsr, dab))
             row = 1 + 2 * i
             res[:, row] = sl + sr - change[i]
-            direct = unsprung[i] + ms_axle[i] * ay * h_rc / t
+            direct = unsprung[i] + rc_force[i] * h_rc / t
             res[:, row + 1] = ps + compliance[i] * moment + tyre_roll_per_transfer[i] * direct - phi
             # Ride height: static less suspension bump less tyre deflection.
             res[:, 5 + i] = u[:, 5 + i] - (rh_static[i] - z - change[i] / (2.0 * kt))
@@ -643,8 +692,7 @@ def chassis_loads(
             entries[heave + "6"] = -dchange[i][1]
             entries[roll + col_ps] = 1.0 + compliance[i] * dm_dps
             entries[roll + col_z] = (
-                compliance[i] * dm_dz
-                + tyre_roll_per_transfer[i] * ms_axle[i] * ay * rc_slope[i] / t
+                compliance[i] * dm_dz + tyre_roll_per_transfer[i] * rc_force[i] * rc_slope[i] / t
             )
             entries[ride + "5"] = (1.0 if i == 0 else 0.0) + dchange[i][0] / (2.0 * kt)
             entries[ride + "6"] = (1.0 if i == 1 else 0.0) + dchange[i][1] / (2.0 * kt)
@@ -658,7 +706,7 @@ def chassis_loads(
     phi = u[:, 0]
     fz_axle = (static[0] + change[0], static[1] + change[1])
     elastic = [moments[0] / tf, moments[1] / tr]
-    geometric = (ms_axle[0] * ay * rc[0] / tf, ms_axle[1] * ay * rc[1] / tr)
+    geometric = (rc_force[0] * rc[0] / tf, rc_force[1] * rc[1] / tr)
     fz, lift, tipped = _distribute(
         fz_axle[0],
         fz_axle[1],
@@ -709,7 +757,15 @@ def chassis_loads(
     if warm is not None and np.any(failed):
         idx = np.flatnonzero(failed)
         again = chassis_loads(
-            vehicle, ax[idx], ay[idx], speed[idx], cos_beta[idx], tyre_compliance=tyre_compliance
+            vehicle,
+            ax[idx],
+            ay[idx],
+            speed[idx],
+            cos_beta[idx],
+            tyre_compliance=tyre_compliance,
+            roll_centre_force=None
+            if roll_centre_force is None
+            else (roll_centre_force[0][idx], roll_centre_force[1][idx]),
         )
         values = {}
         for f in dataclasses.fields(state):

@@ -32,7 +32,7 @@ import numpy as np
 from cornerlab import SOLVER_VERSION
 from cornerlab.aero import aero_loads
 from cornerlab.solver import STATUS_NAMES
-from cornerlab.suspension import chassis_loads
+from cornerlab.suspension import chassis_loads, roll_centre_forces
 from cornerlab.trim import TRIM_NOT_SOLVED, TRIM_STATUS_NAMES, trim
 from cornerlab.vehicle import GRAVITY, Vehicle
 
@@ -237,12 +237,16 @@ def solver_breakdown(
     beta = float(res.beta)
     # The solver's own chassis equilibrium at the solved accelerations (tables and aero map
     # included), for the unsprung / geometric / elastic split and the aero loads.
+    # The roll centres carry each axle's own lateral force (less its unsprung inertia), set by
+    # the lateral forces' yaw moment n of the solved point.
+    moment = np.array([float(np.asarray(p.fy) @ vehicle.wheel_x)])
     state = chassis_loads(
         vehicle,
         np.array([ax_v]),
         np.array([ay_v]),
         np.array([float(speed)]),
         np.array([np.cos(beta)]),
+        roll_centre_force=roll_centre_forces(vehicle, np.array([ay_v]), moment),
     )
     ay = ay_v
 

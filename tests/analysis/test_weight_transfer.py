@@ -11,6 +11,7 @@ import pytest
 from cornerlab import compute
 from cornerlab.aero import aero_loads
 from cornerlab.suspension import wheel_loads
+from cornerlab.trim import trim
 from cornerlab.vehicle import GRAVITY, AxleSuspension, MassProperties, Vehicle
 from cornerlab.weight_transfer import (
     linear_breakdown,
@@ -157,10 +158,35 @@ def test_solver_agrees_with_closed_form_at_small_ay(
     s = solved.breakdown
     assert abs(solved.yaw_moment) < 1e-4 * v.mass.total * GRAVITY * v.wheelbase
     rigid = linear_breakdown(v, speed, ay)
-    # Unsprung and geometric transfer depend on ay alone; the solver's vehicle-axis ay differs
-    # from V r by cos(beta) - 1 and a_t sin(beta), beta < 0.5 deg here: 1e-3 covers it.
+    # Unsprung transfer depends on ay alone; the solver's vehicle-axis ay differs from V r by
+    # cos(beta) - 1 and a_t sin(beta), beta < 0.5 deg here: 1e-3 covers it.
     assert s.front.unsprung == pytest.approx(rigid.front.unsprung, rel=1e-3)
-    assert s.rear.geometric == pytest.approx(rigid.rear.geometric, rel=1e-3)
+    # The geometric transfer carries each axle's own lateral force less its unsprung inertia
+    # (issue 11), F_y,axle - m_u ay, where the closed form takes the axle's share of the sprung
+    # inertia force m_s,axle ay. Until issue 11 the solver did too (1e-3 agreement); a locked
+    # LSD's torque difference turns the car here, and the lateral forces balance that yaw
+    # moment: the GT car's rear roll centre carries 24.7 N of geometric transfer, not 33.0 N.
+    # The lateral drag D sin(beta) the tyres carry too stays out of the split (as out of all
+    # load transfer): its share a / L of sum F_y - m ay is taken off.
+    point = trim(v, speed, ay).points
+    a_y = float(point.ay_vehicle)
+    excess = float(np.sum(point.fy)) - v.mass.total * a_y
+    a, b = v.mass.cg_to_front_axle, v.cg_to_rear_axle
+    forces = (
+        float(np.sum(point.fy[:2])) - v.mass.unsprung_front * a_y - excess * b / v.wheelbase,
+        float(np.sum(point.fy[2:])) - v.mass.unsprung_rear * a_y - excess * a / v.wheelbase,
+    )
+    geometric = (
+        forces[0] * v.front.roll_centre_height / v.front.track,
+        forces[1] * v.rear.roll_centre_height / v.rear.track,
+    )
+    assert s.front.geometric == pytest.approx(geometric[0], rel=1e-3)
+    assert s.rear.geometric == pytest.approx(geometric[1], rel=1e-3)
+    rigid = dataclasses.replace(
+        rigid,
+        front=dataclasses.replace(rigid.front, geometric=geometric[0]),
+        rear=dataclasses.replace(rigid.rear, geometric=geometric[1]),
+    )
     # The solver adds the tyres' vertical compliance in series with the suspension, which the
     # rigid closed form leaves out: it rolls more (tyre deflection) but the wheel loads move by
     # well under 1 % of the static load at 0.1 g.

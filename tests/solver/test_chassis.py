@@ -99,3 +99,39 @@ def test_rigid_tyres_roll_on_the_springs_only(gt: Vehicle) -> None:
     # With tyres the body rolls more, by the tyres' share of the whole transfer.
     compliant = chassis_loads(gt, AX, AY, SPEED, np.ones(AY.size))
     assert np.all(np.abs(compliant.roll) > np.abs(state.roll))
+
+
+def test_roll_centres_carry_each_axles_own_lateral_force(gt: Vehicle) -> None:
+    """Off the trim line the rig holds a yaw moment N: the front axle's lateral force is
+    (m ay b + n) / L, not m ay b / L, and its roll centre carries that force less the unsprung
+    inertia (the paper's geometric transfer). The loads of solved YMD points are rebuilt from
+    their own tyre forces."""
+    from cornerlab.solver import solve_points
+    from cornerlab.suspension import roll_centre_forces
+
+    beta = np.radians([-6.0, -3.0, 0.0, 2.0])[:, None]
+    steer = np.radians([-2.0, 1.0, 4.0, 7.0])[None, :]
+    pts = solve_points(gt, 30.0, beta, steer, tangential_accel=0.0)
+    assert pts.converged.all()
+    ay = pts.ay_vehicle.ravel()
+    ax = pts.ax_vehicle.ravel()
+    n = pts.fy.reshape(-1, 4) @ gt.wheel_x
+    # Off trim the lateral forces' yaw moment n reaches kN m: the force shift n / L is many
+    # times the solver's tolerance.
+    assert np.max(np.abs(n)) > 1000.0
+    cos_beta = np.cos(np.broadcast_to(beta, pts.converged.shape)).ravel()
+    speed = np.full(ay.size, 30.0)
+    own = chassis_loads(
+        gt, ax, ay, speed, cos_beta, roll_centre_force=roll_centre_forces(gt, ay, n)
+    )
+    # Same chassis equilibrium, n from the converged forces (residual 1e-10 m g L): 1e-6 N.
+    np.testing.assert_allclose(own.fz, pts.fz.reshape(-1, 4), rtol=0, atol=1e-6)
+    # The axle-share form (n = 0) misplaces the load by up to 250 N at these points.
+    share = chassis_loads(gt, ax, ay, speed, cos_beta)
+    assert np.max(np.abs(share.fz - own.fz)) > 50.0
+    # The front roll-centre force is the front tyres' lateral force less the unsprung inertia,
+    # up to the lateral drag the tyres also carry (kept out of the split): its front share.
+    front, _ = roll_centre_forces(gt, ay, n)
+    excess = pts.fy.reshape(-1, 4).sum(axis=1) - gt.mass.total * ay
+    direct = pts.fy.reshape(-1, 4)[:, :2].sum(axis=1) - gt.mass.unsprung_front * ay
+    np.testing.assert_allclose(front, direct - excess * gt.cg_to_rear_axle / gt.wheelbase)

@@ -40,12 +40,27 @@ def test_formula_student_converges_within_its_tyre_and_speed_range(
     # Coasting YMDs at 60 and 100 km/h: the car's own range.
     share = converged_shares(car, SPEEDS_KPH[:2], throttle=0.0)
     assert share[0] >= 0.99, share
-    # At 100 km/h the grid's edge (|ay| ~ 1.8 g) loads the outer tyres beyond 1.625 FNOMIN,
-    # where this tyre file's slip stiffness PKX1 + PKX2 dfz is negative: the wheel equations
-    # have several roots there (tyre_warning). Deflecting the tyres by the whole load change
-    # (issue 11) moves those loads by ~30 N and 8 of the 289 points there lose the root the
-    # Newton path found (0.993 -> 0.972; the reference path misses some of them as well).
-    assert share[1] >= 0.97, share
+    # At 100 km/h the grid reaches the grip limit (|ay| ~ 1.9 g), where the outer tyres carry
+    # more than 1.625 FNOMIN and this tyre file's slip stiffness PKX1 + PKX2 dfz is negative:
+    # the wheel equations have several roots there (tyre_warning). Issue 11's physics (tyres
+    # deflected by the whole load change, the axles' own lateral forces through the roll
+    # centres) moves those loads by tens of newtons, and 10 of the 289 points on that band lose
+    # the root the Newton path found before (share 0.993 -> 0.965; the per-point reference path
+    # misses 4 of the 10 too). Every unconverged point must sit at the grip limit.
+    assert share[1] >= 0.96, share
+    pts = solve_points(car, 100 / 3.6, GRID[:, None], GRID[None, :], throttle=0.0)
+    limit = np.nanmax(np.abs(pts.lateral_accel))
+    lateral = np.where(pts.converged, np.abs(pts.lateral_accel), 0.0)
+    padded = np.pad(lateral, 1)
+    neighbours = np.max(
+        [
+            padded[1 + di : 1 + di + GRID.size, 1 + dj : 1 + dj + GRID.size]
+            for di in (-1, 0, 1)
+            for dj in (-1, 0, 1)
+        ],
+        axis=0,
+    )
+    assert np.all(neighbours[~pts.converged] >= 0.9 * limit)
     # 200 km/h at constant speed is beyond this 60 kW car's top speed (drag 2.2 kN at 55.6 m/s
     # needs 124 kW): no point has an equilibrium, and every one says why (throttle limit, or
     # stalled where the tyre file is used far beyond FZMAX and its longitudinal stiffness

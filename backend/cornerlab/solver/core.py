@@ -1,10 +1,11 @@
 """Vectorised Newton solve of the steady-state equations, and the per-point reference path.
 
 The fast path runs a damped Newton iteration on every unconverged point at once. Its Jacobian
-(6 x 6 per point) costs four evaluations of the equations: the base point, a yaw-rate step, a
-q step and one step of all four slip ratios together — a wheel's forces depend on its own slip
-ratio only (the loads depend on the accelerations, not on kappa), so one perturbation yields all
-four kappa columns. The reference path solves the same residuals one point at a time with
+(7 x 7 per point) costs four or five evaluations of the equations: the base point, a yaw-rate
+step, a q step (none with a target a_t: u moves only torques), a step of the lateral-force
+moment n and one step of all four slip ratios together — a wheel's forces depend on its own slip
+ratio only (the loads depend on the accelerations and n, not on kappa), so one perturbation
+yields all four kappa columns. The reference path solves the same residuals one point at a time with
 MINPACK's hybrid method (scipy.optimize.root) and must agree with the fast path.
 
 Limited-slip differentials follow the paper's two stages: solve with the axle locked; where the
@@ -22,7 +23,14 @@ import numpy as np
 import scipy.optimize
 
 from cornerlab import driveline
-from cornerlab.solver.model import N_UNKNOWNS, Evaluation, PointInputs, VehicleModel
+from cornerlab.solver.model import (
+    KAPPA,
+    MOMENT,
+    N_UNKNOWNS,
+    Evaluation,
+    PointInputs,
+    VehicleModel,
+)
 from cornerlab.suspension import LoadState
 from cornerlab.vehicle import GRAVITY
 
@@ -104,23 +112,26 @@ def _jacobian(
     jac = np.empty((m, N_UNKNOWNS, N_UNKNOWNS))
     cache = ev0.same_accelerations
     sensitivity: Sensitivity = []
-    for col, scale in ((0, 1e-7), (1, 1e-7)):
-        h = scale * np.maximum(1.0, np.abs(x[:, col]))
+    # Steps of 1e-7 relative, at least 1e-7 of each unknown's unit (1, and m g L for n).
+    for col, unit in ((0, 1.0), (1, 1.0), (MOMENT, model.moment_scale)):
+        h = 1e-7 * np.maximum(unit, np.abs(x[:, col]))
         xp = x.copy()
         xp[:, col] += h
-        # With a target a_t the unknown q is u, which moves no acceleration: loads are reused.
+        # With a target a_t the unknown q is u, which moves only the drive and brake torques.
         if col == 1 and inputs.target_accel:
-            ev = model.evaluate(xp, inputs, state, cached=cache)
+            stepped = model.residual_at_command(ev0, inputs, state, xp[:, 1])
         else:
             ev = model.evaluate(xp, inputs, state, warm=ev0.loads)
             sensitivity.append((col, h, ev.loads))
-        jac[:, :, col] = (ev.residual - ev0.residual) / h[:, None]
+            stepped = ev.residual
+        jac[:, :, col] = (stepped - ev0.residual) / h[:, None]
     hk = 1e-8
     xp = x.copy()
-    xp[:, 2:] += hk
+    xp[:, KAPPA] += hk
     ev = model.evaluate(xp, inputs, state, cached=cache)
     d_perp = (ev.f_perp - ev0.f_perp) / hk
     d_tan = (ev.f_tan - ev0.f_tan) / hk
+    d_fy = (ev.fy - ev0.fy) / hk
     d_torque = (ev.wheel_torque - ev0.wheel_torque) / hk
     d_omega = (ev.omega - ev0.omega) / hk
     zero = np.zeros(m)
@@ -130,8 +141,10 @@ def _jacobian(
         jac[:, :, 2 + wheel] = model.residuals(
             d_perp * e,
             d_tan * e,
+            d_fy * e,
             d_torque * e,
             d_omega * e,
+            zero,
             zero,
             zero,
             zero,
@@ -184,13 +197,15 @@ def _solve_linear(jac: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         return out
 
 
-def _step_limits(inputs: PointInputs) -> np.ndarray:
-    """Largest Newton step per unknown: 5 m/s^2 of V r, 3 m/s^2 or 0.3 of q, 0.05 of kappa."""
+def _step_limits(model: VehicleModel, inputs: PointInputs) -> np.ndarray:
+    """Largest Newton step per unknown: 5 m/s^2 of V r, 3 m/s^2 or 0.3 of q, 0.05 of kappa and
+    0.5 m g L of n (several times any yaw moment the tyres make)."""
     m = inputs.speed.size
     lim = np.empty((m, N_UNKNOWNS))
     lim[:, 0] = 5.0 / np.maximum(inputs.speed, 0.1)
     lim[:, 1] = 0.3 if inputs.target_accel else 3.0
-    lim[:, 2:] = 0.05
+    lim[:, KAPPA] = 0.05
+    lim[:, MOMENT] = 0.5 * model.moment_scale
     return lim
 
 
@@ -209,7 +224,7 @@ def newton(
     converged = np.zeros(m, dtype=bool)
     iterations = np.zeros(m, dtype=int)
     residual = np.full(m, np.inf)
-    limits = _step_limits(inputs)
+    limits = _step_limits(model, inputs)
     active = np.arange(m)
     history = np.full((m, STALL_WINDOW), np.inf)
     stalled = np.zeros(m, dtype=bool)
@@ -375,7 +390,7 @@ def scan_yaw_rate(model: VehicleModel, inputs: PointInputs, x: np.ndarray) -> np
     candidates = np.linspace(-2.5, 2.5, 26)[None, :] * GRAVITY / v[:, None]
     lateral = np.empty_like(candidates)
     base = x.copy()
-    base[:, 2:] = 0.0
+    base[:, KAPPA] = 0.0
     for k in range(candidates.shape[1]):
         xk = base.copy()
         xk[:, 0] = candidates[:, k]
@@ -442,7 +457,7 @@ def _merge(sol: RawSolution, idx: np.ndarray, part: RawSolution, *, only_converg
 
 def _free_rolling(x: np.ndarray) -> np.ndarray:
     start = x.copy()
-    start[:, 2:] = 0.0
+    start[:, KAPPA] = 0.0
     return start
 
 
@@ -522,7 +537,8 @@ def _explain_failures(sol: RawSolution, ev: Evaluation) -> None:
         return
     with np.errstate(invalid="ignore"):
         worst = np.nanargmax(np.where(np.isfinite(ev.residual), np.abs(ev.residual), -1.0), axis=1)
-    sol.status[failed & (worst >= 2)] = WHEEL_SPIN
+    wheel_rows = (worst >= 2) & (worst < MOMENT)
+    sol.status[failed & wheel_rows] = WHEEL_SPIN
 
 
 def _final_checks(
@@ -547,7 +563,7 @@ def _final_checks(
     def torque_slope(x: np.ndarray) -> np.ndarray:
         base = model.evaluate(x, inputs, sol.diff_state, cached=cache).wheel_torque
         xp = x.copy()
-        xp[:, 2:] += hk
+        xp[:, KAPPA] += hk
         return (model.evaluate(xp, inputs, sol.diff_state, cached=cache).wheel_torque - base) / hk
 
     slope = torque_slope(sol.x)

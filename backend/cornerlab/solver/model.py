@@ -1,17 +1,23 @@
 """The steady-state equations of one operating point, evaluated for many points at once.
 
-Unknowns per point (SPEC §5): x = [r, q, kappa_FL, kappa_FR, kappa_RL, kappa_RR] with r the
-yaw rate [rad/s] and q the tangential acceleration a_t [m/s^2] when the throttle u is given,
-or u [-] when a_t is the target. Residuals, all scaled to be dimensionless:
+Unknowns per point (SPEC §5): x = [r, q, kappa_FL, kappa_FR, kappa_RL, kappa_RR, n] with r the
+yaw rate [rad/s], q the tangential acceleration a_t [m/s^2] when the throttle u is given, or u
+[-] when a_t is the target, and n the yaw moment of the tyres' lateral forces about the CG
+[N m], which sets each axle's roll-centre force (geometric transfer). Residuals, all scaled to
+be dimensionless:
 
 0. lateral: (sum of tyre forces perpendicular to the velocity - m V r) / (m g)
 1. tangential: (sum of tyre forces along the velocity - drag - m a_t) / (m g)
 2-5. per axle, two wheel equations: undriven wheels carry no torque; a differential delivers
    tau_Sigma to its two wheels and either splits it equally (open), keeps equal spin (locked)
    or slips at its locking limit (LSD second stage).
+6. lateral-force moment: (n - sum x_i Fy_i) / (m g L).
 
 The wheel torque needed to hold a wheel's spin is tau_i = Fx_i R_l,i - My_i (My < 0 resists
-forward rolling); the differential supplies t_i = tau_i - tau_brake,i.
+forward rolling); the differential supplies t_i = tau_i - tau_brake,i. Each axle's roll-centre
+force is its own lateral force less its unsprung inertia, F_y,axle - m_u ay: with the lateral
+balance, m_s,F ay + n / L at the front and m_s,R ay - n / L at the rear, so the loads depend on
+the accelerations and n, never on kappa directly.
 """
 
 from __future__ import annotations
@@ -23,14 +29,18 @@ import numpy as np
 
 from cornerlab import driveline
 from cornerlab.steering import ackermann_angles, toe_angles
-from cornerlab.suspension import LoadState, chassis_loads
+from cornerlab.suspension import LoadState, chassis_loads, roll_centre_forces
 from cornerlab.tables import lookup_many
 from cornerlab.tyre import TyreModel
 from cornerlab.vehicle import GRAVITY, Vehicle
 
-N_UNKNOWNS = 6
+N_UNKNOWNS = 7
 
 LATERAL, TANGENTIAL = 0, 1
+KAPPA = slice(2, 6)
+"""Columns of the four slip ratios in x."""
+MOMENT = 6
+"""Column of the lateral-force yaw moment n in x (and row of its residual)."""
 
 
 @dataclass(frozen=True)
@@ -91,6 +101,8 @@ class Evaluation:
     """Wheel spin [rad/s]."""
     drive_spin: np.ndarray
     """Drive spin Omega_d of the driven wheels (driveline.drive_spin) [rad/s]."""
+    lateral_moment: np.ndarray
+    """The unknown n, yaw moment of the lateral forces that sets the roll-centre forces [N m]."""
     drag: np.ndarray
     drive_front: np.ndarray
     drive_rear: np.ndarray
@@ -124,6 +136,7 @@ class VehicleModel:
         self.y = vehicle.wheel_y
         self.radius = vehicle.tyres.unloaded_radius
         self.torque_scale = self.weight * self.radius / 4.0
+        self.moment_scale = self.weight * vehicle.wheelbase
         self.diffs = (vehicle.differential_front, vehicle.differential_rear)
         share = driveline.front_drive_share(vehicle)
         self.driven = (share > 0.0, share < 1.0)
@@ -272,6 +285,7 @@ class VehicleModel:
             x0[:, 1] = 0.05
         else:
             x0[:, 1] = 0.0
+        # n = 0: the roll-centre forces start as each axle's share of the sprung inertia force.
         return x0
 
     # -- the equations ------------------------------------------------------------------
@@ -280,6 +294,7 @@ class VehicleModel:
         inputs: PointInputs,
         yaw_rate: np.ndarray,
         a_t: np.ndarray,
+        lateral_moment: np.ndarray,
         warm: LoadState | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, LoadState]:
         """CG accelerations in vehicle axes, drag and the chassis equilibrium (wheel loads)."""
@@ -288,7 +303,8 @@ class VehicleModel:
         ay_perp = speed * yaw_rate
         ax = a_t * cb - ay_perp * sb
         ay = a_t * sb + ay_perp * cb
-        loads = chassis_loads(self.vehicle, ax, ay, speed, cb, warm=warm)
+        forces = roll_centre_forces(self.vehicle, ay, lateral_moment)
+        loads = chassis_loads(self.vehicle, ax, ay, speed, cb, warm=warm, roll_centre_force=forces)
         return ax, ay, loads.drag, loads
 
     def evaluate(
@@ -301,11 +317,12 @@ class VehicleModel:
         cached: tuple[Any, ...] | None = None,
         warm: LoadState | None = None,
     ) -> Evaluation:
-        """Evaluate the equations at unknowns x (M, 6) with differential states (M, 2)."""
+        """Evaluate the equations at unknowns x (M, 7) with differential states (M, 2)."""
         v = self.vehicle
         r = x[:, 0]
         q = x[:, 1]
-        kappa = x[:, 2:]
+        kappa = x[:, KAPPA]
+        n = x[:, MOMENT]
         if inputs.target_accel:
             a_t, u = inputs.tangential_accel, q
         else:
@@ -314,7 +331,7 @@ class VehicleModel:
             # Same accelerations, so the same loads and the same kinematics.
             ax, ay, drag, loads, theta, gamma, kin_clamped = cached
         else:
-            ax, ay, drag, loads = self.loads(inputs, r, a_t, warm)
+            ax, ay, drag, loads = self.loads(inputs, r, a_t, n, warm)
             theta, gamma, kin_clamped = self.kinematics(inputs, loads)
         fz = loads.fz
 
@@ -360,10 +377,12 @@ class VehicleModel:
         res = self.residuals(
             f_perp,
             f_tan,
+            fy,
             wheel_torque,
             omega,
             r,
             a_t,
+            n,
             drag,
             inputs.speed,
             torques.drive_front,
@@ -390,6 +409,7 @@ class VehicleModel:
             wheel_torque=wheel_torque,
             omega=omega,
             drive_spin=spin,
+            lateral_moment=n,
             drag=drag,
             drive_front=torques.drive_front,
             drive_rear=torques.drive_rear,
@@ -431,6 +451,35 @@ class VehicleModel:
             out[3][:, cols] = f.mz * mirror
         return out[0], out[1], out[2], out[3]
 
+    def residual_at_command(
+        self, ev: Evaluation, inputs: PointInputs, diff_state: np.ndarray, throttle: np.ndarray
+    ) -> np.ndarray:
+        """The residuals of evaluation `ev` with the command u replaced by `throttle`.
+
+        u moves only the drive and brake torques (not the loads, slips or tyre forces), so no
+        tyre is evaluated: the Jacobian column of u (target a_t) costs no tyre call.
+        """
+        v = self.vehicle
+        old = driveline.axle_torques(v, ev.throttle, ev.drive_spin)
+        new = driveline.axle_torques(v, throttle, ev.drive_spin)
+        lifted = ev.loads.fz <= 0.0
+        wheel_torque = np.where(lifted, ev.wheel_torque, ev.wheel_torque + old.brake - new.brake)
+        return self.residuals(
+            ev.f_perp,
+            ev.f_tan,
+            ev.fy,
+            wheel_torque,
+            ev.omega,
+            ev.yaw_rate,
+            ev.tangential_accel,
+            ev.lateral_moment,
+            ev.drag,
+            inputs.speed,
+            new.drive_front,
+            new.drive_rear,
+            diff_state,
+        )
+
     def drive_coupling(self, ev: Evaluation, diff_state: np.ndarray) -> np.ndarray:
         """d(residuals)/d(Omega_d) through the differential input torques, shape (M, 6).
 
@@ -459,10 +508,12 @@ class VehicleModel:
         self,
         f_perp: np.ndarray,
         f_tan: np.ndarray,
+        fy: np.ndarray,
         wheel_torque: np.ndarray,
         omega: np.ndarray,
         yaw_rate: np.ndarray,
         a_t: np.ndarray,
+        lateral_moment: np.ndarray,
         drag: np.ndarray,
         speed: np.ndarray,
         drive_front: np.ndarray,
@@ -481,6 +532,10 @@ class VehicleModel:
             res[:, LATERAL] -= self.mass * speed * yaw_rate
             res[:, TANGENTIAL] -= self.mass * a_t + drag
         res[:, :2] /= self.weight
+        res[:, MOMENT] = -(fy @ self.x)
+        if not linear_only:
+            res[:, MOMENT] += lateral_moment
+        res[:, MOMENT] /= self.moment_scale
         ts = self.torque_scale
         for axle, drive in enumerate((drive_front, drive_rear)):
             i, j = 2 * axle, 2 * axle + 1
