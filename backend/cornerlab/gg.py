@@ -205,7 +205,7 @@ def longitudinal_limits(
         lo[search] = sl
         fail_status[search] = status
     limit_at = np.where(by_command, full.tangential_accel, start + sign * lo)
-    res = trim(model, speeds, 0.0, tangential_accel=limit_at)
+    res = trim(model, speeds, 0.0, tangential_accel=limit_at, search=False)
     found = res.converged & (by_command | (lo > 0) | coast.converged[None, :])
     pts = res.points
     sat_f, sat_r = axle_saturation(model.vehicle, pts)

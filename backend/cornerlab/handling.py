@@ -172,11 +172,14 @@ def circular_test(
 
     def run(targets: np.ndarray) -> TrimResult:
         past_ay = [r[0] for r in results]
+        # A walk along the branch from low ay: Newton from the extrapolated guesses only.
         if not results:
-            return trim_circle(model, radius, np.sqrt(targets * radius))
+            return trim_circle(model, radius, np.sqrt(targets * radius), search=False)
         beta0 = _extrapolate(past_ay, [r[2] for r in results], targets)
         steer0 = _extrapolate(past_ay, [r[1] for r in results], targets)
-        return trim_circle(model, radius, np.sqrt(targets * radius), beta0=beta0, steer0=steer0)
+        return trim_circle(
+            model, radius, np.sqrt(targets * radius), beta0=beta0, steer0=steer0, search=False
+        )
 
     def keep(res: TrimResult, targets: np.ndarray, chosen: np.ndarray) -> None:
         p = res.points

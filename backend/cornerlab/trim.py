@@ -6,11 +6,21 @@ acceleration ay = V r equals a target and the yaw moment about the CG vanishes. 
 Jacobian comes from forward differences, so each step is one batched `solve_points` call on three
 copies of the targets (base, beta + h, steer + h). A target without a trim (beyond the grip limit,
 or needing more throttle than the powertrain has) is flagged, never raised.
+
+Trims lie on two branches, told apart by the static stability dN/d(beta) at fixed steer: the
+stable branch (dN/d(beta) > 0 with ISO signs) that grows from ay = 0, and the statically unstable
+one at larger body slip, where the maximum trimmed ay of many cars lies. Newton from the
+kinematic guess finds the stable branch; the search (`search=True`) also solves a coarse
+beta x steer grid per (speed, a_t, turn direction), as the yaw moment diagram does, and starts
+Newton from the grid's trim line on both branches. Where both branches hold a trim the stable one
+is answered and the other is reported; a target beyond the maximum trimmed ay is flagged with
+that maximum.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -18,16 +28,32 @@ from numpy.typing import ArrayLike
 from cornerlab.solver import CONVERGED, OperatingPoints, solve_points
 from cornerlab.solver.model import VehicleModel
 from cornerlab.vehicle import GRAVITY, Vehicle
+from cornerlab.ymd import trim_line
 
 TRIM_CONVERGED = 0
 TRIM_MAX_ITERATIONS = 1
 """The iteration did not reach the tolerance (no trim near the target, or a trim-line fold)."""
 TRIM_NOT_SOLVED = 2
 """The operating point itself has no equilibrium; `point_status` tells why (e.g. throttle limit)."""
+TRIM_BEYOND_LIMIT = 3
+"""|ay| exceeds the maximum trimmed ay at this speed and a_t (`max_trim_ay` gives it)."""
 TRIM_STATUS_NAMES = {
     TRIM_CONVERGED: "converged",
     TRIM_MAX_ITERATIONS: "max_iterations",
     TRIM_NOT_SOLVED: "point_not_solved",
+    TRIM_BEYOND_LIMIT: "beyond_max_trim_ay",
+}
+
+BRANCH_STABLE = 1
+"""dN/d(beta) > 0 at the trim: a small body-slip disturbance is turned back."""
+BRANCH_UNSTABLE = -1
+"""dN/d(beta) < 0: the car is held at this body slip only by the driver."""
+BRANCH_NONE = 0
+"""No trim (or its stability could not be evaluated)."""
+BRANCH_NAMES: dict[int, str | None] = {
+    BRANCH_STABLE: "stable",
+    BRANCH_UNSTABLE: "unstable",
+    BRANCH_NONE: None,
 }
 
 TOLERANCE = 1e-7
@@ -40,6 +66,15 @@ STEP = 1e-5
 below the curvature scale of the trim line (degrees)."""
 MAX_STEP = np.radians(2.0)
 """Largest Newton step in beta or steer [rad]."""
+SEARCH_BETA = np.radians(np.linspace(-18.0, 18.0, 13))
+"""Body-slip axis of the search grid [rad]: wide enough for drifting trims."""
+SEARCH_STEER_COUNT = 15
+"""Steer values of the search grid, spaced quadratically (dense near zero)."""
+WINDOW_BETA = np.radians(np.linspace(-3.0, 3.0, 13))
+WINDOW_STEER_COUNT = 9
+"""The window around the grid's largest trimmed ay: +-3 deg of beta, one grid step of steer."""
+SAME_TRIM = np.radians(0.01)
+"""Two converged trims closer than this in beta and in steer are the same trim [rad]."""
 
 
 @dataclass(frozen=True)
@@ -60,6 +95,21 @@ class TrimResult:
     """Largest scaled residual at the last iterate [-]."""
     points: OperatingPoints
     """The solved operating points at trim (NaN where not converged)."""
+    branch: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    """BRANCH_* code of the trim: stable (1), unstable (-1), none (0)."""
+    stability: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """dN/d(beta) at fixed steer at the trim [N m/rad] (NaN where not converged)."""
+    control: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """dN/d(steer) at fixed beta at the trim [N m/rad]."""
+    other_branch: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    """True where a trim on the other branch was found at the same target as well."""
+    other_beta: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """Body slip of that other trim [rad] (NaN where none)."""
+    other_steer: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """Steer of that other trim [rad] (NaN where none)."""
+    max_trim_ay: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """Where the search found no trim: the maximum trimmed ay at the target's speed and a_t on
+    its side (signed like the target) [m/s^2]; NaN elsewhere or where no trim line exists."""
 
 
 def _take(points: OperatingPoints, index: tuple | np.ndarray | int) -> OperatingPoints:
@@ -75,6 +125,175 @@ def _residuals(points: OperatingPoints, target: np.ndarray, scale_n: float) -> n
     )
 
 
+Solver = Callable[[np.ndarray, np.ndarray, np.ndarray], OperatingPoints]
+"""solve(beta, steer, index): operating points of the targets `index` at (beta, steer)."""
+
+
+@dataclass
+class _Newton:
+    """Per-target outcome of one Newton run (k targets)."""
+
+    z: np.ndarray
+    """(k, 2) best (beta, steer) [rad]."""
+    converged: np.ndarray
+    residual: np.ndarray
+    point_status: np.ndarray
+    iterations: np.ndarray
+    stability: np.ndarray
+    control: np.ndarray
+
+
+def _newton(
+    solve: Solver,
+    target: np.ndarray,
+    z0: np.ndarray,
+    scale_n: float,
+    tolerance: float,
+    max_iterations: int,
+) -> _Newton:
+    """Damped Newton iteration in (beta, steer) for the targets ay = `target` (k,), N = 0."""
+    m = target.size
+    converged = np.zeros(m, dtype=bool)
+    point_status = np.full(m, CONVERGED)
+    iterations = np.zeros(m, dtype=int)
+    best_z = z0.copy()
+    best_norm = np.full(m, np.inf)
+    stability = np.full(m, np.nan)
+    control = np.full(m, np.nan)
+    step = np.zeros((m, 2))
+    lam = np.ones(m)
+    active = np.arange(m)
+    history = np.full((m, STALL_WINDOW), np.inf)
+    for it in range(max_iterations + 1):
+        if active.size == 0:
+            break
+        trial = best_z[active] + lam[active, None] * step[active]
+        # Base and two perturbed copies of the active targets in one call: shape (3, k).
+        beta = np.stack([trial[:, 0], trial[:, 0] + STEP, trial[:, 0]])
+        steer = np.stack([trial[:, 1], trial[:, 1], trial[:, 1] + STEP])
+        pts = solve(beta, steer, active)
+        base = _take(pts, 0)
+        res = _residuals(base, target[active], scale_n)
+        norm = np.max(np.abs(res), axis=-1)
+        norm = np.where(np.isfinite(norm), norm, np.inf)
+        iterations[active] = it
+        point_status[active] = base.status
+        better = norm < best_norm[active]
+        # A trial that failed or did not reduce the residual is retried with half the step.
+        accept = active[better]
+        best_z[accept] = trial[better]
+        best_norm[accept] = norm[better]
+        n0 = base.yaw_moment[better]
+        stability[accept] = (pts.yaw_moment[1][better] - n0) / STEP
+        control[accept] = (pts.yaw_moment[2][better] - n0) / STEP
+        done = better & (norm < tolerance)
+        converged[active[done]] = True
+        worse = active[~better]
+        lam[worse] *= 0.5
+        # Give up where halving no longer helps (the base point itself has no equilibrium).
+        hopeless = ~better & (lam[active] < 1.0 / 64)
+        # ... or where the residual stalls (a fold of the trim line, the grip limit).
+        slot = it % STALL_WINDOW
+        hopeless |= (it >= STALL_WINDOW) & (best_norm[active] > history[active, slot] / 3.0)
+        history[active, slot] = best_norm[active]
+        if it == max_iterations:
+            break
+        # New Newton steps from the accepted points (their derivatives are in this batch).
+        renew = better & ~done
+        if np.any(renew):
+            idx = np.flatnonzero(renew)
+            r0 = res[idx]
+            d_beta = (_residuals(_take(pts, 1), target[active], scale_n)[idx] - r0) / STEP
+            d_steer = (_residuals(_take(pts, 2), target[active], scale_n)[idx] - r0) / STEP
+            jac = np.stack([d_beta, d_steer], axis=-1)
+            det = jac[:, 0, 0] * jac[:, 1, 1] - jac[:, 0, 1] * jac[:, 1, 0]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                dz = np.stack(
+                    [
+                        -(jac[:, 1, 1] * r0[:, 0] - jac[:, 0, 1] * r0[:, 1]) / det,
+                        -(-jac[:, 1, 0] * r0[:, 0] + jac[:, 0, 0] * r0[:, 1]) / det,
+                    ],
+                    axis=-1,
+                )
+            ok = np.all(np.isfinite(dz), axis=-1)
+            dz = np.where(ok[:, None], dz, 0.0)
+            ratio = np.max(np.abs(dz), axis=-1) / MAX_STEP
+            dz = dz / np.maximum(ratio, 1.0)[:, None]
+            moved = active[idx]
+            step[moved] = dz
+            lam[moved] = 1.0
+            hopeless[idx] |= ~ok
+        keep = ~done & ~hopeless
+        active = active[keep]
+    best_norm[~np.isfinite(best_norm)] = np.nan
+    return _Newton(best_z, converged, best_norm, point_status, iterations, stability, control)
+
+
+def _branch(stability: np.ndarray) -> np.ndarray:
+    """BRANCH_* codes from dN/d(beta) (ISO signs: a restoring moment grows with beta)."""
+    return np.where(
+        np.isfinite(stability),
+        np.where(stability > 0, BRANCH_STABLE, BRANCH_UNSTABLE),
+        BRANCH_NONE,
+    )
+
+
+def search_steer_axis(vehicle: Vehicle, speed: float) -> np.ndarray:
+    """Steer axis of the search grid [rad]: the kinematic steer of 2.5 g plus 10 deg of slip
+    either side (6 to 40 deg), spaced quadratically."""
+    half = np.degrees(np.arctan(vehicle.wheelbase * 2.5 * GRAVITY / speed**2)) + 10.0
+    half = float(np.clip(half, 6.0, 40.0))
+    x = np.linspace(-1.0, 1.0, SEARCH_STEER_COUNT)
+    return np.radians(half * np.sign(x) * x**2)
+
+
+@dataclass
+class _Group:
+    """Targets sharing a speed, a longitudinal condition and a turn direction."""
+
+    speed: float
+    longitudinal: float
+    side: float
+    """+1 for ay > 0 (left turn), -1 for ay < 0, 0 for ay = 0 (either)."""
+    members: np.ndarray
+    beta_axis: np.ndarray
+    steer_axis: np.ndarray
+    crossings: list[tuple[float, float, float, float]] = field(default_factory=list)
+    """(beta, steer, ay, stability) of every trim-line crossing on the group's side."""
+
+
+def _solve_grids(
+    model: VehicleModel, groups: list[_Group], use_throttle: bool, window: bool = False
+) -> None:
+    """Solve every group's beta x steer grid in one batched call and keep its trim line."""
+    if not groups:
+        return
+    beta = np.stack([g.beta_axis for g in groups])[:, :, None]
+    steer = np.stack([g.steer_axis for g in groups])[:, None, :]
+    speed = np.array([g.speed for g in groups])[:, None, None]
+    lon = np.array([g.longitudinal for g in groups])[:, None, None]
+    condition = {"throttle": lon} if use_throttle else {"tangential_accel": lon}
+    pts = solve_points(model, speed, beta, steer, **condition)  # type: ignore[arg-type]
+    for k, g in enumerate(groups):
+        found = [
+            (t.beta, t.steer, t.lateral_accel, t.stability)
+            for t in trim_line(g.beta_axis, g.steer_axis, pts.lateral_accel[k], pts.yaw_moment[k])
+            if g.side == 0 or np.sign(t.lateral_accel) == g.side
+        ]
+        g.crossings = g.crossings + found if window else found
+
+
+def _nearest(crossings: list[tuple[float, float, float, float]], ay: float) -> list[np.ndarray]:
+    """Starting points: the crossing nearest in ay to the target on each branch."""
+    starts = []
+    for stable in (True, False):
+        chosen = [c for c in crossings if (c[3] > 0) == stable and np.isfinite(c[3])]
+        if chosen:
+            best = min(chosen, key=lambda c: abs(c[2] - ay))
+            starts.append(np.array([best[0], best[1]]))
+    return starts
+
+
 def trim(
     vehicle: Vehicle | VehicleModel,
     speed: ArrayLike,
@@ -86,6 +305,7 @@ def trim(
     steer0: ArrayLike | None = None,
     tolerance: float = TOLERANCE,
     max_iterations: int = MAX_ITERATIONS,
+    search: bool = True,
 ) -> TrimResult:
     """Find (beta, steer) with ay = V r equal to the target and yaw moment N = 0.
 
@@ -99,6 +319,10 @@ def trim(
     beta0, steer0 : Initial guesses [rad]; default the kinematic b ay / V^2 and L ay / V^2.
     tolerance : Largest scaled residual, |ay - target| / g and |N| / (m g L) [-].
     max_iterations : Newton iterations before a target is given up.
+    search : Also search both branches on a coarse grid per (V, a_t, side), so that trims on
+        the unstable branch are found, the other branch is reported and a target beyond the
+        maximum trimmed ay is flagged with it. False: Newton from the guesses only (cheaper, for
+        continuations along a known branch).
 
     Returns
     -------
@@ -143,99 +367,164 @@ def trim(
             return solve_points(model, v[idx], beta, steer, throttle=lon[idx])
         return solve_points(model, v[idx], beta, steer, tangential_accel=lon[idx])
 
-    def solve(zz: np.ndarray, idx: np.ndarray) -> OperatingPoints:
-        """Base and two perturbed copies of the active targets in one call: shape (3, k)."""
-        beta = np.stack([zz[:, 0], zz[:, 0] + STEP, zz[:, 0]])
-        steer = np.stack([zz[:, 1], zz[:, 1], zz[:, 1] + STEP])
-        return solve_at(beta, steer, idx)
+    def run(idx: np.ndarray, z0: np.ndarray) -> _Newton:
+        def solve(beta: np.ndarray, steer: np.ndarray, sub: np.ndarray) -> OperatingPoints:
+            return solve_at(beta, steer, idx[sub])
 
-    converged = np.zeros(m, dtype=bool)
-    status = np.full(m, TRIM_MAX_ITERATIONS)
-    point_status = np.full(m, CONVERGED)
-    iterations = np.zeros(m, dtype=int)
-    residual = np.full(m, np.inf)
-    best_z = z.copy()
-    best_norm = np.full(m, np.inf)
-    step = np.zeros((m, 2))
-    lam = np.ones(m)
-    active = np.arange(m)
-    history = np.full((m, STALL_WINDOW), np.inf)
-    for it in range(max_iterations + 1):
-        if active.size == 0:
-            break
-        trial = best_z[active] + lam[active, None] * step[active]
-        pts = solve(trial, active)
-        base = _take(pts, 0)
-        res = _residuals(base, ay[active], scale_n)
-        norm = np.max(np.abs(res), axis=-1)
-        norm = np.where(np.isfinite(norm), norm, np.inf)
-        iterations[active] = it
-        point_status[active] = base.status
-        better = norm < best_norm[active]
-        # A trial that failed or did not reduce the residual is retried with half the step.
-        accept = active[better]
-        best_z[accept] = trial[better]
-        best_norm[accept] = norm[better]
-        residual[accept] = norm[better]
-        done = better & (norm < tolerance)
-        converged[active[done]] = True
-        status[active[done]] = TRIM_CONVERGED
-        worse = active[~better]
-        lam[worse] *= 0.5
-        # Give up where halving no longer helps (the base point itself has no equilibrium).
-        hopeless = ~better & (lam[active] < 1.0 / 64)
-        # ... or where the residual stalls (a fold of the trim line, the grip limit).
-        slot = it % STALL_WINDOW
-        hopeless |= (it >= STALL_WINDOW) & (best_norm[active] > history[active, slot] / 3.0)
-        history[active, slot] = best_norm[active]
-        if it == max_iterations:
-            break
-        # New Newton steps from the accepted points (their derivatives are in this batch).
-        renew = better & ~done
-        if np.any(renew):
-            idx = np.flatnonzero(renew)
-            r0 = res[idx]
-            d_beta = (_residuals(_take(pts, 1), ay[active], scale_n)[idx] - r0) / STEP
-            d_steer = (_residuals(_take(pts, 2), ay[active], scale_n)[idx] - r0) / STEP
-            jac = np.stack([d_beta, d_steer], axis=-1)
-            det = jac[:, 0, 0] * jac[:, 1, 1] - jac[:, 0, 1] * jac[:, 1, 0]
-            with np.errstate(invalid="ignore", divide="ignore"):
-                dz = np.stack(
-                    [
-                        -(jac[:, 1, 1] * r0[:, 0] - jac[:, 0, 1] * r0[:, 1]) / det,
-                        -(-jac[:, 1, 0] * r0[:, 0] + jac[:, 0, 0] * r0[:, 1]) / det,
-                    ],
-                    axis=-1,
-                )
-            ok = np.all(np.isfinite(dz), axis=-1)
-            dz = np.where(ok[:, None], dz, 0.0)
-            ratio = np.max(np.abs(dz), axis=-1) / MAX_STEP
-            dz = dz / np.maximum(ratio, 1.0)[:, None]
-            target = active[idx]
-            step[target] = dz
-            lam[target] = 1.0
-            hopeless[idx] |= ~ok
-        keep = ~done & ~hopeless
-        active = active[keep]
+        return _newton(solve, ay[idx], z0, scale_n, tolerance, max_iterations)
 
-    status[~converged & (point_status != CONVERGED)] = TRIM_NOT_SOLVED
+    # Converged trims per target: (beta, steer, stability, control, iterations, residual).
+    found: list[list[tuple[float, float, float, float, int, float]]] = [[] for _ in range(m)]
+    max_trim = np.full(m, np.nan)
+    groups = _groups(model, v, ay, lon) if search and m else []
+    _solve_grids(model, groups, use_throttle)
+    # Newton from the guesses and, with the search, from the grids' trim lines (both branches),
+    # all in one batch: a solve costs about the same for 3 points as for 30.
+    starts = [(k, z[k]) for k in range(m)] + [
+        (int(k), s) for g in groups for k in g.members for s in _nearest(g.crossings, ay[k])
+    ]
+    idx = np.array([k for k, _ in starts], dtype=int)
+    result = run(idx, np.stack([s for _, s in starts]) if starts else np.zeros((0, 2)))
+    first = _subset(result, np.arange(m))
+    for j, k in enumerate(idx):
+        if result.converged[j]:
+            _add(found[k], _found(result, j))
+    if groups:
+        _refine(model, groups, ay, use_throttle, found, max_trim, run)
+
+    converged = np.array([bool(f) for f in found], dtype=bool)
+    best_z = np.full((m, 2), np.nan)
+    other_z = np.full((m, 2), np.nan)
+    stability = np.full(m, np.nan)
+    control = np.full(m, np.nan)
+    iterations = first.iterations.copy()
+    residual = first.residual.copy()
+    for k in np.flatnonzero(converged):
+        trims = found[k]
+        # The stable branch where it holds a trim (the first found: Newton from the guess
+        # comes first), else the unstable one; the other branch is reported.
+        stable = [t for t in trims if t[2] > 0]
+        unstable = [t for t in trims if not t[2] > 0]
+        chosen, rest = (stable, unstable) if stable else (unstable, [])
+        best_z[k] = chosen[0][:2]
+        stability[k], control[k] = chosen[0][2], chosen[0][3]
+        iterations[k], residual[k] = chosen[0][4], chosen[0][5]
+        if rest:
+            other_z[k] = rest[0][:2]
+    status = np.where(converged, TRIM_CONVERGED, TRIM_MAX_ITERATIONS)
+    status[~converged & (first.point_status != CONVERGED)] = TRIM_NOT_SOLVED
+    with np.errstate(invalid="ignore"):
+        beyond = ~converged & np.isfinite(max_trim) & (np.abs(ay) > np.abs(max_trim))
+    status[beyond] = TRIM_BEYOND_LIMIT
     residual[~np.isfinite(residual)] = np.nan
     # The solved points at trim, solved again only where a trim was found.
-    found = np.flatnonzero(converged)
-    final = _scatter(solve_at(best_z[found, 0], best_z[found, 1], found), found, m)
-    final.status[~converged] = point_status[~converged]
-    beta = np.where(converged, best_z[:, 0], np.nan)
-    steer = np.where(converged, best_z[:, 1], np.nan)
+    solved = np.flatnonzero(converged)
+    final = _scatter(solve_at(best_z[solved, 0], best_z[solved, 1], solved), solved, m)
+    final.status[~converged] = first.point_status[~converged]
+    branch = np.where(converged, _branch(stability), BRANCH_NONE)
     return TrimResult(
-        beta=beta.reshape(shape),
-        steer=steer.reshape(shape),
+        beta=best_z[:, 0].reshape(shape),
+        steer=best_z[:, 1].reshape(shape),
         converged=converged.reshape(shape),
         status=status.reshape(shape),
-        point_status=point_status.reshape(shape),
+        point_status=first.point_status.reshape(shape),
         iterations=iterations.reshape(shape),
         residual=residual.reshape(shape),
         points=_reshape(final, shape),
+        branch=branch.reshape(shape),
+        stability=stability.reshape(shape),
+        control=control.reshape(shape),
+        other_branch=np.isfinite(other_z[:, 0]).reshape(shape),
+        other_beta=other_z[:, 0].reshape(shape),
+        other_steer=other_z[:, 1].reshape(shape),
+        max_trim_ay=np.where(converged, np.nan, max_trim).reshape(shape),
     )
+
+
+def _found(result: _Newton, k: int) -> tuple[float, float, float, float, int, float]:
+    return (
+        float(result.z[k, 0]),
+        float(result.z[k, 1]),
+        float(result.stability[k]),
+        float(result.control[k]),
+        int(result.iterations[k]),
+        float(result.residual[k]),
+    )
+
+
+def _add(
+    trims: list[tuple[float, float, float, float, int, float]],
+    new: tuple[float, float, float, float, int, float],
+) -> None:
+    """Add a converged trim unless it is one already found."""
+    for t in trims:
+        if abs(t[0] - new[0]) < SAME_TRIM and abs(t[1] - new[1]) < SAME_TRIM:
+            return
+    trims.append(new)
+
+
+def _subset(result: _Newton, index: np.ndarray) -> _Newton:
+    return _Newton(*(getattr(result, f.name)[index] for f in fields(_Newton)))
+
+
+def _groups(model: VehicleModel, v: np.ndarray, ay: np.ndarray, lon: np.ndarray) -> list[_Group]:
+    """One search grid per (V, longitudinal condition, turn direction) of the targets."""
+    keys = np.stack([v, lon, np.sign(ay)], axis=-1)
+    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    return [
+        _Group(
+            float(u[0]),
+            float(u[1]),
+            float(u[2]),
+            np.flatnonzero(inverse == g),
+            SEARCH_BETA,
+            search_steer_axis(model.vehicle, max(float(u[0]), 0.1)),
+        )
+        for g, u in enumerate(unique)
+    ]
+
+
+def _refine(
+    model: VehicleModel,
+    groups: list[_Group],
+    ay: np.ndarray,
+    use_throttle: bool,
+    found: list[list[tuple[float, float, float, float, int, float]]],
+    max_trim: np.ndarray,
+    run: Callable[[np.ndarray, np.ndarray], _Newton],
+) -> None:
+    """For targets still without a trim: the maximum trimmed ay of their group (the grid
+    refined around its largest trim, the value a yaw moment diagram reports) and, below it, one
+    more Newton start from the window's trim line."""
+    missing = [g for g in groups if g.crossings and any(not found[k] for k in g.members)]
+    if not missing:
+        return
+    for g in missing:
+        best = max(g.crossings, key=lambda c: abs(c[2]))
+        j = int(np.argmin(np.abs(g.steer_axis - best[1])))
+        spacing = np.diff(g.steer_axis)
+        half = float(np.max(spacing[max(j - 1, 0) : j + 1]))
+        g.beta_axis = best[0] + WINDOW_BETA
+        g.steer_axis = np.linspace(best[1] - half, best[1] + half, WINDOW_STEER_COUNT)
+    _solve_grids(model, missing, use_throttle, window=True)
+    starts = []
+    for g in missing:
+        largest = max(abs(c[2]) for c in g.crossings)
+        for k in g.members:
+            if found[k]:
+                continue
+            max_trim[k] = np.copysign(largest, ay[k]) if ay[k] != 0 else largest
+            if abs(ay[k]) <= largest:
+                nearest = min(g.crossings, key=lambda c: abs(c[2] - ay[k]))
+                starts.append((int(k), np.array([nearest[0], nearest[1]])))
+    if not starts:
+        return
+    idx = np.array([k for k, _ in starts])
+    result = run(idx, np.stack([s for _, s in starts]))
+    for j, k in enumerate(idx):
+        if result.converged[j]:
+            _add(found[k], _found(result, j))
 
 
 def _scatter(points: OperatingPoints, index: np.ndarray, size: int) -> OperatingPoints:
@@ -269,6 +558,7 @@ def trim_circle(
     throttle: ArrayLike | None = None,
     beta0: ArrayLike | None = None,
     steer0: ArrayLike | None = None,
+    search: bool = True,
 ) -> TrimResult:
     """Trim on a circle of fixed radius R [m] at speed V [m/s]: r = V / R, ay = V^2 / R."""
     r = np.asarray(radius, dtype=float)
@@ -283,4 +573,5 @@ def trim_circle(
         throttle=throttle,
         beta0=beta0,
         steer0=steer0,
+        search=search,
     )

@@ -33,7 +33,7 @@ from cornerlab import SOLVER_VERSION
 from cornerlab.aero import aero_loads
 from cornerlab.solver import STATUS_NAMES
 from cornerlab.suspension import chassis_loads, roll_centre_forces
-from cornerlab.trim import TRIM_NOT_SOLVED, TRIM_STATUS_NAMES, trim
+from cornerlab.trim import BRANCH_NAMES, TRIM_NOT_SOLVED, TRIM_STATUS_NAMES, trim
 from cornerlab.vehicle import GRAVITY, Vehicle
 
 DEG = 180.0 / np.pi
@@ -214,6 +214,14 @@ class SolverBreakdown:
     throttle: float
     yaw_moment: float
     """Residual yaw moment [N m] (zero to the trim tolerance)."""
+    branch: str | None = None
+    """"stable" or "unstable" (dN/d(beta) at the trim), None without a trim."""
+    other_branch: bool = False
+    """A trim on the other branch exists at the same accelerations too."""
+    stability: float = np.nan
+    """dN/d(beta) at the trim [N m/rad]."""
+    max_trim_ay: float = np.nan
+    """Without a trim: the maximum trimmed ay at this speed and a_t [m/s^2] (NaN if none)."""
 
 
 def solver_breakdown(
@@ -231,7 +239,16 @@ def solver_breakdown(
         if int(res.status) == TRIM_NOT_SOLVED:
             # Name why the operating point itself has no equilibrium (e.g. throttle_limit).
             status = f"{status} ({STATUS_NAMES.get(int(res.point_status), '?')})"
-        return SolverBreakdown(None, False, status, np.nan, np.nan, np.nan, np.nan)
+        return SolverBreakdown(
+            None,
+            False,
+            status,
+            np.nan,
+            np.nan,
+            np.nan,
+            np.nan,
+            max_trim_ay=float(res.max_trim_ay),
+        )
     p = res.points
     ax_v, ay_v = float(p.ax_vehicle), float(p.ay_vehicle)
     beta = float(res.beta)
@@ -280,6 +297,9 @@ def solver_breakdown(
         steer=float(res.steer),
         throttle=float(p.throttle),
         yaw_moment=float(p.yaw_moment),
+        branch=BRANCH_NAMES[int(res.branch)],
+        other_branch=bool(res.other_branch),
+        stability=float(res.stability),
     )
 
 
@@ -332,6 +352,9 @@ def wt_result(
             "steer_deg": solved.steer * DEG,
             "throttle": solved.throttle,
             "yaw_moment_Nm": solved.yaw_moment,
+            "branch": solved.branch,
+            "other_branch": solved.other_branch,
+            "stability_Nm_per_deg": solved.stability / DEG,
         }
     return {
         "kind": "wt",
@@ -345,6 +368,9 @@ def wt_result(
         "linear": breakdown_json(linear),
         "solver": solver_json,
         "solver_status": solved.status,
+        "solver_max_trim_ay_mps2": None
+        if not np.isfinite(solved.max_trim_ay)
+        else solved.max_trim_ay,
         "metrics": {
             "lltd_front": linear.lltd_front,
             "roll_gradient_deg_per_g": linear.roll_gradient * DEG * GRAVITY,

@@ -6,9 +6,20 @@ import numpy as np
 import pytest
 
 from cornerlab.handling import single_track
-from cornerlab.solver import THROTTLE_LIMIT
-from cornerlab.trim import TOLERANCE, TRIM_CONVERGED, TRIM_NOT_SOLVED, trim, trim_circle
+from cornerlab.solver import THROTTLE_LIMIT, solve_points
+from cornerlab.trim import (
+    BRANCH_NAMES,
+    BRANCH_STABLE,
+    BRANCH_UNSTABLE,
+    TOLERANCE,
+    TRIM_BEYOND_LIMIT,
+    TRIM_CONVERGED,
+    TRIM_NOT_SOLVED,
+    trim,
+    trim_circle,
+)
 from cornerlab.vehicle import GRAVITY, Vehicle
+from cornerlab.ymd import yaw_moment_diagram
 from tests.analysis.conftest import linear_car
 
 
@@ -70,3 +81,79 @@ def test_steer_follows_the_single_track_model() -> None:
     np.testing.assert_allclose(res.steer, expected, rtol=2e-3)
     with pytest.raises(ValueError, match="radius"):
         trim_circle(v, -5.0, 10.0)
+
+
+SPEED_120 = 120 / 3.6
+
+
+def _n_beta(v: Vehicle, beta: float, steer: float) -> float:
+    """dN/d(beta) at fixed steer by a central difference of solved points [N m/rad]."""
+    h = 1e-4
+    pts = solve_points(v, SPEED_120, np.array([beta - h, beta + h]), steer, tangential_accel=0.0)
+    assert pts.converged.all()
+    return float((pts.yaw_moment[1] - pts.yaw_moment[0]) / (2 * h))
+
+
+def test_trims_beyond_the_stable_branch_are_found_on_the_unstable_one(
+    vehicles: dict[str, Vehicle],
+) -> None:
+    # Issue 11: the GT car's YMD at 120 km/h holds trims up to ~11.35 m/s^2, its stable branch
+    # ends near 10.94 m/s^2. At 11.3 m/s^2 the only trims are drifting ones (beta ~ -6 deg).
+    v = vehicles["rwd-gt-car"]
+    res = trim(v, SPEED_120, 11.3)
+    assert res.converged and res.status == TRIM_CONVERGED
+    assert res.branch == BRANCH_UNSTABLE and BRANCH_NAMES[int(res.branch)] == "unstable"
+    assert res.points.lateral_accel == pytest.approx(11.3, abs=TOLERANCE * GRAVITY)
+    assert abs(res.points.yaw_moment) < TOLERANCE * v.mass.total * GRAVITY * v.wheelbase
+    # The branch is the sign of dN/d(beta) at fixed steer: a forward difference of 1e-5 rad
+    # against a central one of 1e-4 rad, both far inside the trim line's curvature: 2 %.
+    n_beta = _n_beta(v, float(res.beta), float(res.steer))
+    assert n_beta < 0
+    assert float(res.stability) == pytest.approx(n_beta, rel=0.02)
+    # Newton from the kinematic guess alone walks the stable branch and finds nothing here.
+    alone = trim(v, SPEED_120, 11.3, search=False)
+    assert not alone.converged
+
+
+def test_the_stable_trim_is_answered_and_the_other_reported(vehicles: dict[str, Vehicle]) -> None:
+    v = vehicles["rwd-gt-car"]
+    res = trim(v, SPEED_120, 10.9)
+    assert res.converged and res.branch == BRANCH_STABLE
+    assert _n_beta(v, float(res.beta), float(res.steer)) > 0
+    assert res.other_branch
+    # The other trim holds the same target with N = 0, on the unstable branch.
+    other = solve_points(v, SPEED_120, res.other_beta, res.other_steer, tangential_accel=0.0)
+    assert other.lateral_accel == pytest.approx(10.9, abs=TOLERANCE * GRAVITY)
+    assert abs(other.yaw_moment) < TOLERANCE * v.mass.total * GRAVITY * v.wheelbase
+    assert _n_beta(v, float(res.other_beta), float(res.other_steer)) < 0
+    assert abs(res.other_beta) > abs(res.beta) + np.radians(2.0)
+
+
+def test_beyond_the_maximum_trimmed_ay_names_the_limit(vehicles: dict[str, Vehicle]) -> None:
+    v = vehicles["rwd-gt-car"]
+    res = trim(v, SPEED_120, np.array([11.5, -11.5]))
+    assert not res.converged.any()
+    assert np.all(res.status == TRIM_BEYOND_LIMIT)
+    # The limit is the YMD's maximum trimmed ay: here a 0.1 deg grid around the drifting trims
+    # (the search refines its coarse grid to 0.5 deg x 0.1-0.3 deg cells: 0.2 % of the value).
+    beta = np.radians(np.linspace(-8.5, -4.5, 41))
+    steer = np.radians(np.linspace(-1.0, 4.0, 51))
+    _, metrics = yaw_moment_diagram(v, SPEED_120, beta, steer, tangential_accel=0.0)
+    assert res.max_trim_ay[0] == pytest.approx(metrics.max_trim_ay, rel=2e-3)
+    assert res.max_trim_ay[1] == pytest.approx(-res.max_trim_ay[0], rel=1e-9)
+    # Just below the limit the trim is found (on the unstable branch).
+    below = trim(v, SPEED_120, 0.998 * metrics.max_trim_ay)
+    assert below.converged and below.branch == BRANCH_UNSTABLE
+
+
+def test_wt_reports_the_branch_and_the_limit(vehicles: dict[str, Vehicle]) -> None:
+    from cornerlab.weight_transfer import wt_result
+
+    v = vehicles["rwd-gt-car"]
+    held = wt_result(v, SPEED_120, 11.3)
+    assert held["solver_status"] == "converged"
+    assert held["solver"]["trim"]["branch"] == "unstable"
+    beyond = wt_result(v, SPEED_120, 11.5)
+    assert beyond["solver"] is None
+    assert beyond["solver_status"] == "beyond_max_trim_ay"
+    assert 11.3 < beyond["solver_max_trim_ay_mps2"] < 11.5
