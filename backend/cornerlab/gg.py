@@ -9,12 +9,17 @@ a coarse grid locates the limit, a fine window around it gives the value. Every 
 the grid of each level, so the same YMD reproduces the same number.
 
 Each envelope point reports what limited it: the tyres (with the axle nearer saturation), the
-powertrain or the brakes (where relaxing them would raise the limit).
+powertrain or the brakes (where relaxing them would raise the limit), or the steering lock (at
+walking pace a trim needs the steer of its tight circle). Every grid stays within the lock, and
+all speeds' and levels' grids of one shape are solved in one batch. An envelope where no trim
+holds the speed (above the top speed, beyond the tyre data's range) is answered with a `status`
+and a `reason`; `top_speed` gives the speed where the drive limit at ay = 0 falls to zero.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -23,9 +28,10 @@ from numpy.typing import ArrayLike
 
 from cornerlab import SOLVER_VERSION
 from cornerlab.progress import Cancelled, Progress, check_cancelled
-from cornerlab.solver import THROTTLE_LIMIT, OperatingPoints, solve_points
+from cornerlab.solver import STATUS_NAMES, THROTTLE_LIMIT, OperatingPoints, solve_points
 from cornerlab.solver.model import VehicleModel
 from cornerlab.trim import trim
+from cornerlab.units import KPH_PER_MPS
 from cornerlab.vehicle import GRAVITY, Vehicle
 from cornerlab.ymd import TrimPoint, ymd_metrics
 
@@ -33,7 +39,11 @@ DEG = 180.0 / np.pi
 MAX_LONGITUDINAL_G = 3.5
 """Largest |a_t| searched for the pure longitudinal limits [g]."""
 COARSE_BETA_DEG = np.linspace(-18.0, 18.0, 13)
-"""Coarse body-slip axis [deg]: wide enough for the trim points of drifting limits."""
+"""Coarse body-slip axis [deg]: wide enough for the trim points of drifting limits (widened at
+low speed to the kinematic body slip of the coarse grid's largest steer, see
+`coarse_beta_axis`)."""
+COARSE_BETA_MARGIN_DEG = 6.0
+"""Body slip beyond the kinematic body slip of the largest coarse steer [deg]."""
 COARSE_STEER_COUNT = 15
 """Coarse steer values, spaced quadratically: dense near zero, where the trims of the levels
 next to the longitudinal limits (small ay) lie."""
@@ -62,6 +72,12 @@ RELAX_GAIN = 0.005
 maximum trimmed ay on the same grid by more than RELAX_GAIN."""
 SATURATION_STEP = 0.02
 """Relative slip increase used for the axle saturation measure."""
+STEER_LOCK_DEG = 40.0
+"""Largest mean road-wheel angle of any g-g grid [deg]: the steering lock (a steer table's own
+range where it is narrower). At walking pace the trims need more steer than that for the tyres'
+grip (R = V^2 / ay), and the lock is what limits the lateral acceleration (`steering`)."""
+BETA_LIMIT_DEG = 60.0
+"""Largest |beta| of any g-g grid [deg]."""
 
 
 # -- axle saturation ------------------------------------------------------------------------------
@@ -141,6 +157,10 @@ class LongitudinalLimit:
     """Body slip at the limit [rad]."""
     steer: np.ndarray
     """Steer at the limit [rad]."""
+    failure: list[str | None] = field(default_factory=list)
+    """Where no limit was found: why the straight-line points failed (solver status name)."""
+    tyre_warning: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    """True where the limit's state uses tyre data beyond their valid range."""
 
 
 SEARCH_CANDIDATES = 16
@@ -172,11 +192,12 @@ def longitudinal_limits(
     n = v.size
     sign = np.array([1.0, -1.0])[:, None]
     speeds = np.broadcast_to(v, (2, n))
-    full = solve_points(model, speeds, 0.0, 0.0, throttle=sign)
+    # Straight-line points: no restart has anything to find (solve_points `restarts`).
+    full = solve_points(model, speeds, 0.0, 0.0, throttle=sign, restarts=False)
     by_command = full.converged
     # Searches start from coasting (u = 0): above its top speed a car cannot hold a_t = 0, and
     # its feasible a_t lie between full braking and a negative "drive" limit.
-    coast = solve_points(model, v, 0.0, 0.0, throttle=0.0)
+    coast = solve_points(model, v, 0.0, 0.0, throttle=0.0, restarts=False)
     start = np.broadcast_to(np.where(coast.converged, coast.tangential_accel, 0.0), (2, n))
     lo = np.zeros((2, n))
     hi = np.full((2, n), MAX_LONGITUDINAL_G * GRAVITY) + np.abs(start)
@@ -191,7 +212,12 @@ def longitudinal_limits(
         for _ in range(SEARCH_PASSES):
             cand = sl[:, None] + (sh - sl)[:, None] * frac[None, :]
             pts = solve_points(
-                model, sv[:, None], 0.0, 0.0, tangential_accel=base[:, None] + ss[:, None] * cand
+                model,
+                sv[:, None],
+                0.0,
+                0.0,
+                tangential_accel=base[:, None] + ss[:, None] * cand,
+                restarts=False,
             )
             ok = pts.converged
             first_fail = np.where(np.any(~ok, axis=1), np.argmax(~ok, axis=1), frac.size)
@@ -217,6 +243,14 @@ def longitudinal_limits(
         ]
         axle = limiting_axle(sat_f[side], sat_r[side])
         axle = [a if lim == "tyres" else None for a, lim in zip(axle, limit, strict=True)]
+        failure = [
+            None if f else STATUS_NAMES.get(int(st), "no_trim")
+            for f, st in zip(
+                found[side],
+                np.where(by_command[side], res.point_status[side], fail_status[side]),
+                strict=True,
+            )
+        ]
         out.append(
             LongitudinalLimit(
                 tangential_accel=np.where(found[side], limit_at[side], np.nan),
@@ -227,9 +261,76 @@ def longitudinal_limits(
                 throttle=pts.throttle[side],
                 beta=res.beta[side],
                 steer=res.steer[side],
+                failure=failure,
+                tyre_warning=np.asarray(pts.tyre_warning[side], dtype=bool) & found[side],
             )
         )
     return out[0], out[1]
+
+
+TOP_SPEED_RANGE = (1.0, 150.0)
+"""Speeds searched for the top speed [m/s]."""
+TOP_SPEED_PASSES = 4
+"""Bracketing passes of SEARCH_CANDIDATES speeds each: 150 m/s / 16^4, 2 mm/s, then a linear
+interpolation of a_t between the bracket's ends."""
+
+
+def _power_balance_speed(vehicle: Vehicle) -> float:
+    """First estimate of the top speed [m/s]: P = (D + f_r (m g + L)) V with drag and downforce
+    from the aero coefficients (the real balance adds tyre slip and the tyres' own My)."""
+    a = vehicle.aero
+    q = 0.5 * a.air_density
+    f_r = vehicle.tyres.rolling_resistance_coefficient
+    weight = vehicle.mass.total * GRAVITY
+    roots = np.roots(
+        [
+            q * (a.drag_area + f_r * a.downforce_area),
+            0.0,
+            f_r * weight,
+            -vehicle.powertrain.max_power,
+        ]
+    )
+    real = roots[(np.abs(roots.imag) < 1e-9) & (roots.real > 0)].real
+    return float(real[0]) if real.size else np.nan
+
+
+def top_speed(vehicle: Vehicle | VehicleModel) -> float:
+    """The car's top speed [m/s]: where the drive limit at ay = 0 falls to zero, the power (or
+    torque) at full throttle against drag and rolling resistance.
+
+    Found on the straight-line point at full throttle (a_t > 0 below, < 0 above), bracketed in
+    batched passes around the power-balance estimate (the whole TOP_SPEED_RANGE where that does
+    not bracket it); NaN where full throttle still accelerates the car at the top of the range
+    (no drag). Speeds where full throttle has no equilibrium (the driven wheels spin up:
+    traction-limited) count as below it.
+    """
+    model = vehicle if isinstance(vehicle, VehicleModel) else VehicleModel(vehicle)
+    estimate = _power_balance_speed(model.vehicle)
+    ranges = [TOP_SPEED_RANGE]
+    if np.isfinite(estimate):
+        ranges.insert(
+            0, (max(0.6 * estimate, TOP_SPEED_RANGE[0]), min(1.4 * estimate, TOP_SPEED_RANGE[1]))
+        )
+    for lo, hi in ranges:
+        a_lo = a_hi = np.nan
+        bracketed = True
+        for _ in range(TOP_SPEED_PASSES):
+            candidates = np.linspace(lo, hi, SEARCH_CANDIDATES + 1)
+            pts = solve_points(model, candidates, 0.0, 0.0, throttle=1.0, restarts=False)
+            slowing = pts.converged & (pts.tangential_accel <= 0.0)
+            if not np.any(slowing) or slowing[0]:
+                bracketed = False
+                break
+            k = int(np.argmax(slowing))
+            lo, hi = float(candidates[k - 1]), float(candidates[k])
+            a_lo = float(pts.tangential_accel[k - 1]) if pts.converged[k - 1] else np.nan
+            a_hi = float(pts.tangential_accel[k])
+        if not bracketed:
+            continue
+        if np.isfinite(a_lo) and a_lo > 0.0:
+            return float(lo + (hi - lo) * a_lo / (a_lo - a_hi))
+        return float(hi)
+    return np.nan
 
 
 def _spacing(count: int) -> np.ndarray:
@@ -287,33 +388,47 @@ class LevelLimit:
         return LevelLimit(self.speed, self.tangential_accel, side, beta_axis, steer_axis, self.slot)
 
 
+def kinematic_beta(vehicle: Vehicle, steer: np.ndarray) -> np.ndarray:
+    """Kinematic body slip of a steer angle, atan(b tan(delta) / L) [rad]: the CG velocity of a
+    car rolling without slip on the circle its steer sets."""
+    return np.arctan(vehicle.cg_to_rear_axle * np.tan(steer) / vehicle.wheelbase)
+
+
 def _slice(points: OperatingPoints, index: tuple) -> OperatingPoints:
     return OperatingPoints(**{k: getattr(points, k)[index] for k in points.__dataclass_fields__})
 
 
 def _best_trim(
-    beta: np.ndarray,
-    steer: np.ndarray,
-    points: OperatingPoints,
-    vehicle: Vehicle,
-    speed: float,
-    side: str,
+    grid: LevelLimit, points: OperatingPoints, vehicle: Vehicle, side: str
 ) -> TrimPoint | None:
-    """The trim point of the YMD's maximum trimmed ay on one side (as `ymd_metrics` finds it)."""
-    metrics = ymd_metrics(beta, steer, points, vehicle, speed)
+    """The trim point of the YMD's maximum trimmed ay on one side (as `ymd_metrics` finds it),
+    on the axes of `grid` solved as `points`."""
+    metrics = ymd_metrics(grid.beta_axis, grid.steer_axis, points, vehicle, grid.speed)
     value = metrics.max_trim_ay if side == "left" else metrics.max_trim_ay_right
     if not np.isfinite(value):
         return None
     return next(t for t in metrics.trim_line if t.lateral_accel == value)
 
 
-def _window(centre: float, half: float, count: int) -> np.ndarray:
-    return np.linspace(centre - half, centre + half, count)
+def steer_lock(model: VehicleModel) -> float:
+    """Largest mean road-wheel angle the g-g grids reach [rad]: STEER_LOCK_DEG, or the front
+    steer table's range where that is narrower (the table is not extrapolated)."""
+    lock = float(np.radians(STEER_LOCK_DEG))
+    if model.steer_table is not None:
+        lo, hi = float(model.mean_steer_axis[0]), float(model.mean_steer_axis[-1])
+        lock = min(lock, -lo, hi) * (1.0 - 1e-9)
+    return lock
 
 
-def _fine_window(limit: LevelLimit) -> LevelLimit:
+def _window(centre: float, half: float, count: int, limit: float) -> np.ndarray:
+    """`count` values over centre +- half, kept within +-limit."""
+    lo, hi = max(centre - half, -limit), min(centre + half, limit)
+    return np.linspace(lo, hi, count) if hi > lo else np.full(count, np.clip(centre, -limit, limit))
+
+
+def _fine_window(limit: LevelLimit, lock: float) -> LevelLimit:
     """A fine grid around a level's trim point: one grid step of steer and FINE_BETA_SHARE of
-    the beta axis' half-width either side."""
+    the beta axis' half-width either side (within the steering lock)."""
     assert limit.trim is not None
     steer = limit.steer_axis
     j = int(np.argmin(np.abs(steer - limit.trim.steer)))
@@ -321,22 +436,25 @@ def _fine_window(limit: LevelLimit) -> LevelLimit:
     half_beta = FINE_BETA_SHARE * 0.5 * float(limit.beta_axis[-1] - limit.beta_axis[0])
     return limit.other(
         limit.side,
-        _window(limit.trim.beta, half_beta, FINE_BETA_COUNT),
-        _window(limit.trim.steer, step, FINE_COUNT),
+        _window(limit.trim.beta, half_beta, FINE_BETA_COUNT, np.radians(BETA_LIMIT_DEG)),
+        _window(limit.trim.steer, step, FINE_COUNT, lock),
     )
 
 
 def _solve_windows(model: VehicleModel, windows: list[LevelLimit]) -> None:
-    """Solve every window's beta x steer grid in one batched call."""
-    if not windows:
-        return
-    beta = np.stack([w.beta_axis for w in windows])[:, :, None]
-    steer = np.stack([w.steer_axis for w in windows])[:, None, :]
-    speed = np.array([w.speed for w in windows])[:, None, None]
-    accel = np.array([w.tangential_accel for w in windows])[:, None, None]
-    pts = solve_points(model, speed, beta, steer, tangential_accel=accel)
-    for k, w in enumerate(windows):
-        w.points = _slice(pts, (k,))
+    """Solve the windows' beta x steer grids, one batched call per grid shape (all speeds and
+    levels together)."""
+    shapes: dict[tuple[int, int], list[LevelLimit]] = {}
+    for w in windows:
+        shapes.setdefault((w.beta_axis.size, w.steer_axis.size), []).append(w)
+    for group in shapes.values():
+        beta = np.stack([w.beta_axis for w in group])[:, :, None]
+        steer = np.stack([w.steer_axis for w in group])[:, None, :]
+        speed = np.array([w.speed for w in group])[:, None, None]
+        accel = np.array([w.tangential_accel for w in group])[:, None, None]
+        pts = solve_points(model, speed, beta, steer, tangential_accel=accel)
+        for k, w in enumerate(group):
+            w.points = _slice(pts, (k,))
 
 
 def points_per_level() -> int:
@@ -345,12 +463,41 @@ def points_per_level() -> int:
     return int(COARSE_BETA_DEG.size * COARSE_STEER_COUNT + 2 * FINE_BETA_COUNT * FINE_COUNT)
 
 
-def coarse_steer_axis(vehicle: Vehicle, speed: float) -> np.ndarray:
-    """Coarse steer axis [rad]: the kinematic steer of 2.5 g plus 10 deg of slip either side."""
+LOW_SPEED_STEER_COUNT = 21
+LOW_SPEED_BETA_COUNT = 25
+"""Coarse grid where its steer reaches the lock (walking pace): steer spaced evenly over +-lock
+(the trims there need large steer), body slip over the widened range in about 2.5 deg: the
+equilibria lie in a band a few degrees wide along the kinematic trims, which a 13-point axis
+misses."""
+
+
+def _reaches_lock(vehicle: Vehicle, speed: float, lock: float) -> bool:
     half = np.degrees(np.arctan(vehicle.wheelbase * 2.5 * GRAVITY / speed**2)) + 10.0
-    half = float(np.clip(half, 6.0, 40.0))
+    return bool(half >= np.degrees(lock))
+
+
+def coarse_steer_axis(
+    vehicle: Vehicle, speed: float, lock: float = np.radians(STEER_LOCK_DEG)
+) -> np.ndarray:
+    """Coarse steer axis [rad]: the kinematic steer of 2.5 g plus 10 deg of slip either side,
+    at least 6 deg and at most the steering lock `lock` [rad], spaced quadratically; where that
+    reaches the lock, LOW_SPEED_STEER_COUNT values evenly over +-lock."""
+    if _reaches_lock(vehicle, speed, lock):
+        return np.linspace(-lock, lock, LOW_SPEED_STEER_COUNT)
+    half = np.degrees(np.arctan(vehicle.wheelbase * 2.5 * GRAVITY / speed**2)) + 10.0
+    half = float(np.clip(half, min(6.0, np.degrees(lock)), np.degrees(lock)))
     x = np.linspace(-1.0, 1.0, COARSE_STEER_COUNT)
     return np.radians(half * np.sign(x) * x**2)
+
+
+def coarse_beta_axis(vehicle: Vehicle, steer_axis: np.ndarray, low_speed: bool) -> np.ndarray:
+    """Coarse body-slip axis [rad]: COARSE_BETA_DEG, widened where the steer axis reaches far:
+    at low speed a trim sits near the kinematic body slip atan(b tan(delta) / L), 20 deg and more
+    at the steering lock, plus COARSE_BETA_MARGIN_DEG; LOW_SPEED_BETA_COUNT values there."""
+    kinematic = np.degrees(kinematic_beta(vehicle, np.max(np.abs(steer_axis))))
+    half = min(max(float(COARSE_BETA_DEG[-1]), kinematic + COARSE_BETA_MARGIN_DEG), BETA_LIMIT_DEG)
+    count = LOW_SPEED_BETA_COUNT if low_speed else COARSE_BETA_DEG.size
+    return np.radians(np.linspace(-half, half, count))
 
 
 def lateral_limits(
@@ -373,41 +520,42 @@ def lateral_limits(
     braking_limit, drive_limit : Pure longitudinal limits per speed [m/s^2].
     """
     vehicle = model.vehicle
+    lock = steer_lock(model)
+    check_cancelled(cancelled)
+    # Every speed's and level's coarse grid in one batched solve.
     out: list[list[tuple[LevelLimit, LevelLimit]]] = []
+    coarse: list[LevelLimit] = []
     for k, v in enumerate(speeds):
-        check_cancelled(cancelled)
-        row: list[tuple[LevelLimit, LevelLimit]] = []
         lv = levels[k]
-        if not lv.size:
-            out.append(row)
-            continue
         # Near a longitudinal limit the tyres have little lateral force left, and the trims
         # shrink toward beta = steer = 0: scale the coarse grid by the friction-ellipse share.
         a_lim = np.where(lv < 0, braking_limit[k], drive_limit[k])
         shrink = np.sqrt(np.clip(1.0 - (lv / a_lim) ** 2, MIN_SHRINK**2, 1.0))
-        steer_c = coarse_steer_axis(vehicle, float(v))[None, :] * shrink[:, None]
-        beta_c = np.radians(COARSE_BETA_DEG)[None, :] * shrink[:, None]
-        pts = solve_points(
-            model,
-            float(v),
-            beta_c[:, :, None],
-            steer_c[:, None, :],
-            tangential_accel=lv[:, None, None],
-        )
+        steer_axis = coarse_steer_axis(vehicle, float(v), lock)
+        beta_axis = coarse_beta_axis(vehicle, steer_axis, _reaches_lock(vehicle, float(v), lock))
         for n, at in enumerate(lv):
-            grid = _slice(pts, (n,))
-            sides = [
-                LevelLimit(float(v), float(at), side, beta_c[n], steer_c[n], (k, n), points=grid)
-                for side in ("left", "right")
-            ]
-            for lim in sides:
-                lim.trim = _best_trim(
-                    lim.beta_axis, lim.steer_axis, grid, vehicle, float(v), lim.side
+            coarse.append(
+                LevelLimit(
+                    float(v),
+                    float(at),
+                    "left",
+                    beta_axis * shrink[n],
+                    steer_axis * shrink[n],
+                    (k, n),
                 )
-            row.append((sides[0], sides[1]))
-        out.append(row)
-        if progress is not None:
-            progress(0.1 + 0.3 * (k + 1) / len(speeds))
+            )
+    _solve_windows(model, coarse)
+    out.extend([] for _ in speeds)
+    for grid in coarse:
+        assert grid.points is not None
+        k, _ = grid.slot
+        sides = [grid.other(side, grid.beta_axis, grid.steer_axis) for side in ("left", "right")]
+        for lim in sides:
+            lim.points = grid.points
+            lim.trim = _best_trim(lim, grid.points, vehicle, lim.side)
+        out[k].append((sides[0], sides[1]))
+    if progress is not None:
+        progress(0.4)
 
     # Zoom: where the coarse grid holds no trim on a side, the feasible region is a thin band
     # around beta = steer = 0 (one axle nearly saturated longitudinally); look again on grids
@@ -427,9 +575,7 @@ def lateral_limits(
             assert z.points is not None
             for lim in pair:
                 if lim.trim is None:
-                    trim_point = _best_trim(
-                        z.beta_axis, z.steer_axis, z.points, vehicle, z.speed, lim.side
-                    )
+                    trim_point = _best_trim(z, z.points, vehicle, lim.side)
                     if trim_point is not None:
                         lim.beta_axis, lim.steer_axis, lim.points = (
                             z.beta_axis,
@@ -437,12 +583,20 @@ def lateral_limits(
                             z.points,
                         )
                         lim.trim = trim_point
+    # At walking pace the equilibria lie in a band a few degrees wide along the kinematic trims:
+    # windows along it, one per pair of neighbouring coarse steer columns.
+    _improve(model, out, _band_windows(model, coarse, lock), 0, cancelled)
     windows = [
-        _fine_window(lim) for row in out for pair in row for lim in pair if lim.trim is not None
+        _fine_window(lim, lock)
+        for row in out
+        for pair in row
+        for lim in pair
+        if lim.trim is not None
     ]
     if progress is not None:
         progress(0.5)
 
+    windows += _lock_windows(model, out, lock)
     _improve(model, out, windows, MAX_RECENTRE, cancelled)
     if progress is not None:
         progress(0.8)
@@ -465,6 +619,62 @@ def lateral_limits(
     return out
 
 
+BAND_BETA_HALF_DEG = 6.0
+BAND_BETA_COUNT = 13
+"""A band window: the kinematic body slip of its two steer columns' mean +- 6 deg in 1 deg."""
+
+
+def _band_windows(model: VehicleModel, coarse: list[LevelLimit], lock: float) -> list[LevelLimit]:
+    """Windows along the kinematic trims for the coarse grids that reach the steering lock:
+    per side, one 13 x 2 window per pair of neighbouring steer columns of that side."""
+    vehicle = model.vehicle
+    windows = []
+    half = np.radians(BAND_BETA_HALF_DEG)
+    limit = np.radians(BETA_LIMIT_DEG)
+    for grid in coarse:
+        if not _reaches_lock(vehicle, grid.speed, lock):
+            continue
+        steer = grid.steer_axis
+        for side, keep in (("left", steer >= 0.0), ("right", steer <= 0.0)):
+            columns = steer[keep]
+            for a, b in itertools.pairwise(columns):
+                centre = float(kinematic_beta(vehicle, np.array(0.5 * (a + b))))
+                beta = _window(centre, half, BAND_BETA_COUNT, limit)
+                windows.append(grid.other(side, beta, np.array([a, b])))
+    return windows
+
+
+LOCK_BETA_HALF_DEG = 10.0
+LOCK_BETA_COUNT = 41
+"""Body slip of a window on the steering lock: the kinematic body slip there +- 10 deg in
+0.5 deg steps (at walking pace the converged band around the kinematic trims is narrow, and a
+coarse grid's crossings on the lock are easily lost)."""
+LOCK_STEER_SHARE = 0.02
+"""The window's steer columns: the lock and 2 % inside it."""
+
+
+def _lock_windows(
+    model: VehicleModel, out: list[list[tuple[LevelLimit, LevelLimit]]], lock: float
+) -> list[LevelLimit]:
+    """Windows on the steering lock for every level whose coarse grid reaches it (low speed):
+    there the lateral limit is the trim on the lock."""
+    vehicle = model.vehicle
+    windows = []
+    for row in out:
+        for pair in row:
+            for lim in pair:
+                if np.max(np.abs(lim.steer_axis)) < lock * (1.0 - 1e-9):
+                    continue
+                sign = 1.0 if lim.side == "left" else -1.0
+                delta = sign * lock
+                kinematic = float(kinematic_beta(vehicle, np.array([delta]))[0])
+                half = np.radians(LOCK_BETA_HALF_DEG)
+                beta = _window(kinematic, half, LOCK_BETA_COUNT, np.radians(BETA_LIMIT_DEG))
+                steer = np.sort(np.array([delta * (1.0 - LOCK_STEER_SHARE), delta]))
+                windows.append(lim.other(lim.side, beta, steer))
+    return windows
+
+
 def _improve(
     model: VehicleModel,
     out: list[list[tuple[LevelLimit, LevelLimit]]],
@@ -475,6 +685,8 @@ def _improve(
     """Solve candidate windows; a window replaces its level's side when it finds a trim at least
     as high, and moves (up to `recentre` times) when its limit sits on its steer edge."""
     pending = windows
+    lock = steer_lock(model)
+    beta_limit = float(np.radians(BETA_LIMIT_DEG))
     for attempt in range(recentre + 1):
         if not pending:
             break
@@ -483,7 +695,7 @@ def _improve(
         moved: list[LevelLimit] = []
         for w in pending:
             assert w.points is not None
-            w.trim = _best_trim(w.beta_axis, w.steer_axis, w.points, model.vehicle, w.speed, w.side)
+            w.trim = _best_trim(w, w.points, model.vehicle, w.side)
             k, n = w.slot
             pair = out[k][n]
             current = pair[0] if w.side == "left" else pair[1]
@@ -497,8 +709,8 @@ def _improve(
                 moved.append(
                     w.other(
                         w.side,
-                        _window(w.trim.beta, half_beta, FINE_BETA_COUNT),
-                        _window(w.trim.steer, half, FINE_COUNT),
+                        _window(w.trim.beta, half_beta, FINE_BETA_COUNT, beta_limit),
+                        _window(w.trim.steer, half, FINE_COUNT, lock),
                     )
                 )
         pending = moved
@@ -535,7 +747,8 @@ class Envelope:
     side: list[str]
     """"braking", "left", "drive" or "right"."""
     limit: list[str | None]
-    """"tyres", "powertrain" or "brakes" (None where the level has no trim)."""
+    """"tyres", "powertrain", "brakes" or "steering" (the trim needs the steering lock: at low
+    speed); None where the level has no trim."""
     axle: list[str | None]
     """Axle nearer saturation where the tyres limit."""
     saturation_front: np.ndarray
@@ -554,6 +767,16 @@ class Envelope:
     levels: np.ndarray
     """The tangential levels [m/s^2]."""
     level_limits: list[tuple[LevelLimit, LevelLimit]] = field(default_factory=list)
+    tyre_warning: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    """True per envelope point whose state uses tyre data beyond their valid range (a loaded
+    tyre's longitudinal slip stiffness <= 0 at free rolling)."""
+    status: str = "ok"
+    """"ok"; "tyre_range" (envelope points use the tyre data beyond their valid range: several
+    roots, figures not reliable); "beyond_top_speed" (no trim holds this speed: the drive limit
+    at ay = 0 is a deceleration, and the envelope spans decelerations only); "no_lateral_trim"
+    (trims only on the straight line); "no_trim" (no trim at all, `reason` says why)."""
+    reason: str | None = None
+    """Why a flagged envelope is what it is (a sentence; None where `status` is "ok")."""
 
     def level_index(self, tangential_accel: float) -> int | None:
         hits = np.flatnonzero(self.levels == tangential_accel)
@@ -602,9 +825,7 @@ def command_limited(
         _solve_windows(relaxed, grids)
         for m, grid in zip(picked, grids, strict=True):
             assert grid.points is not None
-            t = _best_trim(
-                grid.beta_axis, grid.steer_axis, grid.points, relaxed.vehicle, grid.speed, grid.side
-            )
+            t = _best_trim(grid, grid.points, relaxed.vehicle, grid.side)
             if t is not None and abs(t.lateral_accel) > (1 + RELAX_GAIN) * abs(
                 limits[m].lateral_accel
             ):
@@ -646,6 +867,7 @@ def gg_envelopes(
     )
 
     envelopes = []
+    lock = steer_lock(model)
     for k, v in enumerate(speeds):
         pts_at: list[OperatingPoints | None] = []
         rows: list[tuple[str, float, float, LevelLimit | None]] = []
@@ -663,12 +885,14 @@ def gg_envelopes(
         steer = np.full(n, np.nan)
         stability = np.full(n, np.nan)
         limit: list[str | None] = []
+        warned = np.zeros(n, dtype=bool)
         for m, (side, _, _, lev) in enumerate(rows):
             if lev is None:
                 lim = drive if side == "drive" else braking
                 sat_f[m], sat_r[m] = lim.saturation_front[k], lim.saturation_rear[k]
                 throttle[m], beta[m], steer[m] = lim.throttle[k], lim.beta[k], lim.steer[k]
                 limit.append(lim.limit[k])
+                warned[m] = bool(lim.tyre_warning[k]) if lim.tyre_warning.size else False
                 pts_at.append(None)
                 continue
             state = state_at_trim(lev)
@@ -676,9 +900,13 @@ def gg_envelopes(
             if state is None or lev.trim is None:
                 limit.append(None)
                 continue
+            warned[m] = bool(state.tyre_warning)
             throttle[m] = float(state.throttle)
             beta[m], steer[m], stability[m] = lev.trim.beta, lev.trim.steer, lev.trim.stability
-            limit.append("tyres")
+            # A trim on (or within LOCK_STEER_SHARE of) the steering lock would hold more ay
+            # with more steer.
+            on_lock = abs(lev.trim.steer) >= lock * (1.0 - LOCK_STEER_SHARE) * (1.0 - 1e-9)
+            limit.append("steering" if on_lock else "tyres")
         lateral_rows = [(m, r[3]) for m, r in enumerate(rows) if r[3] is not None]
         by_command = command_limited(
             vehicle, [lev for _, lev in lateral_rows], [float(throttle[m]) for m, _ in lateral_rows]
@@ -699,6 +927,14 @@ def gg_envelopes(
             sat_f[where], sat_r[where] = f_sat, r_sat
         axle = limiting_axle(sat_f, sat_r)
         axle = [a if lim == "tyres" else None for a, lim in zip(axle, limit, strict=True)]
+        status, reason = _envelope_status(
+            float(drive.tangential_accel[k]),
+            float(braking.tangential_accel[k]),
+            [r[2] for r in rows if r[3] is not None],
+            drive.failure[k] if drive.failure else None,
+            braking.failure[k] if braking.failure else None,
+            warned,
+        )
         envelopes.append(
             Envelope(
                 speed=float(v),
@@ -717,11 +953,48 @@ def gg_envelopes(
                 braking_limit=float(braking.tangential_accel[k]),
                 levels=levels[k],
                 level_limits=lateral[k],
+                tyre_warning=warned,
+                status=status,
+                reason=reason,
             )
         )
     if progress is not None:
         progress(1.0)
     return envelopes
+
+
+def _envelope_status(
+    drive: float,
+    braking: float,
+    lateral: list[float],
+    drive_failure: str | None,
+    braking_failure: str | None,
+    tyre_warning: np.ndarray,
+) -> tuple[str, str | None]:
+    """Envelope status and reason from its pure limits, its levels' lateral limits and the
+    tyre-range flags of its points."""
+    if np.any(tyre_warning):
+        return "tyre_range", (
+            f"{int(np.count_nonzero(tyre_warning))} of {tyre_warning.size} envelope points use "
+            "the tyre data beyond their valid range (a loaded tyre's longitudinal slip "
+            "stiffness is <= 0 at free rolling, e.g. loads far above FNOMIN): the wheel "
+            "equations have several roots there, and the figures depend on the one found"
+        )
+    if not (np.isfinite(drive) and np.isfinite(braking)):
+        why = drive_failure if not np.isfinite(drive) else braking_failure
+        side = "drive" if not np.isfinite(drive) else "braking"
+        return "no_trim", (
+            f"no trim on the straight line ({side} side: {why or 'no equilibrium'}); beyond the "
+            "car's speed range or its tyre data's load range"
+        )
+    if drive < 0.0:
+        return "beyond_top_speed", (
+            "above the top speed: at full throttle drag and rolling resistance exceed the "
+            "power, so the envelope holds decelerations only"
+        )
+    if not any(np.isfinite(ay) for ay in lateral):
+        return "no_lateral_trim", "no level holds a trim off the straight line"
+    return "ok", None
 
 
 def _grid_json(limit: LevelLimit) -> dict[str, Any]:
@@ -758,6 +1031,9 @@ def envelope_json(envelope: Envelope) -> dict[str, Any]:
         "braking_limit_mps2": e.braking_limit,
         "drive_limit": e.limit[e.side.index("drive")],
         "braking_limit": e.limit[e.side.index("braking")],
+        "status": e.status,
+        "reason": e.reason,
+        "tyre_warning": e.tyre_warning,
         "levels": [
             {
                 "tangential_accel_mps2": left.tangential_accel,
@@ -800,6 +1076,9 @@ def gg_result(
     envelopes = gg_envelopes(
         vehicle, speed, ax_levels=ax_levels, progress=progress, cancelled=cancelled
     )
+    v_max = top_speed(vehicle)
+    metrics = gg_metrics(envelopes)
+    metrics["top_speed_kph"] = v_max * KPH_PER_MPS
     return {
         "kind": "gg",
         "solver_version": SOLVER_VERSION,
@@ -808,6 +1087,8 @@ def gg_result(
             "sha256": setup_sha256,
             "tyre_sha256": list(vehicle.tyre_hashes),
         },
+        "top_speed_mps": v_max,
+        "top_speed_kph": v_max * KPH_PER_MPS,
         "envelopes": [envelope_json(e) for e in envelopes],
-        "metrics": gg_metrics(envelopes),
+        "metrics": metrics,
     }

@@ -193,23 +193,26 @@ def yaw_moment_diagram(
         r = np.asarray(rack, dtype=float).reshape(-1)
         d = model.steer_from_rack(r)
         if not np.all(np.isfinite(d)):
-            raise ValueError("rack is outside the range of the front steer table")
+            lo, hi = model.rack_axis[0] * 1000.0, model.rack_axis[-1] * 1000.0
+            raise ValueError(
+                f"rack must lie within the front steer table's range [{lo:g}, {hi:g}] mm"
+            )
     else:
         d = np.asarray(steer, dtype=float).reshape(-1)
     rows = max(1, CHUNK_POINTS // max(d.size, 1))
     parts: list[OperatingPoints] = []
     for start in range(0, b.size, rows):
         check_cancelled(cancelled)
-        steer_or_rack = {"rack": r[None, :]} if rack is not None else {"steer": d[None, :]}
         parts.append(
             solve_points(
                 model,
                 speed,
                 b[start : start + rows, None],
+                None if rack is not None else d[None, :],
+                rack=r[None, :] if rack is not None else None,
                 throttle=throttle,
                 tangential_accel=tangential_accel,
                 method=method,
-                **steer_or_rack,
             )
         )
         if progress is not None:

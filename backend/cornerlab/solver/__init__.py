@@ -19,6 +19,7 @@ from cornerlab.solver.core import (
     NOT_FINITE,
     STALLED,
     STATUS_NAMES,
+    STEER_RANGE,
     THROTTLE_LIMIT,
     TIPPED,
     WHEEL_SPIN,
@@ -34,6 +35,7 @@ __all__ = [
     "NOT_FINITE",
     "STALLED",
     "STATUS_NAMES",
+    "STEER_RANGE",
     "THROTTLE_LIMIT",
     "TIPPED",
     "WHEEL_SPIN",
@@ -132,6 +134,7 @@ def solve_points(
     throttle: ArrayLike | None = None,
     tangential_accel: ArrayLike | None = None,
     method: Method = "fast",
+    restarts: bool = True,
 ) -> OperatingPoints:
     """Solve steady-state operating points.
 
@@ -141,10 +144,14 @@ def solve_points(
     speed : CG speed V [m/s], > 0.
     beta : Body slip angle [rad].
     steer : Mean front road-wheel angle [rad] (with a steer table: at zero wheel travel).
-    rack : Rack travel, positive steering left [m]; replaces `steer`.
+    rack : Rack travel, positive steering left [m]; replaces `steer`. A steer or rack input
+        beyond the front steer table's range is a point with status STEER_RANGE (NaN).
     throttle : Fixed command u in [-1, 1] [-]; a_t is solved.
     tangential_accel : Target a_t [m/s^2]; u is solved. Exactly one of the two.
     method : "fast" (vectorised Newton) or "reference" (one point at a time, scipy).
+    restarts : False skips the yaw-rate-scan restart and the LSD slipping-state fallback for
+        points the first solve did not converge: for straight-line points (beta = steer = 0)
+        they have nothing to find, and a point without equilibrium then costs one Newton run.
 
     Returns
     -------
@@ -178,14 +185,23 @@ def solve_points(
         ra = (
             model.rack_from_steer(de) if model.steer_table is not None else np.full_like(de, np.nan)
         )
-        if model.steer_table is not None and not np.all(np.isfinite(ra)):
-            raise ValueError("steer is outside the range of the front steer table")
+        outside = np.zeros(sp.size, dtype=bool)
+        if model.steer_table is not None:
+            # Beyond the steer table's range: flagged (the table is never extrapolated); the
+            # point is solved at the table's edge only to keep the arrays whole.
+            outside = ~np.isfinite(ra)
+            edge = np.clip(de, model.mean_steer_axis[0], model.mean_steer_axis[-1])
+            de = np.where(outside, edge, de)
+            ra = model.rack_from_steer(de)
     else:
         if not np.all(np.isfinite(ra)):
             raise ValueError("rack must be finite")
         de = model.steer_from_rack(ra)
-        if not np.all(np.isfinite(de)):
-            raise ValueError("rack is outside the range of the front steer table")
+        outside = ~np.isfinite(de)
+        if np.any(outside):
+            assert model.steer_table is not None
+            ra = np.where(outside, np.clip(ra, model.rack_axis[0], model.rack_axis[-1]), ra)
+            de = model.steer_from_rack(ra)
     target_accel = tangential_accel is not None
     if target_accel:
         if np.any(~np.isfinite(at)):
@@ -193,7 +209,9 @@ def solve_points(
     elif np.any(~np.isfinite(u)) or np.any(np.abs(u) > 1):
         raise ValueError("throttle must be within [-1, 1]")
     inputs = PointInputs(sp, be, de, ra, u, at, target_accel)
-    sol, ev = solve_flat(model, inputs, method)
+    sol, ev = solve_flat(model, inputs, method, restarts=restarts)
+    sol.status[outside] = STEER_RANGE
+    sol.converged[outside] = False
 
     ok = sol.converged
     bad = ~ok

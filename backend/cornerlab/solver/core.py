@@ -50,6 +50,9 @@ TIPPED = 5
 STALLED = 6
 """The residual stopped decreasing: no equilibrium near this point (beyond the grip limit)."""
 
+STEER_RANGE = 7
+"""The steer (or rack) input lies beyond the front steer table's range (never extrapolated)."""
+
 STATUS_NAMES = {
     CONVERGED: "converged",
     MAX_ITERATIONS: "max_iterations",
@@ -58,6 +61,7 @@ STATUS_NAMES = {
     WHEEL_SPIN: "wheel_spin",
     TIPPED: "tipped",
     STALLED: "stalled",
+    STEER_RANGE: "steer_range",
 }
 
 TOLERANCE = 1e-10
@@ -462,21 +466,22 @@ def _free_rolling(x: np.ndarray) -> np.ndarray:
 
 
 def solve_flat(
-    model: VehicleModel, inputs: PointInputs, method: Method = "fast"
+    model: VehicleModel, inputs: PointInputs, method: Method = "fast", *, restarts: bool = True
 ) -> tuple[RawSolution, Evaluation]:
     """Solve flat inputs; returns the solution and a final evaluation (with moments).
 
     Stages: (1) every point from the kinematic guess with LSDs locked; (2) unconverged points
     again from a yaw-rate scan; (3) LSD second stage where the locked torque difference exceeds
     the locking limit; (4) for LSD points that found no locked equilibrium at all, the two
-    slipping states.
+    slipping states. `restarts=False` skips (2) and (4), which have nothing to find on the
+    straight line (beta = steer = 0: r = 0 is the kinematic guess, no torque difference).
     """
     m = inputs.speed.size
     x0 = model.initial_guess(inputs)
     state = np.zeros((m, 2), dtype=int) + model_states(model)
     run = newton if method == "fast" else reference
     sol = run(model, inputs, x0, state)
-    if not np.all(sol.converged):
+    if restarts and not np.all(sol.converged):
         idx = np.flatnonzero(~sol.converged)
         sub = inputs.take(idx)
         _merge(
@@ -498,7 +503,7 @@ def solve_flat(
             run(model, inputs.take(idx), _free_rolling(sol.x[idx]), new_state[idx]),
             only_converged=False,
         )
-    for axle in range(2):
+    for axle in range(2 if restarts else 0):
         diff = model.diffs[axle]
         if diff is None or diff.type != "lsd" or not model.driven[axle]:
             continue
