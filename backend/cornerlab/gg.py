@@ -30,7 +30,7 @@ from cornerlab import SOLVER_VERSION
 from cornerlab.progress import Cancelled, Progress, check_cancelled
 from cornerlab.solver import STATUS_NAMES, THROTTLE_LIMIT, OperatingPoints, solve_points
 from cornerlab.solver.model import VehicleModel
-from cornerlab.trim import trim
+from cornerlab.trim import TrimResult, trim
 from cornerlab.units import KPH_PER_MPS
 from cornerlab.vehicle import GRAVITY, Vehicle
 from cornerlab.ymd import TrimPoint, ymd_metrics
@@ -70,6 +70,9 @@ RELAX = 10.0
 RELAX_GAIN = 0.005
 """A limit is the command's when RELAX times the power and torque (or brake torque) raise the
 maximum trimmed ay on the same grid by more than RELAX_GAIN."""
+FULL_COMMAND = 0.99
+"""... or when the trim already needs |u| >= FULL_COMMAND (the grid points beyond it fail with
+the throttle limit; a window around the trim may hold no higher trim even with more power)."""
 SATURATION_STEP = 0.02
 """Relative slip increase used for the axle saturation measure."""
 STEER_LOCK_DEG = 40.0
@@ -804,16 +807,19 @@ def command_limited(
 ) -> list[bool]:
     """Whether the powertrain (u > 0) or the brakes (u < 0) limit each level's trimmed ay.
 
-    A limit is the command's when relaxing it raises the maximum trimmed ay on the same grid
-    by more than RELAX_GAIN; only points with |u| >= CANDIDATE_COMMAND are tried (the others
-    have command to spare).
+    A limit is the command's when the trim needs |u| >= FULL_COMMAND, or when relaxing the
+    command raises the maximum trimmed ay on the same grid by more than RELAX_GAIN; only points
+    with |u| >= CANDIDATE_COMMAND are tried (the others have command to spare).
     """
-    out = [False] * len(limits)
+    out = [
+        lim.trim is not None and abs(u) >= FULL_COMMAND
+        for lim, u in zip(limits, throttle, strict=True)
+    ]
     for command, sign in (("powertrain", 1.0), ("brakes", -1.0)):
         picked = [
             m
             for m, (lim, u) in enumerate(zip(limits, throttle, strict=True))
-            if lim.trim is not None and sign * u >= CANDIDATE_COMMAND
+            if lim.trim is not None and sign * u >= CANDIDATE_COMMAND and not out[m]
         ]
         if not picked:
             continue
@@ -866,101 +872,220 @@ def gg_envelopes(
         cancelled=cancelled,
     )
 
-    envelopes = []
     lock = steer_lock(model)
-    for k, v in enumerate(speeds):
-        pts_at: list[OperatingPoints | None] = []
-        rows: list[tuple[str, float, float, LevelLimit | None]] = []
-        rows.append(("braking", float(braking.tangential_accel[k]), 0.0, None))
-        for pair in lateral[k]:
-            rows.append(("left", pair[0].tangential_accel, pair[0].lateral_accel, pair[0]))
-        rows.append(("drive", float(drive.tangential_accel[k]), 0.0, None))
-        for pair in reversed(lateral[k]):
-            rows.append(("right", pair[1].tangential_accel, pair[1].lateral_accel, pair[1]))
-        n = len(rows)
-        sat_f = np.full(n, np.nan)
-        sat_r = np.full(n, np.nan)
-        throttle = np.full(n, np.nan)
-        beta = np.full(n, np.nan)
-        steer = np.full(n, np.nan)
-        stability = np.full(n, np.nan)
-        limit: list[str | None] = []
-        warned = np.zeros(n, dtype=bool)
-        for m, (side, _, _, lev) in enumerate(rows):
-            if lev is None:
-                lim = drive if side == "drive" else braking
-                sat_f[m], sat_r[m] = lim.saturation_front[k], lim.saturation_rear[k]
-                throttle[m], beta[m], steer[m] = lim.throttle[k], lim.beta[k], lim.steer[k]
-                limit.append(lim.limit[k])
-                warned[m] = bool(lim.tyre_warning[k]) if lim.tyre_warning.size else False
-                pts_at.append(None)
-                continue
-            state = state_at_trim(lev)
-            pts_at.append(state)
-            if state is None or lev.trim is None:
-                limit.append(None)
-                continue
-            warned[m] = bool(state.tyre_warning)
-            throttle[m] = float(state.throttle)
-            beta[m], steer[m], stability[m] = lev.trim.beta, lev.trim.steer, lev.trim.stability
-            # A trim on (or within LOCK_STEER_SHARE of) the steering lock would hold more ay
-            # with more steer.
-            on_lock = abs(lev.trim.steer) >= lock * (1.0 - LOCK_STEER_SHARE) * (1.0 - 1e-9)
-            limit.append("steering" if on_lock else "tyres")
-        lateral_rows = [(m, r[3]) for m, r in enumerate(rows) if r[3] is not None]
-        by_command = command_limited(
-            vehicle, [lev for _, lev in lateral_rows], [float(throttle[m]) for m, _ in lateral_rows]
-        )
-        for (m, _), hit in zip(lateral_rows, by_command, strict=True):
-            if hit:
-                limit[m] = "powertrain" if throttle[m] > 0 else "brakes"
-        states = [p for p in pts_at if p is not None]
-        if states:
-            stacked = OperatingPoints(
-                **{
-                    f: np.stack([np.asarray(getattr(p, f)) for p in states])
-                    for f in OperatingPoints.__dataclass_fields__
-                }
-            )
-            f_sat, r_sat = axle_saturation(vehicle, stacked)
-            where = [m for m, p in enumerate(pts_at) if p is not None]
-            sat_f[where], sat_r[where] = f_sat, r_sat
-        axle = limiting_axle(sat_f, sat_r)
-        axle = [a if lim == "tyres" else None for a, lim in zip(axle, limit, strict=True)]
-        status, reason = _envelope_status(
-            float(drive.tangential_accel[k]),
-            float(braking.tangential_accel[k]),
-            [r[2] for r in rows if r[3] is not None],
-            drive.failure[k] if drive.failure else None,
-            braking.failure[k] if braking.failure else None,
-            warned,
-        )
+    built = [_envelope_rows(k, drive, braking, lateral[k], lock) for k in range(speeds.size)]
+    # What limits each level's trimmed ay, all speeds at once; where the powertrain does, the
+    # limit is where full throttle just holds the level (a root in ay, not a grid crossing).
+    lateral_rows = [(row, m) for row in built for m, r in enumerate(row.rows) if r[3] is not None]
+    by_command = command_limited(
+        vehicle,
+        [row.rows[m][3] for row, m in lateral_rows],  # type: ignore[misc]
+        [float(row.throttle[m]) for row, m in lateral_rows],
+    )
+    powered = []
+    for (row, m), hit in zip(lateral_rows, by_command, strict=True):
+        if hit:
+            row.limit[m] = "powertrain" if row.throttle[m] > 0 else "brakes"
+            if row.throttle[m] > 0:
+                powered.append((row, m))
+    _full_throttle_limits(model, powered)
+    envelopes = []
+    for k, row in enumerate(built):
         envelopes.append(
-            Envelope(
-                speed=float(v),
-                tangential_accel=np.array([r[1] for r in rows]),
-                lateral_accel=np.array([r[2] for r in rows]),
-                side=[r[0] for r in rows],
-                limit=limit,
-                axle=axle,
-                saturation_front=sat_f,
-                saturation_rear=sat_r,
-                throttle=throttle,
-                beta=beta,
-                steer=steer,
-                stability=stability,
-                drive_limit=float(drive.tangential_accel[k]),
-                braking_limit=float(braking.tangential_accel[k]),
-                levels=levels[k],
-                level_limits=lateral[k],
-                tyre_warning=warned,
-                status=status,
-                reason=reason,
-            )
+            _finish_envelope(vehicle, speeds[k], k, row, drive, braking, levels[k], lateral[k])
         )
     if progress is not None:
         progress(1.0)
     return envelopes
+
+
+@dataclass
+class _Rows:
+    """An envelope under construction: its points and their states."""
+
+    rows: list[tuple[str, float, float, LevelLimit | None]]
+    """(side, a_t, ay, the level's limit or None for the pure longitudinal points)."""
+    states: list[OperatingPoints | None]
+    limit: list[str | None]
+    throttle: np.ndarray
+    beta: np.ndarray
+    steer: np.ndarray
+    stability: np.ndarray
+    saturation_front: np.ndarray
+    saturation_rear: np.ndarray
+    tyre_warning: np.ndarray
+
+
+def _envelope_rows(
+    k: int,
+    drive: LongitudinalLimit,
+    braking: LongitudinalLimit,
+    pairs: list[tuple[LevelLimit, LevelLimit]],
+    lock: float,
+) -> _Rows:
+    """The points of speed k's envelope: pure braking, the left side, pure drive, the right."""
+    rows: list[tuple[str, float, float, LevelLimit | None]] = []
+    rows.append(("braking", float(braking.tangential_accel[k]), 0.0, None))
+    for pair in pairs:
+        rows.append(("left", pair[0].tangential_accel, pair[0].lateral_accel, pair[0]))
+    rows.append(("drive", float(drive.tangential_accel[k]), 0.0, None))
+    for pair in reversed(pairs):
+        rows.append(("right", pair[1].tangential_accel, pair[1].lateral_accel, pair[1]))
+    n = len(rows)
+    out = _Rows(
+        rows=rows,
+        states=[],
+        limit=[],
+        throttle=np.full(n, np.nan),
+        beta=np.full(n, np.nan),
+        steer=np.full(n, np.nan),
+        stability=np.full(n, np.nan),
+        saturation_front=np.full(n, np.nan),
+        saturation_rear=np.full(n, np.nan),
+        tyre_warning=np.zeros(n, dtype=bool),
+    )
+    for m, (side, _, _, lev) in enumerate(rows):
+        if lev is None:
+            lim = drive if side == "drive" else braking
+            out.saturation_front[m] = lim.saturation_front[k]
+            out.saturation_rear[m] = lim.saturation_rear[k]
+            out.throttle[m], out.beta[m], out.steer[m] = lim.throttle[k], lim.beta[k], lim.steer[k]
+            out.limit.append(lim.limit[k])
+            out.tyre_warning[m] = bool(lim.tyre_warning[k]) if lim.tyre_warning.size else False
+            out.states.append(None)
+            continue
+        state = state_at_trim(lev)
+        out.states.append(state)
+        if state is None or lev.trim is None:
+            out.limit.append(None)
+            continue
+        out.tyre_warning[m] = bool(state.tyre_warning)
+        out.throttle[m] = float(state.throttle)
+        out.beta[m], out.steer[m] = lev.trim.beta, lev.trim.steer
+        out.stability[m] = lev.trim.stability
+        # A trim on (or within LOCK_STEER_SHARE of) the steering lock would hold more ay with
+        # more steer.
+        on_lock = abs(lev.trim.steer) >= lock * (1.0 - LOCK_STEER_SHARE) * (1.0 - 1e-9)
+        out.limit.append("steering" if on_lock else "tyres")
+    return out
+
+
+FULL_THROTTLE_STEPS = 8
+FULL_THROTTLE_TOLERANCE = 1e-6
+"""Secant steps in ay, and the a_t tolerance [m/s^2], of a powertrain-limited level's limit."""
+
+
+def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) -> None:
+    """Powertrain-limited lateral limits where full throttle just holds the level: the ay at
+    which the trim at u = 1 has a_t equal to the level, by secant steps from the grid's value
+    (one batch of trims per step). Along the trim line the throttle a level needs grows with
+    ay (induced drag), so the grid's crossing sits where the points beyond fail with the
+    throttle limit, and its value depends on the grid; the root does not. Points whose trims
+    fail keep the grid's value."""
+    if not points:
+        return
+    speed = np.array([row.rows[m][3].speed for row, m in points])  # type: ignore[union-attr]
+    level = np.array([row.rows[m][1] for row, m in points])
+    ay0 = np.array([row.rows[m][2] for row, m in points])
+    beta = np.array([row.beta[m] for row, m in points])
+    steer = np.array([row.steer[m] for row, m in points])
+
+    def excess(ay: np.ndarray, b0: np.ndarray, d0: np.ndarray) -> tuple[TrimResult, np.ndarray]:
+        res = trim(model, speed, ay, throttle=1.0, beta0=b0, steer0=d0, search=False)
+        return res, np.where(res.converged, res.points.tangential_accel - level, np.nan)
+
+    ya, (ra, ga) = ay0, excess(ay0, beta, steer)
+    yb = ay0 * 0.99
+    rb, gb = excess(yb, beta, steer)
+    best = [ra if abs(float(ga[j])) <= abs(float(gb[j])) else rb for j in range(speed.size)]
+    best_ay = np.where(np.abs(ga) <= np.abs(gb), ya, yb)
+    best_g = np.fmin(np.abs(ga), np.abs(gb))
+    for _ in range(FULL_THROTTLE_STEPS):
+        active = np.isfinite(ga) & np.isfinite(gb) & (ga != gb) & (best_g > FULL_THROTTLE_TOLERANCE)
+        if not np.any(active):
+            break
+        with np.errstate(divide="ignore", invalid="ignore"):
+            yc = yb - gb * (yb - ya) / (gb - ga)
+        yc = np.where(active, np.clip(yc, ay0 - 0.1 * np.abs(ay0), ay0 + 0.1 * np.abs(ay0)), yb)
+        b0 = np.where(np.isfinite(rb.beta), rb.beta, beta)
+        d0 = np.where(np.isfinite(rb.steer), rb.steer, steer)
+        rc, gc = excess(yc, b0, d0)
+        better = active & np.isfinite(gc) & (np.abs(gc) < best_g)
+        for j in np.flatnonzero(better).tolist():
+            best[j] = rc
+        best_ay = np.where(better, yc, best_ay)
+        best_g = np.where(better, np.abs(gc), best_g)
+        ya, ga, yb, gb, rb = yb, gb, np.where(active, yc, yb), np.where(active, gc, gb), rc
+    for j, (row, m) in enumerate(points):
+        if not best_g[j] <= FULL_THROTTLE_TOLERANCE:
+            continue
+        res = best[j]
+        side, at, _, lev = row.rows[m]
+        row.rows[m] = (side, at, float(best_ay[j]), lev)
+        row.states[m] = _take_trim_point(res.points, j)
+        row.throttle[m] = 1.0
+        row.beta[m], row.steer[m] = float(res.beta[j]), float(res.steer[j])
+        row.stability[m] = float(res.stability[j])
+        row.tyre_warning[m] = bool(res.points.tyre_warning[j])
+
+
+def _take_trim_point(points: OperatingPoints, j: int) -> OperatingPoints:
+    return OperatingPoints(**{k: getattr(points, k)[j] for k in points.__dataclass_fields__})
+
+
+def _finish_envelope(
+    vehicle: Vehicle,
+    speed: float,
+    k: int,
+    row: _Rows,
+    drive: LongitudinalLimit,
+    braking: LongitudinalLimit,
+    levels: np.ndarray,
+    pairs: list[tuple[LevelLimit, LevelLimit]],
+) -> Envelope:
+    """Saturations, limiting axles and the status of an envelope whose points are known."""
+    states = [p for p in row.states if p is not None]
+    if states:
+        stacked = OperatingPoints(
+            **{
+                f: np.stack([np.asarray(getattr(p, f)) for p in states])
+                for f in OperatingPoints.__dataclass_fields__
+            }
+        )
+        f_sat, r_sat = axle_saturation(vehicle, stacked)
+        where = [m for m, p in enumerate(row.states) if p is not None]
+        row.saturation_front[where], row.saturation_rear[where] = f_sat, r_sat
+    axle = limiting_axle(row.saturation_front, row.saturation_rear)
+    axle = [a if lim == "tyres" else None for a, lim in zip(axle, row.limit, strict=True)]
+    status, reason = _envelope_status(
+        float(drive.tangential_accel[k]),
+        float(braking.tangential_accel[k]),
+        [r[2] for r in row.rows if r[3] is not None],
+        drive.failure[k] if drive.failure else None,
+        braking.failure[k] if braking.failure else None,
+        row.tyre_warning,
+    )
+    return Envelope(
+        speed=float(speed),
+        tangential_accel=np.array([r[1] for r in row.rows]),
+        lateral_accel=np.array([r[2] for r in row.rows]),
+        side=[r[0] for r in row.rows],
+        limit=row.limit,
+        axle=axle,
+        saturation_front=row.saturation_front,
+        saturation_rear=row.saturation_rear,
+        throttle=row.throttle,
+        beta=row.beta,
+        steer=row.steer,
+        stability=row.stability,
+        drive_limit=float(drive.tangential_accel[k]),
+        braking_limit=float(braking.tangential_accel[k]),
+        levels=levels,
+        level_limits=pairs,
+        tyre_warning=row.tyre_warning,
+        status=status,
+        reason=reason,
+    )
 
 
 def _envelope_status(

@@ -11,9 +11,10 @@ import pytest
 
 from cornerlab import compute
 from cornerlab.aero import aero_loads
-from cornerlab.gg import CANDIDATE_COMMAND
+from cornerlab.gg import CANDIDATE_COMMAND, STEER_LOCK_DEG, gg_envelopes, top_speed
 from cornerlab.solver import solve_points
 from cornerlab.vehicle import GRAVITY, Vehicle
+from tests.analysis.conftest import linear_car
 
 SPEEDS_KPH = [60.0, 160.0, 250.0]
 LEVELS = 5
@@ -265,3 +266,66 @@ def test_more_power_lifts_a_powertrain_limited_point(
     }
     more = compute.run("ymd", strong, params)["metrics"]["max_trim_ay_mps2"]
     assert more > 1.005 * fast["ay_mps2"][drive - 1]
+
+
+def test_top_speed_balances_power_against_drag() -> None:
+    """Linear tyres, rigid radius, no rolling resistance or downforce: at the top speed the rear
+    tyres carry the drag, F_x = D / 2 = C kappa each, and the wheels take the power at their
+    spin (1 + kappa) V / R: D (1 + D / (2 C)) V = P, a scalar equation in V."""
+    from scipy.optimize import brentq
+
+    car = linear_car()
+    car = dataclasses.replace(
+        car,
+        aero=dataclasses.replace(car.aero, drag_area=0.8),
+        tyres=dataclasses.replace(car.tyres, vertical_stiffness=1e15),
+    )
+    c = 150_000.0
+    q = 0.5 * car.aero.air_density * car.aero.drag_area
+
+    def balance(v: float) -> float:
+        drag = q * v * v
+        return drag * (1.0 + drag / (2.0 * c)) * v - car.powertrain.max_power
+
+    expected = brentq(balance, 10.0, 150.0, xtol=1e-12)
+    # Bracketed to 2 mm/s and interpolated linearly in a_t: the interpolation error is
+    # (h^2 / 8) a'' / a' ~ 1e-8 m/s; 1e-7 relative.
+    assert top_speed(car) == pytest.approx(expected, rel=1e-7)
+    # Without drag nothing stops the car within the searched range.
+    assert np.isnan(top_speed(linear_car()))
+
+
+def test_envelopes_beyond_the_top_speed_say_why(vehicles: dict[str, Vehicle]) -> None:
+    v = vehicles["rwd-gt-car"]
+    v_max = top_speed(v)
+    below, above = gg_envelopes(v, [0.9 * v_max, 1.1 * v_max], ax_levels=3)
+    assert below.status == "ok" and below.reason is None and below.drive_limit > 0
+    assert above.status == "beyond_top_speed" and "top speed" in str(above.reason)
+    # Above the top speed full throttle still decelerates the car; braking works as before.
+    assert above.drive_limit < 0 and above.braking_limit < above.drive_limit
+    result = compute.run("gg", v, {"speed_kph": [100.0], "ax_levels": 1})
+    assert result["top_speed_kph"] == pytest.approx(v_max * 3.6, rel=1e-12)
+    assert result["envelopes"][0]["status"] == "ok"
+
+
+def test_walking_pace_is_limited_by_the_steering_lock(vehicles: dict[str, Vehicle]) -> None:
+    v = vehicles["fwd-touring-car"]
+    env = gg_envelopes(v, [15 / 3.6], ax_levels=1)[0]
+    m = env.side.index("left")
+    # At 15 km/h the grip would need a circle far tighter than 40 deg of steer turns: the
+    # trim sits on the lock, and ay = V^2 / R stays well below the tyres' ~1 g.
+    assert env.limit[m] == "steering" and env.axle[m] is None
+    assert abs(env.steer[m]) == pytest.approx(np.radians(STEER_LOCK_DEG), rel=0.02)
+    assert 0.1 * GRAVITY < env.lateral_accel[m] < 0.6 * GRAVITY
+
+
+def test_steer_beyond_a_steer_table_is_a_point_status() -> None:
+    from cornerlab.setup import vehicle_from_file
+    from cornerlab.solver import STEER_RANGE
+    from tests.analysis.conftest import EXAMPLES
+
+    tabled = vehicle_from_file(EXAMPLES / "gt-car-tabled.json")
+    # The tabled car's steer table spans +-24 deg of mean road-wheel angle (+-40 mm of rack).
+    pts = solve_points(tabled, 20.0, 0.0, np.radians([2.0, 30.0]), tangential_accel=0.0)
+    assert pts.converged.tolist() == [True, False]
+    assert pts.status[1] == STEER_RANGE and np.isnan(pts.yaw_moment[1])
