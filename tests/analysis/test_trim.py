@@ -147,13 +147,13 @@ def test_beyond_the_maximum_trimmed_ay_names_the_limit(vehicles: dict[str, Vehic
 
 
 def test_wt_reports_the_branch_and_the_limit(vehicles: dict[str, Vehicle]) -> None:
-    from cornerlab.weight_transfer import wt_result
+    from cornerlab import compute
 
     v = vehicles["rwd-gt-car"]
-    held = wt_result(v, SPEED_120, 11.3)
+    held = compute.run("wt", v, {"speed_kph": 120.0, "ay_mps2": 11.3})
     assert held["solver_status"] == "converged"
     assert held["solver"]["trim"]["branch"] == "unstable"
-    beyond = wt_result(v, SPEED_120, 11.5)
+    beyond = compute.run("wt", v, {"speed_kph": 120.0, "ay_mps2": 11.5})
     assert beyond["solver"] is None
     assert beyond["solver_status"] == "beyond_max_trim_ay"
     assert 11.3 < beyond["solver_max_trim_ay_mps2"] < 11.5

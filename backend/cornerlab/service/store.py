@@ -50,6 +50,10 @@ class CheckedSetup:
     name: str
     sha256: str
     tyre_sha256: dict[str, str]
+    warnings: list[dict[str, Any]]
+    """Plausibility warnings (`cornerlab.setup.plausibility`), locations inside the body."""
+    sheet: dict[str, Any]
+    """Derived values (`cornerlab.setup.sheet.setup_sheet`)."""
 
 
 def _json_loc(loc: Sequence[str | int]) -> list[str | int]:
@@ -113,6 +117,7 @@ def tyre_texts(session: Session, hashes: Sequence[str]) -> dict[str, str]:
 def check_setup(session: Session, body: dict[str, Any]) -> CheckedSetup:
     """Check a setup body as the command line does; `InvalidInputError` names the field."""
     from cornerlab.setup import SetupError, parse_setup, setup_sha256, to_vehicle
+    from cornerlab.setup.sheet import setup_sheet
 
     try:
         setup = parse_setup(body)
@@ -125,7 +130,7 @@ def check_setup(session: Session, body: dict[str, Any]) -> CheckedSetup:
         return texts[sha256.lower()]  # KeyError: to_vehicle reports the field
 
     try:
-        to_vehicle(setup, tyre_text=tyre_text)
+        vehicle = to_vehicle(setup, tyre_text=tyre_text)
     except SetupError as exc:
         field = str(getattr(exc, "field", "") or "")
         loc = [*SETUP_LOC, *[p for p in field.split(".") if p]]
@@ -134,11 +139,14 @@ def check_setup(session: Session, body: dict[str, Any]) -> CheckedSetup:
         # A combination the schema let through but the vehicle model cannot take: still the
         # client's input, so a 422 rather than a 500.
         raise InvalidInputError.single(SETUP_LOC, f"cannot build a vehicle: {exc}") from exc
+    sheet = setup_sheet(setup, vehicle)
     return CheckedSetup(
         body=copy.deepcopy(body),
         name=str(getattr(setup, "name", None) or body.get("name") or "unnamed"),
         sha256=setup_sha256(setup),
         tyre_sha256=refs,
+        warnings=sheet["warnings"],
+        sheet=sheet,
     )
 
 
@@ -149,6 +157,7 @@ def _add_revision(
     *,
     revision: int,
     parent: int | None,
+    based_on: int | None,
     author: str,
     note: str,
 ) -> SetupRevision:
@@ -156,6 +165,7 @@ def _add_revision(
         setup_id=setup.id,
         revision=revision,
         parent_revision=parent,
+        based_on_revision=based_on,
         author=author,
         note=note,
         created_at=utcnow(),
@@ -174,35 +184,146 @@ def _add_revision(
     return row
 
 
-def create_setup(session: Session, body: dict[str, Any], *, author: str, note: str) -> Setup:
-    """A new setup with `body` as revision 1."""
+@dataclass(frozen=True)
+class SetupRecord:
+    """How a setup is filed in the library (not physics): car, event, session, tags."""
+
+    car: str = ""
+    event: str = ""
+    session: str = ""
+    tags: tuple[str, ...] = ()
+
+
+def normalise_tags(tags: Sequence[str]) -> list[str]:
+    """Tags without a leading `#` or surrounding blanks, empty ones dropped, first of each kept."""
+    out: list[str] = []
+    for tag in tags:
+        text = tag.strip().lstrip("#").strip()
+        if text and text not in out:
+            out.append(text)
+    return out
+
+
+def create_setup(
+    session: Session,
+    body: dict[str, Any],
+    *,
+    author: str,
+    note: str,
+    record: SetupRecord | None = None,
+    source: tuple[int, int] | None = None,
+) -> Setup:
+    """A new setup with `body` as revision 1; `source` is the (setup id, revision) it copies."""
     checked = check_setup(session, body)
-    setup = Setup(name=checked.name, author=author, created_at=utcnow(), latest_revision=1)
+    if source is not None:
+        get_revision(session, *source)  # NotFoundError names what is missing
+    record = record or SetupRecord()
+    setup = Setup(
+        name=checked.name,
+        author=author,
+        created_at=utcnow(),
+        latest_revision=1,
+        car=record.car,
+        event=record.event,
+        session_name=record.session,
+        tags=normalise_tags(record.tags),
+        source_setup_id=source[0] if source else None,
+        source_revision=source[1] if source else None,
+    )
     session.add(setup)
     session.flush()
-    _add_revision(session, setup, checked, revision=1, parent=None, author=author, note=note)
+    _add_revision(
+        session,
+        setup,
+        checked,
+        revision=1,
+        parent=None,
+        based_on=None,
+        author=author,
+        note=note,
+    )
+    return setup
+
+
+def update_record(
+    session: Session,
+    setup_id: int,
+    *,
+    car: str | None = None,
+    event: str | None = None,
+    session_name: str | None = None,
+    tags: Sequence[str] | None = None,
+) -> Setup:
+    """Change how a setup is filed; None leaves a field as it is. Makes no revision."""
+    setup = get_setup(session, setup_id)
+    if car is not None:
+        setup.car = car.strip()
+    if event is not None:
+        setup.event = event.strip()
+    if session_name is not None:
+        setup.session_name = session_name.strip()
+    if tags is not None:
+        setup.tags = normalise_tags(tags)
+    session.flush()
     return setup
 
 
 def add_revision(
-    session: Session, setup_id: int, body: dict[str, Any], *, author: str, note: str
+    session: Session,
+    setup_id: int,
+    body: dict[str, Any],
+    *,
+    author: str,
+    note: str,
+    based_on: int | None = None,
 ) -> tuple[SetupRevision, bool]:
     """A new revision on top of the latest one of setup `setup_id`, and True; or, when the body
     is the latest revision's setup (same canonical sha256), that revision and False: nothing new
-    is stored."""
+    is stored.
+
+    `based_on` is the revision the body was edited from (default: the latest).
+    """
     # Row lock where the database has one, so two writers cannot take the same number.
     setup = session.scalar(select(Setup).where(Setup.id == setup_id).with_for_update())
     if setup is None:
         raise NotFoundError(f"setup {setup_id} not found", ("path", "setup_id"))
-    checked = check_setup(session, body)
     latest = setup.latest_revision
+    if based_on is not None and not 1 <= based_on <= latest:
+        raise InvalidInputError.single(
+            ("body", "based_on_revision"),
+            f"based_on_revision must be an existing revision in [1, {latest}] (got {based_on})",
+        )
+    checked = check_setup(session, body)
     parent = get_revision(session, setup_id, latest)
     if parent.sha256 == checked.sha256:
         return parent, False
     row = _add_revision(
-        session, setup, checked, revision=latest + 1, parent=latest, author=author, note=note
+        session,
+        setup,
+        checked,
+        revision=latest + 1,
+        parent=latest,
+        based_on=latest if based_on is None else based_on,
+        author=author,
+        note=note,
     )
     return row, True
+
+
+def revert(
+    session: Session, setup_id: int, revision: int, *, author: str, note: str
+) -> tuple[SetupRevision, bool]:
+    """A new revision whose body is revision `revision`'s (history is never rewritten), and
+    True; the latest revision and False when it already has that body."""
+    old = get_revision(session, setup_id, revision)
+    return add_revision(
+        session,
+        setup_id,
+        copy.deepcopy(old.body),
+        author=author,
+        note=note or f"revert to r{revision}",
+        based_on=revision,
+    )
 
 
 def get_setup(session: Session, setup_id: int) -> Setup:
@@ -226,13 +347,66 @@ def get_revision(session: Session, setup_id: int, revision: int | None = None) -
     return row
 
 
+@dataclass(frozen=True)
+class SetupFilter:
+    """Library filters: exact car, event, session and tag; `text` anywhere (case-insensitive)
+    in the name, car, event, session, tags or the latest revision's notes."""
+
+    include_archived: bool = False
+    car: str | None = None
+    event: str | None = None
+    session: str | None = None
+    tag: str | None = None
+    text: str | None = None
+
+
+def _matches(setup: Setup, latest: SetupRevision | None, where: SetupFilter) -> bool:
+    tags = list(setup.tags or [])
+    notes = str((latest.body if latest is not None else {}).get("notes") or "")
+    if where.tag is not None and where.tag.strip().lstrip("#") not in tags:
+        return False
+    if where.text:
+        needle = where.text.strip().lower()
+        haystack = [setup.name, setup.car, setup.event, setup.session_name, notes, *tags]
+        return any(needle in str(value).lower() for value in haystack)
+    return True
+
+
 def list_setups(
-    session: Session, *, include_archived: bool, limit: int, offset: int
-) -> tuple[list[Setup], int]:
-    query = select(Setup).order_by(Setup.id)
-    if not include_archived:
+    session: Session,
+    *,
+    include_archived: bool = False,
+    where: SetupFilter | None = None,
+    limit: int | None = None,
+    offset: int = 0,
+) -> tuple[list[tuple[Setup, SetupRevision | None]], int]:
+    """Setups (oldest first) with their latest revision, one page of them, and how many match."""
+    where = where or SetupFilter(include_archived=include_archived)
+    query = (
+        select(Setup, SetupRevision)
+        .outerjoin(
+            SetupRevision,
+            (SetupRevision.setup_id == Setup.id)
+            & (SetupRevision.revision == Setup.latest_revision),
+        )
+        .order_by(Setup.id)
+    )
+    if not (where.include_archived or include_archived):
         query = query.where(Setup.archived.is_(False))
-    return page(session, query, limit, offset)
+    for column, value in (
+        (Setup.car, where.car),
+        (Setup.event, where.event),
+        (Setup.session_name, where.session),
+    ):
+        if value is not None:
+            query = query.where(column == value.strip())
+    rows: list[tuple[Setup, SetupRevision | None]] = [
+        (setup, latest)
+        for setup, latest in session.execute(query).tuples()
+        if _matches(setup, latest, where)
+    ]
+    chosen = rows[offset:] if limit is None else rows[offset : offset + limit]
+    return chosen, len(rows)
 
 
 def list_revisions(

@@ -1,7 +1,9 @@
-// g-g and g-g-V envelope figures, and the measured-data overlay with driver usage (SPEC §6).
+// g-g and g-g-V envelope figures and the measured-data overlay (SPEC §6). The driver usage of a
+// measured log is computed by the service (`POST /api/telemetry/usage`, cornerlab.telemetry);
+// this module only draws it.
 
-import { STANDARD_GRAVITY_MPS2, fmt } from "../units.js";
-import { escapeForPlotly } from "./ymd.js";
+import { escapeForPlotly } from "../dom.js";
+import { DEG_PER_RAD, fmt, inG, kph } from "../units.js";
 
 const LIMIT_SYMBOLS = ["circle", "square", "diamond", "triangle-up", "cross", "x", "star", "hexagon"];
 
@@ -11,43 +13,44 @@ export function speedColor(index, count) {
   return `hsl(${hue}, 75%, 42%)`;
 }
 
+// Close the loop: an envelope is one closed curve from full braking round to full drive.
+const closed = (values) => (values.length > 2 ? [...values, values[0]] : values);
+
 /**
  * 2-D overlay of the envelopes of one g-g result: ay [g] across, ax [g] up.
  * @param {Object} result g-g result JSON (`envelopes`).
  * @param {Object} options `label`, `color` (one colour for all speeds, for comparisons),
- *   `dash`, `legendgroup`, `showLimits` (markers per limit type, default true).
+ *   `dash`, `legendgroup`, `showLimits` (markers per limit type, default true), `compare`
+ *   (transparent lines, the setup's name as the legend group title).
  */
 export function ggTraces(result, options = {}) {
-  const g = STANDARD_GRAVITY_MPS2;
-  const label = escapeForPlotly(options.label ?? result.setup?.name ?? "g-g");
+  const rawLabel = options.label ?? result.setup?.name ?? "g-g";
+  const label = escapeForPlotly(rawLabel);
   const envelopes = result.envelopes ?? [];
   const traces = [];
   envelopes.forEach((envelope, k) => {
     const color = options.color ?? speedColor(k, envelopes.length);
-    // Close the loop: the envelope is one closed curve from full braking round to full drive.
-    const closed = (values) => (values.length > 2 ? [...values, values[0]] : values);
-    const x = closed(envelope.ay_mps2.map((a) => (a === null ? null : a / g)));
-    const y = closed(envelope.ax_mps2.map((a) => (a === null ? null : a / g)));
+    const speed = `${fmt(kph(envelope.speed_mps), 4)} km/h`;
+    const x = closed(envelope.ay_mps2.map(inG));
+    const y = closed(envelope.ax_mps2.map(inG));
     const state = closed(
-      envelope.ay_mps2.map((_, i) => [
-        envelope.speed_mps * 3.6,
-        envelope.limit?.[i] ?? "",
-        (envelope.limit_axle ?? envelope.axle)?.[i] ?? "",
-      ]),
+      envelope.ay_mps2.map((_, i) => [kph(envelope.speed_mps), envelope.limit?.[i] ?? "", (envelope.limit_axle ?? envelope.axle)?.[i] ?? ""]),
     );
     traces.push({
       type: "scatter",
       // Markers keep points visible whose neighbours have no trimmed solution (gaps).
       mode: "lines+markers",
       marker: { size: 4, color },
-      name: `${label} ${fmt(envelope.speed_mps * 3.6, 4)} km/h`,
+      name: options.compare ? speed : `${label} ${speed}`,
       x,
       y,
       customdata: state,
-      meta: { columns: ["speed_kph", "limit", "limiting_axle"] },
+      meta: { columns: ["speed_kph", "limit", "limiting_axle"], label: `${rawLabel} ${speed}` },
       hovertemplate: `${label} %{customdata[0]:.0f} km/h<br>ay %{x:.3f} g, ax %{y:.3f} g<br>limit: %{customdata[1]} %{customdata[2]}<extra></extra>`,
       line: { color, width: 2, dash: options.dash ?? "solid" },
+      opacity: options.compare ? 0.7 : 1,
       legendgroup: options.legendgroup ?? label,
+      legendgrouptitle: options.compare ? { text: label } : undefined,
     });
   });
   if (options.showLimits === false) return traces;
@@ -60,10 +63,10 @@ export function ggTraces(result, options = {}) {
     envelopes.forEach((envelope, k) => {
       (envelope.limit ?? []).forEach((value, i) => {
         if (value !== limitType || envelope.ay_mps2[i] === null) return;
-        x.push(envelope.ay_mps2[i] / g);
-        y.push(envelope.ax_mps2[i] / g);
+        x.push(inG(envelope.ay_mps2[i]));
+        y.push(inG(envelope.ax_mps2[i]));
         colors.push(options.color ?? speedColor(k, envelopes.length));
-        customdata.push([envelope.speed_mps * 3.6, String(limitType), (envelope.limit_axle ?? envelope.axle)?.[i] ?? ""]);
+        customdata.push([kph(envelope.speed_mps), String(limitType), (envelope.limit_axle ?? envelope.axle)?.[i] ?? ""]);
       });
     });
     traces.push({
@@ -73,7 +76,8 @@ export function ggTraces(result, options = {}) {
       x,
       y,
       customdata,
-      meta: { columns: ["speed_kph", "limit", "limiting_axle"] },
+      // The same points as the envelope lines: listed once in the CSV, with their limit.
+      meta: { columns: ["speed_kph", "limit", "limiting_axle"], csv: false },
       hovertemplate: `%{customdata[0]:.0f} km/h, limit %{customdata[1]} %{customdata[2]}<br>ay %{x:.3f} g, ax %{y:.3f} g<extra></extra>`,
       marker: { symbol: LIMIT_SYMBOLS[t % LIMIT_SYMBOLS.length], size: 7, color: colors, line: { color: "#222", width: 0.5 } },
       legendgroup: `limit-${limitType}`,
@@ -82,14 +86,32 @@ export function ggTraces(result, options = {}) {
   return traces;
 }
 
-export function ggLayout(title = "") {
+/**
+ * Axis ranges that fit the data with a margin. With equal scales (ax and ay in g), plotly would
+ * otherwise widen the ay range to fill the plot's width (issue 15: −4..4 g for ±1.3 g of data);
+ * `constrain: "domain"` shrinks the plot area instead.
+ */
+export function ggRanges(traces) {
+  const xs = traces.flatMap((t) => t.x ?? []).filter((v) => typeof v === "number" && Number.isFinite(v));
+  const ys = traces.flatMap((t) => t.y ?? []).filter((v) => typeof v === "number" && Number.isFinite(v));
+  if (!xs.length || !ys.length) return {};
+  const pad = (lo, hi) => {
+    const margin = 0.06 * Math.max(hi - lo, 0.1);
+    return [lo - margin, hi + margin];
+  };
+  return { x: pad(Math.min(0, ...xs), Math.max(0, ...xs)), y: pad(Math.min(0, ...ys), Math.max(0, ...ys)) };
+}
+
+export function ggLayout(title = "", traces = null) {
+  const ranges = traces ? ggRanges(traces) : {};
   return {
     title: title ? { text: escapeForPlotly(title) } : undefined,
-    xaxis: { title: { text: "ay [g]" }, zeroline: true, scaleanchor: "y", scaleratio: 1 },
-    yaxis: { title: { text: "ax [g]" }, zeroline: true },
+    xaxis: { title: { text: "ay [g]" }, zeroline: true, scaleanchor: "y", scaleratio: 1, constrain: "domain", range: ranges.x },
+    yaxis: { title: { text: "ax [g]" }, zeroline: true, constrain: "domain", range: ranges.y },
     hovermode: "closest",
+    meta: { csv: { x: "ay_g", y: "ax_g" } },
     // Below the plot, so a usage colour bar on the right never covers it.
-    legend: { font: { size: 10 }, orientation: "h", y: -0.15 },
+    legend: { font: { size: 10 }, orientation: "h", y: -0.15, groupclick: "togglegroup" },
   };
 }
 
@@ -98,33 +120,34 @@ export function ggLayout(title = "") {
  * envelopes have the same number of points (the solver samples the same ax levels per speed).
  */
 export function ggvFigure(result, options = {}) {
-  const g = STANDARD_GRAVITY_MPS2;
   const envelopes = result.envelopes ?? [];
-  const closed = (values) => (values.length > 2 ? [...values, values[0]] : values);
-  const inG = (values) => closed(values.map((a) => (a === null ? null : a / g)));
+  const inGClosed = (values) => closed(values.map(inG));
   const data = envelopes.map((envelope, k) => ({
     type: "scatter3d",
     mode: "lines",
-    name: `${fmt(envelope.speed_mps * 3.6, 4)} km/h`,
-    x: inG(envelope.ay_mps2),
-    y: inG(envelope.ax_mps2),
-    z: closed(envelope.ay_mps2.map(() => envelope.speed_mps * 3.6)),
+    name: `${fmt(kph(envelope.speed_mps), 4)} km/h`,
+    x: inGClosed(envelope.ay_mps2),
+    y: inGClosed(envelope.ax_mps2),
+    z: closed(envelope.ay_mps2.map(() => kph(envelope.speed_mps))),
     line: { color: options.color ?? speedColor(k, envelopes.length), width: 5 },
+    meta: { csv: false },
   }));
   const lengths = new Set(envelopes.map((e) => e.ay_mps2.length));
   if (envelopes.length >= 2 && lengths.size === 1) {
-    const speedsKph = envelopes.map((e) => closed(e.ay_mps2.map(() => e.speed_mps * 3.6)));
+    const speedsKph = envelopes.map((e) => closed(e.ay_mps2.map(() => kph(e.speed_mps))));
     data.push({
       type: "surface",
       name: "g-g-V surface",
-      x: envelopes.map((e) => inG(e.ay_mps2)),
-      y: envelopes.map((e) => inG(e.ax_mps2)),
+      x: envelopes.map((e) => inGClosed(e.ay_mps2)),
+      y: envelopes.map((e) => inGClosed(e.ax_mps2)),
       z: speedsKph,
       surfacecolor: speedsKph,
       opacity: 0.6,
       showscale: false,
       colorscale: "Viridis",
     });
+  } else {
+    for (const trace of data) trace.meta.csv = true;
   }
   return {
     data,
@@ -134,67 +157,10 @@ export function ggvFigure(result, options = {}) {
         yaxis: { title: { text: "ax [g]" } },
         zaxis: { title: { text: "V [km/h]" } },
       },
+      meta: { csv: { x: "ay_g", y: "ax_g", z: "speed_kph" } },
       margin: { l: 0, r: 0, t: 30, b: 0 },
     },
   };
-}
-
-const COLUMN_NAMES = {
-  ax: ["ax", "a_x", "accel_x", "long_accel", "longitudinal_accel", "longitudinal_acceleration", "g_long"],
-  ay: ["ay", "a_y", "accel_y", "lat_accel", "lateral_accel", "lateral_acceleration", "g_lat"],
-  speed: ["speed", "v", "velocity", "vcar", "ground_speed", "speed_car"],
-};
-const ACCEL_UNITS = { mps2: 1, "m/s2": 1, "m/s^2": 1, "m/s²": 1, g: STANDARD_GRAVITY_MPS2 };
-const SPEED_UNITS = { mps: 1, "m/s": 1, kph: 1 / 3.6, kmh: 1 / 3.6, "km/h": 1 / 3.6, kmph: 1 / 3.6 };
-
-/** Split a header cell into (name, unit): `ay_g`, `ay [g]`, `v (km/h)`, `speed_kph`. */
-function splitHeader(cell, units) {
-  const text = cell.trim().toLowerCase();
-  const bracket = text.match(/^(.*?)\s*[[(]\s*([^\])]+?)\s*[\])]$/);
-  if (bracket) return [bracket[1].trim(), bracket[2]];
-  for (const unit of Object.keys(units)) {
-    if (text.endsWith(`_${unit}`)) return [text.slice(0, -unit.length - 1), unit];
-  }
-  return [text, null];
-}
-
-/**
- * Parse a logged CSV of ax, ay and speed into SI arrays.
- *
- * Lines starting with `#` are comments. Columns are found by name (`ax`, `ay`, `speed` and
- * common aliases, case-insensitive) with the unit as a suffix or in brackets (`ax_g`,
- * `ay [m/s^2]`, `speed_kph`, `v (km/h)`); without one, m/s² and m/s.
- * @returns {{ax_mps2: number[], ay_mps2: number[], speed_mps: number[]}}
- */
-export function parseMeasuredCsv(text) {
-  const lines = text.split(/\r?\n/).filter((line) => line.trim() !== "" && !line.trimStart().startsWith("#"));
-  if (lines.length < 2) throw new Error("measured CSV: needs a header line and at least one row");
-  const cells = lines[0].split(/[,;\t]/);
-  const columns = {};
-  const factors = {};
-  for (const [quantity, names] of Object.entries(COLUMN_NAMES)) {
-    const units = quantity === "speed" ? SPEED_UNITS : ACCEL_UNITS;
-    const index = cells.findIndex((cell) => names.includes(splitHeader(cell, units)[0]));
-    if (index < 0) throw new Error(`measured CSV: no ${quantity} column (one of ${names.join(", ")}) in "${lines[0]}"`);
-    const unit = splitHeader(cells[index], units)[1];
-    if (unit !== null && !(unit in units)) {
-      throw new Error(`measured CSV: unit "${unit}" of column ${cells[index].trim()} is not one of ${Object.keys(units).join(", ")}`);
-    }
-    columns[quantity] = index;
-    factors[quantity] = unit === null ? 1 : units[unit];
-  }
-  const out = { ax_mps2: [], ay_mps2: [], speed_mps: [] };
-  lines.slice(1).forEach((line, row) => {
-    const values = line.split(/[,;\t]/);
-    const ax = Number(values[columns.ax]);
-    const ay = Number(values[columns.ay]);
-    const v = Number(values[columns.speed]);
-    if (![ax, ay, v].every(Number.isFinite)) throw new Error(`measured CSV: data row ${row + 1} is not numeric: "${line}"`);
-    out.ax_mps2.push(ax * factors.ax);
-    out.ay_mps2.push(ay * factors.ay);
-    out.speed_mps.push(v * factors.speed);
-  });
-  return out;
 }
 
 /** Largest distance from the origin to the closed polygon (x, y) along direction θ (null if none). */
@@ -222,74 +188,53 @@ export function rayRadius(xs, ys, theta) {
 }
 
 /**
- * Driver usage of the envelope: per sample |a| / R(θ, V) where R is the envelope radius in the
- * sample's direction, interpolated linearly in speed between the bracketing envelopes (clamped
- * outside them). Envelopes that cover only left turns (ay ≥ 0) are used mirrored for right turns.
- * @returns {{usage: number[], mean: number, median: number, p95: number, max: number,
- *   aboveShare: number}} usage as fractions (1 = on the envelope); `aboveShare` the share of
- *   samples beyond it.
+ * The difference of two g-g envelopes at one speed: the radius of `other` less the radius of
+ * `reference` in each direction θ of the (ay, ax) plane, θ = atan2(ax, ay) from −90° (pure
+ * braking) through 0° (pure cornering, left) to +90° (pure drive); right turns too when both
+ * envelopes cover them.
+ * @returns {{theta_deg: number[], delta_g: (number|null)[]}}
  */
-export function envelopeUsage(result, measured) {
-  const envelopes = [...(result.envelopes ?? [])].sort((a, b) => a.speed_mps - b.speed_mps);
-  if (!envelopes.length) throw new Error("no envelopes in the g-g result");
-  const halfOnly = envelopes.every((e) => e.ay_mps2.every((a) => a === null || a >= -1e-9));
-  const radiusAt = (envelope, ax, ay) => {
-    const lateral = halfOnly ? Math.abs(ay) : ay;
-    let xs = envelope.ay_mps2;
-    let ys = envelope.ax_mps2;
-    if (halfOnly) {
-      // Close the half envelope along the ax axis so the ray always meets an edge.
+export function envelopeDifference(reference, other, stepDeg = 5) {
+  const left = (e) => e.ay_mps2.every((a) => a === null || a >= -1e-9);
+  const halfOnly = left(reference) || left(other);
+  const polygon = (e) => {
+    let xs = e.ay_mps2;
+    let ys = e.ax_mps2;
+    if (left(e)) {
+      // Close a left-turn-only envelope along the ax axis, so each ray meets an edge.
       xs = [0, ...xs, 0];
       ys = [ys[0], ...ys, ys[ys.length - 1]];
     }
-    return rayRadius(xs, ys, Math.atan2(ax, lateral));
+    return [xs, ys];
   };
-  const usage = measured.ax_mps2.map((ax, k) => {
-    const ay = measured.ay_mps2[k];
-    const v = measured.speed_mps[k];
-    const magnitude = Math.hypot(ax, ay);
-    let upper = envelopes.findIndex((e) => e.speed_mps >= v);
-    if (upper < 0) upper = envelopes.length - 1;
-    const lower = Math.max(0, envelopes[upper].speed_mps > v ? upper - 1 : upper);
-    const r0 = radiusAt(envelopes[lower], ax, ay);
-    const r1 = radiusAt(envelopes[upper], ax, ay);
-    let radius = r0 ?? r1;
-    if (r0 !== null && r1 !== null && upper !== lower) {
-      const t = Math.min(1, Math.max(0, (v - envelopes[lower].speed_mps) / (envelopes[upper].speed_mps - envelopes[lower].speed_mps)));
-      radius = r0 + t * (r1 - r0);
-    }
-    return radius ? magnitude / radius : null;
-  });
-  const valid = usage.filter((u) => u !== null).sort((a, b) => a - b);
-  if (!valid.length) return { usage, mean: null, median: null, p95: null, max: null, aboveShare: null };
-  return {
-    usage,
-    mean: valid.reduce((sum, u) => sum + u, 0) / valid.length,
-    median: percentile(valid, 50),
-    p95: percentile(valid, 95),
-    max: valid[valid.length - 1],
-    aboveShare: valid.filter((u) => u > 1).length / valid.length,
-  };
+  const [rx, ry] = polygon(reference);
+  const [ox, oy] = polygon(other);
+  const thetaDeg = [];
+  const delta = [];
+  const [first, last] = halfOnly ? [-90, 90] : [-180, 180];
+  for (let deg = first; deg <= last; deg += stepDeg) {
+    const theta = deg / DEG_PER_RAD;
+    const r0 = rayRadius(rx, ry, theta);
+    const r1 = rayRadius(ox, oy, theta);
+    thetaDeg.push(deg);
+    delta.push(r0 === null || r1 === null ? null : inG(r1 - r0));
+  }
+  return { theta_deg: thetaDeg, delta_g: delta };
 }
 
-/** Percentile of sorted values, linear between neighbours (as numpy's default). */
-function percentile(sorted, q) {
-  const position = ((sorted.length - 1) * q) / 100;
-  const low = Math.floor(position);
-  const high = Math.min(sorted.length - 1, low + 1);
-  return sorted[low] + (position - low) * (sorted[high] - sorted[low]);
-}
-
-/** The measured overlay trace, coloured by usage of the envelope. */
+/**
+ * The measured overlay trace, coloured by usage of the envelope.
+ * @param {{ax_mps2: number[], ay_mps2: number[], speed_mps: number[]}} measured samples (SI).
+ * @param {(number|null)[]} usage per sample, as a fraction (1 = on the envelope).
+ */
 export function measuredTrace(measured, usage) {
-  const g = STANDARD_GRAVITY_MPS2;
   return {
     type: "scatter",
     mode: "markers",
     name: "measured",
-    x: measured.ay_mps2.map((a) => a / g),
-    y: measured.ax_mps2.map((a) => a / g),
-    customdata: measured.speed_mps.map((v, k) => [v * 3.6, usage[k] === null ? null : 100 * usage[k]]),
+    x: measured.ay_mps2.map(inG),
+    y: measured.ax_mps2.map(inG),
+    customdata: measured.speed_mps.map((v, k) => [kph(v), usage[k] === null ? null : 100 * usage[k]]),
     meta: { columns: ["speed_kph", "usage_percent"] },
     hovertemplate: "measured %{customdata[0]:.0f} km/h<br>ay %{x:.3f} g, ax %{y:.3f} g<br>usage %{customdata[1]:.0f} %<extra></extra>",
     marker: {
