@@ -17,11 +17,12 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any, Literal
+from enum import IntEnum
+from typing import Literal
 
 import numpy as np
 
-from cornerlab import driveline
+from cornerlab import driveline, records
 from cornerlab.solver.model import (
     KAPPA,
     MOMENT,
@@ -30,38 +31,46 @@ from cornerlab.solver.model import (
     PointInputs,
     VehicleModel,
 )
+from cornerlab.solver.newton import Near, Step
+from cornerlab.solver.newton import Status as NewtonStatus
+from cornerlab.solver.newton import newton as solve_newton
 from cornerlab.suspension import LoadState
 from cornerlab.vehicle import GRAVITY
 
 Method = Literal["fast", "reference"]
 
-# Status codes per point (0 = converged; anything else: NaN state, not a valid point).
-CONVERGED = 0
-MAX_ITERATIONS = 1
-NOT_FINITE = 2
-THROTTLE_LIMIT = 3
-"""The target tangential acceleration needs |u| > 1."""
-WHEEL_SPIN = 4
-"""A wheel cannot hold its torque: it sits beyond the peak of its longitudinal force, or no
-slip ratio balances it (spinning up under drive, locking under braking)."""
-TIPPED = 5
-"""Both inner wheels would lift: no roll equilibrium on the tyres."""
-STALLED = 6
-"""The residual stopped decreasing: no equilibrium near this point (beyond the grip limit)."""
 
-STEER_RANGE = 7
-"""The steer (or rack) input lies beyond the front steer table's range (never extrapolated)."""
+class PointStatus(IntEnum):
+    """Status code per point (0 = converged; anything else: NaN state, not a valid point). The
+    Newton driver's outcomes (solver.newton.Status) keep their values."""
 
-STATUS_NAMES = {
-    CONVERGED: "converged",
-    MAX_ITERATIONS: "max_iterations",
-    NOT_FINITE: "not_finite",
-    THROTTLE_LIMIT: "throttle_limit",
-    WHEEL_SPIN: "wheel_spin",
-    TIPPED: "tipped",
-    STALLED: "stalled",
-    STEER_RANGE: "steer_range",
-}
+    CONVERGED = NewtonStatus.CONVERGED
+    MAX_ITERATIONS = NewtonStatus.MAX_ITERATIONS
+    NOT_FINITE = NewtonStatus.NOT_FINITE
+    THROTTLE_LIMIT = 3
+    """The target tangential acceleration needs |u| > 1."""
+    WHEEL_SPIN = 4
+    """A wheel cannot hold its torque: it sits beyond the peak of its longitudinal force, or no
+    slip ratio balances it (spinning up under drive, locking under braking)."""
+    TIPPED = 5
+    """Both inner wheels would lift: no roll equilibrium on the tyres."""
+    STALLED = NewtonStatus.STALLED
+    """The residual stopped decreasing: no equilibrium near this point (beyond the grip
+    limit)."""
+    STEER_RANGE = 7
+    """The steer (or rack) input lies beyond the front steer table's range (never
+    extrapolated)."""
+
+
+CONVERGED = PointStatus.CONVERGED
+MAX_ITERATIONS = PointStatus.MAX_ITERATIONS
+NOT_FINITE = PointStatus.NOT_FINITE
+THROTTLE_LIMIT = PointStatus.THROTTLE_LIMIT
+WHEEL_SPIN = PointStatus.WHEEL_SPIN
+TIPPED = PointStatus.TIPPED
+STALLED = PointStatus.STALLED
+STEER_RANGE = PointStatus.STEER_RANGE
+STATUS_NAMES: dict[int, str] = {status: status.name.lower() for status in PointStatus}
 
 TOLERANCE = 1e-10
 """Convergence: largest scaled residual (forces / m g, torques / (m g R_0 / 4))."""
@@ -173,7 +182,7 @@ def _predict_loads(
 ) -> LoadState:
     """First-order prediction of the chassis state after a Newton step (rows `index`), from the
     finite-difference sensitivities: a warm start one chassis iteration closer than `base`."""
-    start = _subset_loads(base, index)
+    start = records.take(base, index)
     if not sensitivity:
         return start
     values = {}
@@ -212,6 +221,42 @@ def _step_limits(model: VehicleModel, inputs: PointInputs) -> np.ndarray:
     return lim
 
 
+class OperatingPointSystem:
+    """The steady-state equations of flat points as a `NewtonSystem` (solver.newton).
+
+    Jacobian by finite differences (`_jacobian`), steps capped per unknown (`_step_limits`) and
+    scaled together; a trial step's chassis solve starts from the first-order prediction along
+    the step (`_predict_loads`).
+    """
+
+    def __init__(self, model: VehicleModel, inputs: PointInputs, state: np.ndarray) -> None:
+        self.model = model
+        self.inputs = inputs
+        self.state = state
+        self.limits = _step_limits(model, inputs)
+
+    def evaluate(
+        self, x: np.ndarray, index: np.ndarray, near: Near[Evaluation] | None
+    ) -> Evaluation:
+        sub, st = records.take(self.inputs, index), self.state[index]
+        if near is None:
+            return self.model.evaluate(x, sub, st)
+        warm = _predict_loads(near.base.loads, near.context, near.step, near.rows)
+        return self.model.evaluate(x, sub, st, warm=warm)
+
+    def norm(self, evaluation: Evaluation) -> np.ndarray:
+        return _norm(evaluation.residual)
+
+    def step(self, x: np.ndarray, evaluation: Evaluation, index: np.ndarray) -> Step:
+        sub, st = records.take(self.inputs, index), self.state[index]
+        jac, sensitivity = _jacobian(self.model, x, sub, st, evaluation)
+        with np.errstate(invalid="ignore", over="ignore"):
+            dx = _solve_linear(jac, -evaluation.residual)
+            ratio = np.max(np.abs(dx) / self.limits[index], axis=1)
+        factor = np.where(np.isfinite(ratio), np.minimum(1.0, 1.0 / np.maximum(ratio, 1e-300)), 0.0)
+        return Step(np.where(np.isfinite(dx), dx, 0.0) * factor[:, None], sensitivity)
+
+
 def newton(
     model: VehicleModel,
     inputs: PointInputs,
@@ -221,130 +266,27 @@ def newton(
     tol: float = TOLERANCE,
     max_iter: int = MAX_ITER,
 ) -> RawSolution:
-    """Damped Newton iteration on all points at once (flat inputs)."""
-    m = x0.shape[0]
-    x = x0.copy()
-    converged = np.zeros(m, dtype=bool)
-    iterations = np.zeros(m, dtype=int)
-    residual = np.full(m, np.inf)
-    limits = _step_limits(model, inputs)
-    active = np.arange(m)
-    history = np.full((m, STALL_WINDOW), np.inf)
-    stalled = np.zeros(m, dtype=bool)
-    ev: Evaluation | None = None
-    final: Evaluation | None = None
-    for it in range(max_iter + 1):
-        if active.size == 0:
-            break
-        sub = inputs.take(active)
-        st = state[active]
-        if ev is None:
-            ev = model.evaluate(x[active], sub, st)
-        norm = _norm(ev.residual)
-        residual[active] = norm
-        iterations[active] = it
-        done = norm < tol
-        converged[active[done]] = True
-        oldest = history[active, it % STALL_WINDOW]
-        stuck = ~done & (it >= STALL_WINDOW) & (norm > 0.1 * oldest)
-        stalled[active[stuck]] = True
-        history[active, it % STALL_WINDOW] = norm
-        keep = ~done & ~stuck
-        if it == max_iter or not np.any(keep):
-            final = _store(final, m, active, ev)
-            break
-        if not np.all(keep):
-            leaving = np.flatnonzero(~keep)
-            final = _store(final, m, active[leaving], _subset_evaluation(ev, leaving))
-        active, sub, st, norm = active[keep], sub.take(np.flatnonzero(keep)), st[keep], norm[keep]
-        ev_k = _subset_evaluation(ev, keep)
-        xa = x[active]
-        jac, sensitivity = _jacobian(model, xa, sub, st, ev_k)
-        with np.errstate(invalid="ignore", over="ignore"):
-            dx = _solve_linear(jac, -ev_k.residual)
-            ratio = np.max(np.abs(dx) / limits[active], axis=1)
-        factor = np.where(np.isfinite(ratio), np.minimum(1.0, 1.0 / np.maximum(ratio, 1e-300)), 0.0)
-        dx = np.where(np.isfinite(dx), dx, 0.0) * factor[:, None]
-        # Backtracking: halve the step where the residual did not decrease (at most six times,
-        # then the shortest step is taken). Each point keeps the evaluation of the step it takes,
-        # which is the next iteration's base evaluation.
-        lam = np.ones(active.size)
-        trial = np.arange(active.size)
-        ev = ev_k
-        for attempt in range(7):
-            xt = xa[trial] + lam[trial, None] * dx[trial]
-            warm = _predict_loads(ev_k.loads, sensitivity, lam[:, None] * dx, trial)
-            ev_t = model.evaluate(xt, sub.take(trial), st[trial], warm=warm)
-            ev = _scatter_evaluation(ev, trial, ev_t)
-            better = _norm(ev_t.residual) < norm[trial]
-            trial = trial[~better]
-            if trial.size == 0 or attempt == 6:
-                break
-            lam[trial] *= 0.5
-        x[active] = xa + lam[:, None] * dx
-    residual[~np.isfinite(residual)] = np.nan
-    status = np.where(converged, CONVERGED, np.where(stalled, STALLED, MAX_ITERATIONS))
-    status = np.where(np.isnan(residual), NOT_FINITE, status)
-    return RawSolution(x, state.copy(), converged, status, iterations, residual, evaluation=final)
-
-
-def _store(final: Evaluation | None, m: int, index: np.ndarray, ev: Evaluation) -> Evaluation:
-    """Put the evaluation of the points `index` (of m) into the full-size `final`."""
-    if final is None:
-        if index.size == m and np.array_equal(index, np.arange(m)):
-            return ev
-        final = _blank(ev, m)
-    return _scatter(final, index, ev)
-
-
-def _blank(template: Any, m: int) -> Any:
-    """A dataclass like `template` with every array grown to m rows (values undefined)."""
-    values = {}
-    for f in dataclasses.fields(template):
-        v = getattr(template, f.name)
-        if dataclasses.is_dataclass(v):
-            values[f.name] = _blank(v, m)
-        else:
-            values[f.name] = np.zeros((m, *v.shape[1:]), dtype=v.dtype)
-    return type(template)(**values)
-
-
-def _scatter(target: Any, index: np.ndarray, part: Any) -> Any:
-    """A copy of dataclass `target` with the rows `index` replaced by those of `part`."""
-    values = {}
-    for f in dataclasses.fields(target):
-        old, new = getattr(target, f.name), getattr(part, f.name)
-        if dataclasses.is_dataclass(old):
-            values[f.name] = _scatter(old, index, new)
-        else:
-            merged = old.copy()
-            merged[index] = new
-            values[f.name] = merged
-    return type(target)(**values)
-
-
-def _scatter_evaluation(ev: Evaluation, index: np.ndarray, part: Evaluation) -> Evaluation:
-    if index.size == ev.residual.shape[0]:
-        return part
-    return _scatter(ev, index, part)
-
-
-def _take(source: Any, index: np.ndarray) -> Any:
-    """A copy of dataclass `source` (nested dataclasses included) with only the rows `index`."""
-    values = {}
-    for f in dataclasses.fields(source):
-        v = getattr(source, f.name)
-        values[f.name] = _take(v, index) if dataclasses.is_dataclass(v) else v[index]
-    return type(source)(**values)
-
-
-def _subset_loads(loads: LoadState, keep: np.ndarray) -> LoadState:
-    return _take(loads, keep)
-
-
-def _subset_evaluation(ev: Evaluation, keep: np.ndarray) -> Evaluation:
-    """The evaluation restricted to the points in `keep`."""
-    return _take(ev, keep)
+    """Damped Newton iteration on all points at once (flat inputs): line search of up to six
+    halvings, stalled where the residual did not shrink tenfold in STALL_WINDOW iterations."""
+    result = solve_newton(
+        OperatingPointSystem(model, inputs, state),
+        x0,
+        tolerance=tol,
+        max_iterations=max_iter,
+        damping="line_search",
+        halvings=6,
+        stall_window=STALL_WINDOW,
+        stall_reduction=10.0,
+    )
+    return RawSolution(
+        result.x,
+        state.copy(),
+        result.converged,
+        result.status,
+        result.iterations,
+        result.residual,
+        evaluation=result.evaluation,
+    )
 
 
 def reference(
@@ -364,7 +306,7 @@ def reference(
     iterations = np.zeros(m, dtype=int)
     residual = np.full(m, np.nan)
     for k in range(m):
-        one = inputs.take(np.array([k]))
+        one = records.take(inputs, np.array([k]))
         st = state[k : k + 1]
 
         def fun(z: np.ndarray, one: PointInputs = one, st: np.ndarray = st) -> np.ndarray:
@@ -453,8 +395,8 @@ def _merge(sol: RawSolution, idx: np.ndarray, part: RawSolution, *, only_converg
         getattr(sol, name)[idx[keep]] = getattr(part, name)[keep]
     if sol.evaluation is not None and part.evaluation is not None:
         taken = np.flatnonzero(keep)
-        sol.evaluation = _scatter(
-            sol.evaluation, idx[taken], _subset_evaluation(part.evaluation, taken)
+        sol.evaluation = records.scatter(
+            sol.evaluation, idx[taken], records.take(part.evaluation, taken)
         )
     else:
         sol.evaluation = None
@@ -484,7 +426,7 @@ def solve_flat(
     sol = run(model, inputs, x0, state)
     if restarts and not np.all(sol.converged):
         idx = np.flatnonzero(~sol.converged)
-        sub = inputs.take(idx)
+        sub = records.take(inputs, idx)
         _merge(
             sol,
             idx,
@@ -501,7 +443,7 @@ def solve_flat(
         _merge(
             sol,
             idx,
-            run(model, inputs.take(idx), _free_rolling(sol.x[idx]), new_state[idx]),
+            run(model, records.take(inputs, idx), _free_rolling(sol.x[idx]), new_state[idx]),
             only_converged=False,
         )
     for axle in range(2 if restarts else 0):
@@ -524,7 +466,7 @@ def solve_flat(
                 break
             st = sol.diff_state[idx].copy()
             st[:, axle] = slip
-            sub = inputs.take(idx)
+            sub = records.take(inputs, idx)
             part = run(model, sub, _free_rolling(scan_yaw_rate(model, sub, x0[idx])), st)
             _merge(sol, idx, part, only_converged=True)
     # The Newton evaluations sit at the solution already: only the moments are still needed.

@@ -1,0 +1,281 @@
+"""One batched damped-Newton driver for the solver's nonlinear systems.
+
+The operating point (`solver.core`), the trim (`trim`) and the chassis equilibrium
+(`suspension`) are each a `NewtonSystem`: they evaluate their equations for a set of points,
+measure the residual, and propose a Newton step. `newton` solves all points at once on an active
+set: a point leaves when it converges, stalls or runs out of iterations, so the others iterate on
+smaller arrays. Two ways of damping a step:
+
+- "line_search": within an iteration, a step that does not reduce the residual is halved up to
+  `halvings` times (then the shortest is taken); the accepted trial's evaluation is the next
+  iteration's base. With `halvings=0` this is the plain Newton iteration.
+- "retry": each iteration evaluates one trial; a trial that does not reduce the residual is
+  retried at half the step in the next iteration, and a new step is proposed only from accepted
+  points (so a system whose evaluation also yields its Jacobian pays nothing for it). A point
+  whose step falls below `min_fraction`, or whose step is not finite, is given up.
+
+Every point reports a `Status`; a failed point never raises.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Any, Generic, Literal, Protocol, TypeVar
+
+import numpy as np
+
+from cornerlab import records
+
+E = TypeVar("E")
+
+
+class Status(IntEnum):
+    """Outcome of the iteration per point (the values are shared with the solver's statuses)."""
+
+    CONVERGED = 0
+    MAX_ITERATIONS = 1
+    """The iteration count ran out before the residual fell below the tolerance."""
+    NOT_FINITE = 2
+    """The residual is not a number (the equations could not be evaluated)."""
+    STALLED = 6
+    """The residual stopped decreasing: no solution near this point."""
+
+
+@dataclass(frozen=True)
+class Near(Generic[E]):
+    """What a trial evaluation may start from (a warm start one step away)."""
+
+    base: E
+    """The evaluation at the current points (all active points)."""
+    context: Any
+    """What `NewtonSystem.step` returned beside the step."""
+    step: np.ndarray
+    """The damped steps of all active points."""
+    rows: np.ndarray
+    """Positions among the active points of the points being evaluated."""
+
+
+@dataclass(frozen=True)
+class Step:
+    """A proposed Newton step for the active points and what its trials may reuse."""
+
+    dx: np.ndarray
+    """(k, n) step; a row that is not finite has no step (the point is given up in "retry")."""
+    context: Any = None
+
+
+class NewtonSystem(Protocol[E]):
+    """A nonlinear system of many independent points."""
+
+    def evaluate(self, x: np.ndarray, index: np.ndarray, near: Near[E] | None) -> E:
+        """The equations at unknowns x (k, n) of the points `index`."""
+        ...
+
+    def norm(self, evaluation: E) -> np.ndarray:
+        """Residual size per point (inf where not finite); converged below the tolerance."""
+        ...
+
+    def step(self, x: np.ndarray, evaluation: E, index: np.ndarray) -> Step:
+        """The Newton step from points x with their evaluation."""
+        ...
+
+
+@dataclass
+class NewtonResult(Generic[E]):
+    """Per-point outcome of `newton` (m points)."""
+
+    x: np.ndarray
+    """The final unknowns (the last accepted point)."""
+    converged: np.ndarray
+    status: np.ndarray
+    """Status code per point."""
+    iterations: np.ndarray
+    residual: np.ndarray
+    """Residual size at `x` (NaN where not finite)."""
+    evaluation: E | None
+    """The system's evaluation at `x` for every point (None if no point was evaluated)."""
+
+
+def newton(
+    system: NewtonSystem[E],
+    x0: np.ndarray,
+    *,
+    tolerance: float,
+    max_iterations: int,
+    damping: Literal["line_search", "retry"] = "line_search",
+    halvings: int = 6,
+    stall_window: int | None = None,
+    stall_reduction: float = 10.0,
+    min_fraction: float = 1.0 / 64.0,
+) -> NewtonResult[E]:
+    """Solve the system for every point of x0 (m, n) at once.
+
+    Parameters
+    ----------
+    system : The equations.
+    x0 : Starting points (m, n).
+    tolerance : Converged where `system.norm` falls below it.
+    max_iterations : Iterations before a point is given up.
+    damping : "line_search" or "retry" (see the module docstring).
+    halvings : Line search: step halvings per iteration.
+    stall_window, stall_reduction : A point whose residual did not shrink by the factor
+        `stall_reduction` over `stall_window` iterations is given up as stalled (None: never).
+    min_fraction : Retry: the smallest share of a step tried.
+    """
+    if damping == "line_search":
+        return _line_search(
+            system, x0, tolerance, max_iterations, halvings, stall_window, stall_reduction
+        )
+    return _retry(
+        system, x0, tolerance, max_iterations, stall_window, stall_reduction, min_fraction
+    )
+
+
+def _store(final: E | None, m: int, index: np.ndarray, ev: E) -> E:
+    """Put the evaluation of the points `index` (of m) into the full-size `final`."""
+    if final is None:
+        if index.size == m and np.array_equal(index, np.arange(m)):
+            return ev
+        final = records.blank(ev, m)
+    return records.scatter(final, index, ev)
+
+
+def _line_search(
+    system: NewtonSystem[E],
+    x0: np.ndarray,
+    tolerance: float,
+    max_iterations: int,
+    halvings: int,
+    stall_window: int | None,
+    stall_reduction: float,
+) -> NewtonResult[E]:
+    m = x0.shape[0]
+    x = x0.copy()
+    converged = np.zeros(m, dtype=bool)
+    iterations = np.zeros(m, dtype=int)
+    residual = np.full(m, np.inf)
+    window = stall_window or 1
+    history = np.full((m, window), np.inf)
+    stalled = np.zeros(m, dtype=bool)
+    active = np.arange(m)
+    ev: E | None = None
+    final: E | None = None
+    for it in range(max_iterations + 1):
+        if active.size == 0:
+            break
+        if ev is None:
+            ev = system.evaluate(x[active], active, None)
+        norm = system.norm(ev)
+        residual[active] = norm
+        iterations[active] = it
+        done = norm < tolerance
+        converged[active[done]] = True
+        keep = ~done
+        if stall_window is not None:
+            oldest = history[active, it % window]
+            stuck = ~done & (it >= window) & (norm > oldest / stall_reduction)
+            stalled[active[stuck]] = True
+            history[active, it % window] = norm
+            keep &= ~stuck
+        if it == max_iterations or not np.any(keep):
+            final = _store(final, m, active, ev)
+            break
+        if not np.all(keep):
+            leaving = np.flatnonzero(~keep)
+            final = _store(final, m, active[leaving], records.take(ev, leaving))
+        active, norm = active[keep], norm[keep]
+        base = records.take(ev, keep)
+        xa = x[active]
+        proposed = system.step(xa, base, active)
+        dx = proposed.dx
+        # Halve the step where the residual did not decrease; each point keeps the evaluation of
+        # the step it takes, which is the next iteration's base evaluation.
+        lam = np.ones(active.size)
+        trial = np.arange(active.size)
+        ev = base
+        for attempt in range(halvings + 1):
+            xt = xa[trial] + lam[trial, None] * dx[trial]
+            near = Near(base, proposed.context, lam[:, None] * dx, trial)
+            ev_t = system.evaluate(xt, active[trial], near)
+            ev = ev_t if trial.size == active.size else records.scatter(ev, trial, ev_t)
+            better = system.norm(ev_t) < norm[trial]
+            trial = trial[~better]
+            if trial.size == 0 or attempt == halvings:
+                break
+            lam[trial] *= 0.5
+        x[active] = xa + lam[:, None] * dx
+    residual[~np.isfinite(residual)] = np.nan
+    status = np.where(
+        converged, Status.CONVERGED, np.where(stalled, Status.STALLED, Status.MAX_ITERATIONS)
+    )
+    status = np.where(np.isnan(residual), Status.NOT_FINITE, status)
+    return NewtonResult(x, converged, status, iterations, residual, final)
+
+
+def _retry(
+    system: NewtonSystem[E],
+    x0: np.ndarray,
+    tolerance: float,
+    max_iterations: int,
+    stall_window: int | None,
+    stall_reduction: float,
+    min_fraction: float,
+) -> NewtonResult[E]:
+    m = x0.shape[0]
+    converged = np.zeros(m, dtype=bool)
+    iterations = np.zeros(m, dtype=int)
+    best = x0.copy()
+    best_norm = np.full(m, np.inf)
+    step = np.zeros_like(x0)
+    lam = np.ones(m)
+    window = stall_window or 1
+    history = np.full((m, window), np.inf)
+    stalled = np.zeros(m, dtype=bool)
+    active = np.arange(m)
+    final: E | None = None
+    for it in range(max_iterations + 1):
+        if active.size == 0:
+            break
+        trial = best[active] + lam[active, None] * step[active]
+        ev = system.evaluate(trial, active, None)
+        norm = system.norm(ev)
+        iterations[active] = it
+        better = norm < best_norm[active]
+        # A trial that failed or did not reduce the residual is retried with half the step.
+        accept = active[better]
+        best[accept] = trial[better]
+        best_norm[accept] = norm[better]
+        if np.any(better):
+            final = _store(final, m, accept, records.take(ev, np.flatnonzero(better)))
+        done = better & (norm < tolerance)
+        converged[active[done]] = True
+        lam[active[~better]] *= 0.5
+        # Give up where halving no longer helps (no solution at this step) ...
+        hopeless = ~better & (lam[active] < min_fraction)
+        # ... or where the residual stalls.
+        if stall_window is not None:
+            slot = it % window
+            stuck = (it >= window) & (best_norm[active] > history[active, slot] / stall_reduction)
+            stalled[active[stuck & ~done]] = True
+            hopeless |= stuck
+            history[active, slot] = best_norm[active]
+        if it == max_iterations:
+            break
+        # New steps from the accepted points.
+        renew = better & ~done
+        if np.any(renew):
+            idx = np.flatnonzero(renew)
+            dx = system.step(trial[idx], records.take(ev, idx), active[idx]).dx
+            ok = np.all(np.isfinite(dx), axis=-1)
+            moved = active[idx]
+            step[moved] = np.where(ok[:, None], dx, 0.0)
+            lam[moved] = 1.0
+            hopeless[idx] |= ~ok
+        active = active[~done & ~hopeless]
+    best_norm[~np.isfinite(best_norm)] = np.nan
+    status = np.where(
+        converged, Status.CONVERGED, np.where(stalled, Status.STALLED, Status.MAX_ITERATIONS)
+    )
+    status = np.where(np.isnan(best_norm) & ~converged, Status.NOT_FINITE, status)
+    return NewtonResult(best, converged, status, iterations, best_norm, final)
