@@ -20,13 +20,16 @@ that maximum.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cornerlab import records
 from cornerlab.solver import CONVERGED, OperatingPoints, solve_points
 from cornerlab.solver.model import VehicleModel
+from cornerlab.solver.newton import Near, Step
+from cornerlab.solver.newton import newton as solve_newton
 from cornerlab.vehicle import GRAVITY, Vehicle
 from cornerlab.ymd import trim_line
 
@@ -112,13 +115,6 @@ class TrimResult:
     its side (signed like the target) [m/s^2]; NaN elsewhere or where no trim line exists."""
 
 
-def _take(points: OperatingPoints, index: tuple | np.ndarray | int) -> OperatingPoints:
-    """The operating points at `index` of their leading axes (wheel axes are kept)."""
-    return OperatingPoints(
-        **{f.name: getattr(points, f.name)[index] for f in fields(OperatingPoints)}
-    )
-
-
 def _residuals(points: OperatingPoints, target: np.ndarray, scale_n: float) -> np.ndarray:
     return np.stack(
         [(points.lateral_accel - target) / GRAVITY, points.yaw_moment / scale_n], axis=-1
@@ -127,6 +123,78 @@ def _residuals(points: OperatingPoints, target: np.ndarray, scale_n: float) -> n
 
 Solver = Callable[[np.ndarray, np.ndarray, np.ndarray], OperatingPoints]
 """solve(beta, steer, index): operating points of the targets `index` at (beta, steer)."""
+
+
+@dataclass
+class _TrimEvaluation:
+    """The trim equations at (beta, steer) of k targets, with their forward differences."""
+
+    residual: np.ndarray
+    """(k, 2) scaled residuals |ay - target| / g, N / (m g L) [-]."""
+    d_beta: np.ndarray
+    """(k, 2) their derivative in beta [1/rad]."""
+    d_steer: np.ndarray
+    """(k, 2) their derivative in steer [1/rad]."""
+    stability: np.ndarray
+    """dN/d(beta) [N m/rad]."""
+    control: np.ndarray
+    """dN/d(steer) [N m/rad]."""
+
+
+class _TrimSystem:
+    """The trim of k targets as a `NewtonSystem` (solver.newton): one evaluation solves each
+    target's operating point and two perturbed copies in one batch, which also gives the
+    Jacobian; the step is the 2 x 2 Newton step capped at MAX_STEP."""
+
+    def __init__(self, solve: Solver, target: np.ndarray, scale_n: float) -> None:
+        self.solve = solve
+        self.target = target
+        self.scale_n = scale_n
+        self.point_status = np.full(target.size, CONVERGED)
+        """Status of each target's last evaluated operating point."""
+
+    def evaluate(
+        self, z: np.ndarray, index: np.ndarray, near: Near[_TrimEvaluation] | None
+    ) -> _TrimEvaluation:
+        # Base and two perturbed copies of the targets in one call: shape (3, k).
+        beta = np.stack([z[:, 0], z[:, 0] + STEP, z[:, 0]])
+        steer = np.stack([z[:, 1], z[:, 1], z[:, 1] + STEP])
+        pts = self.solve(beta, steer, index)
+        base, by_beta, by_steer = (records.take(pts, k) for k in range(3))
+        self.point_status[index] = base.status
+        target = self.target[index]
+        res = _residuals(base, target, self.scale_n)
+        n0 = base.yaw_moment
+        return _TrimEvaluation(
+            residual=res,
+            d_beta=(_residuals(by_beta, target, self.scale_n) - res) / STEP,
+            d_steer=(_residuals(by_steer, target, self.scale_n) - res) / STEP,
+            stability=(by_beta.yaw_moment - n0) / STEP,
+            control=(by_steer.yaw_moment - n0) / STEP,
+        )
+
+    def norm(self, evaluation: _TrimEvaluation) -> np.ndarray:
+        norm = np.max(np.abs(evaluation.residual), axis=-1)
+        return np.where(np.isfinite(norm), norm, np.inf)
+
+    def step(self, z: np.ndarray, evaluation: _TrimEvaluation, index: np.ndarray) -> Step:
+        r0 = evaluation.residual
+        jac = np.stack([evaluation.d_beta, evaluation.d_steer], axis=-1)
+        det = jac[:, 0, 0] * jac[:, 1, 1] - jac[:, 0, 1] * jac[:, 1, 0]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            dz = np.stack(
+                [
+                    -(jac[:, 1, 1] * r0[:, 0] - jac[:, 0, 1] * r0[:, 1]) / det,
+                    -(-jac[:, 1, 0] * r0[:, 0] + jac[:, 0, 0] * r0[:, 1]) / det,
+                ],
+                axis=-1,
+            )
+        ok = np.all(np.isfinite(dz), axis=-1)
+        dz = np.where(ok[:, None], dz, 0.0)
+        ratio = np.max(np.abs(dz), axis=-1) / MAX_STEP
+        dz = dz / np.maximum(ratio, 1.0)[:, None]
+        # A singular Jacobian has no step: the target is given up.
+        return Step(np.where(ok[:, None], dz, np.nan))
 
 
 @dataclass
@@ -151,82 +219,36 @@ def _newton(
     tolerance: float,
     max_iterations: int,
 ) -> _Newton:
-    """Damped Newton iteration in (beta, steer) for the targets ay = `target` (k,), N = 0."""
-    m = target.size
-    converged = np.zeros(m, dtype=bool)
-    point_status = np.full(m, CONVERGED)
-    iterations = np.zeros(m, dtype=int)
-    best_z = z0.copy()
-    best_norm = np.full(m, np.inf)
-    stability = np.full(m, np.nan)
-    control = np.full(m, np.nan)
-    step = np.zeros((m, 2))
-    lam = np.ones(m)
-    active = np.arange(m)
-    history = np.full((m, STALL_WINDOW), np.inf)
-    for it in range(max_iterations + 1):
-        if active.size == 0:
-            break
-        trial = best_z[active] + lam[active, None] * step[active]
-        # Base and two perturbed copies of the active targets in one call: shape (3, k).
-        beta = np.stack([trial[:, 0], trial[:, 0] + STEP, trial[:, 0]])
-        steer = np.stack([trial[:, 1], trial[:, 1], trial[:, 1] + STEP])
-        pts = solve(beta, steer, active)
-        base = _take(pts, 0)
-        res = _residuals(base, target[active], scale_n)
-        norm = np.max(np.abs(res), axis=-1)
-        norm = np.where(np.isfinite(norm), norm, np.inf)
-        iterations[active] = it
-        point_status[active] = base.status
-        better = norm < best_norm[active]
-        # A trial that failed or did not reduce the residual is retried with half the step.
-        accept = active[better]
-        best_z[accept] = trial[better]
-        best_norm[accept] = norm[better]
-        n0 = base.yaw_moment[better]
-        stability[accept] = (pts.yaw_moment[1][better] - n0) / STEP
-        control[accept] = (pts.yaw_moment[2][better] - n0) / STEP
-        done = better & (norm < tolerance)
-        converged[active[done]] = True
-        worse = active[~better]
-        lam[worse] *= 0.5
-        # Give up where halving no longer helps (the base point itself has no equilibrium).
-        hopeless = ~better & (lam[active] < 1.0 / 64)
-        # ... or where the residual stalls (a fold of the trim line, the grip limit).
-        slot = it % STALL_WINDOW
-        hopeless |= (it >= STALL_WINDOW) & (best_norm[active] > history[active, slot] / 3.0)
-        history[active, slot] = best_norm[active]
-        if it == max_iterations:
-            break
-        # New Newton steps from the accepted points (their derivatives are in this batch).
-        renew = better & ~done
-        if np.any(renew):
-            idx = np.flatnonzero(renew)
-            r0 = res[idx]
-            d_beta = (_residuals(_take(pts, 1), target[active], scale_n)[idx] - r0) / STEP
-            d_steer = (_residuals(_take(pts, 2), target[active], scale_n)[idx] - r0) / STEP
-            jac = np.stack([d_beta, d_steer], axis=-1)
-            det = jac[:, 0, 0] * jac[:, 1, 1] - jac[:, 0, 1] * jac[:, 1, 0]
-            with np.errstate(invalid="ignore", divide="ignore"):
-                dz = np.stack(
-                    [
-                        -(jac[:, 1, 1] * r0[:, 0] - jac[:, 0, 1] * r0[:, 1]) / det,
-                        -(-jac[:, 1, 0] * r0[:, 0] + jac[:, 0, 0] * r0[:, 1]) / det,
-                    ],
-                    axis=-1,
-                )
-            ok = np.all(np.isfinite(dz), axis=-1)
-            dz = np.where(ok[:, None], dz, 0.0)
-            ratio = np.max(np.abs(dz), axis=-1) / MAX_STEP
-            dz = dz / np.maximum(ratio, 1.0)[:, None]
-            moved = active[idx]
-            step[moved] = dz
-            lam[moved] = 1.0
-            hopeless[idx] |= ~ok
-        keep = ~done & ~hopeless
-        active = active[keep]
-    best_norm[~np.isfinite(best_norm)] = np.nan
-    return _Newton(best_z, converged, best_norm, point_status, iterations, stability, control)
+    """Damped Newton iteration in (beta, steer) for the targets ay = `target` (k,), N = 0: a
+    trial that does not reduce the residual is retried at half the step (given up below 1/64),
+    and a target whose residual did not shrink threefold in STALL_WINDOW iterations stops."""
+    system = _TrimSystem(solve, target, scale_n)
+    result = solve_newton(
+        system,
+        z0,
+        tolerance=tolerance,
+        max_iterations=max_iterations,
+        damping="retry",
+        stall_window=STALL_WINDOW,
+        stall_reduction=3.0,
+        min_fraction=1.0 / 64,
+    )
+    accepted = np.isfinite(result.residual)
+    final = result.evaluation
+    stability = np.full(target.size, np.nan)
+    control = np.full(target.size, np.nan)
+    if final is not None:
+        stability = np.where(accepted, final.stability, np.nan)
+        control = np.where(accepted, final.control, np.nan)
+    return _Newton(
+        result.x,
+        result.converged,
+        result.residual,
+        system.point_status,
+        result.iterations,
+        stability,
+        control,
+    )
 
 
 def _branch(stability: np.ndarray) -> np.ndarray:
@@ -419,7 +441,7 @@ def trim(
     residual[~np.isfinite(residual)] = np.nan
     # The solved points at trim, solved again only where a trim was found.
     solved = np.flatnonzero(converged)
-    final = _scatter(solve_at(best_z[solved, 0], best_z[solved, 1], solved), solved, m)
+    final = records.place(solve_at(best_z[solved, 0], best_z[solved, 1], solved), solved, m)
     final.status[~converged] = first.point_status[~converged]
     branch = np.where(converged, _branch(stability), BRANCH_NONE)
     return TrimResult(
@@ -430,7 +452,7 @@ def trim(
         point_status=first.point_status.reshape(shape),
         iterations=iterations.reshape(shape),
         residual=residual.reshape(shape),
-        points=_reshape(final, shape),
+        points=records.reshape(final, shape),
         branch=branch.reshape(shape),
         stability=stability.reshape(shape),
         control=control.reshape(shape),
@@ -464,7 +486,7 @@ def _add(
 
 
 def _subset(result: _Newton, index: np.ndarray) -> _Newton:
-    return _Newton(*(getattr(result, f.name)[index] for f in fields(_Newton)))
+    return records.take(result, index)
 
 
 def _groups(model: VehicleModel, v: np.ndarray, ay: np.ndarray, lon: np.ndarray) -> list[_Group]:
@@ -525,28 +547,6 @@ def _refine(
     for j, k in enumerate(idx):
         if result.converged[j]:
             _add(found[k], _found(result, j))
-
-
-def _scatter(points: OperatingPoints, index: np.ndarray, size: int) -> OperatingPoints:
-    """Flat points solved at `index` placed into `size` points; the others NaN, not converged."""
-    out = {}
-    for f in fields(OperatingPoints):
-        value = getattr(points, f.name)
-        if value.dtype.kind == "f":
-            full = np.full((size, *value.shape[1:]), np.nan)
-        else:
-            full = np.zeros((size, *value.shape[1:]), dtype=value.dtype)
-        full[index] = value
-        out[f.name] = full
-    return OperatingPoints(**out)
-
-
-def _reshape(points: OperatingPoints, shape: tuple[int, ...]) -> OperatingPoints:
-    out = {}
-    for f in fields(OperatingPoints):
-        value = getattr(points, f.name)
-        out[f.name] = value.reshape(shape + value.shape[1:])
-    return OperatingPoints(**out)
 
 
 def trim_circle(
