@@ -5,7 +5,8 @@ the roll centre (m_s,axle ay h_rc / t) and elastic through springs and anti-roll
 (K_axle phi / t), with phi from Gillespie's roll equilibrium about the roll axis including the
 gravity term m_s g d phi. Longitudinal transfer comes from the inertia force at the CG and the
 drag at the centre of pressure. The same function gives the closed form of the weight-transfer
-breakdown (rigid tyres) and the solver's wheel loads (tyre vertical compliance in series).
+breakdown (rigid tyres) and the solver's wheel loads, where each tyre deflects by its wheel's
+whole load change: the axle rolls on its tyres by 2 (dF_u + dF_g + dF_e) / (k_t t).
 """
 
 from __future__ import annotations
@@ -206,6 +207,16 @@ def _distribute(
     return np.maximum(fz, 0.0), lift, tipped
 
 
+def tyre_roll(
+    vehicle: Vehicle, track: float, transfer: ArrayLike, tyre_compliance: bool = True
+) -> np.ndarray:
+    """Axle roll on its tyres from a lateral transfer dF to the right wheel, 2 dF / (k_t t)
+    [rad] (zero with rigid tyres): the right tyre deflects by dF / k_t more, the left by less."""
+    if not tyre_compliance:
+        return np.zeros_like(np.asarray(transfer, dtype=float))
+    return 2.0 * np.asarray(transfer, dtype=float) / (vehicle.tyres.vertical_stiffness * track)
+
+
 def _ground_stiffness(vehicle: Vehicle, axle: AxleSuspension, tyre_compliance: bool) -> float:
     """Vertical stiffness of one corner to the ground (wheel rate and tyre in series) [N/m]."""
     if not tyre_compliance:
@@ -222,6 +233,7 @@ def wheel_loads(
     drag_x: ArrayLike,
     *,
     tyre_compliance: bool = True,
+    roll_centre_force: tuple[ArrayLike, ArrayLike] | None = None,
 ) -> LoadState:
     """Wheel loads at steady accelerations (linear springs and anti-roll bars).
 
@@ -233,6 +245,8 @@ def wheel_loads(
     drag_x : Drag component along -x (a positive number slows the car) [N].
     tyre_compliance : Include the tyres' vertical stiffness in series (the solver does; the
         closed form of SPEC §6 uses rigid tyres).
+    roll_centre_force : Lateral force through the front and rear roll centres [N]; default
+        each axle's share of the sprung mass' inertia force, m_s,axle ay (SPEC §6).
 
     Returns
     -------
@@ -259,14 +273,22 @@ def wheel_loads(
     ms_rear = s.mass * s.cg_to_front_axle / length
     unsprung_f = m.unsprung_front * ay_ * m.unsprung_cg_height_front / tf
     unsprung_r = m.unsprung_rear * ay_ * m.unsprung_cg_height_rear / tr
-    geometric_f = ms_front * ay_ * vehicle.front.roll_centre_height / tf
-    geometric_r = ms_rear * ay_ * vehicle.rear.roll_centre_height / tr
+    rc_f, rc_r = (ms_front * ay_, ms_rear * ay_) if roll_centre_force is None else roll_centre_force
+    geometric_f = np.asarray(rc_f, dtype=float) * vehicle.front.roll_centre_height / tf
+    geometric_r = np.asarray(rc_r, dtype=float) * vehicle.rear.roll_centre_height / tr
 
     k = roll_stiffness(vehicle, tyre_compliance=tyre_compliance)
     d = s.roll_arm
-    roll = s.mass * ay_ * d / (k.front + k.rear - s.mass * GRAVITY * d)
-    elastic_f = k.front * roll / tf
-    elastic_r = k.rear * roll / tr
+    # Each tyre deflects by its wheel's whole load change (the paper's inner loop), so the
+    # unsprung and geometric transfer roll the axle on its tyres too: per axle
+    # phi = M / K_eff + phi_0 with phi_0 = 2 (dF_u + dF_g) / (k_t t) and M the elastic moment.
+    phi0_f = tyre_roll(vehicle, tf, unsprung_f + geometric_f, tyre_compliance)
+    phi0_r = tyre_roll(vehicle, tr, unsprung_r + geometric_r, tyre_compliance)
+    roll = (s.mass * ay_ * d + k.front * phi0_f + k.rear * phi0_r) / (
+        k.front + k.rear - s.mass * GRAVITY * d
+    )
+    elastic_f = k.front * (roll - phi0_f) / tf
+    elastic_r = k.rear * (roll - phi0_r) / tr
 
     fz, lift, tipped = _distribute(
         fz_front,
@@ -327,6 +349,31 @@ def wheel_loads(
         ride_height_front=np.full(fz_front.shape, np.nan),
         ride_height_rear=np.full(fz_front.shape, np.nan),
     )
+
+
+def roll_centre_forces(
+    vehicle: Vehicle, ay: ArrayLike, lateral_moment: ArrayLike
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lateral force through the front and rear roll centres [N].
+
+    Each axle's own lateral force less its unsprung inertia, F_y,axle - m_u,axle ay. With the
+    axle forces F_y,F + F_y,R = m ay and a F_y,F - b F_y,R = n (the lateral forces' yaw moment
+    about the CG), that is m_s,F ay + n / L and m_s,R ay - n / L: on the trim line of a car
+    whose tyres make no other yaw moment (n = 0) each axle's share of the sprung inertia force.
+
+    Parameters
+    ----------
+    vehicle : The vehicle.
+    ay : Lateral acceleration in vehicle axes [m/s^2].
+    lateral_moment : Yaw moment of the tyres' lateral forces about the CG, sum x_i F_y,i [N m].
+    """
+    s = sprung_mass(vehicle)
+    length = vehicle.wheelbase
+    a_y = np.asarray(ay, dtype=float)
+    shift = np.asarray(lateral_moment, dtype=float) / length
+    front = s.mass * (length - s.cg_to_front_axle) / length * a_y + shift
+    rear = s.mass * s.cg_to_front_axle / length * a_y - shift
+    return front, rear
 
 
 def has_suspension_tables(vehicle: Vehicle) -> bool:
@@ -440,6 +487,7 @@ def chassis_loads(
     *,
     tyre_compliance: bool = True,
     warm: LoadState | None = None,
+    roll_centre_force: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> LoadState:
     """The solver's chassis equilibrium: wheel loads, attitude and aero loads at steady
     accelerations (flat arrays of M points).
@@ -449,9 +497,12 @@ def chassis_loads(
     batched 7 x 7 Newton iteration solves, per axle, the suspension roll phi_s and bump z
     (S(z - phi_s t/2) + S(z + phi_s t/2) = dF_axle; elastic moment
     M = (S_R - S_L) t/2 + A(phi_s) through tyres and chassis segment in series,
-    phi = phi_s + c M), the body roll phi (M_F + M_R = m_s ay d + m_s g d phi) and the two ride
+    phi = phi_s + c M + 2 (dF_u + dF_g) / (k_t t), the tyres deflected by the whole transfer), the
+    body roll phi (M_F + M_R = m_s ay d + m_s g d phi) and the two ride
     heights (rh = rh_static - z - dF/(2 k_t), the aero map read at rh). It starts from `warm`
     (a nearby solution, as in the outer Newton's perturbations) or from the linear solution.
+    `roll_centre_force` replaces each axle's share of the sprung inertia force m_s,axle ay as the
+    lateral force through its roll centre [N] (see `wheel_loads`).
     """
     aero = vehicle.aero
     q = 0.5 * aero.air_density * speed * speed
@@ -461,7 +512,14 @@ def chassis_loads(
         dff = q * aero.downforce_area * aero.balance_front
         dfr = q * aero.downforce_area * (1.0 - aero.balance_front)
         state = wheel_loads(
-            vehicle, ax, ay, dff, dfr, drag * cos_beta, tyre_compliance=tyre_compliance
+            vehicle,
+            ax,
+            ay,
+            dff,
+            dfr,
+            drag * cos_beta,
+            tyre_compliance=tyre_compliance,
+            roll_centre_force=roll_centre_force,
         )
         return dataclasses.replace(
             state,
@@ -506,6 +564,16 @@ def chassis_loads(
             arm = s.cg_to_front_axle if i == 0 else length - s.cg_to_front_axle
             compliance[i] += arm / (kc * length)
     inertia_transfer = m.total * ax * m.cg_height / length
+    unsprung = (
+        m.unsprung_front * ay * m.unsprung_cg_height_front / tf,
+        m.unsprung_rear * ay * m.unsprung_cg_height_rear / tr,
+    )
+    # Axle roll on the tyres per newton of transfer to the right wheel, 2 / (k_t t) [rad/N]: the
+    # tyres deflect by the whole load change, unsprung and geometric transfer included.
+    tyre_roll_per_transfer = (2.0 / (kt * tf), 2.0 / (kt * tr))
+    rc_force = (
+        (ms_axle[0] * ay, ms_axle[1] * ay) if roll_centre_force is None else roll_centre_force
+    )
 
     def aero_at(rh_f: np.ndarray, rh_r: np.ndarray):  # type: ignore[no-untyped-def]
         """Downforce per axle, drag, a function giving their ride-height derivatives (only
@@ -548,7 +616,14 @@ def chassis_loads(
     else:
         dff, dfr, drag, _, _ = aero_at(np.full(n, rh_static[0]), np.full(n, rh_static[1]))
         lin = wheel_loads(
-            vehicle, ax, ay, dff, dfr, drag * cos_beta, tyre_compliance=tyre_compliance
+            vehicle,
+            ax,
+            ay,
+            dff,
+            dfr,
+            drag * cos_beta,
+            tyre_compliance=tyre_compliance,
+            roll_centre_force=roll_centre_force,
         )
         u[:, 0] = lin.roll
         u[:, 1] = lin.suspension_roll_front
@@ -587,7 +662,8 @@ def chassis_loads(
             partials.append((dsl, dsr, dab))
             row = 1 + 2 * i
             res[:, row] = sl + sr - change[i]
-            res[:, row + 1] = ps + compliance[i] * moment - phi
+            direct = unsprung[i] + rc_force[i] * h_rc / t
+            res[:, row + 1] = ps + compliance[i] * moment + tyre_roll_per_transfer[i] * direct - phi
             # Ride height: static less suspension bump less tyre deflection.
             res[:, 5 + i] = u[:, 5 + i] - (rh_static[i] - z - change[i] / (2.0 * kt))
         h_ra = rc[0] + (rc[1] - rc[0]) * s.cg_to_front_axle / length
@@ -615,7 +691,9 @@ def chassis_loads(
             entries[heave + "5"] = -dchange[i][0]
             entries[heave + "6"] = -dchange[i][1]
             entries[roll + col_ps] = 1.0 + compliance[i] * dm_dps
-            entries[roll + col_z] = compliance[i] * dm_dz
+            entries[roll + col_z] = (
+                compliance[i] * dm_dz + tyre_roll_per_transfer[i] * rc_force[i] * rc_slope[i] / t
+            )
             entries[ride + "5"] = (1.0 if i == 0 else 0.0) + dchange[i][0] / (2.0 * kt)
             entries[ride + "6"] = (1.0 if i == 1 else 0.0) + dchange[i][1] / (2.0 * kt)
             entries["0" + col_ps] = dm_dps
@@ -628,11 +706,7 @@ def chassis_loads(
     phi = u[:, 0]
     fz_axle = (static[0] + change[0], static[1] + change[1])
     elastic = [moments[0] / tf, moments[1] / tr]
-    unsprung = (
-        m.unsprung_front * ay * m.unsprung_cg_height_front / tf,
-        m.unsprung_rear * ay * m.unsprung_cg_height_rear / tr,
-    )
-    geometric = (ms_axle[0] * ay * rc[0] / tf, ms_axle[1] * ay * rc[1] / tr)
+    geometric = (rc_force[0] * rc[0] / tf, rc_force[1] * rc[1] / tr)
     fz, lift, tipped = _distribute(
         fz_axle[0],
         fz_axle[1],
@@ -683,7 +757,15 @@ def chassis_loads(
     if warm is not None and np.any(failed):
         idx = np.flatnonzero(failed)
         again = chassis_loads(
-            vehicle, ax[idx], ay[idx], speed[idx], cos_beta[idx], tyre_compliance=tyre_compliance
+            vehicle,
+            ax[idx],
+            ay[idx],
+            speed[idx],
+            cos_beta[idx],
+            tyre_compliance=tyre_compliance,
+            roll_centre_force=None
+            if roll_centre_force is None
+            else (roll_centre_force[0][idx], roll_centre_force[1][idx]),
         )
         values = {}
         for f in dataclasses.fields(state):

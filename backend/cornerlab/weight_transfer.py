@@ -31,8 +31,8 @@ import numpy as np
 
 from cornerlab.aero import aero_loads
 from cornerlab.solver import STATUS_NAMES
-from cornerlab.suspension import chassis_loads
-from cornerlab.trim import TRIM_NOT_SOLVED, TRIM_STATUS_NAMES, trim
+from cornerlab.suspension import chassis_loads, roll_centre_forces
+from cornerlab.trim import BRANCH_NAMES, TRIM_NOT_SOLVED, TRIM_STATUS_NAMES, trim
 from cornerlab.vehicle import GRAVITY, Vehicle
 
 
@@ -211,6 +211,14 @@ class SolverBreakdown:
     throttle: float
     yaw_moment: float
     """Residual yaw moment [N m] (zero to the trim tolerance)."""
+    branch: str | None = None
+    """"stable" or "unstable" (dN/d(beta) at the trim), None without a trim."""
+    other_branch: bool = False
+    """A trim on the other branch exists at the same accelerations too."""
+    stability: float = np.nan
+    """dN/d(beta) at the trim [N m/rad]."""
+    max_trim_ay: float = np.nan
+    """Without a trim: the maximum trimmed ay at this speed and a_t [m/s^2] (NaN if none)."""
 
 
 def solver_breakdown(
@@ -228,18 +236,31 @@ def solver_breakdown(
         if int(res.status) == TRIM_NOT_SOLVED:
             # Name why the operating point itself has no equilibrium (e.g. throttle_limit).
             status = f"{status} ({STATUS_NAMES.get(int(res.point_status), '?')})"
-        return SolverBreakdown(None, False, status, np.nan, np.nan, np.nan, np.nan)
+        return SolverBreakdown(
+            None,
+            False,
+            status,
+            np.nan,
+            np.nan,
+            np.nan,
+            np.nan,
+            max_trim_ay=float(res.max_trim_ay),
+        )
     p = res.points
     ax_v, ay_v = float(p.ax_vehicle), float(p.ay_vehicle)
     beta = float(res.beta)
     # The solver's own chassis equilibrium at the solved accelerations (tables and aero map
     # included), for the unsprung / geometric / elastic split and the aero loads.
+    # The roll centres carry each axle's own lateral force (less its unsprung inertia), set by
+    # the lateral forces' yaw moment n of the solved point.
+    moment = np.array([float(np.asarray(p.fy) @ vehicle.wheel_x)])
     state = chassis_loads(
         vehicle,
         np.array([ax_v]),
         np.array([ay_v]),
         np.array([float(speed)]),
         np.array([np.cos(beta)]),
+        roll_centre_force=roll_centre_forces(vehicle, np.array([ay_v]), moment),
     )
     ay = ay_v
 
@@ -273,4 +294,7 @@ def solver_breakdown(
         steer=float(res.steer),
         throttle=float(p.throttle),
         yaw_moment=float(p.yaw_moment),
+        branch=BRANCH_NAMES[int(res.branch)],
+        other_branch=bool(res.other_branch),
+        stability=float(res.stability),
     )

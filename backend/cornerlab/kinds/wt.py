@@ -95,12 +95,16 @@ def serialise(wt: WeightTransfer, params: WtParams, context: RunContext) -> dict
             "steer_deg": solved.steer * DEG_PER_RAD,
             "throttle": solved.throttle,
             "yaw_moment_Nm": solved.yaw_moment,
+            "branch": solved.branch,
+            "other_branch": solved.other_branch,
+            "stability_Nm_per_deg": solved.stability / DEG_PER_RAD,
         }
     return {
         "condition": {"speed_mps": wt.speed, "ay_mps2": params.ay_mps2, "ax_mps2": params.ax_mps2},
         "linear": breakdown_json(linear),
         "solver": solver_json,
         "solver_status": solved.status,
+        "solver_max_trim_ay_mps2": solved.max_trim_ay,
         "metrics": {
             "lltd_front": linear.lltd_front,
             "roll_gradient_deg_per_g": linear.roll_gradient * DEG_PER_RAD * GRAVITY,
@@ -140,9 +144,15 @@ class WtResult(ResultBase):
     linear: dict[str, Any] = Field(description=f"The closed form (rigid tyres): {BREAKDOWN_KEYS}.")
     solver: dict[str, Any] | None = Field(
         description="The solver's trimmed equilibrium, the same keys and `trim` (`beta_deg`, "
-        "`steer_deg`, `throttle`, `yaw_moment_Nm`); null where no trim exists."
+        "`steer_deg`, `throttle`, `yaw_moment_Nm`, `branch` stable/unstable, `other_branch`, "
+        "`stability_Nm_per_deg`); null where no trim exists."
     )
     solver_status: str = Field(description="Trim status, e.g. `converged` or why not.")
+    solver_max_trim_ay_mps2: float | None = Field(
+        default=None,
+        description="Without a trim: the maximum trimmed ay at this speed and a_t [m/s^2], "
+        "where the request is beyond it (`beyond_max_trim_ay`).",
+    )
     metrics: WtMetrics
     params: WtParams
 
