@@ -8,7 +8,7 @@ from typing import Annotated, Any, ClassVar, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from cornerlab.gg import Envelope, LevelLimit, gg_envelopes, points_per_level
+from cornerlab.gg import Envelope, LevelLimit, gg_envelopes, points_per_level, top_speed
 from cornerlab.kinds.base import Kind, KindParams, RunContext
 from cornerlab.kinds.params import Count, IntegerWithin, SpeedKph
 from cornerlab.kinds.schemas import ResultBase
@@ -89,6 +89,9 @@ def envelope_json(envelope: Envelope) -> dict[str, Any]:
         "braking_limit_mps2": e.braking_limit,
         "drive_limit": e.limit[e.side.index("drive")],
         "braking_limit": e.limit[e.side.index("braking")],
+        "status": e.status,
+        "reason": e.reason,
+        "tyre_warning": e.tyre_warning,
         "levels": [
             {
                 "tangential_accel_mps2": left.tangential_accel,
@@ -118,7 +121,15 @@ def gg_metrics(envelopes: list[Envelope]) -> dict[str, Any]:
 
 
 def serialise(envs: list[Envelope], params: GgParams, context: RunContext) -> dict[str, Any]:
-    return {"envelopes": [envelope_json(e) for e in envs], "metrics": gg_metrics(envs)}
+    v_max = top_speed(context.vehicle)
+    metrics = gg_metrics(envs)
+    metrics["top_speed_kph"] = v_max * KPH_PER_MPS
+    return {
+        "top_speed_mps": v_max,
+        "top_speed_kph": v_max * KPH_PER_MPS,
+        "envelopes": [envelope_json(e) for e in envs],
+        "metrics": metrics,
+    }
 
 
 def csv_rows(result: Mapping[str, Any]) -> list[dict[str, Any]]:
@@ -147,7 +158,9 @@ class EnvelopeBlock(BaseModel):
     ax_g: list[float | None] = Field(description="a_t / g [-].")
     ay_g: list[float | None] = Field(description="ay / g [-].")
     side: list[str] = Field(description="`braking`, `left`, `drive` or `right`.")
-    limit: list[str | None] = Field(description="What limits: `tyres`, `powertrain`, `brakes`.")
+    limit: list[str | None] = Field(
+        description="What limits: `tyres`, `powertrain`, `brakes` or `steering` (the lock)."
+    )
     limit_axle: list[str | None] = Field(description="Axle nearer saturation (tyre limit).")
     saturation_front: list[float | None] = Field(description="0 linear .. 1 at the peak [-].")
     saturation_rear: list[float | None] = Field(description="0 linear .. 1 at the peak [-].")
@@ -161,6 +174,11 @@ class EnvelopeBlock(BaseModel):
     braking_limit_mps2: float | None = Field(description="Pure braking limit (< 0) [m/s^2].")
     drive_limit: str | None = Field(description="What limits pure drive.")
     braking_limit: str | None = Field(description="What limits pure braking.")
+    status: str = Field(
+        description="`ok`, `tyre_range`, `beyond_top_speed`, `no_lateral_trim` or `no_trim`."
+    )
+    reason: str | None = Field(description="Why a flagged envelope is what it is.")
+    tyre_warning: list[bool] = Field(description="Per point: tyre data beyond their range.")
     levels: list[dict[str, Any]] = Field(
         description="Per tangential level (`tangential_accel_mps2`): the `left` and `right` "
         "grids (`beta_deg`, `steer_deg` as {start, stop, count}) and the `ay_mps2` they gave."
@@ -171,10 +189,14 @@ class GgResult(ResultBase):
     """g-g(-V) envelopes (`kind: gg`)."""
 
     kind: Literal["gg"]
+    top_speed_mps: float | None = Field(
+        description="Where the drive limit at ay = 0 falls to zero [m/s] (null: none found)."
+    )
+    top_speed_kph: float | None = Field(description="The same [km/h].")
     envelopes: list[EnvelopeBlock]
     metrics: dict[str, float | None] = Field(
         description="Per speed (key `60kph`, `62_5kph`): `lateral_limit_<speed>_mps2`, "
-        "`drive_limit_<speed>_mps2`, `braking_limit_<speed>_mps2` [m/s^2]."
+        "`drive_limit_<speed>_mps2`, `braking_limit_<speed>_mps2` [m/s^2]; `top_speed_kph`."
     )
     telemetry: dict[str, Any] | None = Field(
         default=None,

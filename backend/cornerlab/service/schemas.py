@@ -5,7 +5,7 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, RootModel, create_model
+from pydantic import BaseModel, ConfigDict, Field, RootModel, StringConstraints, create_model
 
 from cornerlab import kinds
 from cornerlab.kinds import Kind, KindParams
@@ -132,14 +132,60 @@ class SetupBase(BaseModel):
     note: str = Field(default="", max_length=5000, description="Why this revision was made.")
 
 
-class SetupCreate(SetupBase):
-    """Body of `POST /api/setups`: the first revision of a new setup."""
+Tag = Annotated[str, StringConstraints(min_length=1, max_length=50)]
+RecordText = Annotated[str, StringConstraints(max_length=200)]
+
+
+class SetupRecordBase(BaseModel):
+    """How a setup is filed in the library: not physics, so not part of the setup JSON, and
+    changing it makes no revision."""
+
+    car: RecordText = Field(default="", description="The car (chassis) the setup is for.")
+    event: RecordText = Field(default="", description="Event or test, e.g. `Spa 6h 2026`.")
+    session: RecordText = Field(default="", description="Session, e.g. `FP2`, `Q`, `race`.")
+    tags: list[Tag] = Field(
+        default_factory=list, max_length=30, description="Free tags (`wet`, `baseline`)."
+    )
+
+
+class SetupSource(BaseModel):
+    """The setup revision a copy was made from."""
+
+    setup_id: int = Field(ge=1, le=2_147_483_647)
+    revision: int = Field(ge=1, le=2_147_483_647)
+
+
+class SetupCreate(SetupBase, SetupRecordBase):
+    """Body of `POST /api/setups`: the first revision of a new setup and its record."""
 
     model_config = ConfigDict(
         json_schema_extra={
-            "examples": [{"setup": EXAMPLE_SETUP, "author": "jo", "note": "baseline"}]
+            "examples": [
+                {
+                    "setup": EXAMPLE_SETUP,
+                    "author": "jo",
+                    "note": "baseline",
+                    "car": "GT #7",
+                    "event": "Spa 2026",
+                    "session": "FP1",
+                    "tags": ["baseline"],
+                }
+            ]
         }
     )
+
+    source: SetupSource | None = Field(
+        default=None, description="The revision this setup copies (recorded, not applied)."
+    )
+
+
+class SetupUpdate(BaseModel):
+    """Body of `PATCH /api/setups/{id}`: the record fields to change (absent ones stay)."""
+
+    car: RecordText | None = None
+    event: RecordText | None = None
+    session: RecordText | None = None
+    tags: list[Tag] | None = Field(default=None, max_length=30)
 
 
 class SetupRevisionCreate(SetupBase):
@@ -149,9 +195,10 @@ class SetupRevisionCreate(SetupBase):
         default=None,
         ge=1,
         le=2_147_483_647,
-        description="The revision this edit was made on: when another revision has been "
-        "stored on top of it since, the answer is 409 and nothing is stored. Default: on top "
-        "of whatever revision is the latest.",
+        description="The latest revision when the edit started, which the new one is to be "
+        "stored on top of (its `parent_revision`): when another revision has been stored on "
+        "top of it since, the answer is 409 and nothing is stored (optimistic concurrency). "
+        "Default: on top of whatever revision is the latest.",
     )
 
     model_config = ConfigDict(
@@ -167,6 +214,20 @@ class SetupRevisionCreate(SetupBase):
         }
     )
 
+    based_on_revision: int | None = Field(
+        default=None,
+        ge=1,
+        le=2_147_483_647,
+        description="The revision the body was edited from (default: the latest).",
+    )
+
+
+class SetupRevert(BaseModel):
+    """Body of `POST /api/setups/{id}/revisions/{n}/revert`."""
+
+    author: str | None = Field(default=None, max_length=200)
+    note: str = Field(default="", max_length=5000, description="Default: `revert to rN`.")
+
 
 class SetupCheck(BaseModel):
     """Body of `POST /api/setups/validate`: a setup to check without storing it."""
@@ -174,13 +235,73 @@ class SetupCheck(BaseModel):
     setup: dict[str, Any] = Field(description="The setup JSON (SPEC §3); tyres by `tir_sha256`.")
 
 
+class SetupWarningPublic(BaseModel):
+    """A plausibility warning: never blocking, about a value no circuit car has."""
+
+    loc: list[str | int] = Field(description="Path of the field, as in a 422 (`body.setup...`).")
+    msg: str = Field(description="What is implausible, in engineering units.")
+
+
 class SetupCheckPublic(BaseModel):
-    """A setup that passed every check, as it would be stored."""
+    """A setup that passed every check, as it would be stored, with plausibility warnings."""
 
     valid: Literal[True]
     name: str
     sha256: str
     tyre_sha256: dict[str, str]
+    warnings: list[SetupWarningPublic] = Field(
+        description="Soft checks (mass, spring and bar rates, ride frequencies, weight "
+        "distribution, CG height) against what circuit cars have; empty when all are plausible."
+    )
+
+
+class AxleSheet(BaseModel):
+    """Derived values of one axle (linear rates, rigid tyres unless stated)."""
+
+    wheel_rate_N_per_m: float = Field(description="Spring rate · motion ratio² [N/m].")
+    ride_rate_N_per_m: float = Field(description="Wheel rate in series with the tyre [N/m].")
+    sprung_corner_mass_kg: float = Field(description="Sprung mass over one wheel [kg].")
+    ride_frequency_Hz: float | None = Field(description="√(ride rate / corner mass) / 2π [Hz].")
+    spring_roll_stiffness_Nm_per_deg: float = Field(description="Wheel rate · t²/2 [N·m/deg].")
+    roll_stiffness_Nm_per_deg: float = Field(description="Springs plus bar [N·m/deg].")
+    static_load_N: float = Field(description="Static axle load without downforce [N].")
+
+
+class SheetDerived(BaseModel):
+    """What a setup sheet shows beside the entered values."""
+
+    front: AxleSheet
+    rear: AxleSheet
+    sprung_mass_kg: float
+    sprung_cg_height_m: float
+    front_weight_share: float = Field(description="Static front axle load / weight [-].")
+    cross_weight_share: float = Field(description="(FL + RR) / total static load [-].")
+    roll_stiffness_front_share: float = Field(description="Front share of roll stiffness [-].")
+    aero_balance_front: float = Field(description="Front share of the downforce [-].")
+    lift_to_drag: float | None = Field(description="C_L·A / C_D·A [-].")
+    yaw_inertia_ratio: float = Field(description="I_z / (m·a·b), the dynamic index [-].")
+    lltd_front: float | None = Field(
+        description="Front share of the lateral load transfer, closed form of SPEC §6 [-]."
+    )
+    roll_gradient_deg_per_g: float | None = Field(description="Closed-form roll gradient.")
+    effective_roll_stiffness_front_Nm_per_deg: float | None = Field(
+        description="Front roll stiffness with a compliant chassis in series [N·m/deg]."
+    )
+    effective_roll_stiffness_rear_Nm_per_deg: float | None = None
+    roll_axis_to_sprung_cg_m: float | None = Field(
+        description="Sprung CG height above the roll axis, d [m]."
+    )
+
+
+class SetupSheetPublic(BaseModel):
+    """The read-only setup sheet of one revision: its body, derived values and warnings."""
+
+    setup_id: int
+    revision: int
+    name: str
+    setup: dict[str, Any]
+    derived: SheetDerived
+    warnings: list[SetupWarningPublic]
 
 
 class SetupRevisionSummary(BaseModel):
@@ -189,6 +310,10 @@ class SetupRevisionSummary(BaseModel):
     setup_id: int
     revision: int
     parent_revision: int | None
+    based_on_revision: int | None = Field(
+        description="The revision the body was edited from (the parent unless an older one "
+        "was edited or reverted to)."
+    )
     author: str
     note: str
     created_at: datetime
@@ -204,7 +329,7 @@ class SetupRevisionPublic(SetupRevisionSummary):
 
 
 class SetupSummary(BaseModel):
-    """A setup in the library listing."""
+    """A setup in the library listing, with what the library shows of its latest revision."""
 
     id: int
     name: str
@@ -213,6 +338,16 @@ class SetupSummary(BaseModel):
     archived: bool
     archived_at: datetime | None
     revision: int = Field(description="Number of the latest revision.")
+    car: str
+    event: str
+    session: str
+    tags: list[str]
+    source_setup_id: int | None = Field(description="The setup this one was copied from.")
+    source_revision: int | None
+    latest_author: str | None = Field(description="Author of the latest revision.")
+    latest_note: str | None = Field(description="Note of the latest revision.")
+    latest_created_at: datetime | None
+    notes: str = Field(description="The latest revision's setup notes.")
 
 
 class SetupPublic(SetupSummary):
@@ -379,17 +514,55 @@ class CompareJob(BaseModel):
     setup_id: int
     revision: int
     setup_name: str
+    solver_version: str | None = Field(description="Solver version of the job's result.")
+    conditions: dict[str, Any] = Field(
+        description="What the job ran under: `kind`, its normalised parameters "
+        "(speed_kph, grid ranges, throttle or tangential_accel_mps2, method, ...) and "
+        "`solver_version`."
+    )
+
+
+class CompareWarning(BaseModel):
+    """A run condition that differs between the compared jobs."""
+
+    condition: str = Field(
+        description="speed, grid, throttle mode, method, track, kind, solver version, ..."
+    )
+    parameters: list[str] = Field(description="The job parameters this condition covers.")
+    values: list[Any] = Field(description="The condition of each job, in the order asked.")
+    msg: str
 
 
 class MetricComparison(BaseModel):
     values: list[Any] = Field(description="The metric of each job, in the order asked.")
-    deltas: list[float | None] = Field(description="Each value less the first job's value.")
+    deltas: list[float | None] = Field(
+        description="Each value less the reference job's; 0 below the metric's resolution."
+    )
+    percent: list[float | None] = Field(
+        default_factory=list, description="Each delta in percent of the reference's magnitude."
+    )
+    better: list[Literal["better", "worse", "same"] | None] = Field(
+        default_factory=list,
+        description="Against the reference, for metrics with a better direction (grip: a "
+        "larger magnitude); None for balance metrics.",
+    )
+    resolution: float | None = Field(
+        default=None, description="Smallest meaningful difference, in the metric's SI unit."
+    )
+    comparable: bool = Field(
+        default=True, description="False when the jobs ran under different conditions."
+    )
 
 
 class ComparePublic(BaseModel):
-    """Metric deltas relative to the first job and the parameter diff of the setup revisions."""
+    """Metric deltas against a reference job, the jobs' conditions and the setups' diff."""
 
     jobs: list[CompareJob]
+    reference: int = Field(description="Id of the job the deltas are taken against.")
+    warnings: list[CompareWarning] = Field(
+        description="One per run condition that differs between the jobs (empty when all match)."
+    )
+    comparable: bool = Field(description="True when every condition matches (no warnings).")
     metrics: dict[str, MetricComparison]
     parameters: dict[str, list[Any]] = Field(
         description="Dotted setup path -> the value in each revision (only paths that differ)."

@@ -1,10 +1,11 @@
 """Vectorised Newton solve of the steady-state equations, and the per-point reference path.
 
 The fast path runs a damped Newton iteration on every unconverged point at once. Its Jacobian
-(6 x 6 per point) costs four evaluations of the equations: the base point, a yaw-rate step, a
-q step and one step of all four slip ratios together — a wheel's forces depend on its own slip
-ratio only (the loads depend on the accelerations, not on kappa), so one perturbation yields all
-four kappa columns. The reference path solves the same residuals one point at a time with
+(7 x 7 per point) costs four or five evaluations of the equations: the base point, a yaw-rate
+step, a q step (none with a target a_t: u moves only torques), a step of the lateral-force
+moment n and one step of all four slip ratios together — a wheel's forces depend on its own slip
+ratio only (the loads depend on the accelerations and n, not on kappa), so one perturbation
+yields all four kappa columns. The reference path solves the same residuals one point at a time with
 MINPACK's hybrid method (scipy.optimize.root) and must agree with the fast path.
 
 Limited-slip differentials follow the paper's two stages: solve with the axle locked; where the
@@ -16,40 +17,60 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any, Literal
+from enum import IntEnum
+from typing import Literal
 
 import numpy as np
 
-from cornerlab import driveline
-from cornerlab.solver.model import N_UNKNOWNS, Evaluation, PointInputs, VehicleModel
+from cornerlab import driveline, records
+from cornerlab.solver.model import (
+    KAPPA,
+    MOMENT,
+    N_UNKNOWNS,
+    Evaluation,
+    PointInputs,
+    VehicleModel,
+)
+from cornerlab.solver.newton import Near, Step
+from cornerlab.solver.newton import Status as NewtonStatus
+from cornerlab.solver.newton import newton as solve_newton
 from cornerlab.suspension import LoadState
 from cornerlab.vehicle import GRAVITY
 
 Method = Literal["fast", "reference"]
 
-# Status codes per point (0 = converged; anything else: NaN state, not a valid point).
-CONVERGED = 0
-MAX_ITERATIONS = 1
-NOT_FINITE = 2
-THROTTLE_LIMIT = 3
-"""The target tangential acceleration needs |u| > 1."""
-WHEEL_SPIN = 4
-"""A wheel cannot hold its torque: it sits beyond the peak of its longitudinal force, or no
-slip ratio balances it (spinning up under drive, locking under braking)."""
-TIPPED = 5
-"""Both inner wheels would lift: no roll equilibrium on the tyres."""
-STALLED = 6
-"""The residual stopped decreasing: no equilibrium near this point (beyond the grip limit)."""
 
-STATUS_NAMES = {
-    CONVERGED: "converged",
-    MAX_ITERATIONS: "max_iterations",
-    NOT_FINITE: "not_finite",
-    THROTTLE_LIMIT: "throttle_limit",
-    WHEEL_SPIN: "wheel_spin",
-    TIPPED: "tipped",
-    STALLED: "stalled",
-}
+class PointStatus(IntEnum):
+    """Status code per point (0 = converged; anything else: NaN state, not a valid point). The
+    Newton driver's outcomes (solver.newton.Status) keep their values."""
+
+    CONVERGED = NewtonStatus.CONVERGED
+    MAX_ITERATIONS = NewtonStatus.MAX_ITERATIONS
+    NOT_FINITE = NewtonStatus.NOT_FINITE
+    THROTTLE_LIMIT = 3
+    """The target tangential acceleration needs |u| > 1."""
+    WHEEL_SPIN = 4
+    """A wheel cannot hold its torque: it sits beyond the peak of its longitudinal force, or no
+    slip ratio balances it (spinning up under drive, locking under braking)."""
+    TIPPED = 5
+    """Both inner wheels would lift: no roll equilibrium on the tyres."""
+    STALLED = NewtonStatus.STALLED
+    """The residual stopped decreasing: no equilibrium near this point (beyond the grip
+    limit)."""
+    STEER_RANGE = 7
+    """The steer (or rack) input lies beyond the front steer table's range (never
+    extrapolated)."""
+
+
+CONVERGED = PointStatus.CONVERGED
+MAX_ITERATIONS = PointStatus.MAX_ITERATIONS
+NOT_FINITE = PointStatus.NOT_FINITE
+THROTTLE_LIMIT = PointStatus.THROTTLE_LIMIT
+WHEEL_SPIN = PointStatus.WHEEL_SPIN
+TIPPED = PointStatus.TIPPED
+STALLED = PointStatus.STALLED
+STEER_RANGE = PointStatus.STEER_RANGE
+STATUS_NAMES: dict[int, str] = {status: status.name.lower() for status in PointStatus}
 
 TOLERANCE = 1e-10
 """Convergence: largest scaled residual (forces / m g, torques / (m g R_0 / 4))."""
@@ -103,23 +124,26 @@ def _jacobian(
     jac = np.empty((m, N_UNKNOWNS, N_UNKNOWNS))
     cache = ev0.same_accelerations
     sensitivity: Sensitivity = []
-    for col, scale in ((0, 1e-7), (1, 1e-7)):
-        h = scale * np.maximum(1.0, np.abs(x[:, col]))
+    # Steps of 1e-7 relative, at least 1e-7 of each unknown's unit (1, and m g L for n).
+    for col, unit in ((0, 1.0), (1, 1.0), (MOMENT, model.moment_scale)):
+        h = 1e-7 * np.maximum(unit, np.abs(x[:, col]))
         xp = x.copy()
         xp[:, col] += h
-        # With a target a_t the unknown q is u, which moves no acceleration: loads are reused.
+        # With a target a_t the unknown q is u, which moves only the drive and brake torques.
         if col == 1 and inputs.target_accel:
-            ev = model.evaluate(xp, inputs, state, cached=cache)
+            stepped = model.residual_at_command(ev0, inputs, state, xp[:, 1])
         else:
             ev = model.evaluate(xp, inputs, state, warm=ev0.loads)
             sensitivity.append((col, h, ev.loads))
-        jac[:, :, col] = (ev.residual - ev0.residual) / h[:, None]
+            stepped = ev.residual
+        jac[:, :, col] = (stepped - ev0.residual) / h[:, None]
     hk = 1e-8
     xp = x.copy()
-    xp[:, 2:] += hk
+    xp[:, KAPPA] += hk
     ev = model.evaluate(xp, inputs, state, cached=cache)
     d_perp = (ev.f_perp - ev0.f_perp) / hk
     d_tan = (ev.f_tan - ev0.f_tan) / hk
+    d_fy = (ev.fy - ev0.fy) / hk
     d_torque = (ev.wheel_torque - ev0.wheel_torque) / hk
     d_omega = (ev.omega - ev0.omega) / hk
     zero = np.zeros(m)
@@ -129,8 +153,10 @@ def _jacobian(
         jac[:, :, 2 + wheel] = model.residuals(
             d_perp * e,
             d_tan * e,
+            d_fy * e,
             d_torque * e,
             d_omega * e,
+            zero,
             zero,
             zero,
             zero,
@@ -140,6 +166,14 @@ def _jacobian(
             state,
             linear_only=True,
         )
+    # The power limit couples the wheels through the drive spin: d res / d kappa_i gains
+    # d res / d Omega_d * c_i * d Omega_i / d kappa_i.
+    coupling = model.drive_coupling(ev0, state)
+    if np.any(coupling):
+        weights = driveline.drive_spin_weights(model.vehicle)
+        for wheel in range(4):
+            if weights[wheel] != 0.0:
+                jac[:, :, 2 + wheel] += coupling * (weights[wheel] * d_omega[:, wheel])[:, None]
     return jac, sensitivity
 
 
@@ -148,7 +182,7 @@ def _predict_loads(
 ) -> LoadState:
     """First-order prediction of the chassis state after a Newton step (rows `index`), from the
     finite-difference sensitivities: a warm start one chassis iteration closer than `base`."""
-    start = _subset_loads(base, index)
+    start = records.take(base, index)
     if not sensitivity:
         return start
     values = {}
@@ -175,14 +209,52 @@ def _solve_linear(jac: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         return out
 
 
-def _step_limits(inputs: PointInputs) -> np.ndarray:
-    """Largest Newton step per unknown: 5 m/s^2 of V r, 3 m/s^2 or 0.3 of q, 0.05 of kappa."""
+def _step_limits(model: VehicleModel, inputs: PointInputs) -> np.ndarray:
+    """Largest Newton step per unknown: 5 m/s^2 of V r, 3 m/s^2 or 0.3 of q, 0.05 of kappa and
+    0.5 m g L of n (several times any yaw moment the tyres make)."""
     m = inputs.speed.size
     lim = np.empty((m, N_UNKNOWNS))
     lim[:, 0] = 5.0 / np.maximum(inputs.speed, 0.1)
     lim[:, 1] = 0.3 if inputs.target_accel else 3.0
-    lim[:, 2:] = 0.05
+    lim[:, KAPPA] = 0.05
+    lim[:, MOMENT] = 0.5 * model.moment_scale
     return lim
+
+
+class OperatingPointSystem:
+    """The steady-state equations of flat points as a `NewtonSystem` (solver.newton).
+
+    Jacobian by finite differences (`_jacobian`), steps capped per unknown (`_step_limits`) and
+    scaled together; a trial step's chassis solve starts from the first-order prediction along
+    the step (`_predict_loads`).
+    """
+
+    def __init__(self, model: VehicleModel, inputs: PointInputs, state: np.ndarray) -> None:
+        self.model = model
+        self.inputs = inputs
+        self.state = state
+        self.limits = _step_limits(model, inputs)
+
+    def evaluate(
+        self, x: np.ndarray, index: np.ndarray, near: Near[Evaluation] | None
+    ) -> Evaluation:
+        sub, st = records.take(self.inputs, index), self.state[index]
+        if near is None:
+            return self.model.evaluate(x, sub, st)
+        warm = _predict_loads(near.base.loads, near.context, near.step, near.rows)
+        return self.model.evaluate(x, sub, st, warm=warm)
+
+    def norm(self, evaluation: Evaluation) -> np.ndarray:
+        return _norm(evaluation.residual)
+
+    def step(self, x: np.ndarray, evaluation: Evaluation, index: np.ndarray) -> Step:
+        sub, st = records.take(self.inputs, index), self.state[index]
+        jac, sensitivity = _jacobian(self.model, x, sub, st, evaluation)
+        with np.errstate(invalid="ignore", over="ignore"):
+            dx = _solve_linear(jac, -evaluation.residual)
+            ratio = np.max(np.abs(dx) / self.limits[index], axis=1)
+        factor = np.where(np.isfinite(ratio), np.minimum(1.0, 1.0 / np.maximum(ratio, 1e-300)), 0.0)
+        return Step(np.where(np.isfinite(dx), dx, 0.0) * factor[:, None], sensitivity)
 
 
 def newton(
@@ -194,130 +266,27 @@ def newton(
     tol: float = TOLERANCE,
     max_iter: int = MAX_ITER,
 ) -> RawSolution:
-    """Damped Newton iteration on all points at once (flat inputs)."""
-    m = x0.shape[0]
-    x = x0.copy()
-    converged = np.zeros(m, dtype=bool)
-    iterations = np.zeros(m, dtype=int)
-    residual = np.full(m, np.inf)
-    limits = _step_limits(inputs)
-    active = np.arange(m)
-    history = np.full((m, STALL_WINDOW), np.inf)
-    stalled = np.zeros(m, dtype=bool)
-    ev: Evaluation | None = None
-    final: Evaluation | None = None
-    for it in range(max_iter + 1):
-        if active.size == 0:
-            break
-        sub = inputs.take(active)
-        st = state[active]
-        if ev is None:
-            ev = model.evaluate(x[active], sub, st)
-        norm = _norm(ev.residual)
-        residual[active] = norm
-        iterations[active] = it
-        done = norm < tol
-        converged[active[done]] = True
-        oldest = history[active, it % STALL_WINDOW]
-        stuck = ~done & (it >= STALL_WINDOW) & (norm > 0.1 * oldest)
-        stalled[active[stuck]] = True
-        history[active, it % STALL_WINDOW] = norm
-        keep = ~done & ~stuck
-        if it == max_iter or not np.any(keep):
-            final = _store(final, m, active, ev)
-            break
-        if not np.all(keep):
-            leaving = np.flatnonzero(~keep)
-            final = _store(final, m, active[leaving], _subset_evaluation(ev, leaving))
-        active, sub, st, norm = active[keep], sub.take(np.flatnonzero(keep)), st[keep], norm[keep]
-        ev_k = _subset_evaluation(ev, keep)
-        xa = x[active]
-        jac, sensitivity = _jacobian(model, xa, sub, st, ev_k)
-        with np.errstate(invalid="ignore", over="ignore"):
-            dx = _solve_linear(jac, -ev_k.residual)
-            ratio = np.max(np.abs(dx) / limits[active], axis=1)
-        factor = np.where(np.isfinite(ratio), np.minimum(1.0, 1.0 / np.maximum(ratio, 1e-300)), 0.0)
-        dx = np.where(np.isfinite(dx), dx, 0.0) * factor[:, None]
-        # Backtracking: halve the step where the residual did not decrease (at most six times,
-        # then the shortest step is taken). Each point keeps the evaluation of the step it takes,
-        # which is the next iteration's base evaluation.
-        lam = np.ones(active.size)
-        trial = np.arange(active.size)
-        ev = ev_k
-        for attempt in range(7):
-            xt = xa[trial] + lam[trial, None] * dx[trial]
-            warm = _predict_loads(ev_k.loads, sensitivity, lam[:, None] * dx, trial)
-            ev_t = model.evaluate(xt, sub.take(trial), st[trial], warm=warm)
-            ev = _scatter_evaluation(ev, trial, ev_t)
-            better = _norm(ev_t.residual) < norm[trial]
-            trial = trial[~better]
-            if trial.size == 0 or attempt == 6:
-                break
-            lam[trial] *= 0.5
-        x[active] = xa + lam[:, None] * dx
-    residual[~np.isfinite(residual)] = np.nan
-    status = np.where(converged, CONVERGED, np.where(stalled, STALLED, MAX_ITERATIONS))
-    status = np.where(np.isnan(residual), NOT_FINITE, status)
-    return RawSolution(x, state.copy(), converged, status, iterations, residual, evaluation=final)
-
-
-def _store(final: Evaluation | None, m: int, index: np.ndarray, ev: Evaluation) -> Evaluation:
-    """Put the evaluation of the points `index` (of m) into the full-size `final`."""
-    if final is None:
-        if index.size == m and np.array_equal(index, np.arange(m)):
-            return ev
-        final = _blank(ev, m)
-    return _scatter(final, index, ev)
-
-
-def _blank(template: Any, m: int) -> Any:
-    """A dataclass like `template` with every array grown to m rows (values undefined)."""
-    values = {}
-    for f in dataclasses.fields(template):
-        v = getattr(template, f.name)
-        if dataclasses.is_dataclass(v):
-            values[f.name] = _blank(v, m)
-        else:
-            values[f.name] = np.zeros((m, *v.shape[1:]), dtype=v.dtype)
-    return type(template)(**values)
-
-
-def _scatter(target: Any, index: np.ndarray, part: Any) -> Any:
-    """A copy of dataclass `target` with the rows `index` replaced by those of `part`."""
-    values = {}
-    for f in dataclasses.fields(target):
-        old, new = getattr(target, f.name), getattr(part, f.name)
-        if dataclasses.is_dataclass(old):
-            values[f.name] = _scatter(old, index, new)
-        else:
-            merged = old.copy()
-            merged[index] = new
-            values[f.name] = merged
-    return type(target)(**values)
-
-
-def _scatter_evaluation(ev: Evaluation, index: np.ndarray, part: Evaluation) -> Evaluation:
-    if index.size == ev.residual.shape[0]:
-        return part
-    return _scatter(ev, index, part)
-
-
-def _take(source: Any, index: np.ndarray) -> Any:
-    """A copy of dataclass `source` (nested dataclasses included) with only the rows `index`."""
-    values = {}
-    for f in dataclasses.fields(source):
-        v = getattr(source, f.name)
-        values[f.name] = _take(v, index) if dataclasses.is_dataclass(v) else v[index]
-    return type(source)(**values)
-
-
-def _subset_loads(loads: LoadState, keep: np.ndarray) -> LoadState:
-    return _take(loads, keep)
-
-
-def _subset_evaluation(ev: Evaluation, keep: np.ndarray) -> Evaluation:
-    """The evaluation restricted to the points in `keep`."""
-    return _take(ev, keep)
+    """Damped Newton iteration on all points at once (flat inputs): line search of up to six
+    halvings, stalled where the residual did not shrink tenfold in STALL_WINDOW iterations."""
+    result = solve_newton(
+        OperatingPointSystem(model, inputs, state),
+        x0,
+        tolerance=tol,
+        max_iterations=max_iter,
+        damping="line_search",
+        halvings=6,
+        stall_window=STALL_WINDOW,
+        stall_reduction=10.0,
+    )
+    return RawSolution(
+        result.x,
+        state.copy(),
+        result.converged,
+        result.status,
+        result.iterations,
+        result.residual,
+        evaluation=result.evaluation,
+    )
 
 
 def reference(
@@ -337,7 +306,7 @@ def reference(
     iterations = np.zeros(m, dtype=int)
     residual = np.full(m, np.nan)
     for k in range(m):
-        one = inputs.take(np.array([k]))
+        one = records.take(inputs, np.array([k]))
         st = state[k : k + 1]
 
         def fun(z: np.ndarray, one: PointInputs = one, st: np.ndarray = st) -> np.ndarray:
@@ -368,7 +337,7 @@ def scan_yaw_rate(model: VehicleModel, inputs: PointInputs, x: np.ndarray) -> np
     candidates = np.linspace(-2.5, 2.5, 26)[None, :] * GRAVITY / v[:, None]
     lateral = np.empty_like(candidates)
     base = x.copy()
-    base[:, 2:] = 0.0
+    base[:, KAPPA] = 0.0
     for k in range(candidates.shape[1]):
         xk = base.copy()
         xk[:, 0] = candidates[:, k]
@@ -426,8 +395,8 @@ def _merge(sol: RawSolution, idx: np.ndarray, part: RawSolution, *, only_converg
         getattr(sol, name)[idx[keep]] = getattr(part, name)[keep]
     if sol.evaluation is not None and part.evaluation is not None:
         taken = np.flatnonzero(keep)
-        sol.evaluation = _scatter(
-            sol.evaluation, idx[taken], _subset_evaluation(part.evaluation, taken)
+        sol.evaluation = records.scatter(
+            sol.evaluation, idx[taken], records.take(part.evaluation, taken)
         )
     else:
         sol.evaluation = None
@@ -435,28 +404,29 @@ def _merge(sol: RawSolution, idx: np.ndarray, part: RawSolution, *, only_converg
 
 def _free_rolling(x: np.ndarray) -> np.ndarray:
     start = x.copy()
-    start[:, 2:] = 0.0
+    start[:, KAPPA] = 0.0
     return start
 
 
 def solve_flat(
-    model: VehicleModel, inputs: PointInputs, method: Method = "fast"
+    model: VehicleModel, inputs: PointInputs, method: Method = "fast", *, restarts: bool = True
 ) -> tuple[RawSolution, Evaluation]:
     """Solve flat inputs; returns the solution and a final evaluation (with moments).
 
     Stages: (1) every point from the kinematic guess with LSDs locked; (2) unconverged points
     again from a yaw-rate scan; (3) LSD second stage where the locked torque difference exceeds
     the locking limit; (4) for LSD points that found no locked equilibrium at all, the two
-    slipping states.
+    slipping states. `restarts=False` skips (2) and (4), which have nothing to find on the
+    straight line (beta = steer = 0: r = 0 is the kinematic guess, no torque difference).
     """
     m = inputs.speed.size
     x0 = model.initial_guess(inputs)
     state = np.zeros((m, 2), dtype=int) + model_states(model)
     run = newton if method == "fast" else reference
     sol = run(model, inputs, x0, state)
-    if not np.all(sol.converged):
+    if restarts and not np.all(sol.converged):
         idx = np.flatnonzero(~sol.converged)
-        sub = inputs.take(idx)
+        sub = records.take(inputs, idx)
         _merge(
             sol,
             idx,
@@ -473,10 +443,10 @@ def solve_flat(
         _merge(
             sol,
             idx,
-            run(model, inputs.take(idx), _free_rolling(sol.x[idx]), new_state[idx]),
+            run(model, records.take(inputs, idx), _free_rolling(sol.x[idx]), new_state[idx]),
             only_converged=False,
         )
-    for axle in range(2):
+    for axle in range(2 if restarts else 0):
         diff = model.diffs[axle]
         if diff is None or diff.type != "lsd" or not model.driven[axle]:
             continue
@@ -496,7 +466,7 @@ def solve_flat(
                 break
             st = sol.diff_state[idx].copy()
             st[:, axle] = slip
-            sub = inputs.take(idx)
+            sub = records.take(inputs, idx)
             part = run(model, sub, _free_rolling(scan_yaw_rate(model, sub, x0[idx])), st)
             _merge(sol, idx, part, only_converged=True)
     # The Newton evaluations sit at the solution already: only the moments are still needed.
@@ -515,7 +485,8 @@ def _explain_failures(sol: RawSolution, ev: Evaluation) -> None:
         return
     with np.errstate(invalid="ignore"):
         worst = np.nanargmax(np.where(np.isfinite(ev.residual), np.abs(ev.residual), -1.0), axis=1)
-    sol.status[failed & (worst >= 2)] = WHEEL_SPIN
+    wheel_rows = (worst >= 2) & (worst < MOMENT)
+    sol.status[failed & wheel_rows] = WHEEL_SPIN
 
 
 def _final_checks(
@@ -540,7 +511,7 @@ def _final_checks(
     def torque_slope(x: np.ndarray) -> np.ndarray:
         base = model.evaluate(x, inputs, sol.diff_state, cached=cache).wheel_torque
         xp = x.copy()
-        xp[:, 2:] += hk
+        xp[:, KAPPA] += hk
         return (model.evaluate(xp, inputs, sol.diff_state, cached=cache).wheel_torque - base) / hk
 
     slope = torque_slope(sol.x)
