@@ -52,13 +52,28 @@ def run_migrations_offline() -> None:
 
 
 def run_migrations_online() -> None:
-    """Connect and migrate."""
+    """Connect and migrate.
+
+    On SQLite, foreign keys are off while migrating: a batch rebuild of a table other tables
+    reference (0004 rebuilds `jobs` for its CHECK constraints) drops the old table, which
+    enforcement would refuse. SQLite ignores the pragma inside a transaction, so it is set
+    before the migrations' transaction, and the keys are checked once they have run.
+    """
     engine = make_engine(_database_url())
     try:
         with engine.connect() as connection:
+            sqlite = connection.dialect.name == "sqlite"
+            if sqlite:
+                connection.exec_driver_sql("PRAGMA foreign_keys=OFF")
+                connection.commit()
             _configure(connection)
             with context.begin_transaction():
                 context.run_migrations()
+            if sqlite:
+                broken = connection.exec_driver_sql("PRAGMA foreign_key_check").fetchall()
+                connection.commit()
+                if broken:
+                    raise RuntimeError(f"foreign keys broken by the migration: {broken[:5]}")
     finally:
         engine.dispose()
 

@@ -101,6 +101,9 @@ def test_tokens_are_stored_hashed_and_required_once_they_exist(service_factory: 
             },
         )
         assert job.status_code == 202 and job.json()["author"] == "jo"
+        # The token the job came with is recorded (jobs without one record null).
+        assert job.json()["token_name"] == "jo"
+        assert client.get(f"/api/jobs/{job.json()['id']}").json()["token_name"] == "jo"
 
 
 def test_token_create_rejects_an_empty_name(tmp_path: Path) -> None:

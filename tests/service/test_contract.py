@@ -37,6 +37,7 @@ def done_job(client: httpx.Client) -> dict[str, Any]:
     assert posted.status_code == 202, posted.text
     job = wait_for(client, posted.json()["id"])
     assert job["status"] == "done", job
+    assert job["token_name"] is None  # submitted without a token
     return job
 
 

@@ -38,7 +38,7 @@ from tests.service.conftest import (
     wait_for,
 )
 from tests.service.test_concurrency import concurrent_revisions, stale_revision_conflicts
-from tests.service.test_migrations import TABLES
+from tests.service.test_migrations import TABLES, check_0004
 
 TYRE_FILE = REPO / "examples" / "tyres" / "mfeval" / "MagicFormula61_Parameters.tir"
 SMALL_YMD = {
@@ -281,3 +281,7 @@ def test_concurrent_revisions_are_serialised_on_postgresql(pg_service: ServicePr
 
 def test_a_stale_revision_is_a_conflict_on_postgresql(pg_service: ServiceProcess) -> None:
     stale_revision_conflicts(pg_service.url)
+
+
+def test_upgrade_to_0004_on_postgresql(cluster: Cluster) -> None:
+    check_0004(cluster.create_database("hardening"))

@@ -89,3 +89,37 @@ def test_the_stored_hash_is_that_of_the_bytes_sent(client: httpx.Client) -> None
     assert uploaded.status_code == 201, uploaded.text
     assert uploaded.json()["sha256"] == hashlib.sha256(data).hexdigest()
     assert uploaded.json()["size_bytes"] == len(data)
+
+
+def test_a_latin1_file_comes_back_byte_for_byte(client: httpx.Client) -> None:
+    # An old file in Latin-1 (a comment with é and °), with Windows line endings.
+    text = TYRE_FILE.read_text(encoding="utf-8").replace("\n", "\r\n")
+    data = text.encode("latin-1") + "! pneu été, 20 °C\r\n".encode("latin-1")
+    with pytest.raises(UnicodeDecodeError):
+        data.decode("utf-8")
+    uploaded = client.post("/api/tyres", files={"file": ("old.tir", data)})
+    assert uploaded.status_code == 201, uploaded.text
+    sha = uploaded.json()["sha256"]
+    assert sha == hashlib.sha256(data).hexdigest() and uploaded.json()["size_bytes"] == len(data)
+    got = client.get(f"/api/tyres/{sha}")
+    assert got.content == data
+    assert got.headers["content-type"] == "text/plain; charset=latin-1"
+    head = client.head(f"/api/tyres/{sha}")
+    assert head.headers["content-length"] == str(len(data))
+    # The same bytes again are the same library entry.
+    assert client.post("/api/tyres", files={"file": ("again.tir", data)}).status_code == 200
+
+
+@pytest.mark.parametrize("bad", ["nan", "inf", "-inf", "1e309"])
+def test_a_non_finite_coefficient_is_refused_naming_key_and_line(
+    client: httpx.Client, bad: str
+) -> None:
+    lines = TYRE_FILE.read_text(encoding="utf-8").splitlines(keepends=True)
+    number = next(i for i, line in enumerate(lines, 1) if line.startswith("LMUY "))
+    lines[number - 1] = f"LMUY                     =    {bad}\n"
+    refused = client.post("/api/tyres", files={"file": ("bad.tir", "".join(lines).encode("utf-8"))})
+    assert refused.status_code == 422, refused.text
+    [error] = refused.json()["detail"]
+    assert error["loc"] == ["body", "file"]
+    assert f"bad.tir:{number}: LMUY must be a finite number" in error["msg"]
+    assert "bad.tir" not in {t["filename"] for t in client.get("/api/tyres").json()["data"]}

@@ -13,6 +13,7 @@ from typing import Any
 from sqlalchemy import (
     JSON,
     Boolean,
+    CheckConstraint,
     DateTime,
     Float,
     ForeignKey,
@@ -117,7 +118,7 @@ class SetupRevision(Base):
 
 
 class Tyre(Base):
-    """A tyre property file (.tir), content-addressed by the sha256 of its text."""
+    """A tyre property file (.tir), content-addressed by the sha256 of the bytes uploaded."""
 
     __tablename__ = "tyres"
 
@@ -128,6 +129,9 @@ class Tyre(Base):
     author: Mapped[str] = mapped_column(String(200))
     created_at: Mapped[datetime] = mapped_column(UtcDateTime(), default=utcnow)
     text: Mapped[str] = mapped_column(Text)
+    encoding: Mapped[str] = mapped_column(String(20), default="utf-8", server_default="utf-8")
+    """How the uploaded bytes decode to `text` (`utf-8` or `latin-1`); `text` encoded with it
+    gives back exactly the bytes sent, whose sha256 is the key."""
 
 
 class SetupRevisionTyre(Base):
@@ -148,6 +152,13 @@ class Job(Base):
     """A computation on one setup revision; persisted before it runs."""
 
     __tablename__ = "jobs"
+    __table_args__ = (
+        CheckConstraint(
+            "status IN ({})".format(", ".join(f"'{s}'" for s in JOB_STATUSES)),
+            name="ck_jobs_status",
+        ),
+        CheckConstraint("progress >= 0 AND progress <= 1", name="ck_jobs_progress"),
+    )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     setup_revision_id: Mapped[int] = mapped_column(ForeignKey("setup_revisions.id"), index=True)
@@ -161,6 +172,8 @@ class Job(Base):
     attempts: Mapped[int] = mapped_column(Integer, default=0)
     cancel_requested: Mapped[bool] = mapped_column(Boolean, default=False)
     author: Mapped[str] = mapped_column(String(200))
+    token_name: Mapped[str | None] = mapped_column(String(200), nullable=True)
+    """Name of the API token the job was submitted with (None: submitted without one)."""
     created_at: Mapped[datetime] = mapped_column(UtcDateTime(), default=utcnow)
     started_at: Mapped[datetime | None] = mapped_column(UtcDateTime(), nullable=True)
     finished_at: Mapped[datetime | None] = mapped_column(UtcDateTime(), nullable=True)
@@ -198,6 +211,7 @@ class ApiToken(Base):
     __tablename__ = "api_tokens"
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
-    name: Mapped[str] = mapped_column(String(200))
+    name: Mapped[str] = mapped_column(String(200), unique=True, index=True)
+    """Unique: it says who wrote what, and `cornerlab token revoke NAME` takes it."""
     token_sha256: Mapped[str] = mapped_column(String(64), unique=True)
     created_at: Mapped[datetime] = mapped_column(UtcDateTime(), default=utcnow)

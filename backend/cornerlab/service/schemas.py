@@ -494,6 +494,9 @@ class JobPublic(BaseModel):
     params: dict[str, Any] = Field(description="The normalised parameters the job runs with.")
     grid_points: int
     author: str
+    token_name: str | None = Field(
+        default=None, description="Name of the API token it was submitted with (null: none)."
+    )
     attempts: int = Field(description="How many times it was started (restarts re-queue it).")
     created_at: datetime
     started_at: datetime | None

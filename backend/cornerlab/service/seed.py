@@ -39,7 +39,6 @@ def library_body(path: Path, session: Session) -> dict[str, Any]:
     table reference is replaced by the table it names.
     """
     from cornerlab.setup import parse_setup
-    from cornerlab.tyre.tir import read_tir_text
 
     body: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
     parsed = parse_setup(body, base_dir=path.parent).model_dump(mode="json")
@@ -49,10 +48,8 @@ def library_body(path: Path, session: Session) -> dict[str, Any]:
         spec = tyres.get(position)
         if isinstance(spec, dict) and "tir_file" in spec:
             tir_path = (path.parent / spec.pop("tir_file")).resolve()
-            # Line endings kept: the library hash must equal the command line's tyre hash.
-            tyre, _ = store.store_tyre(
-                session, read_tir_text(tir_path), tir_path.name, author=AUTHOR
-            )
+            # The file's bytes: for a UTF-8 file the library hash equals the command line's.
+            tyre, _ = store.store_tyre(session, tir_path.read_bytes(), tir_path.name, author=AUTHOR)
             spec["tir_sha256"] = tyre.sha256
     return body
 

@@ -8,6 +8,7 @@ sha256. Errors are raised as `InvalidInputError` whose `loc` is the field's path
 from __future__ import annotations
 
 import copy
+import hashlib
 import json
 import zlib
 from collections.abc import Sequence
@@ -476,6 +477,20 @@ def revision_tyres(revision: SetupRevision) -> dict[str, str]:
 # --- tyres ------------------------------------------------------------------------------------
 
 
+def decode_tyre_file(data: bytes) -> tuple[str, str]:
+    """(text, encoding) of an uploaded .tir file: UTF-8, else Latin-1 (old files); encoding the
+    text with that encoding gives `data` back exactly."""
+    try:
+        return data.decode("utf-8"), "utf-8"
+    except UnicodeDecodeError:
+        return data.decode("latin-1"), "latin-1"
+
+
+def tyre_file_bytes(tyre: Tyre) -> bytes:
+    """A stored tyre file exactly as it was uploaded."""
+    return tyre.text.encode(tyre.encoding or "utf-8")
+
+
 def check_tyre_text(text: str, filename: str) -> int | None:
     """Parse a .tir file as the solver will; return its FITTYP. Raise `InvalidInputError`."""
     from cornerlab.tyre import MagicFormulaTyre
@@ -490,23 +505,30 @@ def check_tyre_text(text: str, filename: str) -> int | None:
     return int(fittyp) if isinstance(fittyp, int | float) else None
 
 
-def store_tyre(session: Session, text: str, filename: str, *, author: str) -> tuple[Tyre, bool]:
-    """Store a tyre file once under its sha256; return it and whether it was new."""
-    from cornerlab.tyre import sha256_of_text
+def store_tyre(session: Session, data: bytes, filename: str, *, author: str) -> tuple[Tyre, bool]:
+    """Store a tyre file once under the sha256 of its bytes; return it and whether it was new.
 
-    sha = sha256_of_text(text)
+    The file is parsed as the solver will read it first (`InvalidInputError` at `body.file`,
+    naming the key and line of a bad value such as `nan`); it is kept so that it is served
+    back byte for byte (`tyre_file_bytes`).
+    """
+    sha = hashlib.sha256(data).hexdigest()
     existing = session.get(Tyre, sha)
     if existing is not None:
         return existing, False
+    text, encoding = decode_tyre_file(data)
+    if not text.strip():
+        raise InvalidInputError.single(("body", "file"), "the tyre file is empty")
     fittyp = check_tyre_text(text, filename)
     tyre = Tyre(
         sha256=sha,
         filename=filename[:300],
-        size_bytes=len(text.encode("utf-8")),
+        size_bytes=len(data),
         fittyp=fittyp,
         author=author,
         created_at=utcnow(),
         text=text,
+        encoding=encoding,
     )
     session.add(tyre)
     session.flush()

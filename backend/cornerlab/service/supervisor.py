@@ -114,8 +114,10 @@ class Supervisor:
         params: dict[str, Any],
         grid_points: int,
         author: str,
+        token_name: str | None = None,
     ) -> int:
-        """Persist a new queued job (before anything runs) and return its id."""
+        """Persist a new queued job (before anything runs) and return its id; `token_name` is
+        the API token it was submitted with."""
         with self._lock, session_scope(self._sessions) as session:
             job = Job(
                 setup_revision_id=setup_revision_id,
@@ -127,6 +129,7 @@ class Supervisor:
                 attempts=0,
                 cancel_requested=False,
                 author=author,
+                token_name=token_name,
                 created_at=utcnow(),
             )
             session.add(job)

@@ -106,6 +106,7 @@ def job_public(row: Job) -> JobPublic:
         params=row.params,
         grid_points=row.grid_points,
         author=row.author,
+        token_name=row.token_name,
         attempts=row.attempts,
         created_at=row.created_at,
         started_at=row.started_at,

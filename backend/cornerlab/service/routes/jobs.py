@@ -133,6 +133,7 @@ def submit_job(
         params=job.params.normalised(),
         grid_points=points,
         author=author_name(writer, None),
+        token_name=writer,
     )
     return job_public(store.get_job(session, job_id))
 

@@ -9,7 +9,6 @@ from fastapi.responses import PlainTextResponse
 
 from cornerlab.service import store
 from cornerlab.service.deps import PagingDep, SessionDep, WriterDep, author_name
-from cornerlab.service.errors import InvalidInputError
 from cornerlab.service.http import content_disposition
 from cornerlab.service.routes.head import headers_only
 from cornerlab.service.schemas import TyrePublic, TyresPublic
@@ -24,7 +23,10 @@ router = APIRouter(prefix="/tyres", tags=["tyres"])
     response_model=TyrePublic,
     responses={
         200: {"description": "The same file was already stored.", "model": TyrePublic},
-        422: {"description": "Not a readable .tir file."},
+        422: {
+            "description": "Not a readable .tir file: the message names the key and line "
+            "(e.g. a coefficient that is nan, inf or 1e309)."
+        },
     },
 )
 def upload_tyre(
@@ -34,15 +36,8 @@ def upload_tyre(
     response: Response,
 ) -> TyrePublic:
     """Store a tyre property file (multipart field `file`); 201 when new, 200 when known."""
-    raw = file.file.read()
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        text = raw.decode("latin-1")
-    if not text.strip():
-        raise InvalidInputError.single(("body", "file"), "the tyre file is empty")
     tyre, created = store.store_tyre(
-        session, text, file.filename or "upload.tir", author=author_name(writer, None)
+        session, file.file.read(), file.filename or "upload.tir", author=author_name(writer, None)
     )
     session.commit()
     if not created:
@@ -57,10 +52,12 @@ def list_tyres(session: SessionDep, paging: PagingDep) -> TyresPublic:
     return TyresPublic(data=[tyre_public(r) for r in rows], total=total)
 
 
-def _tyre_file(sha256: str, session: SessionDep) -> PlainTextResponse:
+def _tyre_file(sha256: str, session: SessionDep) -> Response:
     tyre = store.get_tyre(session, sha256)
-    return PlainTextResponse(
-        tyre.text, headers={"Content-Disposition": content_disposition("attachment", tyre.filename)}
+    return Response(
+        store.tyre_file_bytes(tyre),
+        media_type=f"text/plain; charset={tyre.encoding}",
+        headers={"Content-Disposition": content_disposition("attachment", tyre.filename)},
     )
 
 
@@ -71,8 +68,8 @@ _FILE_RESPONSES: dict[int | str, dict[str, Any]] = {
 
 
 @router.get("/{sha256}", response_class=PlainTextResponse, responses=_FILE_RESPONSES)
-def get_tyre_file(sha256: str, session: SessionDep) -> PlainTextResponse:
-    """The stored .tir text, exactly as uploaded."""
+def get_tyre_file(sha256: str, session: SessionDep) -> Response:
+    """The stored .tir file, byte for byte as uploaded (its charset in `Content-Type`)."""
     return _tyre_file(sha256, session)
 
 
