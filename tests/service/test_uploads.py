@@ -10,7 +10,7 @@ import httpx
 import pytest
 
 from cornerlab.service.http import ascii_filename, content_disposition
-from tests.service.conftest import REPO, ServiceProcess
+from tests.service.conftest import REPO, ServiceProcess, example_body, wait_for
 
 TYRE_FILE = REPO / "examples" / "tyres" / "mfeval" / "MagicFormula61_Parameters.tir"
 
@@ -108,6 +108,27 @@ def test_a_latin1_file_comes_back_byte_for_byte(client: httpx.Client) -> None:
     assert head.headers["content-length"] == str(len(data))
     # The same bytes again are the same library entry.
     assert client.post("/api/tyres", files={"file": ("again.tir", data)}).status_code == 200
+    # A setup can use it, and its results name it by that hash.
+    body = example_body("rwd-gt-car.json")
+    for axle in ("front", "rear"):
+        body["tyres"][axle] = {"model": "mf", "tir_sha256": sha}
+    created = client.post("/api/setups", json={"setup": body, "note": "latin-1 tyre"})
+    assert created.status_code == 201, created.text
+    grid = {"start": -2.0, "stop": 2.0, "count": 2}
+    job = client.post(
+        "/api/jobs",
+        json={
+            "setup_id": created.json()["id"],
+            "kind": "ymd",
+            "params": {"speed_kph": 80, "beta_deg": grid, "steer_deg": grid},
+        },
+    )
+    assert job.status_code == 202, job.text
+    done = wait_for(client, job.json()["id"])
+    assert done["status"] == "done", done
+    assert done["result"]["tyre_sha256"] == [sha]
+    result = client.get(f"/api/jobs/{done['id']}/result").json()
+    assert result["setup"]["tyre_sha256"] == [sha]
 
 
 @pytest.mark.parametrize("bad", ["nan", "inf", "-inf", "1e309"])

@@ -163,10 +163,21 @@ def _mf_tyre(
     if spec.inflation_pressure_Pa is not None:
         model.inflation_pressure = spec.inflation_pressure_Pa
     if spec.tir_sha256 is not None and model.sha256 != spec.tir_sha256:
-        # Results record the hash as the tyre's identity: a library returning other text
-        # would make them irreproducible.
-        raise SetupError(field, f"resolved to a text whose sha256 is {model.sha256}")
+        if _latin1_sha256(text) != spec.tir_sha256:
+            # Results record the hash as the tyre's identity: a library returning other text
+            # would make them irreproducible.
+            raise SetupError(field, f"resolved to a text whose sha256 is {model.sha256}")
+        # The service keys a file by the bytes uploaded, and an old file is Latin-1 there.
+        model.sha256 = spec.tir_sha256
     return model
+
+
+def _latin1_sha256(text: str) -> str | None:
+    """sha256 of `text` encoded as Latin-1, or None when it is not Latin-1 text."""
+    try:
+        return hashlib.sha256(text.encode("latin-1")).hexdigest()
+    except UnicodeEncodeError:
+        return None
 
 
 def _tyre(
