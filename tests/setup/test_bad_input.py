@@ -414,6 +414,81 @@ CASES: list[tuple[str, dict[str, Any], str]] = [
         "suspension.front.tables.spring_force.csv is read relative to a setup file; inline the "
         "table where there is none",
     ),
+    # Issue 16: values that used to validate and then crash or fool the solver (ZeroDivisionError
+    # in suspension.py, LinAlgError, a wheel at 0.029 N not flagged lifted) are no car.
+    (
+        "track of 1e-308 m",
+        set_path(GT, "geometry.track_front_m", 1e-308),
+        "geometry.track_front_m must be >= 0.5 (got 1e-308)",
+    ),
+    (
+        "track of 1e-12 m",
+        set_path(GT, "geometry.track_rear_m", 1e-12),
+        "geometry.track_rear_m must be >= 0.5 (got 1e-12)",
+    ),
+    (
+        "motion ratio of 1e-308",
+        set_path(GT, "suspension.front.motion_ratio", 1e-308),
+        "suspension.front.motion_ratio must be >= 0.1 (got 1e-308)",
+    ),
+    (
+        "unloaded radius of 1e-308 m",
+        set_path(GT, "tyres.unloaded_radius_m", 1e-308),
+        "tyres.unloaded_radius_m must be >= 0.1 (got 1e-308)",
+    ),
+    (
+        "a sign error still reads as one",
+        set_path(GT, "geometry.track_front_m", 0.0),
+        "geometry.track_front_m must be > 0 (got 0)",
+    ),
+    (
+        "mass beyond any vehicle",
+        set_path(GT, "mass.total_kg", 2.0e6),
+        "mass.total_kg must be <= 1000000 (got 2000000)",
+    ),
+    (
+        "breakpoints closer than a micrometre",
+        with_tables(
+            "front",
+            {
+                "spring_force": {
+                    "wheel_travel_mm": [-40.0, -20.0, 0.0, 0.0005, 40.0],
+                    "force_N": [-4000.0, -2000.0, 0.0, 2000.0, 4200.0],
+                }
+            },
+        ),
+        "suspension.front.tables.spring_force.wheel_travel_mm[3] must be at least 0.001 after the "
+        "breakpoint before (got 0.0005 after 0)",
+    ),
+    (
+        "steer table that does not increase with rack travel",
+        with_tables(
+            "front",
+            {
+                "steer": {
+                    "wheel_travel_mm": [-10.0, 10.0],
+                    "rack_travel_mm": [-10.0, 0.0, 10.0],
+                    "steer_deg": [[-6.0, 0.0, 6.0], [6.0, 0.0, -6.0]],
+                }
+            },
+        ),
+        "suspension.front.tables.steer.steer_deg[1][1] must increase with rack_travel_mm (got 0 "
+        "after 6)",
+    ),
+    (
+        "table longer than 200 breakpoints",
+        with_tables(
+            "front",
+            {
+                "spring_force": {
+                    "wheel_travel_mm": [float(i) for i in range(-150, 151)],
+                    "force_N": [100.0 * i for i in range(-150, 151)],
+                }
+            },
+        ),
+        "suspension.front.tables.spring_force.wheel_travel_mm List should have at most 200 items "
+        "after validation, not 301",
+    ),
 ]
 
 

@@ -608,9 +608,15 @@ class TelemetryUsageCreate(BaseModel):
         "`,`, `;` or tab, `#` comments. Columns are found by name (`ax`, `ay`, `speed` and "
         "aliases) and units by a suffix or bracket (`ax_g`, `speed [km/h]`)."
     )
-    ax_column: str | None = Field(default=None, description="Header of the ax column.")
-    ay_column: str | None = Field(default=None, description="Header of the ay column.")
-    speed_column: str | None = Field(default=None, description="Header of the speed column.")
+    ax_column: str | None = Field(
+        default=None, max_length=200, description="Header of the ax column."
+    )
+    ay_column: str | None = Field(
+        default=None, max_length=200, description="Header of the ay column."
+    )
+    speed_column: str | None = Field(
+        default=None, max_length=200, description="Header of the speed column."
+    )
     accel_unit: Literal["mps2", "g"] | None = Field(
         default=None, description="Unit of both accelerations when the header does not say."
     )

@@ -31,6 +31,8 @@ from cornerlab.service.models import (
 )
 
 TYRE_POSITIONS = ("front", "rear")
+MAX_FILENAME = 255
+"""Longest tyre file name kept [characters] (what file systems allow)."""
 SETUP_LOC = ("body", "setup")
 
 
@@ -512,6 +514,11 @@ def store_tyre(session: Session, data: bytes, filename: str, *, author: str) -> 
     naming the key and line of a bad value such as `nan`); it is kept so that it is served
     back byte for byte (`tyre_file_bytes`).
     """
+    if len(filename) > MAX_FILENAME:
+        raise InvalidInputError.single(
+            ("body", "file"),
+            f"the file name must be at most {MAX_FILENAME} characters (got {len(filename)})",
+        )
     sha = hashlib.sha256(data).hexdigest()
     existing = session.get(Tyre, sha)
     if existing is not None:
@@ -522,7 +529,7 @@ def store_tyre(session: Session, data: bytes, filename: str, *, author: str) -> 
     fittyp = check_tyre_text(text, filename)
     tyre = Tyre(
         sha256=sha,
-        filename=filename[:300],
+        filename=filename,
         size_bytes=len(data),
         fittyp=fittyp,
         author=author,

@@ -28,7 +28,12 @@ def bound_text(
     lt: float | None = None,
     le: float | None = None,
 ) -> str:
-    """The bound as written in messages: `> 0`, `in [0, 1]`, `in (0, 1.5]`."""
+    """The bound as written in messages: `> 0`, `in [0, 1]`, `in (0, 1.5]`; of an open and a
+    closed bound on one side, the tighter one."""
+    if gt is not None and ge is not None:
+        gt, ge = (None, ge) if ge > gt else (gt, None)
+    if lt is not None and le is not None:
+        lt, le = (None, le) if le < lt else (lt, None)
     low = gt if gt is not None else ge
     high = lt if lt is not None else le
     if low is not None and high is not None:

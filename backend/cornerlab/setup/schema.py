@@ -22,8 +22,6 @@ from pydantic import (
 from cornerlab.setup.fields import (
     Bound,
     Fraction,
-    NonNegative,
-    Positive,
     Problem,
     custom_error,
     fmt,
@@ -35,30 +33,55 @@ SCHEMA_VERSION = 1
 
 _STRICT = ConfigDict(strict=True, extra="forbid", use_attribute_docstrings=True)
 
+# Every number has a physical lower and upper bound, wide enough for any road or race vehicle
+# from a kart to a haul truck (docs/setup-format.md lists them). Where a quantity must be positive,
+# `gt=0` stays beside the physical minimum `ge`, so a sign error reads `must be > 0 (got 0)`
+# and a value too small to be a car's reads `must be >= 0.5 (got 1e-12)`.
 LengthM = Annotated[float, Bound(gt=0.0, le=10.0)]
-TrackM = Annotated[float, Bound(gt=0.0, le=5.0)]
-HeightM = Annotated[float, Bound(gt=0.0, le=3.0)]
-UnsprungHeightM = Annotated[float, Bound(gt=0.0, le=1.5)]
-RideHeightM = Annotated[float, Bound(gt=0.0, le=1.0)]
+WheelbaseM = Annotated[float, Bound(gt=0.0, ge=0.5, le=10.0)]
+TrackM = Annotated[float, Bound(gt=0.0, ge=0.5, le=5.0)]
+HeightM = Annotated[float, Bound(gt=0.0, ge=0.05, le=3.0)]
+UnsprungHeightM = Annotated[float, Bound(gt=0.0, ge=0.05, le=1.5)]
+RideHeightM = Annotated[float, Bound(gt=0.0, ge=0.005, le=1.0)]
 RollCentreHeightM = Annotated[float, Bound(ge=-0.5, le=1.5)]
 CamberDeg = Annotated[float, Bound(ge=-10.0, le=10.0)]
 ToeDeg = Annotated[float, Bound(ge=-5.0, le=5.0)]
 CamberPerRoll = Annotated[float, Bound(ge=-2.0, le=2.0)]
-MotionRatio = Annotated[float, Bound(gt=0.0, le=5.0)]
+MotionRatio = Annotated[float, Bound(gt=0.0, ge=0.1, le=5.0)]
 RampCoefficient = Annotated[float, Bound(ge=0.0, lt=1.0)]
+# Up to a loaded haul truck: the plausibility warnings (`setup.plausibility`) speak up long
+# before, at what no circuit car has.
+MassKg = Annotated[float, Bound(gt=0.0, ge=50.0, le=1.0e6)]
+UnsprungKg = Annotated[float, Bound(ge=0.0, le=1.0e5)]
+YawInertiaKgm2 = Annotated[float, Bound(gt=0.0, ge=1.0, le=1.0e6)]
+SpringRateNPerM = Annotated[float, Bound(gt=0.0, ge=1.0e3, le=1.0e10)]
+"""Up to a rigid link (1e10 N/m); a plausibility warning names anything above 1000 N/mm."""
+ArbNmPerDeg = Annotated[float, Bound(ge=0.0, le=1.0e5)]
+ChassisNmPerDeg = Annotated[float, Bound(gt=0.0, ge=100.0, le=1.0e7)]
+TyreStiffnessNPerRad = Annotated[float, Bound(gt=0.0, ge=1.0e3, le=1.0e7)]
+"""Cornering stiffness [N/rad] or longitudinal slip stiffness [N]."""
+CamberStiffnessNPerRad = Annotated[float, Bound(ge=0.0, le=1.0e6)]
+TyreLoadN = Annotated[float, Bound(gt=0.0, ge=100.0, le=1.0e5)]
+Friction = Annotated[float, Bound(gt=0.0, ge=0.1, le=5.0)]
+ScalingFactor = Annotated[float, Bound(ge=0.0, le=10.0)]
+VerticalStiffnessNPerM = Annotated[float, Bound(gt=0.0, ge=1.0e4, le=1.0e7)]
+PowerW = Annotated[float, Bound(gt=0.0, ge=1.0e3, le=1.0e7)]
+WheelTorqueNm = Annotated[float, Bound(gt=0.0, ge=10.0, le=2.0e5)]
+DiffTorqueNm = Annotated[float, Bound(ge=0.0, le=1.0e5)]
+BrakeTorqueNm = Annotated[float, Bound(gt=0.0, ge=100.0, le=1.0e6)]
 
 
 class Mass(BaseModel):
     model_config = _STRICT
 
-    total_kg: Positive
+    total_kg: MassKg
     cg_to_front_axle_m: LengthM
     """Distance a from the CG to the front axle, strictly inside the wheelbase [m]."""
     cg_height_m: HeightM
-    yaw_inertia_kgm2: Positive
-    unsprung_front_kg: NonNegative
+    yaw_inertia_kgm2: YawInertiaKgm2
+    unsprung_front_kg: UnsprungKg
     """Both front corners together; with the rear, less than the total [kg]."""
-    unsprung_rear_kg: NonNegative
+    unsprung_rear_kg: UnsprungKg
     unsprung_cg_height_front_m: UnsprungHeightM
     unsprung_cg_height_rear_m: UnsprungHeightM
 
@@ -66,7 +89,7 @@ class Mass(BaseModel):
 class Geometry(BaseModel):
     model_config = _STRICT
 
-    wheelbase_m: LengthM
+    wheelbase_m: WheelbaseM
     track_front_m: TrackM
     track_rear_m: TrackM
     static_ride_height_front_m: RideHeightM | None = None
@@ -78,10 +101,10 @@ class Geometry(BaseModel):
 class AxleSetup(BaseModel):
     model_config = _STRICT
 
-    spring_rate_N_per_m: Positive
+    spring_rate_N_per_m: SpringRateNPerM
     motion_ratio: MotionRatio
     """Spring travel / wheel travel; wheel rate = spring rate * motion_ratio^2 [-]."""
-    arb_roll_stiffness_Nm_per_deg: NonNegative
+    arb_roll_stiffness_Nm_per_deg: ArbNmPerDeg
     roll_centre_height_m: RollCentreHeightM
     """Above the ground, below the sprung-mass CG [m]."""
     static_camber_deg: CamberDeg
@@ -105,7 +128,7 @@ class Suspension(BaseModel):
 
     front: FrontAxleSetup
     rear: RearAxleSetup
-    chassis_torsional_stiffness_Nm_per_deg: Positive | None = None
+    chassis_torsional_stiffness_Nm_per_deg: ChassisNmPerDeg | None = None
     """Null = rigid chassis [N m/deg]."""
 
 
@@ -115,10 +138,10 @@ class LinearTyreSetup(BaseModel):
     model_config = _STRICT
 
     model: Literal["linear"]
-    cornering_stiffness_N_per_rad: Positive
+    cornering_stiffness_N_per_rad: TyreStiffnessNPerRad
     """Positive magnitude C_alpha [N/rad]."""
-    longitudinal_stiffness_N: Positive
-    camber_stiffness_N_per_rad: NonNegative | None = None
+    longitudinal_stiffness_N: TyreStiffnessNPerRad
+    camber_stiffness_N_per_rad: CamberStiffnessNPerRad | None = None
 
 
 class SimpleMagicFormulaTyreSetup(BaseModel):
@@ -127,17 +150,17 @@ class SimpleMagicFormulaTyreSetup(BaseModel):
     model_config = _STRICT
 
     model: Literal["simple_mf"]
-    nominal_load_N: Positive
-    mu_x: Annotated[float, Bound(gt=0.0, le=5.0)]
+    nominal_load_N: TyreLoadN
+    mu_x: Friction
     """Peak longitudinal friction coefficient at the nominal load [-]."""
-    mu_y: Annotated[float, Bound(gt=0.0, le=5.0)]
+    mu_y: Friction
     """Peak lateral friction coefficient at the nominal load [-]."""
     load_sensitivity: Annotated[float, Bound(ge=-1.0, le=1.0)]
     """lambda in mu = mu0 (1 + lambda (Fz - Fz0) / Fz0); negative = grip falls with load, the
     usual case (about -0.1 to -0.3) [-]."""
-    cornering_stiffness_N_per_rad: Positive
-    longitudinal_stiffness_N: Positive
-    camber_stiffness_N_per_rad: NonNegative | None = None
+    cornering_stiffness_N_per_rad: TyreStiffnessNPerRad
+    longitudinal_stiffness_N: TyreStiffnessNPerRad
+    camber_stiffness_N_per_rad: CamberStiffnessNPerRad | None = None
     shape_factor_x: Annotated[float, Bound(gt=0.0, lt=2.0)] = 1.65
     shape_factor_y: Annotated[float, Bound(gt=0.0, lt=2.0)] = 1.3
     curvature_factor_x: Annotated[float, Bound(ge=-10.0, le=1.0)] = 0.0
@@ -147,8 +170,8 @@ class SimpleMagicFormulaTyreSetup(BaseModel):
 POSITIVE_SCALING = frozenset({"LFZO", "LMUX", "LMUY", "LKX", "LKY", "LCX", "LCY"})
 """Scaling factors that divide or set the peak and slope: a zero would remove the force."""
 
-ScalingName = Annotated[str, StringConstraints(pattern=r"^L[A-Z0-9_]+$")]
-Sha256 = Annotated[str, StringConstraints(pattern=r"^[0-9a-f]{64}$")]
+ScalingName = Annotated[str, StringConstraints(pattern=r"^L[A-Z0-9_]+$", max_length=20)]
+Sha256 = Annotated[str, StringConstraints(pattern=r"^[0-9a-f]{64}$", max_length=64)]
 
 
 class MagicFormulaTyreSetup(BaseModel):
@@ -158,15 +181,16 @@ class MagicFormulaTyreSetup(BaseModel):
     model_config = _STRICT
 
     model: Literal["mf"]
-    tir_file: Annotated[str, StringConstraints(min_length=1)] | None = None
+    tir_file: Annotated[str, StringConstraints(min_length=1, max_length=1000)] | None = None
     tir_sha256: Sha256 | None = None
-    scaling: dict[ScalingName, NonNegative] | None = None
-    """Overrides of the file's scaling factors, e.g. {"LMUY": 0.9}; >= 0 (0 switches a term
-    off), and > 0 for the friction, stiffness and shape factors listed in
+    scaling: Annotated[dict[ScalingName, ScalingFactor], Field(max_length=100)] | None = None
+    """Overrides of the file's scaling factors, e.g. {"LMUY": 0.9}; in [0, 10] (0 switches a
+    term off), and > 0 for the friction, stiffness and shape factors listed in
     `POSITIVE_SCALING` [-]."""
     use_mode: Annotated[int, Field(ge=100, le=999)] | None = None
-    """MFeval useMode digits (e.g. 221); None = the tyre package's default."""
-    inflation_pressure_Pa: Annotated[float, Bound(gt=0.0, le=1.0e6)] | None = None
+    """MFeval useMode digits (111, 121, 211 or 221, checked with the file); None = the tyre
+    package's default."""
+    inflation_pressure_Pa: Annotated[float, Bound(gt=0.0, ge=1.0e4, le=1.0e6)] | None = None
     """Inflation pressure the MF pressure terms use (extension); None = the file's INFLPRES
     (else NOMPRES) [Pa]."""
 
@@ -212,19 +236,19 @@ class TyresSetup(BaseModel):
 
     front: TyreSetup
     rear: TyreSetup
-    vertical_stiffness_N_per_m: Positive
-    unloaded_radius_m: Annotated[float, Bound(gt=0.0, le=2.0)]
+    vertical_stiffness_N_per_m: VerticalStiffnessNPerM
+    unloaded_radius_m: Annotated[float, Bound(gt=0.0, ge=0.1, le=2.0)]
     rolling_resistance_coefficient: Annotated[float, Bound(ge=0.0, le=0.1)]
 
 
 class SteeringSetup(BaseModel):
     model_config = _STRICT
 
-    ratio: Annotated[float, Bound(gt=0.0, le=100.0)]
+    ratio: Annotated[float, Bound(gt=0.0, ge=1.0, le=100.0)]
     """Handwheel angle / mean road-wheel angle [-]."""
     ackermann_percent: Annotated[float, Bound(ge=-100.0, le=200.0)]
     """0 = parallel, 100 = full Ackermann, negative = anti-Ackermann [%]."""
-    rack_travel_mm_per_rev: Annotated[float, Bound(gt=0.0, le=500.0)] | None = None
+    rack_travel_mm_per_rev: Annotated[float, Bound(gt=0.0, ge=5.0, le=500.0)] | None = None
     """Extension: rack travel per handwheel revolution (steering with a rack table) [mm]."""
 
 
@@ -235,7 +259,7 @@ class AeroSetup(BaseModel):
     """C_L A; positive = downforce, negative = lift [m^2]."""
     drag_area_m2: Annotated[float, Bound(ge=0.0, le=20.0)]
     balance_front: Fraction
-    air_density_kg_per_m3: Annotated[float, Bound(gt=0.0, le=5.0)]
+    air_density_kg_per_m3: Annotated[float, Bound(gt=0.0, ge=0.3, le=2.0)]
     centre_of_pressure_height_m: Annotated[float, Bound(ge=0.0, le=3.0)]
     map: AeroMapTable | None = None
 
@@ -244,12 +268,12 @@ class PowertrainSetup(BaseModel):
     model_config = _STRICT
 
     layout: Literal["FWD", "RWD", "AWD"]
-    max_power_W: Positive
-    max_wheel_torque_Nm: Positive
+    max_power_W: PowerW
+    max_wheel_torque_Nm: WheelTorqueNm
     awd_front_share: Fraction | None = None
     """Front share of drive torque: required for AWD; for RWD it must be 0 and for FWD 1 when
     given (the default) [-]."""
-    engine_braking_torque_Nm: NonNegative = 0.0
+    engine_braking_torque_Nm: DiffTorqueNm = 0.0
     """Overrun torque at the driven wheels with the throttle closed (extension), fed through
     the differentials whenever u < 0; it lets the LSD's coast ramp act [N m]."""
 
@@ -288,7 +312,7 @@ class DifferentialSetup(BaseModel):
     model_config = _STRICT
 
     type: Literal["open", "locked", "lsd"]
-    preload_Nm: NonNegative = 0.0
+    preload_Nm: DiffTorqueNm = 0.0
     """LSD preload P_D [N m]."""
     ramp_coefficient: RampCoefficient = 0.0
     """LSD ramp coefficient C_D on drive: |tau1 - tau2| <= P_D + C_D (tau1 + tau2) [-]."""
@@ -306,7 +330,7 @@ class DifferentialsSetup(BaseModel):
 class BrakesSetup(BaseModel):
     model_config = _STRICT
 
-    max_torque_Nm: Positive
+    max_torque_Nm: BrakeTorqueNm
     front_share: Fraction
 
 
@@ -327,7 +351,7 @@ class Setup(BaseModel):
 
     schema_version: Literal[1]
     name: Annotated[str, StringConstraints(min_length=1, max_length=200)]
-    notes: str = ""
+    notes: Annotated[str, StringConstraints(max_length=10_000)] = ""
     mass: Mass
     geometry: Geometry
     suspension: Suspension

@@ -11,16 +11,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, ClassVar, Literal
+from typing import Annotated, Any, ClassVar, Literal, TypeVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, ValidationError, ValidationInfo, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, model_validator
 
 from cornerlab.setup.fields import (
     Bound,
-    Finite,
     Fraction,
-    NonNegative,
     Problem,
     fmt,
     raise_errors,
@@ -35,9 +33,24 @@ SteerDeg = Annotated[float, Bound(ge=-80.0, le=80.0)]
 CamberChangeDeg = Annotated[float, Bound(ge=-15.0, le=15.0)]
 ToeChangeDeg = Annotated[float, Bound(ge=-10.0, le=10.0)]
 HeightChangeMm = Annotated[float, Bound(ge=-500.0, le=500.0)]
+ForceN = Annotated[float, Bound(ge=-1.0e6, le=1.0e6)]
+MomentNm = Annotated[float, Bound(ge=-1.0e6, le=1.0e6)]
+AeroAreaM2 = Annotated[float, Bound(ge=-20.0, le=20.0)]
+DragAreaM2 = Annotated[float, Bound(ge=0.0, le=20.0)]
+
+MAX_BREAKPOINTS = 200
+"""Most breakpoints of one table axis (a 2-D table has at most this squared values)."""
+
+
+_Element = TypeVar("_Element")
+Breakpoints = Annotated[list[_Element], Field(max_length=MAX_BREAKPOINTS)]
+"""A list of at most `MAX_BREAKPOINTS` elements: `Breakpoints[TravelMm]`."""
 
 ZERO_TOLERANCE = 1e-6
 """How close to 0 a change table must read at the static position [table units]."""
+MIN_BREAKPOINT_STEP = 1e-3
+"""Least distance between two breakpoints of an axis [table units: 1 um, 0.001 deg]: closer
+ones are no measurement, and vanish in the conversion to SI."""
 
 Trend = Literal["increasing", "nondecreasing"]
 
@@ -49,7 +62,9 @@ class ValueRule:
     name: str
     zero_at_static: bool = True
     trend: Trend | None = None
-    """Along the first axis: `increasing` (strictly) or `nondecreasing`."""
+    """`increasing` (strictly) or `nondecreasing` along axis `along`."""
+    along: int = 0
+    """The axis the trend is along (0: the first)."""
 
 
 class TableModel(BaseModel):
@@ -117,6 +132,7 @@ class TableModel(BaseModel):
                 )
                 continue
             steps = np.flatnonzero(np.diff(axis) <= 0)
+            close = np.flatnonzero(np.diff(axis) < MIN_BREAKPOINT_STEP)
             if steps.size:
                 i = int(steps[0]) + 1
                 errors.append(
@@ -125,6 +141,17 @@ class TableModel(BaseModel):
                         "table",
                         f"must be strictly increasing (got {fmt(axis[i])} after "
                         f"{fmt(axis[i - 1])})",
+                        float(axis[i]),
+                    )
+                )
+            elif close.size:
+                i = int(close[0]) + 1
+                errors.append(
+                    (
+                        (name, i),
+                        "table",
+                        f"must be at least {fmt(MIN_BREAKPOINT_STEP)} after the breakpoint "
+                        f"before (got {fmt(axis[i])} after {fmt(axis[i - 1])})",
                         float(axis[i]),
                     )
                 )
@@ -200,19 +227,18 @@ class TableModel(BaseModel):
                     )
                 )
         if rule.trend is not None:
-            steps = np.diff(values, axis=0)
+            steps = np.diff(values, axis=rule.along)
             bad = steps <= 0 if rule.trend == "increasing" else steps < 0
             if np.any(bad):
-                index = tuple(int(k) for k in np.argwhere(bad)[0])
-                cell = (index[0] + 1, *index[1:])
-                previous = (index[0], *index[1:])
+                previous = tuple(int(k) for k in np.argwhere(bad)[0])
+                cell = tuple(k + 1 if n == rule.along else k for n, k in enumerate(previous))
                 verb = "increase" if rule.trend == "increasing" else "not decrease"
                 errors.append(
                     (
                         (rule.name, *cell),
                         "table",
-                        f"must {verb} with {self.axis_names[0]} (got {fmt(values[cell])} after "
-                        f"{fmt(values[previous])})",
+                        f"must {verb} with {self.axis_names[rule.along]} (got "
+                        f"{fmt(values[cell])} after {fmt(values[previous])})",
                         float(values[cell]),
                     )
                 )
@@ -270,8 +296,8 @@ class SpringForceTable(TableModel):
     axis_names: ClassVar[tuple[str, ...]] = ("wheel_travel_mm",)
     value_rules: ClassVar[tuple[ValueRule, ...]] = (ValueRule("force_N", trend="increasing"),)
 
-    wheel_travel_mm: list[TravelMm]
-    force_N: list[Finite]
+    wheel_travel_mm: Breakpoints[TravelMm]
+    force_N: Breakpoints[ForceN]
 
 
 class ArbMomentTable(TableModel):
@@ -282,8 +308,8 @@ class ArbMomentTable(TableModel):
     axis_names: ClassVar[tuple[str, ...]] = ("roll_deg",)
     value_rules: ClassVar[tuple[ValueRule, ...]] = (ValueRule("moment_Nm", trend="nondecreasing"),)
 
-    roll_deg: list[RollDeg]
-    moment_Nm: list[Finite]
+    roll_deg: Breakpoints[RollDeg]
+    moment_Nm: Breakpoints[MomentNm]
 
 
 class RollCentreTable(TableModel):
@@ -293,8 +319,8 @@ class RollCentreTable(TableModel):
     axis_names: ClassVar[tuple[str, ...]] = ("heave_mm",)
     value_rules: ClassVar[tuple[ValueRule, ...]] = (ValueRule("roll_centre_height_change_mm"),)
 
-    heave_mm: list[TravelMm]
-    roll_centre_height_change_mm: list[HeightChangeMm]
+    heave_mm: Breakpoints[TravelMm]
+    roll_centre_height_change_mm: Breakpoints[HeightChangeMm]
 
 
 class CamberTable(TableModel):
@@ -304,8 +330,8 @@ class CamberTable(TableModel):
     axis_names: ClassVar[tuple[str, ...]] = ("wheel_travel_mm",)
     value_rules: ClassVar[tuple[ValueRule, ...]] = (ValueRule("camber_change_deg"),)
 
-    wheel_travel_mm: list[TravelMm]
-    camber_change_deg: list[CamberChangeDeg]
+    wheel_travel_mm: Breakpoints[TravelMm]
+    camber_change_deg: Breakpoints[CamberChangeDeg]
 
 
 class ToeTable(TableModel):
@@ -315,21 +341,24 @@ class ToeTable(TableModel):
     axis_names: ClassVar[tuple[str, ...]] = ("wheel_travel_mm",)
     value_rules: ClassVar[tuple[ValueRule, ...]] = (ValueRule("toe_change_deg"),)
 
-    wheel_travel_mm: list[TravelMm]
-    toe_change_deg: list[ToeChangeDeg]
+    wheel_travel_mm: Breakpoints[TravelMm]
+    toe_change_deg: Breakpoints[ToeChangeDeg]
 
 
 class SteerTable(TableModel):
     """Front wheel travel (positive in bump) x rack travel (positive steers the car left) ->
-    road-wheel steer angle of one front wheel, positive to the left (0 at 0 travel and 0 rack;
-    static toe is separate). Or `{"csv": "path"}`."""
+    road-wheel steer angle of one front wheel, positive to the left (0 at 0 travel and 0 rack,
+    increasing with rack travel; static toe is separate). Or `{"csv": "path"}`."""
 
     axis_names: ClassVar[tuple[str, ...]] = ("wheel_travel_mm", "rack_travel_mm")
-    value_rules: ClassVar[tuple[ValueRule, ...]] = (ValueRule("steer_deg"),)
+    # More rack steers more: the solver inverts the table to find the rack for a steer angle.
+    value_rules: ClassVar[tuple[ValueRule, ...]] = (
+        ValueRule("steer_deg", trend="increasing", along=1),
+    )
 
-    wheel_travel_mm: list[TravelMm]
-    rack_travel_mm: list[TravelMm]
-    steer_deg: list[list[SteerDeg]]
+    wheel_travel_mm: Breakpoints[TravelMm]
+    rack_travel_mm: Breakpoints[TravelMm]
+    steer_deg: Breakpoints[Breakpoints[SteerDeg]]
 
 
 class FrontCamberTable(TableModel):
@@ -339,9 +368,9 @@ class FrontCamberTable(TableModel):
     axis_names: ClassVar[tuple[str, ...]] = ("wheel_travel_mm", "rack_travel_mm")
     value_rules: ClassVar[tuple[ValueRule, ...]] = (ValueRule("camber_change_deg"),)
 
-    wheel_travel_mm: list[TravelMm]
-    rack_travel_mm: list[TravelMm]
-    camber_change_deg: list[list[CamberChangeDeg]]
+    wheel_travel_mm: Breakpoints[TravelMm]
+    rack_travel_mm: Breakpoints[TravelMm]
+    camber_change_deg: Breakpoints[Breakpoints[CamberChangeDeg]]
 
 
 class FrontToeTable(TableModel):
@@ -351,9 +380,9 @@ class FrontToeTable(TableModel):
     axis_names: ClassVar[tuple[str, ...]] = ("wheel_travel_mm", "rack_travel_mm")
     value_rules: ClassVar[tuple[ValueRule, ...]] = (ValueRule("toe_change_deg"),)
 
-    wheel_travel_mm: list[TravelMm]
-    rack_travel_mm: list[TravelMm]
-    toe_change_deg: list[list[ToeChangeDeg]]
+    wheel_travel_mm: Breakpoints[TravelMm]
+    rack_travel_mm: Breakpoints[TravelMm]
+    toe_change_deg: Breakpoints[Breakpoints[ToeChangeDeg]]
 
 
 class AeroMapTable(TableModel):
@@ -369,13 +398,13 @@ class AeroMapTable(TableModel):
         ValueRule("drag_area_m2", zero_at_static=False),
     )
 
-    ride_height_front_mm: list[RideHeightMm]
-    ride_height_rear_mm: list[RideHeightMm]
-    downforce_area_m2: list[list[Finite]]
+    ride_height_front_mm: Breakpoints[RideHeightMm]
+    ride_height_rear_mm: Breakpoints[RideHeightMm]
+    downforce_area_m2: Breakpoints[Breakpoints[AeroAreaM2]]
     """C_L A, positive = downforce [m^2]."""
-    balance_front: list[list[Fraction]]
+    balance_front: Breakpoints[Breakpoints[Fraction]]
     """Front share of the downforce [-]."""
-    drag_area_m2: list[list[NonNegative]] | None = None
+    drag_area_m2: Breakpoints[Breakpoints[DragAreaM2]] | None = None
     """C_D A [m^2]; the scalar `aero.drag_area_m2` when absent."""
 
 

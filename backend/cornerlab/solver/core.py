@@ -202,6 +202,10 @@ def _solve_linear(jac: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     except np.linalg.LinAlgError:
         out = np.full_like(rhs, np.nan)
         for k in range(jac.shape[0]):
+            if not (np.all(np.isfinite(jac[k])) and np.all(np.isfinite(rhs[k]))):
+                # An overflowed point (extreme but valid setup): no step, so it stops with a
+                # status; lstsq would raise LinAlgError for the whole batch.
+                continue
             try:
                 out[k] = np.linalg.solve(jac[k], rhs[k])
             except np.linalg.LinAlgError:

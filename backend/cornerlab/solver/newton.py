@@ -174,7 +174,11 @@ def _line_search(
         keep = ~done
         if stall_window is not None:
             oldest = history[active, it % window]
-            stuck = ~done & (it >= window) & (norm > oldest / stall_reduction)
+            # A residual that is not finite did not shrink either (NaN compares false): such a
+            # point would otherwise run all its iterations and halvings to end NaN anyway.
+            stuck = (
+                ~done & (it >= window) & ((norm > oldest / stall_reduction) | ~np.isfinite(norm))
+            )
             stalled[active[stuck]] = True
             history[active, it % window] = norm
             keep &= ~stuck
