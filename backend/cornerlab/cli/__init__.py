@@ -22,6 +22,7 @@ COMMAND_MODULES = (
     "token",
     "analysis",
     "sweep",
+    "lap",
 )
 
 
