@@ -33,13 +33,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from cornerlab import SOLVER_VERSION
 from cornerlab.lap_envelope import DEFAULT_AX_LEVELS, DEFAULT_SPEED_COUNT, GGV, build_ggv
 from cornerlab.progress import Cancelled, Progress, check_cancelled
-from cornerlab.track import MAX_MESH_M, MIN_MESH_M, Track, sector_starts, track_json
-from cornerlab.units import DEG_PER_RAD, KPH_PER_MPS, MPS_PER_KPH
+from cornerlab.track import MeasuredLap, Track, sector_starts, track_json
+from cornerlab.units import DEG_PER_RAD, KPH_PER_MPS
 from cornerlab.vehicle import Vehicle
 
 LIMITS = ("lateral", "drive", "powertrain", "brakes", "top_speed")
@@ -58,33 +56,6 @@ stalls there), or a little outside the car's true envelope between two envelope 
 is solved at (a_t, a_y) times each of these in turn (a 0.5 % step inside first: on the GT car's
 lap 99 % of the nodes trim there, while at the exact limit 58 % fail, each at the cost of a full
 stalled iteration); the scale that held is reported."""
-
-
-class LapParams(BaseModel):
-    """The parameters of a lap (command line and job), checked in one place."""
-
-    model_config = ConfigDict(extra="forbid")
-
-    mesh_m: float = Field(2.0, ge=MIN_MESH_M, le=MAX_MESH_M, description="largest mesh spacing [m]")
-    closed: bool = Field(True, description="a circuit (else an open path)")
-    start_speed_kph: float = Field(0.0, ge=0.0, le=500.0, description="open track start [km/h]")
-    states: bool = Field(False, description="the trimmed car state at every node")
-    speeds_kph: list[float] | None = Field(
-        None, min_length=2, max_length=20, description="envelope speeds [km/h]"
-    )
-    speed_count: int = Field(
-        DEFAULT_SPEED_COUNT, ge=2, le=20, description="envelopes of the default speed set"
-    )
-    ax_levels: int = Field(
-        DEFAULT_AX_LEVELS, ge=3, le=41, description="tangential levels per envelope"
-    )
-
-    @field_validator("speeds_kph")
-    @classmethod
-    def _speeds(cls, value: list[float] | None) -> list[float] | None:
-        if value is not None and not all(1.0 <= v <= 500.0 for v in value):
-            raise ValueError("each speed must be within [1, 500] km/h")
-        return value
 
 
 @dataclass(frozen=True)
@@ -435,35 +406,51 @@ def lap_metrics(lap: LapSolution, sectors: list[dict[str, Any]]) -> dict[str, An
     return out
 
 
-def lap_result(
+@dataclass(frozen=True)
+class LapRun:
+    """A lap and what came with it: the g-g-V, sectors, states, the measured comparison."""
+
+    track: Track
+    ggv: GGV
+    lap: LapSolution
+    sectors: list[dict[str, Any]]
+    warnings: list[str]
+    states: dict[str, Any] | None = None
+    measured: dict[str, Any] | None = None
+
+
+def run_lap(
     vehicle: Vehicle,
     track: Track,
     *,
     ggv: GGV | None = None,
-    start_speed_kph: float = 0.0,
+    start_speed: float = 0.0,
     states: bool = False,
-    speeds_kph: list[float] | None = None,
+    speeds: np.ndarray | None = None,
     speed_count: int = DEFAULT_SPEED_COUNT,
     ax_levels: int = DEFAULT_AX_LEVELS,
-    measured: Any = None,
-    setup_name: str = "",
-    setup_sha256: str = "",
+    measured: MeasuredLap | None = None,
     progress: Progress | None = None,
     cancelled: Cancelled | None = None,
-) -> dict[str, Any]:
-    """The lap result JSON of SPEC §8 (numpy inside; see cli.common.to_jsonable).
+) -> LapRun:
+    """The car's lap on a track, from its setup to the states along it.
 
     Parameters
     ----------
     vehicle : The car.
     track : The path.
-    ggv : A g-g-V already built for this car (default: built here).
-    start_speed_kph : Speed at the start of an open track [km/h].
-    states : Add the trimmed car state at every node.
-    speeds_kph : Envelope speeds [km/h] (default the lap speed set).
+    ggv : A g-g-V already built for this car (default: built here, `build_ggv`).
+    start_speed : Speed at the start of an open track [m/s].
+    states : Trim the car at every node (`lap_states`).
+    speeds : Envelope speeds [m/s] (default the lap speed set, `lap_speeds`).
     speed_count : Envelopes of the default speed set.
     ax_levels : Tangential levels per envelope.
-    measured : A `track.MeasuredLap` to compare with (default: the track's own, if logged).
+    measured : A measured lap to compare with (default: the track's own, if logged).
+
+    Raises
+    ------
+    ValueError naming `start_speed_kph` when an open track's start speed is above the top
+    speed; EnvelopeError when no envelope can be built.
     """
     from cornerlab.lap_compare import compare_measured
 
@@ -473,25 +460,24 @@ def lap_result(
     if ggv is None:
         ggv = build_ggv(
             vehicle,
-            speeds=None if speeds_kph is None else np.asarray(speeds_kph) * MPS_PER_KPH,
+            speeds=speeds,
             speed_count=speed_count,
             ax_levels=ax_levels,
             progress=part(0.0, 0.8 if states else 0.95),
             cancelled=cancelled,
         )
     check_cancelled(cancelled)
-    start = float(start_speed_kph) * MPS_PER_KPH
     warnings = list(track.warnings) + list(ggv.warnings)
-    if not track.closed and start > ggv.top_speed:
+    if not track.closed and start_speed > ggv.top_speed:
         raise ValueError(
             f"start_speed_kph must be <= the top speed {ggv.top_speed * KPH_PER_MPS:.1f} km/h "
-            f"(got {start_speed_kph:g})"
+            f"(got {start_speed * KPH_PER_MPS:g})"
         )
-    lap = quasi_steady_lap(track, ggv, start_speed=start)
-    if not track.closed and lap.start_speed < start * (1 - 1e-9):
+    lap = quasi_steady_lap(track, ggv, start_speed=start_speed)
+    if not track.closed and lap.start_speed < start_speed * (1 - 1e-9):
         warnings.append(
-            f"the start speed {start_speed_kph:g} km/h is above what the path allows at s = 0; "
-            f"the lap starts at {lap.start_speed * KPH_PER_MPS:.1f} km/h"
+            f"the start speed {start_speed * KPH_PER_MPS:.1f} km/h is above what the path "
+            f"allows at s = 0; the lap starts at {lap.start_speed * KPH_PER_MPS:.1f} km/h"
         )
     if track.closed and lap.sweeps >= MAX_CLOSED_SWEEPS:
         warnings.append("the closed lap's start and end speeds did not agree")
@@ -501,49 +487,62 @@ def lap_result(
             f"range ({ggv.speeds[0] * KPH_PER_MPS:.1f} .. {ggv.speeds[-1] * KPH_PER_MPS:.1f} "
             "km/h); their loop is held (see docs/analysis.md)"
         )
-    sectors = sector_times(track, lap)
-    result: dict[str, Any] = {
-        "kind": "lap",
-        "solver_version": SOLVER_VERSION,
-        "setup": {
-            "name": setup_name or vehicle.name,
-            "sha256": setup_sha256,
-            "tyre_sha256": list(vehicle.tyre_hashes),
-        },
-        "track": track_json(track),
-        "params": {
-            "mesh_m": track.mesh,
-            "closed": track.closed,
-            "start_speed_kph": None if track.closed else float(start_speed_kph),
-            "states": bool(states),
-            "speeds_kph": (ggv.speeds * KPH_PER_MPS).tolist(),
-            "ax_levels": int(ax_levels),
-        },
+    state_block = None
+    if states:
+        if progress is not None:
+            progress(0.85)
+        state_block = lap_states(vehicle, lap, ggv, cancelled=cancelled)
+    log = measured if measured is not None else track.measured
+    comparison = None
+    if log is not None:
+        check_cancelled(cancelled)
+        scale = ggv.grip_scale
+        start = lap.start_speed
+        comparison = compare_measured(
+            log,
+            lap,
+            lambda grip: quasi_steady_lap(track, ggv.scaled(grip * scale), start_speed=start),
+        )
+    if progress is not None:
+        progress(1.0)
+    return LapRun(
+        track=track,
+        ggv=ggv,
+        lap=lap,
+        sectors=sector_times(track, lap),
+        warnings=warnings,
+        states=state_block,
+        measured=comparison,
+    )
+
+
+def lap_json(run: LapRun) -> dict[str, Any]:
+    """The lap's keys of the result JSON of SPEC §8, extended (numpy arrays inside); the `lap`
+    kind (`cornerlab.kinds.lap`) writes the provenance and `params` around them."""
+    ggv, lap = run.ggv, run.lap
+    zero = int(np.flatnonzero(ggv.fractions == 0)[0])
+    metrics = lap_metrics(lap, run.sectors)
+    body: dict[str, Any] = {
+        "track": track_json(run.track),
         "lap_time_s": lap.lap_time,
-        "sectors": sectors,
-        "channels": lap_channels(track, lap),
+        "sectors": run.sectors,
+        "channels": lap_channels(run.track, lap),
         "envelope": {
             "speeds_kph": ggv.speeds * KPH_PER_MPS,
             "top_speed_kph": ggv.top_speed * KPH_PER_MPS,
-            "lateral_limit_mps2": ggv.lateral[:, :, int(np.flatnonzero(ggv.fractions == 0)[0])],
-            "drive_limit_mps2": ggv.drive,
-            "braking_limit_mps2": ggv.braking,
+            "lateral_limit_mps2": ggv.grip_scale * ggv.lateral[0, :, zero],
+            "lateral_limit_right_mps2": ggv.grip_scale * ggv.lateral[1, :, zero],
+            "drive_limit_mps2": ggv.grip_scale * ggv.drive,
+            "braking_limit_mps2": ggv.grip_scale * ggv.braking,
             "grip_scale": ggv.grip_scale,
         },
-        "metrics": lap_metrics(lap, sectors),
+        "metrics": metrics,
         "sweeps": lap.sweeps,
-        "warnings": warnings,
+        "warnings": run.warnings,
     }
-    if states:
-        check_cancelled(cancelled)
-        if progress is not None:
-            progress(0.85)
-        result["states"] = lap_states(vehicle, lap, ggv, cancelled=cancelled)
-    log = measured if measured is not None else track.measured
-    if log is not None:
-        check_cancelled(cancelled)
-        result["measured"] = compare_measured(log, track, ggv, lap)
-        result["metrics"]["grip_factor"] = result["measured"]["grip_factor"]
-    if progress is not None:
-        progress(1.0)
-    return result
+    if run.states is not None:
+        body["states"] = run.states
+    if run.measured is not None:
+        body["measured"] = run.measured
+        metrics["grip_factor"] = run.measured["grip_factor"]
+    return body

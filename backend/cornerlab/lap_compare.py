@@ -17,18 +17,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
-from cornerlab.lap_envelope import GGV
-from cornerlab.track import (
-    LOG_MIN_SPEED,
-    MeasuredLap,
-    TrackError,
-    logged_column,
-    read_table,
-)
+from cornerlab.track import LOG_MIN_SPEED, MeasuredLap, TrackError, logged_column, read_table
 
 GRIP_BOUNDS = (0.5, 1.5)
 """Range searched for the grip factor [-]."""
@@ -36,16 +29,36 @@ GRIP_TOLERANCE = 1e-4
 """Absolute tolerance of the fitted grip factor [-]."""
 
 
-def read_measured_lap(path: str | Path) -> MeasuredLap:
-    """A measured speed trace from a CSV with distance (or time) and speed columns.
+class SimulatedLap(Protocol):
+    """What the comparison reads of a simulated lap (`cornerlab.lap.LapSolution`)."""
 
-    Units and column names as for a logged-lap track file (`cornerlab.track`).
-    """
+    @property
+    def distance(self) -> np.ndarray: ...
+    @property
+    def speed(self) -> np.ndarray: ...
+    @property
+    def time(self) -> np.ndarray: ...
+    @property
+    def lap_time(self) -> float: ...
+
+
+def read_measured_lap(path: str | Path) -> MeasuredLap:
+    """A measured speed trace from a CSV file (see `parse_measured_lap`)."""
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8-sig")
     except OSError as exc:
         raise TrackError(str(p), f"cannot read: {exc.strerror or exc}") from exc
+    return parse_measured_lap(text, path=str(p))
+
+
+def parse_measured_lap(text: str, *, path: str = "measured") -> MeasuredLap:
+    """A measured speed trace from CSV text with distance (or time) and speed columns.
+
+    Units and column names as for a logged-lap track file (`cornerlab.track`); `path` names the
+    file in errors.
+    """
+    p = Path(path)
     table = read_table(text, str(p))
     if len(table.rows) < 2:
         raise TrackError(str(p), "a measured lap needs at least 2 data rows")
@@ -129,21 +142,23 @@ def fit_grip_factor(
     return float(best.x), float(np.sqrt(best.fun))
 
 
-def compare_measured(measured: MeasuredLap, track: Any, ggv: GGV, lap: Any) -> dict[str, Any]:
-    """The `measured` block of a lap result: the trace on the track, delta time, grip factor."""
-    from cornerlab.lap import quasi_steady_lap
+def compare_measured(
+    measured: MeasuredLap, lap: SimulatedLap, simulate: Callable[[float], SimulatedLap]
+) -> dict[str, Any]:
+    """The `measured` block of a lap result: the trace on the track, delta time, grip factor.
 
+    Parameters
+    ----------
+    measured : The measured lap.
+    lap : The simulated lap.
+    simulate : λ -> the same lap on the g-g-V scaled by λ.
+    """
     v_meas, t_meas, scale = _on_track(measured, lap.distance)
     weights = (v_meas >= LOG_MIN_SPEED).astype(float)
     if not np.any(weights):
         weights = np.ones_like(v_meas)
-    start = lap.start_speed
-
-    def simulate(grip: float) -> np.ndarray:
-        return quasi_steady_lap(track, ggv.scaled(grip * ggv.grip_scale), start_speed=start).speed
-
-    grip, rms = fit_grip_factor(v_meas, simulate, weights=weights)
-    fitted = quasi_steady_lap(track, ggv.scaled(grip * ggv.grip_scale), start_speed=start)
+    grip, rms = fit_grip_factor(v_meas, lambda g: simulate(g).speed, weights=weights)
+    fitted = simulate(grip)
     rms_raw = float(np.sqrt(np.sum(weights * (lap.speed - v_meas) ** 2) / np.sum(weights)))
     return {
         "source": measured.source,

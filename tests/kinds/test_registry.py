@@ -201,8 +201,8 @@ def test_json_schema_publishes_bounds_and_examples() -> None:
 
 def test_unknown_kind_and_a_sweep_without_its_setup() -> None:
     with pytest.raises(ParamError) as caught:
-        kinds.get("lap")
-    assert caught.value.field == "kind" and "ymd, solve, gg, wt, handling, sweep" in str(
+        kinds.get("stint")
+    assert caught.value.field == "kind" and "ymd, solve, gg, wt, handling, sweep, lap" in str(
         caught.value
     )
     from cornerlab.setup import vehicle_from_file
@@ -220,6 +220,11 @@ SMALL = {
     "wt": {"speed_kph": 100.0, "ay_mps2": 8.0},
     "handling": {"radius_m": [100.0], "gain_speed_kph": [50.0, 100.0]},
     "sweep": {**YMD, "parameter": "mass.total_kg", "values": [1250.0, 1350.0]},
+    "lap": {
+        "track_csv": "distance_m,curvature_1pm\n0,0.025\n251.327,0.025\n",
+        "speeds_kph": [60.0, 90.0],
+        "ax_levels": 3,
+    },
 }
 
 

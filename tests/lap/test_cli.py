@@ -58,8 +58,9 @@ def test_lap_command_errors(capsys: pytest.CaptureFixture) -> None:
     assert main(["lap", GT, "--track", skid, "--mesh-m", "0.01"]) == 2
     assert "cornerlab lap: --mesh-m" in capsys.readouterr().err
     assert main(["lap", GT, "--track", skid, "--start-speed-kph", "900"]) == 2
-    assert "--start-speed-kph: Input should be less than or equal to 500" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "cornerlab lap: --start-speed-kph must be within [0, 500] (got 900)" in err
     assert main(["lap", GT, "--track", skid, "--speeds-kph", "60"]) == 2
-    assert "--speeds-kph" in capsys.readouterr().err
+    assert "--speeds-kph must have 2 to 20 values (got 1)" in capsys.readouterr().err
     assert main(["lap", GT, "--track", str(TRACKS / "missing.csv")]) == 2
     assert "missing.csv: cannot read" in capsys.readouterr().err

@@ -16,12 +16,21 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import PchipInterpolator
 from scipy.optimize import brentq
 
+from cornerlab import kinds
 from cornerlab.gg import gg_envelopes, longitudinal_limits
-from cornerlab.lap import LIMITS, lap_result, lap_states, quasi_steady_lap, sector_times
+from cornerlab.kinds.lap import TrackContext
+from cornerlab.lap import LIMITS, lap_states, quasi_steady_lap, run_lap, sector_times
 from cornerlab.lap_compare import compare_measured
 from cornerlab.lap_envelope import compute_envelopes, ggv_from_envelopes, throttle_scan
 from cornerlab.telemetry import ray_radius
-from cornerlab.track import MeasuredLap, Track, corners, read_track, track_from_curvature
+from cornerlab.track import (
+    MeasuredLap,
+    Track,
+    corners,
+    read_track,
+    track_from_curvature,
+    track_sha256,
+)
 from cornerlab.tyre import LinearTyre
 from cornerlab.vehicle import Powertrain, Tyres
 from tests.lap.conftest import TRACKS, CarGGV
@@ -269,7 +278,9 @@ def test_grip_factor_recovers_a_known_scale(gt: CarGGV) -> None:
         time=driver.time,
         source="driver.csv",
     )
-    out = compare_measured(measured, track, gt.default, lap)
+    out = compare_measured(
+        measured, lap, lambda grip: quasi_steady_lap(track, gt.default.scaled(grip))
+    )
     assert out["distance_scale"] == pytest.approx(1 / 1.003, rel=1e-12)
     # Zero-mean 0.5 % speed noise on 3000 nodes moves a least-squares scale by far less than
     # the fit's 1e-4 tolerance; the speed trace pins λ to 0.2 %.
@@ -279,13 +290,24 @@ def test_grip_factor_recovers_a_known_scale(gt: CarGGV) -> None:
     assert out["fitted"]["rms_speed_error_mps"] < out["rms_speed_error_mps"]
 
 
-def test_lap_result_is_the_spec_body(gt: CarGGV) -> None:
-    track = read_track(TRACKS / "circuit.csv")
-    result = lap_result(gt.vehicle, track, ggv=gt.default, setup_name="GT", setup_sha256="ab")
+def test_lap_kind_writes_the_spec_body(gt: CarGGV) -> None:
+    text = (TRACKS / "circuit.csv").read_text()
+    sha = track_sha256(text)
+    context = TrackContext(vehicle=gt.vehicle, setup_name="GT", track_text={sha: text}.__getitem__)
+    speeds = [60.0, 120.0]  # two small envelopes: this checks the plumbing, not the physics
+    params = {
+        "track_sha256": sha,
+        "track_name": "circuit.csv",
+        "speeds_kph": speeds,
+        "ax_levels": 3,
+    }
+    result = kinds.run("lap", context, params)
+    assert list(result)[:3] == ["kind", "solver_version", "setup"] and list(result)[-1] == "params"
     assert result["kind"] == "lap" and result["setup"]["name"] == "GT"
     assert set(result["track"]) >= {"name", "length_m", "closed", "sha256"}
-    assert result["track"]["sha256"] == track.sha256 and len(track.sha256) == 64
+    assert result["track"]["sha256"] == sha and result["track"]["name"] == "circuit"
     channels = result["channels"]
+    track = read_track(TRACKS / "circuit.csv")
     for key in ("distance_m", "time_s", "speed_mps", "ax_mps2", "ay_mps2", "curvature_1pm"):
         assert len(channels[key]) == track.distance.size
     assert set(channels["limit"]) <= set(LIMITS)
@@ -294,3 +316,32 @@ def test_lap_result_is_the_spec_body(gt: CarGGV) -> None:
     assert "states" not in result and "measured" not in result
     shares = [v for k, v in result["metrics"].items() if k.startswith("time_share_")]
     assert sum(shares) == pytest.approx(1.0)
+    # The kind is the physics module's lap: the same inputs give the same numbers.
+    direct = run_lap(gt.vehicle, track, speeds=np.array(speeds) / 3.6, ax_levels=3)
+    assert result["lap_time_s"] == pytest.approx(direct.lap.lap_time, rel=1e-12)
+    assert result["params"]["track_sha256"] == sha and "track_csv" not in result["params"]
+
+
+def test_lap_kind_errors_name_the_field(gt: CarGGV) -> None:
+    plain = kinds.RunContext(vehicle=gt.vehicle)
+    with pytest.raises(kinds.ParamError) as caught:
+        kinds.run("lap", plain, {"track_sha256": "0" * 64})
+    assert caught.value.field == "track_sha256" and "no track store" in str(caught.value)
+    with pytest.raises(kinds.ParamError) as caught:
+        kinds.run("lap", plain, {"track_csv": "distance_m,curvature_1pm\n0,0\n5,0.5\n"})
+    assert caught.value.field == "track_csv"
+    assert "track:3: column curvature_1pm: |κ| = 0.5 1/m exceeds" in str(caught.value)
+    with pytest.raises(kinds.ParamError) as caught:
+        kinds.parse("lap", {"mesh_m": 2.0})
+    assert str(caught.value) == "track_sha256 or track_csv is required (give one)"
+    # The service checks a job before storing it: the inline track must parse, and a stored
+    # track cannot be looked up there yet.
+    kind = kinds.get("lap")
+    assert kind.check is not None
+    with pytest.raises(kinds.ParamError) as caught:
+        kind.check(kind.parse({"track_sha256": "a" * 64}), {})
+    assert caught.value.field == "track_sha256" and "no track store" in str(caught.value)
+    with pytest.raises(kinds.ParamError) as caught:
+        kind.check(kind.parse({"track_csv": "x_m,y_m\n0,0\n"}), {})
+    assert caught.value.field == "track_csv" and "at least 5" in str(caught.value)
+    kind.check(kind.parse({"track_csv": (TRACKS / "skidpad.csv").read_text()}), {})

@@ -16,10 +16,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-import pydantic
-
 from cornerlab.cli.common import CliError, parse_list, write_json
-from cornerlab.cli.setup_io import load_vehicle
 from cornerlab.units import KPH_PER_MPS
 
 
@@ -166,60 +163,79 @@ def _summary(result: dict[str, Any], seconds: float) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _lap(args: argparse.Namespace) -> int:
-    from cornerlab.lap import LapParams, lap_result
-    from cornerlab.lap_envelope import EnvelopeError
-    from cornerlab.track import TrackError
+def _read_text(path: str) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise CliError(f"{path}: cannot read: {exc.strerror or exc}") from exc
 
-    raw: dict[str, Any] = {
+
+def _lap(args: argparse.Namespace) -> int:
+    from cornerlab import kinds
+    from cornerlab.cli.setup_io import load_context
+    from cornerlab.kinds.lap import TrackContext
+    from cornerlab.results import to_jsonable
+    from cornerlab.track import track_sha256
+
+    # The files are read here, so their errors name the file; the kind reads them again from
+    # the text, as a REST job does from the stored track.
+    _load_track(args, args.track, _check_mesh(args.mesh_m))
+    texts = {}
+    track_text = _read_text(args.track)
+    texts[track_sha256(track_text)] = track_text
+    params: dict[str, Any] = {
+        "track_sha256": track_sha256(track_text),
+        "track_name": Path(args.track).name,
         "mesh_m": args.mesh_m,
         "closed": not args.open,
         "start_speed_kph": args.start_speed_kph,
         "states": args.states,
     }
-    if args.speeds_kph:
-        raw["speeds_kph"] = [float(v) for v in parse_list(args.speeds_kph, "--speeds-kph")]
-    if args.speed_count is not None:
-        raw["speed_count"] = args.speed_count
-    if args.ax_levels is not None:
-        raw["ax_levels"] = args.ax_levels
-    try:
-        params = LapParams(**raw)
-    except pydantic.ValidationError as exc:
-        err = exc.errors()[0]
-        field = "--" + str(err["loc"][0]).replace("_", "-")
-        raise CliError(f"{field}: {err['msg']}") from exc
-    vehicle, name, sha = load_vehicle(Path(args.setup))
-    track = _load_track(args, args.track, params.mesh_m)
-    measured = None
+    if args.smoothing_m is not None:
+        params["smoothing_m"] = args.smoothing_m
     if args.measured:
-        from cornerlab.lap_compare import read_measured_lap
+        from cornerlab.lap_compare import parse_measured_lap
+        from cornerlab.track import TrackError
 
+        log = _read_text(args.measured)
         try:
-            measured = read_measured_lap(args.measured)
+            parse_measured_lap(log, path=args.measured)
         except TrackError as exc:
             raise CliError(str(exc)) from exc
+        texts[track_sha256(log)] = log
+        params["measured_sha256"] = track_sha256(log)
+    if args.speeds_kph:
+        params["speeds_kph"] = [float(v) for v in parse_list(args.speeds_kph, "--speeds-kph")]
+    if args.speed_count is not None:
+        params["speed_count"] = args.speed_count
+    if args.ax_levels is not None:
+        params["ax_levels"] = args.ax_levels
+    base = load_context(Path(args.setup))
     bar = _Bar("lap")
+    context = TrackContext(
+        vehicle=base.vehicle,
+        setup=base.setup,
+        base_dir=base.base_dir,
+        setup_name=base.setup_name,
+        setup_sha256=base.setup_sha256,
+        progress=bar,
+        track_text=texts.__getitem__,
+    )
     start = time.perf_counter()
     try:
-        result = lap_result(
-            vehicle,
-            track,
-            start_speed_kph=params.start_speed_kph,
-            states=params.states,
-            speeds_kph=params.speeds_kph,
-            speed_count=params.speed_count,
-            ax_levels=params.ax_levels,
-            measured=measured,
-            setup_name=name,
-            setup_sha256=sha,
-            progress=bar,
-        )
-    except (EnvelopeError, ValueError) as exc:
-        raise CliError(str(exc)) from exc
+        result = to_jsonable(kinds.run("lap", context, params))
+    except kinds.ParamError as exc:
+        raise CliError(_flags(str(exc))) from exc
     finally:
         bar.close()
     seconds = time.perf_counter() - start
     write_json(result, args.out)
     (sys.stdout if args.out else sys.stderr).write(_summary(result, seconds))
     return 0
+
+
+def _flags(message: str) -> str:
+    """A parameter error in the command line's terms (`speeds_kph` -> `--speeds-kph`)."""
+    head, _, rest = message.partition(" ")
+    flags = {"mesh_m", "start_speed_kph", "smoothing_m", "speeds_kph", "speed_count", "ax_levels"}
+    return f"--{head.replace('_', '-')} {rest}" if head in flags else message

@@ -21,7 +21,7 @@ from pydantic import BaseModel
 
 from cornerlab.kinds.base import Kind, KindParams, ParamError, Problem, RunContext
 
-KIND_MODULES = ("ymd", "solve", "gg", "wt", "handling", "sweep")
+KIND_MODULES = ("ymd", "solve", "gg", "wt", "handling", "sweep", "lap")
 """Module names under cornerlab.kinds, one per kind; each defines `KIND` of that name."""
 
 __all__ = [
