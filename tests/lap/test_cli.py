@@ -42,8 +42,12 @@ def test_track_command_errors(tmp_path: Path, capsys: pytest.CaptureFixture) -> 
 
 def test_lap_command(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "lap.json"
+    # A driver circling the skidpad at a steady 60 km/h, logged against distance.
+    log = tmp_path / "driver.csv"
+    rows = [f"{s:.1f},60.0" for s in range(0, 252)]
+    log.write_text("distance_m,speed_kph\n" + "\n".join(rows) + "\n")
     args = ["lap", GT, "--track", str(TRACKS / "skidpad.csv"), "--speeds-kph", "60,90"]
-    assert main([*args, "--ax-levels", "3", "--out", str(out)]) == 0
+    assert main([*args, "--ax-levels", "3", "--measured", str(log), "--out", str(out)]) == 0
     result = json.loads(out.read_text())
     assert result["kind"] == "lap" and result["track"]["name"] == "skidpad"
     assert result["setup"]["name"] == "RWD GT car" and len(result["setup"]["sha256"]) == 64
@@ -51,6 +55,13 @@ def test_lap_command(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     assert set(result["channels"]["limit"]) == {"lateral"}
     summary = capsys.readouterr().out
     assert f"{result['lap_time_s']:.3f} s" in summary and "sectors: 1:" in summary
+    # The steady 60 km/h driver is slower than the car's limit on the circle: a grip factor
+    # below 1 whose lap runs at 60 km/h, V² / R = λ a_y,max(V).
+    measured = result["measured"]
+    assert measured["source"] == "driver.csv" and measured["lap_time_s"] > result["lap_time_s"]
+    assert 0.5 < measured["grip_factor"] < 1.0
+    assert measured["fitted"]["speed_mps"][0] == pytest.approx(60 / 3.6, rel=2e-3)
+    assert f"grip factor {measured['grip_factor']:.3f}" in summary
 
 
 def test_lap_command_errors(capsys: pytest.CaptureFixture) -> None:

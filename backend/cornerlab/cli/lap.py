@@ -204,6 +204,7 @@ def _lap(args: argparse.Namespace) -> int:
             raise CliError(str(exc)) from exc
         texts[track_sha256(log)] = log
         params["measured_sha256"] = track_sha256(log)
+        params["measured_name"] = Path(args.measured).name
     if args.speeds_kph:
         params["speeds_kph"] = [float(v) for v in parse_list(args.speeds_kph, "--speeds-kph")]
     if args.speed_count is not None:

@@ -93,6 +93,7 @@ class LapParams(KindParams):
     measured_csv: Annotated[str, Field(max_length=MAX_TRACK_CSV)] | None = Field(
         default=None, description="A measured lap's text, instead of measured_sha256."
     )
+    measured_name: str = Field(default="measured", description="The measured lap's file name.")
     mesh_m: MeshM = Field(default=DEFAULT_MESH_M, description="Largest mesh spacing [m].")
     closed: bool = Field(default=True, description="A circuit (false: an open path).")
     start_speed_kph: StartKph = Field(
@@ -177,7 +178,7 @@ def load_track(params: LapParams, context: RunContext) -> tuple[Track, MeasuredL
             assert params.measured_sha256 is not None
             log = _text(context, params.measured_sha256, field)
         try:
-            measured = parse_measured_lap(log, path=field)
+            measured = parse_measured_lap(log, path=params.measured_name)
         except TrackError as exc:
             raise ParamError((field,), str(exc)) from exc
     return track, measured
