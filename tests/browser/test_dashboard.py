@@ -5,7 +5,7 @@ Each test saves a screenshot under test-output/screenshots/.
 
 from __future__ import annotations
 
-import math
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -208,11 +208,15 @@ def test_run_ymd_and_see_plot_with_traces(page: Page, served_app: ServedApp) -> 
             "button", name="Export CSV"
         ).click()
     csv_text = open(download_info.value.path(), encoding="utf-8").read()
-    header, *rows = csv_text.strip().split("\n")
-    assert header.startswith("trace,ay [g],C_N")
+    lines = csv_text.strip().split("\n")
+    header, *rows = [line for line in lines if not line.startswith("#")]
+    # Issue 15 changed the export on purpose: one naming style (the SI-suffix names of the
+    # result JSON; was "trace,ay [g],C_N = N / (m·g·L) [-],beta_deg,..."), a metadata header,
+    # and each grid point once (was 2 * 9 * 9 rows: every point on its iso-β and iso-δ line).
+    assert header.startswith("trace,ay_g,yaw_moment_coefficient")
     assert "fz_N_FL" in header
-    # 9 iso-β + 9 iso-steer lines of 9 converged points each, plus trim and metric markers.
-    assert len([r for r in rows if "β =" in r or "δ =" in r]) == 2 * 9 * 9
+    assert len([r for r in rows if "β =" in r or "δ =" in r]) == 9 * 9
+    assert "# setup: RWD GT car r1" in lines[1]
 
     with page.expect_download() as png_info:
         page.locator(".plot-panel", has=page.get_by_test_id("ymd-plot")).get_by_role(
@@ -277,6 +281,13 @@ def test_compare_two_reference_setups(page: Page, served_app: ServedApp) -> None
     traces = plot_data(page, "compare-gg")
     assert len({t["color"] for t in traces}) == 2
     assert len(traces) == 2  # one speed per setup
+    # Issue 15: the last setup drawn covered the others; now transparent, one legend group each.
+    styles = page.locator('[data-testid="compare-gg"]').evaluate(
+        "gd => gd.data.map(t => [t.opacity, t.legendgroup, t.legendgrouptitle.text])"
+    )
+    assert all(opacity < 1 for opacity, _, _ in styles)
+    assert len({group for _, group, _ in styles}) == 2
+    assert all(group == title for _, group, title in styles)
     expect(page.locator("ul.legend")).to_contain_text("RWD GT car")
     compare = served_app.get(f"/api/compare?jobs={gg_ids}")
     row = page.get_by_test_id("metric-deltas").locator(
@@ -286,58 +297,13 @@ def test_compare_two_reference_setups(page: Page, served_app: ServedApp) -> None
     assert float(row.locator("td").nth(2).text_content() or "nan") == pytest.approx(
         delta_g, rel=1e-3
     )  # shown to 4 significant digits
+    # The difference of the two envelopes: along θ = 0 (pure cornering) the envelope's vertex
+    # is the level ax = 0, so the radius difference is the lateral-limit delta, to rounding.
+    difference = plot_data(page, "compare-gg-delta")
+    assert len(difference) == 1
+    at_zero = difference[0]["y"][difference[0]["x"].index(0)]
+    assert at_zero == pytest.approx(delta_g, rel=1e-9)
     screenshot(page, "04-compare-gg")
-
-
-def test_envelope_usage_of_measured_data(page: Page) -> None:
-    """The driver-usage figure of the g-g overlay, computed in the page's own module."""
-    page.goto("/")
-    expect(page.get_by_test_id("setup-table")).to_be_visible()
-    usage = page.evaluate(
-        """async () => {
-        const gg = await import('/js/plots/gg.js');
-        // Circular envelopes: radius 10 m/s² at 20 m/s and 14 m/s² at 40 m/s, 5° apart.
-        const circle = (r, v, half) => {
-          const n = half ? 37 : 72;
-          const first = half ? -Math.PI / 2 : 0;
-          const t = Array.from({length: n}, (_, k) => first + k * 5 * Math.PI / 180);
-          return {
-            speed_mps: v,
-            ay_mps2: t.map(a => r * Math.cos(a)),
-            ax_mps2: t.map(a => r * Math.sin(a)),
-          };
-        };
-        const full = {envelopes: [circle(10, 20, false), circle(14, 40, false)]};
-        const half = {envelopes: [circle(10, 20, true), circle(14, 40, true)]};
-        const csv = 'time,ax_g,ay_g,speed_kph\\n0,0,0.5,72\\n1,0.2,0,108\\n';
-        const measured = gg.parseMeasuredCsv(csv);
-        // Sample 2 lies at 47.5°, half way between two vertices, at half the radius.
-        const mid = 47.5 * Math.PI / 180;
-        const samples = {
-          ax_mps2: [0, 0, 7 * Math.sin(mid), 0],
-          ay_mps2: [5, 12, 7 * Math.cos(mid), -5],
-          speed_mps: [20, 30, 40, 20],
-        };
-        return {
-          measured,
-          full: gg.envelopeUsage(full, samples).usage,
-          half: gg.envelopeUsage(half, samples).usage,
-        };
-    }"""
-    )
-    # CSV units from the column suffix: g -> m/s², km/h -> m/s.
-    assert usage["measured"]["ay_mps2"] == pytest.approx([0.5 * GRAVITY_MPS2, 0.0], rel=ROUNDING)
-    assert usage["measured"]["ax_mps2"] == pytest.approx([0.0, 0.2 * GRAVITY_MPS2], rel=ROUNDING)
-    assert usage["measured"]["speed_mps"] == pytest.approx([20.0, 30.0], rel=ROUNDING)
-    # On a vertex the polygon radius is the circle's; half way between two vertices 5° apart
-    # the edge is at R·cos(2.5°). Midway in speed the radius is interpolated (12 m/s²).
-    # Closed forms, so only rounding separates the numbers.
-    for result in (usage["full"], usage["half"]):
-        assert result[0] == pytest.approx(0.5, rel=ROUNDING)
-        assert result[1] == pytest.approx(1.0, rel=ROUNDING)
-        assert result[2] == pytest.approx(0.5 / math.cos(math.radians(2.5)), rel=ROUNDING)
-        # A right turn (ay < 0) on a left-turn half envelope is read mirrored.
-        assert result[3] == pytest.approx(0.5, rel=ROUNDING)
 
 
 def test_revision_with_tyre_upload_history_diff_and_archive(
@@ -380,6 +346,14 @@ def test_revision_with_tyre_upload_history_diff_and_archive(
     )
     screenshot(page, "05-revision-history-diff")
 
+    # Issue 15: "Edit from here" on r1 was titled "(new revision on r2)".
+    first = page.get_by_test_id("revision-history").locator(".revision", has_text="baseline")
+    first.get_by_role("link", name="Edit from here").click()
+    expect(page.get_by_test_id("editor-title")).to_have_text(
+        "Edit History car from r1 (saves r3, after r2)"
+    )
+    page.goto(f"/#/setups/{setup_id}")
+
     page.get_by_role("button", name="Archive").click()
     expect(page.get_by_role("button", name="Restore")).to_be_visible()
     page.goto("/#/setups")
@@ -411,7 +385,11 @@ def test_run_panel_cancels_a_job(page: Page, served_app: ServedApp, console: Con
     assert served_app.get(f"/api/jobs/{job_id}")["status"] == "cancelled"
 
 
-def test_gg_viewer_with_measured_overlay(page: Page, served_app: ServedApp) -> None:
+def test_gg_viewer_with_measured_overlay(
+    page: Page, served_app: ServedApp, console: ConsoleLog, tmp_path: Path
+) -> None:
+    # The service's 422 for the unreadable log below is logged by the browser as a resource.
+    console.expected.append("status of 422")
     from cornerlab.telemetry import envelope_usage, read_telemetry
 
     setup_id = served_app.setup_id("RWD GT car")
@@ -433,13 +411,32 @@ def test_gg_viewer_with_measured_overlay(page: Page, served_app: ServedApp) -> N
         # The loop is closed by repeating the first point.
         assert trace["x"][:-1] == pytest.approx(expected, rel=ROUNDING)
         assert trace["x"][-1] == trace["x"][0]
+    # Issue 15: the plot spanned -4..4 g for about +-1.3 g of data (equal scales widened ay).
+    span = page.locator('[data-testid="gg-plot"]').evaluate(
+        "gd => ({x: gd._fullLayout.xaxis.range, y: gd._fullLayout.yaxis.range})"
+    )
+    ay_values = [
+        a / GRAVITY_MPS2 for e in result["envelopes"] for a in e["ay_mps2"] if a is not None
+    ]
+    ax_values = [
+        a / GRAVITY_MPS2 for e in result["envelopes"] for a in e["ax_mps2"] if a is not None
+    ]
+    data_x = max(*ay_values, 0.0) - min(*ay_values, 0.0)
+    data_y = max(*ax_values, 0.0) - min(*ax_values, 0.0)
+    # The axes cover the data with at most a 6 % margin each side (plus plotly's rounding).
+    assert span["x"][1] - span["x"][0] <= 1.2 * data_x
+    assert span["y"][1] - span["y"][0] <= 1.2 * data_y
     limits = {t["name"].split("limit: ")[1] for t in traces if "limit: " in t["name"]}
     assert limits == {v for e in result["envelopes"] for v in e["limit"] if v is not None}
     surface = [t for t in plot_data(page, "ggv-plot") if t["type"] == "surface"]
     assert len(surface) == 1
 
     log = REPO / "examples" / "telemetry" / "synthetic-gt-lap.csv"
-    page.locator("#measured-csv").set_input_files(str(log))
+    # Issue 10: the page asks the service for the usage instead of parsing the CSV itself.
+    with page.expect_request("**/api/telemetry/usage") as usage_request:
+        page.locator("#measured-csv").set_input_files(str(log))
+    assert usage_request.value.method == "POST"
+    assert usage_request.value.post_data_json["job_id"] == job_id
     usage_text = page.get_by_test_id("usage")
     expect(usage_text).to_contain_text("Driver usage of the envelope over 221 samples")
     traces = plot_data(page, "gg-plot")
@@ -452,6 +449,14 @@ def test_gg_viewer_with_measured_overlay(page: Page, served_app: ServedApp) -> N
     median = sorted(reference)[len(reference) // 2]
     expect(usage_text).to_contain_text(f"median {100 * median:.3g} %")
     screenshot(page, "06-gg-viewer-measured")
+
+    # A log the service cannot read: its 422 names the column, shown beside the upload.
+    bad = tmp_path / "no-speed.csv"
+    bad.write_text("time_s,ax_g,ay_g\n0,0.1,0.9\n1,0.2,0.8\n", encoding="utf-8")
+    page.locator("#measured-csv").set_input_files(str(bad))
+    expect(page.get_by_test_id("measured-error")).to_contain_text(
+        "no speed column in the header (time_s, ax_g, ay_g)"
+    )
 
 
 def test_weight_transfer_view(page: Page, served_app: ServedApp) -> None:
@@ -489,6 +494,13 @@ def test_weight_transfer_view(page: Page, served_app: ServedApp) -> None:
     # Left turn: the right-hand wheels (FR, RR) carry more than the left ones.
     fl, fr, rl, rr = result["solver"]["wheel_loads_N"]
     assert fr > fl and rr > rl
+    # Issue 15: a literal "null" was appended under the condition line of every page.
+    condition_block = page.get_by_test_id("result-wt").evaluate(
+        "node => [...node.childNodes].filter(n => n.nodeType === Node.TEXT_NODE)"
+        ".map(n => n.textContent).join('')"
+    )
+    assert condition_block == ""
+    assert "null" not in (page.locator("main").text_content() or "")
     screenshot(page, "07-weight-transfer")
 
     # Beyond the car's grip the solver has no equilibrium: only the linear values are shown.
@@ -530,7 +542,14 @@ def test_parameter_sweep(page: Page, served_app: ServedApp) -> None:
 def test_ymd_over_rack_travel(page: Page, served_app: ServedApp) -> None:
     setup_id = served_app.setup_id("RWD GT car (tabled)")
     page.goto(f"/#/setups/{setup_id}")
+    steer_rows = page.locator(".range", has=page.locator("#ymd-steer-start"))
+    rack_rows = page.locator(".range", has=page.locator("#ymd-rack-start"))
+    expect(steer_rows).to_be_visible()
+    expect(rack_rows).to_be_hidden()
     page.locator("#ymd-steer-axis").select_option("rack")
+    # Issue 15: `.run-panel .range {display: flex}` overrode `hidden`, showing both rows.
+    expect(steer_rows).to_be_hidden()
+    expect(rack_rows).to_be_visible()
     page.locator("#ymd-beta-count").fill("5")
     page.locator("#ymd-rack-start").fill("-20")
     page.locator("#ymd-rack-stop").fill("20")
@@ -600,6 +619,16 @@ def test_token_protected_service(
         latest = app.get(f"/api/setups/{source}")["latest"]
         # Once tokens exist the author is the token's name, whatever the form says.
         assert latest["revision"] == 2 and latest["author"] == "jo"
+
+        # Issue 15: jobs the dashboard submitted with a token were recorded as "anonymous".
+        page.locator("#ymd-beta-count").fill("3")
+        page.locator("#ymd-steer-count").fill("3")
+        page.locator("#run-start").click()
+        expect(page.get_by_test_id("job-status").first).to_contain_text("done", timeout=120_000)
+        job_id = int(page.locator(".job-row").first.get_attribute("data-job-id") or 0)
+        assert app.get(f"/api/jobs/{job_id}")["author"] == "jo"
+        row = page.get_by_test_id("jobs-table").locator(f'tr[data-job-id="{job_id}"]')
+        expect(row).to_contain_text("jo")
         context.close()
     # The refused save is the one failed request the browser logs.
     assert [e for e in errors if "status of 401" not in e] == []
