@@ -102,7 +102,7 @@ def test_job_errors(client: httpx.Client) -> None:
             "/api/jobs", json={"setup_id": setup_id, "kind": "ymd", "params": YMD, **body}
         )
 
-    assert _locs(submit(kind="lap")) == [["body", "kind"]]
+    assert _locs(submit(kind="stint")) == [["body", "kind"]]
     bad_count = {**YMD, "beta_deg": {"start": -4, "stop": 4, "count": 0}}
     assert _locs(submit(params=bad_count)) == [["body", "params", "beta_deg", "count"]]
     assert _locs(submit(params={**YMD, "speed_kph": "fast"})) == [["body", "params", "speed_kph"]]

@@ -118,10 +118,11 @@ def test_parameter_errors_are_located_by_pydantic(
 
 
 def test_kind_and_body_errors(client: httpx.Client, setup_id: int) -> None:
-    unknown = client.post("/api/jobs", json={"setup_id": setup_id, "kind": "lap", "params": {}})
+    unknown = client.post("/api/jobs", json={"setup_id": setup_id, "kind": "stint", "params": {}})
     [error] = unknown.json()["detail"]
     assert (
-        error["loc"] == ["body", "kind"] and "ymd, solve, gg, wt, handling, sweep" in error["msg"]
+        error["loc"] == ["body", "kind"]
+        and "ymd, solve, gg, wt, handling, sweep, lap" in error["msg"]
     )
     missing = client.post("/api/jobs", json={"setup_id": setup_id, "params": YMD})
     assert missing.json()["detail"] == [
