@@ -2,9 +2,9 @@
 
 Prints, for the GT reference setup on the example circuit (`examples/tracks/circuit.csv`,
 5.94 km): the full-throttle scan (d(V) and top speed), the g-g envelopes of the default speed
-set, the g-g-V's tables, the lap itself on a 2 m mesh (best of 5, and per km), `--states` (the
-trims of every node); then the wall time of the command line, `cornerlab lap` with and without
-`--states`, including interpreter start and imports. Run by hand:
+set, the g-g-V's tables (best of 3), the lap itself on a 2 m mesh (best of 5, and per km),
+`--states` (the trims of every node); then the wall time of the command line, `cornerlab lap`
+with and without `--states`, including interpreter start and imports. Run by hand:
 `.venv/bin/python benchmarks/bench_lap.py`. Times are the best of the repeats; the machine's
 other load moves them, so compare the stages of one run.
 """
@@ -44,7 +44,10 @@ def main() -> None:
     scan, t_scan = timed(lambda: throttle_scan(vehicle))
     speeds = lap_speeds(scan.top_speed)
     (envelopes, notes), t_env = timed(lambda: compute_envelopes(vehicle, speeds))
-    ggv, t_tables = timed(lambda: ggv_from_envelopes(envelopes, scan, warnings=notes))
+    # The first build also imports scipy.interpolate: the best of three is the tables' cost.
+    builds = [timed(lambda: ggv_from_envelopes(envelopes, scan, warnings=notes)) for _ in range(3)]
+    ggv = builds[0][0]
+    t_tables = min(t for _, t in builds)
     laps = [timed(lambda: quasi_steady_lap(track, ggv)) for _ in range(LAP_REPEATS)]
     lap = laps[0][0]
     t_lap = min(t for _, t in laps)
@@ -57,7 +60,7 @@ def main() -> None:
         f"  envelopes ({len(envelopes)} of {speeds.size} speeds, 9 levels) {t_env:7.2f} s "
         f"({t_env / max(len(envelopes), 1):.2f} s per speed)"
     )
-    print(f"  g-g-V tables                           {t_tables * 1e3:7.1f} ms")
+    print(f"  g-g-V tables (best of 3)               {t_tables * 1e3:7.1f} ms")
     print(
         f"  lap (best of {LAP_REPEATS})                         {t_lap * 1e3:7.1f} ms "
         f"({t_lap * 1e3 / (track.length / 1000):.1f} ms per km, "
