@@ -122,7 +122,7 @@ def test_kind_and_body_errors(client: httpx.Client, setup_id: int) -> None:
     [error] = unknown.json()["detail"]
     assert (
         error["loc"] == ["body", "kind"]
-        and "ymd, solve, gg, wt, handling, sweep, lap" in error["msg"]
+        and "ymd, solve, gg, wt, handling, sweep, study, optimise, lap" in error["msg"]
     )
     missing = client.post("/api/jobs", json={"setup_id": setup_id, "params": YMD})
     assert missing.json()["detail"] == [
