@@ -174,7 +174,22 @@ def _gg_names(params: dict[str, Any]) -> tuple[str, ...]:
     for speed_kph in params["speed_kph"]:
         key = _speed_key(float(kph_to_mps(speed_kph)))
         names += [f"{limit}_limit_{key}_mps2" for limit in ("lateral", "drive", "braking")]
-    return tuple(names)
+    # The car's top speed (issue 17): a metric in km/h and a top-level key in m/s.
+    return (*names, "top_speed_kph", "top_speed_mps")
+
+
+def _lap_names(params: dict[str, Any]) -> tuple[str, ...]:
+    from cornerlab.lap import LIMITS
+
+    # Sector times depend on the track file, read only when the lap runs; these do not.
+    return (
+        "lap_time_s",
+        "max_speed_kph",
+        "min_speed_kph",
+        "mean_speed_kph",
+        *(f"time_share_{name}" for name in LIMITS),
+        "sweeps",
+    )
 
 
 @dataclass(frozen=True)
@@ -191,6 +206,7 @@ ANALYSES: dict[str, StudyAnalysis] = {
     "ymd": StudyAnalysis(_ymd_names),
     "solve": StudyAnalysis(_solve_names, point_scalars),
     "gg": StudyAnalysis(_gg_names),
+    "lap": StudyAnalysis(_lap_names),
 }
 """Analysis kinds a study or an optimisation can run. A kind whose result keeps its numbers in
 `metrics` or at its top level needs only the names, e.g.

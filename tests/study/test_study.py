@@ -103,6 +103,17 @@ def test_registry_names_are_the_outputs_of_real_results() -> None:
     gg_params = compute.check_params("gg", {"speed_kph": [100.0], "ax_levels": 1})
     gg = to_jsonable(compute.run("gg", vehicle, gg_params))
     assert set(ANALYSES["gg"].output_names(gg_params)) == set(ANALYSES["gg"].outputs(gg))
+    # A lap's outputs known before the run are all in its result; only the sector times, which
+    # depend on the track file, come on top.
+    skidpad = Path(__file__).resolve().parents[2] / "examples" / "tracks" / "skidpad.csv"
+    lap_params = compute.check_params(
+        "lap",
+        {"track_csv": skidpad.read_text(), "speeds_kph": [40.0, 80.0], "ax_levels": 1},
+    )
+    lap = to_jsonable(compute.run("lap", vehicle, lap_params))
+    names, found = set(ANALYSES["lap"].output_names(lap_params)), set(ANALYSES["lap"].outputs(lap))
+    assert names <= found
+    assert all(name.startswith("sector_") for name in found - names)
 
 
 def test_bar_grid_samples_equal_separate_cornerlab_ymd_runs(tmp_path: Path) -> None:
