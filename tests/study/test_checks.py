@@ -121,7 +121,11 @@ def test_parameters_valid_alone_but_not_together_name_the_sample() -> None:
             "outputs[0]",
             ["'max_grip' is not an output of ymd", "max_trim_ay_mps2"],
         ),
-        ({"analysis": {"kind": "lap_time"}}, "analysis.kind", ["must be one of gg, lap, solve, ymd"]),
+        (
+            {"analysis": {"kind": "lap_time"}},
+            "analysis.kind",
+            ["must be one of gg, lap, solve, ymd"],
+        ),
         ({"analysis": ymd_analysis(speed_kph=900.0)}, "analysis.params.speed_kph", ["[1, 500]"]),
         ({"design": "lhs"}, "samples", ["required for design lhs"]),
         ({"samples": 8}, "samples", ["is for the lhs and sobol designs"]),
