@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cornerlab import records
 from cornerlab.progress import Cancelled, Progress, check_cancelled
 from cornerlab.solver import STATUS_NAMES, THROTTLE_LIMIT, OperatingPoints, solve_points
 from cornerlab.solver.model import VehicleModel
@@ -394,10 +395,6 @@ def kinematic_beta(vehicle: Vehicle, steer: np.ndarray) -> np.ndarray:
     return np.arctan(vehicle.cg_to_rear_axle * np.tan(steer) / vehicle.wheelbase)
 
 
-def _slice(points: OperatingPoints, index: tuple) -> OperatingPoints:
-    return OperatingPoints(**{k: getattr(points, k)[index] for k in points.__dataclass_fields__})
-
-
 def _best_trim(
     grid: LevelLimit, points: OperatingPoints, vehicle: Vehicle, side: str
 ) -> TrimPoint | None:
@@ -454,7 +451,7 @@ def _solve_windows(model: VehicleModel, windows: list[LevelLimit]) -> None:
         accel = np.array([w.tangential_accel for w in group])[:, None, None]
         pts = solve_points(model, speed, beta, steer, tangential_accel=accel)
         for k, w in enumerate(group):
-            w.points = _slice(pts, (k,))
+            w.points = records.take(pts, k)
 
 
 def points_per_level() -> int:
@@ -1019,15 +1016,11 @@ def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) 
         res = best[j]
         side, at, _, lev = row.rows[m]
         row.rows[m] = (side, at, float(best_ay[j]), lev)
-        row.states[m] = _take_trim_point(res.points, j)
+        row.states[m] = records.take(res.points, j)
         row.throttle[m] = 1.0
         row.beta[m], row.steer[m] = float(res.beta[j]), float(res.steer[j])
         row.stability[m] = float(res.stability[j])
         row.tyre_warning[m] = bool(res.points.tyre_warning[j])
-
-
-def _take_trim_point(points: OperatingPoints, j: int) -> OperatingPoints:
-    return OperatingPoints(**{k: getattr(points, k)[j] for k in points.__dataclass_fields__})
 
 
 def _finish_envelope(
@@ -1043,13 +1036,7 @@ def _finish_envelope(
     """Saturations, limiting axles and the status of an envelope whose points are known."""
     states = [p for p in row.states if p is not None]
     if states:
-        stacked = OperatingPoints(
-            **{
-                f: np.stack([np.asarray(getattr(p, f)) for p in states])
-                for f in OperatingPoints.__dataclass_fields__
-            }
-        )
-        f_sat, r_sat = axle_saturation(vehicle, stacked)
+        f_sat, r_sat = axle_saturation(vehicle, records.stack(states))
         where = [m for m, p in enumerate(row.states) if p is not None]
         row.saturation_front[where], row.saturation_rear[where] = f_sat, r_sat
     axle = limiting_axle(row.saturation_front, row.saturation_rear)

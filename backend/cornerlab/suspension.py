@@ -18,6 +18,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cornerlab import records
+from cornerlab.newton import Near, Step
+from cornerlab.newton import newton as solve_newton
 from cornerlab.tables import Table1D, locate_many
 from cornerlab.vehicle import GRAVITY, AxleSuspension, Vehicle
 
@@ -426,46 +429,104 @@ class _AxleCharacteristic:
 
 
 TABLE_ITERATIONS = 40
-RESIDUAL_TOLERANCE = 1e-9
-"""Chassis equilibrium with tables: Newton steps until every residual is below 1e-9 (N, N m
-or m; a millionth of a newton-level force error on loads of kN)."""
+CHASSIS_TOLERANCE = np.array([1e-6, 1e-6, 1e-12, 1e-6, 1e-12, 1e-12, 1e-12])
+"""Chassis equilibrium with tables: converged when the moment and heave residuals are within a
+micro-newton(-metre) and the roll and ride-height ones (angles, lengths) within 1e-12, far below
+the outer solver's tolerance (1e-10 m g on forces); the rows of `ChassisSystem`."""
 
 
-def chassis_newton_step(j: dict[str, Any], b: np.ndarray) -> np.ndarray:
+@dataclass(frozen=True)
+class AxleJacobian:
+    """One axle's rows of the chassis Jacobian (its heave, roll and ride-height rows) and its
+    columns of the moment row. Unknowns per axle: suspension roll phi_s and bump z."""
+
+    heave_roll: np.ndarray
+    """d(heave)/d(phi_s): the spring moment's travel asymmetry [N/rad]."""
+    heave_bump: np.ndarray
+    """d(heave)/d(z): both springs' rate [N/m]."""
+    heave_ride_front: np.ndarray
+    """d(heave)/d(rh_F): the aero load change with the front ride height [N/m]."""
+    heave_ride_rear: np.ndarray
+    roll_roll: np.ndarray
+    """d(roll compliance)/d(phi_s) [-]."""
+    roll_bump: np.ndarray
+    """d(roll compliance)/d(z) [rad/m]."""
+    ride_front: np.ndarray
+    """d(this axle's ride height row)/d(rh_F) [-]."""
+    ride_rear: np.ndarray
+    """d(this axle's ride height row)/d(rh_R) [-]."""
+    moment_roll: np.ndarray
+    """d(moment balance)/d(phi_s) [N m/rad]."""
+    moment_bump: np.ndarray
+    """d(moment balance)/d(z) [N m/m]."""
+
+
+@dataclass(frozen=True)
+class ChassisJacobian:
+    """The Jacobian of `ChassisSystem`, entry by entry where it is not zero (the structure of
+    `chassis_newton_step`): rows moment, heave_F, roll_F, heave_R, roll_R, ride_F, ride_R over
+    the unknowns phi, phi_sF, z_F, phi_sR, z_R, rh_F, rh_R; d(roll_i)/d(phi) = -1 and
+    d(ride_i)/d(z_i) = 1 are implied."""
+
+    moment_phi: np.ndarray
+    """d(moment balance)/d(phi): the gravity term -m_s g d [N m/rad]."""
+    front: AxleJacobian
+    rear: AxleJacobian
+
+
+def chassis_newton_step(j: ChassisJacobian, b: np.ndarray) -> np.ndarray:
     """Solve the chassis Newton system J dx = b by eliminating its known sparsity.
 
-    Unknowns [phi, phi_sF, z_F, phi_sR, z_R, rh_F, rh_R]; `j["rc"]` is entry (r, c). The
-    structure (entries not given are zero, J20 = J40 = -1 and J52 = J64 = 1):
-    row 0 moment balance (phi, both axles' roll and bump), rows 1/3 heave (own axle, both ride
-    heights), rows 2/4 roll compliance (phi, own axle), rows 5/6 ride heights (own bump, both
-    ride heights). Eliminating ride heights, then roll per axle, then the two bumps leaves one
-    scalar equation in phi: about three times faster than a batched dense solve.
+    Unknowns [phi, phi_sF, z_F, phi_sR, z_R, rh_F, rh_R]; rows moment balance (phi, both axles'
+    roll and bump), heave per axle (own roll and bump, both ride heights), roll compliance per
+    axle (phi, own roll and bump), ride height per axle (own bump, both ride heights).
+    Eliminating ride heights, then roll per axle, then the two bumps leaves one scalar equation
+    in phi: about three times faster than a batched dense solve.
     """
+    f, r = j.front, j.rear
     b0, b1, b2, b3, b4, b5, b6 = (b[:, k] for k in range(7))
-    # Rows 5, 6: h = H^-1 (b56 - z).
-    det_h = j["55"] * j["66"] - j["56"] * j["65"]
-    h0f = (j["66"] * b5 - j["56"] * b6) / det_h
-    h0r = (j["55"] * b6 - j["65"] * b5) / det_h
-    gff, gfr = -j["66"] / det_h, j["56"] / det_h
-    grf, grr = j["65"] / det_h, -j["55"] / det_h
-    # Rows 2, 4: phi_s = (b + phi - J z) / J_ps.
-    # Rows 1, 3 then read c_F z_F + c_R z_R + c_phi phi = e.
-    c1f = -j["11"] * j["22"] / j["21"] + j["12"] + j["15"] * gff + j["16"] * grf
-    c1r = j["15"] * gfr + j["16"] * grr
-    c1p = j["11"] / j["21"]
-    e1 = b1 - j["11"] * b2 / j["21"] - j["15"] * h0f - j["16"] * h0r
-    c3r = -j["33"] * j["44"] / j["43"] + j["34"] + j["35"] * gfr + j["36"] * grr
-    c3f = j["35"] * gff + j["36"] * grf
-    c3p = j["33"] / j["43"]
-    e3 = b3 - j["33"] * b4 / j["43"] - j["35"] * h0f - j["36"] * h0r
+    # Ride-height rows: h = H^-1 (b56 - z).
+    det_h = f.ride_front * r.ride_rear - f.ride_rear * r.ride_front
+    h0f = (r.ride_rear * b5 - f.ride_rear * b6) / det_h
+    h0r = (f.ride_front * b6 - r.ride_front * b5) / det_h
+    gff, gfr = -r.ride_rear / det_h, f.ride_rear / det_h
+    grf, grr = r.ride_front / det_h, -f.ride_front / det_h
+    # Roll rows: phi_s = (b + phi - J z) / J_ps. The heave rows then read
+    # c_F z_F + c_R z_R + c_phi phi = e.
+    c1f = (
+        -f.heave_roll * f.roll_bump / f.roll_roll
+        + f.heave_bump
+        + f.heave_ride_front * gff
+        + f.heave_ride_rear * grf
+    )
+    c1r = f.heave_ride_front * gfr + f.heave_ride_rear * grr
+    c1p = f.heave_roll / f.roll_roll
+    e1 = b1 - f.heave_roll * b2 / f.roll_roll - f.heave_ride_front * h0f - f.heave_ride_rear * h0r
+    c3r = (
+        -r.heave_roll * r.roll_bump / r.roll_roll
+        + r.heave_bump
+        + r.heave_ride_front * gfr
+        + r.heave_ride_rear * grr
+    )
+    c3f = r.heave_ride_front * gff + r.heave_ride_rear * grf
+    c3p = r.heave_roll / r.roll_roll
+    e3 = b3 - r.heave_roll * b4 / r.roll_roll - r.heave_ride_front * h0f - r.heave_ride_rear * h0r
     det_m = c1f * c3r - c1r * c3f
     zf0, zfp = (c3r * e1 - c1r * e3) / det_m, (c1r * c3p - c3r * c1p) / det_m
     zr0, zrp = (c1f * e3 - c3f * e1) / det_m, (c3f * c1p - c1f * c3p) / det_m
-    pf0, pfp = (b2 - j["22"] * zf0) / j["21"], (1.0 - j["22"] * zfp) / j["21"]
-    pr0, prp = (b4 - j["44"] * zr0) / j["43"], (1.0 - j["44"] * zrp) / j["43"]
-    # Row 0: one equation in phi.
-    slope = j["00"] + j["01"] * pfp + j["02"] * zfp + j["03"] * prp + j["04"] * zrp
-    phi = (b0 - j["01"] * pf0 - j["02"] * zf0 - j["03"] * pr0 - j["04"] * zr0) / slope
+    pf0, pfp = (b2 - f.roll_bump * zf0) / f.roll_roll, (1.0 - f.roll_bump * zfp) / f.roll_roll
+    pr0, prp = (b4 - r.roll_bump * zr0) / r.roll_roll, (1.0 - r.roll_bump * zrp) / r.roll_roll
+    # The moment row: one equation in phi.
+    slope = (
+        j.moment_phi
+        + f.moment_roll * pfp
+        + f.moment_bump * zfp
+        + r.moment_roll * prp
+        + r.moment_bump * zrp
+    )
+    phi = (
+        b0 - f.moment_roll * pf0 - f.moment_bump * zf0 - r.moment_roll * pr0 - r.moment_bump * zr0
+    ) / slope
     zf, zr = zf0 + zfp * phi, zr0 + zrp * phi
     out = np.empty_like(b)
     out[:, 0] = phi
@@ -476,6 +537,391 @@ def chassis_newton_step(j: dict[str, Any], b: np.ndarray) -> np.ndarray:
     out[:, 5] = h0f + gff * zf + gfr * zr
     out[:, 6] = h0r + grf * zf + grr * zr
     return out
+
+
+@dataclass
+class ChassisEvaluation:
+    """The chassis equations at a state of k points (arrays (k,) or (k, 2) per axle, (k, 7) for
+    the residual)."""
+
+    residual: np.ndarray
+    """Rows moment, heave_F, roll_F, heave_R, roll_R, ride_F, ride_R [N m, N, rad, N, rad, m, m]."""
+    downforce_front: np.ndarray
+    downforce_rear: np.ndarray
+    drag: np.ndarray
+    longitudinal_transfer: np.ndarray
+    load_change: np.ndarray
+    """Axle load change from static, front and rear [N]."""
+    moment: np.ndarray
+    """Elastic moment of springs and bar per axle [N m]."""
+    roll_centre: np.ndarray
+    """Roll-centre height per axle [m]."""
+    roll_centre_slope: np.ndarray
+    """d(roll-centre height)/d(heave) per axle [-]."""
+    spring_slope_left: np.ndarray
+    spring_slope_right: np.ndarray
+    arb_slope: np.ndarray
+    aero_slope: np.ndarray
+    """(k, 6): d(downforce_F, downforce_R, drag)/d(rh_F, rh_R), in that order [N/m]."""
+    roll_arm: np.ndarray
+    """d = h_s - h_ra at the solved roll-centre heights [m]."""
+    clamped: np.ndarray
+
+
+class ChassisSystem:
+    """The chassis equilibrium with tables (nonlinear springs, anti-roll bars, roll-centre
+    migration, aero map at the solved ride heights) of M points as a `NewtonSystem`
+    (cornerlab.newton).
+
+    Unknowns u = [phi, phi_sF, z_F, phi_sR, z_R, rh_F, rh_R]: per axle the suspension roll phi_s
+    and bump z (S(z - phi_s t/2) + S(z + phi_s t/2) = dF_axle; elastic moment
+    M = (S_R - S_L) t/2 + A(phi_s) through tyres and chassis segment in series,
+    phi = phi_s + c M + 2 (dF_u + dF_g) / (k_t t), the tyres deflected by the whole transfer),
+    the body roll phi (M_F + M_R = m_s ay d + m_s g d phi) and the two ride heights
+    (rh = rh_static - z - dF/(2 k_t), the aero map read at rh). The Jacobian is analytic
+    (`ChassisJacobian`), the step a structured elimination (`chassis_newton_step`).
+    """
+
+    def __init__(
+        self,
+        vehicle: Vehicle,
+        ax: np.ndarray,
+        ay: np.ndarray,
+        speed: np.ndarray,
+        cos_beta: np.ndarray,
+        tyre_compliance: bool,
+        roll_centre_force: tuple[np.ndarray, np.ndarray] | None,
+    ) -> None:
+        self.vehicle = vehicle
+        self.ax, self.ay, self.cos_beta = ax, ay, cos_beta
+        self.tyre_compliance = tyre_compliance
+        self.roll_centre_force_given = roll_centre_force
+        m = vehicle.mass
+        length = vehicle.wheelbase
+        a = m.cg_to_front_axle
+        b = length - a
+        self.length = length
+        self.tracks = (vehicle.front.track, vehicle.rear.track)
+        tf, tr = self.tracks
+        self.q = 0.5 * vehicle.aero.air_density * speed * speed
+        self.hp = vehicle.aero.centre_of_pressure_height
+        self.static = (m.total * GRAVITY * b / length, m.total * GRAVITY * a / length)
+        self.kt = vehicle.tyres.vertical_stiffness if tyre_compliance else np.inf
+        g = vehicle.geometry
+        self.rh_static = (
+            g.static_ride_height_front if g.static_ride_height_front is not None else 0.0,
+            g.static_ride_height_rear if g.static_ride_height_rear is not None else 0.0,
+        )
+        self.ride_height_known = (
+            g.static_ride_height_front is not None and g.static_ride_height_rear is not None
+        )
+        s = sprung_mass(vehicle)
+        self.sprung = s
+        ms_axle = (
+            s.mass * (length - s.cg_to_front_axle) / length,
+            s.mass * s.cg_to_front_axle / length,
+        )
+        self.chars = (_AxleCharacteristic(vehicle.front), _AxleCharacteristic(vehicle.rear))
+        compliance = [0.0, 0.0]
+        kc = vehicle.chassis_torsional_stiffness
+        for i, axle in enumerate((vehicle.front, vehicle.rear)):
+            if tyre_compliance:
+                compliance[i] += 1.0 / tyre_roll_stiffness(
+                    vehicle.tyres.vertical_stiffness, axle.track
+                )
+            if kc is not None:
+                arm = s.cg_to_front_axle if i == 0 else length - s.cg_to_front_axle
+                compliance[i] += arm / (kc * length)
+        self.compliance = compliance
+        self.inertia_transfer = m.total * ax * m.cg_height / length
+        self.unsprung = (
+            m.unsprung_front * ay * m.unsprung_cg_height_front / tf,
+            m.unsprung_rear * ay * m.unsprung_cg_height_rear / tr,
+        )
+        # Axle roll on the tyres per newton of transfer to the right wheel, 2 / (k_t t)
+        # [rad/N]: the tyres deflect by the whole load change, unsprung and geometric transfer
+        # included.
+        self.tyre_roll_per_transfer = (2.0 / (self.kt * tf), 2.0 / (self.kt * tr))
+        self.rc_force = (
+            (ms_axle[0] * ay, ms_axle[1] * ay) if roll_centre_force is None else roll_centre_force
+        )
+
+    # -- aero ---------------------------------------------------------------------------------
+    def _aero(self, rh_f: np.ndarray, rh_r: np.ndarray, index: np.ndarray) -> tuple[Any, ...]:
+        """Downforce per axle, drag, their ride-height derivatives (k, 6), clamped mask."""
+        aero = self.vehicle.aero
+        q = self.q[index]
+        n = index.size
+        if aero.map is None:
+            dff = q * aero.downforce_area * aero.balance_front
+            dfr = q * aero.downforce_area * (1.0 - aero.balance_front)
+            return dff, dfr, q * aero.drag_area, np.zeros((n, 6)), np.zeros(n, dtype=bool)
+        amap = aero.map
+        tables = [amap.downforce_area, amap.balance_front]
+        if amap.drag_area is not None:
+            tables.append(amap.drag_area)
+        located, out = locate_many(tables, rh_f, rh_r)
+        cla, bal = located[0].value(), located[1].value()
+        cda = located[2].value() if amap.drag_area is not None else np.full(n, aero.drag_area)
+        dcla, dbal = located[0].gradient(), located[1].gradient()
+        dcda = located[2].gradient() if amap.drag_area is not None else (0.0 * cla,) * 2
+        slopes = np.stack(
+            [q * (dcla[k] * bal + cla * dbal[k]) for k in range(2)]
+            + [q * (dcla[k] * (1.0 - bal) - cla * dbal[k]) for k in range(2)]
+            + [q * dcda[k] for k in range(2)],
+            axis=-1,
+        )
+        return q * cla * bal, q * cla * (1.0 - bal), q * cda, slopes, out
+
+    # -- NewtonSystem -------------------------------------------------------------------------
+    def initial_state(self, warm: LoadState | None) -> np.ndarray:
+        """Unknowns (M, 7) from a nearby solution `warm`, else from the linear solution."""
+        n = self.ax.size
+        rh_static = self.rh_static
+        u = np.empty((n, 7))
+        if warm is not None:
+            u[:, 0] = warm.roll
+            u[:, 1] = warm.suspension_roll_front
+            u[:, 2] = warm.wheel_travel[:, :2].mean(axis=1)
+            u[:, 3] = warm.suspension_roll_rear
+            u[:, 4] = warm.wheel_travel[:, 2:].mean(axis=1)
+            u[:, 5] = rh_static[0] + warm.heave_front
+            u[:, 6] = rh_static[1] + warm.heave_rear
+            return u
+        index = np.arange(n)
+        dff, dfr, drag, _, _ = self._aero(np.full(n, rh_static[0]), np.full(n, rh_static[1]), index)
+        lin = wheel_loads(
+            self.vehicle,
+            self.ax,
+            self.ay,
+            dff,
+            dfr,
+            drag * self.cos_beta,
+            tyre_compliance=self.tyre_compliance,
+            roll_centre_force=self.roll_centre_force_given,
+        )
+        u[:, 0] = lin.roll
+        u[:, 1] = lin.suspension_roll_front
+        u[:, 2] = lin.wheel_travel[:, :2].mean(axis=1)
+        u[:, 3] = lin.suspension_roll_rear
+        u[:, 4] = lin.wheel_travel[:, 2:].mean(axis=1)
+        u[:, 5] = rh_static[0] + lin.heave_front
+        u[:, 6] = rh_static[1] + lin.heave_rear
+        return u
+
+    def evaluate(
+        self, u: np.ndarray, index: np.ndarray, near: Near[ChassisEvaluation] | None
+    ) -> ChassisEvaluation:
+        s, length = self.sprung, self.length
+        ay, cos_beta = self.ay[index], self.cos_beta[index]
+        n = index.size
+        phi = u[:, 0]
+        dff, dfr, drag, aero_slope, aero_out = self._aero(u[:, 5], u[:, 6], index)
+        long_transfer = self.inertia_transfer[index] + drag * cos_beta * self.hp / length
+        change = (dff - long_transfer, dfr + long_transfer)
+        res = np.empty((n, 7))
+        clamped = aero_out.copy()
+        per_axle: list[tuple[np.ndarray, ...]] = []
+        for i in range(2):
+            t = self.tracks[i]
+            ps, z = u[:, 1 + 2 * i], u[:, 2 + 2 * i]
+            sl, dsl, o1 = self.chars[i].spring(z - 0.5 * t * ps)
+            sr, dsr, o2 = self.chars[i].spring(z + 0.5 * t * ps)
+            ab, dab, o3 = self.chars[i].arb(ps)
+            h_rc, dh_rc, o4 = self.chars[i].roll_centre(z)
+            clamped |= o1 | o2 | o3 | o4
+            moment = (sr - sl) * t / 2.0 + ab
+            row = 1 + 2 * i
+            res[:, row] = sl + sr - change[i]
+            direct = self.unsprung[i][index] + self.rc_force[i][index] * h_rc / t
+            res[:, row + 1] = (
+                ps + self.compliance[i] * moment + self.tyre_roll_per_transfer[i] * direct - phi
+            )
+            # Ride height: static less suspension bump less tyre deflection.
+            res[:, 5 + i] = u[:, 5 + i] - (self.rh_static[i] - z - change[i] / (2.0 * self.kt))
+            per_axle.append((moment, h_rc, dh_rc, dsl, dsr, dab))
+        rc = (per_axle[0][1], per_axle[1][1])
+        h_ra = rc[0] + (rc[1] - rc[0]) * s.cg_to_front_axle / length
+        d = s.cg_height - h_ra
+        moments = (per_axle[0][0], per_axle[1][0])
+        res[:, 0] = moments[0] + moments[1] - s.mass * GRAVITY * d * phi - s.mass * ay * d
+
+        def axles(k: int) -> np.ndarray:
+            return np.stack([per_axle[0][k], per_axle[1][k]], axis=-1)
+
+        return ChassisEvaluation(
+            residual=res,
+            downforce_front=dff,
+            downforce_rear=dfr,
+            drag=drag,
+            longitudinal_transfer=long_transfer,
+            load_change=np.stack(change, axis=-1),
+            moment=axles(0),
+            roll_centre=axles(1),
+            roll_centre_slope=axles(2),
+            spring_slope_left=axles(3),
+            spring_slope_right=axles(4),
+            arb_slope=axles(5),
+            aero_slope=aero_slope,
+            roll_arm=d,
+            clamped=clamped,
+        )
+
+    def norm(self, evaluation: ChassisEvaluation) -> np.ndarray:
+        """The largest residual over its tolerance: below 1 exactly where every row is within
+        CHASSIS_TOLERANCE (inf where not finite)."""
+        res = np.abs(evaluation.residual)
+        inside = np.all(res < CHASSIS_TOLERANCE, axis=1)
+        with np.errstate(invalid="ignore"):
+            ratio = np.max(res / CHASSIS_TOLERANCE, axis=1)
+        ratio = np.where(np.isfinite(ratio), ratio, np.inf)
+        return np.where(inside, np.minimum(ratio, 0.5), np.maximum(ratio, 1.0))
+
+    def jacobian(
+        self, u: np.ndarray, evaluation: ChassisEvaluation, index: np.ndarray
+    ) -> ChassisJacobian:
+        s, length, kt = self.sprung, self.length, self.kt
+        ev = evaluation
+        phi = u[:, 0]
+        ay, cos_beta = self.ay[index], self.cos_beta[index]
+        grads = [ev.aero_slope[:, k] for k in range(6)]
+        # d(change)/d(rh_F), d(change)/d(rh_R) for each axle.
+        dlong = (grads[4] * cos_beta * self.hp / length, grads[5] * cos_beta * self.hp / length)
+        dchange = (
+            (grads[0] - dlong[0], grads[1] - dlong[1]),
+            (grads[2] + dlong[0], grads[3] + dlong[1]),
+        )
+        axles = []
+        for i in range(2):
+            t = self.tracks[i]
+            dsl, dsr, dab = (
+                ev.spring_slope_left[:, i],
+                ev.spring_slope_right[:, i],
+                ev.arb_slope[:, i],
+            )
+            rc_slope = ev.roll_centre_slope[:, i]
+            dm_dps = (dsr + dsl) * t * t / 4.0 + dab
+            dm_dz = (dsr - dsl) * t / 2.0
+            # The roll arm d = h_s - h_ra moves with heave where a roll-centre table is given.
+            share = s.cg_to_front_axle / length if i == 1 else 1.0 - s.cg_to_front_axle / length
+            axles.append(
+                AxleJacobian(
+                    heave_roll=dm_dz,
+                    heave_bump=dsl + dsr,
+                    heave_ride_front=-dchange[i][0],
+                    heave_ride_rear=-dchange[i][1],
+                    roll_roll=1.0 + self.compliance[i] * dm_dps,
+                    roll_bump=(
+                        self.compliance[i] * dm_dz
+                        + self.tyre_roll_per_transfer[i] * self.rc_force[i][index] * rc_slope / t
+                    ),
+                    ride_front=(1.0 if i == 0 else 0.0) + dchange[i][0] / (2.0 * kt),
+                    ride_rear=(1.0 if i == 1 else 0.0) + dchange[i][1] / (2.0 * kt),
+                    moment_roll=dm_dps,
+                    moment_bump=dm_dz + s.mass * (GRAVITY * phi + ay) * share * rc_slope,
+                )
+            )
+        return ChassisJacobian(
+            moment_phi=-s.mass * GRAVITY * ev.roll_arm, front=axles[0], rear=axles[1]
+        )
+
+    def step(self, u: np.ndarray, evaluation: ChassisEvaluation, index: np.ndarray) -> Step:
+        return Step(chassis_newton_step(self.jacobian(u, evaluation, index), -evaluation.residual))
+
+    # -- outputs ------------------------------------------------------------------------------
+    def load_state(self, u: np.ndarray, ev: ChassisEvaluation) -> LoadState:
+        """Wheel loads and attitude at the state u with its evaluation `ev`."""
+        tf, tr = self.tracks
+        n = u.shape[0]
+        change = ev.load_change
+        fz_axle = (self.static[0] + change[:, 0], self.static[1] + change[:, 1])
+        elastic = (ev.moment[:, 0] / tf, ev.moment[:, 1] / tr)
+        geometric = (
+            self.rc_force[0] * ev.roll_centre[:, 0] / tf,
+            self.rc_force[1] * ev.roll_centre[:, 1] / tr,
+        )
+        fz, lift, tipped = _distribute(
+            fz_axle[0],
+            fz_axle[1],
+            self.unsprung[0] + geometric[0] + elastic[0],
+            self.unsprung[1] + geometric[1] + elastic[1],
+            tf,
+            tr,
+        )
+        travel = np.stack(
+            [
+                u[:, 2] - 0.5 * tf * u[:, 1],
+                u[:, 2] + 0.5 * tf * u[:, 1],
+                u[:, 4] - 0.5 * tr * u[:, 3],
+                u[:, 4] + 0.5 * tr * u[:, 3],
+            ],
+            axis=-1,
+        )
+        known = self.ride_height_known
+        return LoadState(
+            fz=fz,
+            roll=u[:, 0],
+            suspension_roll_front=u[:, 1],
+            suspension_roll_rear=u[:, 3],
+            heave_front=u[:, 5] - self.rh_static[0],
+            heave_rear=u[:, 6] - self.rh_static[1],
+            wheel_travel=travel,
+            unsprung_front=self.unsprung[0],
+            unsprung_rear=self.unsprung[1],
+            geometric_front=geometric[0],
+            geometric_rear=geometric[1],
+            elastic_front=elastic[0],
+            elastic_rear=elastic[1],
+            longitudinal_transfer=ev.longitudinal_transfer,
+            axle_load_front=fz_axle[0],
+            axle_load_rear=fz_axle[1],
+            wheel_lift=lift,
+            tipped=tipped,
+            table_clamped=ev.clamped,
+            downforce_front=ev.downforce_front,
+            downforce_rear=ev.downforce_rear,
+            drag=ev.drag,
+            ride_height_front=u[:, 5] if known else np.full(n, np.nan),
+            ride_height_rear=u[:, 6] if known else np.full(n, np.nan),
+        )
+
+
+def _linear_chassis(
+    vehicle: Vehicle,
+    ax: np.ndarray,
+    ay: np.ndarray,
+    speed: np.ndarray,
+    cos_beta: np.ndarray,
+    tyre_compliance: bool,
+    roll_centre_force: tuple[np.ndarray, np.ndarray] | None,
+) -> LoadState:
+    """The chassis without tables or an aero map: the closed form `wheel_loads` with the aero
+    loads at speed."""
+    aero = vehicle.aero
+    q = 0.5 * aero.air_density * speed * speed
+    drag = q * aero.drag_area
+    dff = q * aero.downforce_area * aero.balance_front
+    dfr = q * aero.downforce_area * (1.0 - aero.balance_front)
+    state = wheel_loads(
+        vehicle,
+        ax,
+        ay,
+        dff,
+        dfr,
+        drag * cos_beta,
+        tyre_compliance=tyre_compliance,
+        roll_centre_force=roll_centre_force,
+    )
+    return dataclasses.replace(
+        state,
+        downforce_front=dff,
+        downforce_rear=dfr,
+        drag=drag,
+        ride_height_front=_static_plus(
+            vehicle.geometry.static_ride_height_front, state.heave_front
+        ),
+        ride_height_rear=_static_plus(vehicle.geometry.static_ride_height_rear, state.heave_rear),
+    )
 
 
 def chassis_loads(
@@ -492,270 +938,32 @@ def chassis_loads(
     """The solver's chassis equilibrium: wheel loads, attitude and aero loads at steady
     accelerations (flat arrays of M points).
 
-    Without tables or an aero map this is the closed form `wheel_loads`. Otherwise (nonlinear
-    springs, anti-roll bars, roll-centre migration, aero map at the solved ride heights) a
-    batched 7 x 7 Newton iteration solves, per axle, the suspension roll phi_s and bump z
-    (S(z - phi_s t/2) + S(z + phi_s t/2) = dF_axle; elastic moment
-    M = (S_R - S_L) t/2 + A(phi_s) through tyres and chassis segment in series,
-    phi = phi_s + c M + 2 (dF_u + dF_g) / (k_t t), the tyres deflected by the whole transfer), the
-    body roll phi (M_F + M_R = m_s ay d + m_s g d phi) and the two ride
-    heights (rh = rh_static - z - dF/(2 k_t), the aero map read at rh). It starts from `warm`
-    (a nearby solution, as in the outer Newton's perturbations) or from the linear solution.
-    `roll_centre_force` replaces each axle's share of the sprung inertia force m_s,axle ay as the
-    lateral force through its roll centre [N] (see `wheel_loads`).
+    Without tables or an aero map this is the closed form `wheel_loads`. Otherwise the batched
+    7 x 7 Newton iteration of `ChassisSystem` (full steps, every point until all have
+    converged), from `warm` (a nearby solution, as in the outer Newton's perturbations) or from
+    the linear solution. `roll_centre_force` replaces each axle's share of the sprung inertia
+    force m_s,axle ay as the lateral force through its roll centre [N] (see `wheel_loads`).
     """
-    aero = vehicle.aero
-    q = 0.5 * aero.air_density * speed * speed
-    has_map = aero.map is not None
-    if not has_map and not has_suspension_tables(vehicle):
-        drag = q * aero.drag_area
-        dff = q * aero.downforce_area * aero.balance_front
-        dfr = q * aero.downforce_area * (1.0 - aero.balance_front)
-        state = wheel_loads(
-            vehicle,
-            ax,
-            ay,
-            dff,
-            dfr,
-            drag * cos_beta,
-            tyre_compliance=tyre_compliance,
-            roll_centre_force=roll_centre_force,
-        )
-        return dataclasses.replace(
-            state,
-            downforce_front=dff,
-            downforce_rear=dfr,
-            drag=drag,
-            ride_height_front=_static_plus(
-                vehicle.geometry.static_ride_height_front, state.heave_front
-            ),
-            ride_height_rear=_static_plus(
-                vehicle.geometry.static_ride_height_rear, state.heave_rear
-            ),
-        )
-
-    m = vehicle.mass
-    length = vehicle.wheelbase
-    a = m.cg_to_front_axle
-    b = length - a
-    n = ax.size
-    tf, tr = vehicle.front.track, vehicle.rear.track
-    hp = aero.centre_of_pressure_height
-    static = (m.total * GRAVITY * b / length, m.total * GRAVITY * a / length)
-    kt = vehicle.tyres.vertical_stiffness if tyre_compliance else np.inf
-    g = vehicle.geometry
-    rh_static = (
-        g.static_ride_height_front if g.static_ride_height_front is not None else 0.0,
-        g.static_ride_height_rear if g.static_ride_height_rear is not None else 0.0,
+    if vehicle.aero.map is None and not has_suspension_tables(vehicle):
+        return _linear_chassis(vehicle, ax, ay, speed, cos_beta, tyre_compliance, roll_centre_force)
+    system = ChassisSystem(vehicle, ax, ay, speed, cos_beta, tyre_compliance, roll_centre_force)
+    result = solve_newton(
+        system,
+        system.initial_state(warm),
+        tolerance=1.0,
+        max_iterations=TABLE_ITERATIONS,
+        damping="line_search",
+        halvings=0,
+        active_set=False,
     )
-    s = sprung_mass(vehicle)
-    ms_axle = (
-        s.mass * (length - s.cg_to_front_axle) / length,
-        s.mass * s.cg_to_front_axle / length,
-    )
-    chars = (_AxleCharacteristic(vehicle.front), _AxleCharacteristic(vehicle.rear))
-    tracks = (tf, tr)
-    compliance = [0.0, 0.0]
-    kc = vehicle.chassis_torsional_stiffness
-    for i, axle in enumerate((vehicle.front, vehicle.rear)):
-        if tyre_compliance:
-            compliance[i] += 1.0 / tyre_roll_stiffness(vehicle.tyres.vertical_stiffness, axle.track)
-        if kc is not None:
-            arm = s.cg_to_front_axle if i == 0 else length - s.cg_to_front_axle
-            compliance[i] += arm / (kc * length)
-    inertia_transfer = m.total * ax * m.cg_height / length
-    unsprung = (
-        m.unsprung_front * ay * m.unsprung_cg_height_front / tf,
-        m.unsprung_rear * ay * m.unsprung_cg_height_rear / tr,
-    )
-    # Axle roll on the tyres per newton of transfer to the right wheel, 2 / (k_t t) [rad/N]: the
-    # tyres deflect by the whole load change, unsprung and geometric transfer included.
-    tyre_roll_per_transfer = (2.0 / (kt * tf), 2.0 / (kt * tr))
-    rc_force = (
-        (ms_axle[0] * ay, ms_axle[1] * ay) if roll_centre_force is None else roll_centre_force
-    )
-
-    def aero_at(rh_f: np.ndarray, rh_r: np.ndarray):  # type: ignore[no-untyped-def]
-        """Downforce per axle, drag, a function giving their ride-height derivatives (only
-        computed when a Newton step needs them), clamped mask."""
-        if not has_map:
-            zero = np.zeros(n)
-            dff = q * aero.downforce_area * aero.balance_front
-            dfr = q * aero.downforce_area * (1.0 - aero.balance_front)
-            return dff, dfr, q * aero.drag_area, lambda: (zero,) * 6, np.zeros(n, dtype=bool)
-        amap = aero.map
-        assert amap is not None
-        tables = [amap.downforce_area, amap.balance_front]
-        if amap.drag_area is not None:
-            tables.append(amap.drag_area)
-        located, out = locate_many(tables, rh_f, rh_r)
-        cla, bal = located[0].value(), located[1].value()
-        cda = located[2].value() if amap.drag_area is not None else np.full(n, aero.drag_area)
-
-        def grads() -> tuple[np.ndarray, ...]:
-            dcla, dbal = located[0].gradient(), located[1].gradient()
-            dcda = located[2].gradient() if amap.drag_area is not None else (0.0 * cla,) * 2
-            return (
-                tuple(q * (dcla[k] * bal + cla * dbal[k]) for k in range(2))
-                + tuple(q * (dcla[k] * (1.0 - bal) - cla * dbal[k]) for k in range(2))
-                + tuple(q * dcda[k] for k in range(2))
-            )
-
-        return q * cla * bal, q * cla * (1.0 - bal), q * cda, grads, out
-
-    # Unknowns: [phi, phi_sF, z_F, phi_sR, z_R, rh_F, rh_R].
-    u = np.empty((n, 7))
-    if warm is not None:
-        u[:, 0] = warm.roll
-        u[:, 1] = warm.suspension_roll_front
-        u[:, 2] = warm.wheel_travel[:, :2].mean(axis=1)
-        u[:, 3] = warm.suspension_roll_rear
-        u[:, 4] = warm.wheel_travel[:, 2:].mean(axis=1)
-        u[:, 5] = rh_static[0] + warm.heave_front
-        u[:, 6] = rh_static[1] + warm.heave_rear
-    else:
-        dff, dfr, drag, _, _ = aero_at(np.full(n, rh_static[0]), np.full(n, rh_static[1]))
-        lin = wheel_loads(
-            vehicle,
-            ax,
-            ay,
-            dff,
-            dfr,
-            drag * cos_beta,
-            tyre_compliance=tyre_compliance,
-            roll_centre_force=roll_centre_force,
-        )
-        u[:, 0] = lin.roll
-        u[:, 1] = lin.suspension_roll_front
-        u[:, 2] = lin.wheel_travel[:, :2].mean(axis=1)
-        u[:, 3] = lin.suspension_roll_rear
-        u[:, 4] = lin.wheel_travel[:, 2:].mean(axis=1)
-        u[:, 5] = rh_static[0] + lin.heave_front
-        u[:, 6] = rh_static[1] + lin.heave_rear
-    h_s = s.cg_height
-    # Converged when forces and moments are within a micro-newton(-metre) and angles and
-    # lengths within 1e-12: far below the outer solver's tolerance (1e-10 m g on forces).
-    tolerance = np.array([1e-6, 1e-6, 1e-12, 1e-6, 1e-12, 1e-12, 1e-12])
-    for iteration in range(TABLE_ITERATIONS + 1):
-        phi = u[:, 0]
-        dff, dfr, drag, gradients, aero_out = aero_at(u[:, 5], u[:, 6])
-        long_transfer = inertia_transfer + drag * cos_beta * hp / length
-        change = (dff - long_transfer, dfr + long_transfer)
-        res = np.empty((n, 7))
-        moments = []
-        rc = []
-        rc_slope = []
-        clamped = aero_out.copy()
-        partials = []
-        for i in range(2):
-            t = tracks[i]
-            ps, z = u[:, 1 + 2 * i], u[:, 2 + 2 * i]
-            sl, dsl, o1 = chars[i].spring(z - 0.5 * t * ps)
-            sr, dsr, o2 = chars[i].spring(z + 0.5 * t * ps)
-            ab, dab, o3 = chars[i].arb(ps)
-            h_rc, dh_rc, o4 = chars[i].roll_centre(z)
-            clamped |= o1 | o2 | o3 | o4
-            rc.append(h_rc)
-            rc_slope.append(dh_rc)
-            moment = (sr - sl) * t / 2.0 + ab
-            moments.append(moment)
-            partials.append((dsl, dsr, dab))
-            row = 1 + 2 * i
-            res[:, row] = sl + sr - change[i]
-            direct = unsprung[i] + rc_force[i] * h_rc / t
-            res[:, row + 1] = ps + compliance[i] * moment + tyre_roll_per_transfer[i] * direct - phi
-            # Ride height: static less suspension bump less tyre deflection.
-            res[:, 5 + i] = u[:, 5 + i] - (rh_static[i] - z - change[i] / (2.0 * kt))
-        h_ra = rc[0] + (rc[1] - rc[0]) * s.cg_to_front_axle / length
-        d = h_s - h_ra
-        res[:, 0] = moments[0] + moments[1] - s.mass * GRAVITY * d * phi - s.mass * ay * d
-        if iteration == TABLE_ITERATIONS or np.all(np.abs(res) < tolerance):
-            break
-        # d(change)/d(rh_F), d(change)/d(rh_R) for each axle.
-        grads = gradients()
-        dlong = (grads[4] * cos_beta * hp / length, grads[5] * cos_beta * hp / length)
-        dchange = (
-            (grads[0] - dlong[0], grads[1] - dlong[1]),
-            (grads[2] + dlong[0], grads[3] + dlong[1]),
-        )
-        entries: dict[str, Any] = {"00": -s.mass * GRAVITY * d}
-        for i in range(2):
-            t = tracks[i]
-            dsl, dsr, dab = partials[i]
-            dm_dps = (dsr + dsl) * t * t / 4.0 + dab
-            dm_dz = (dsr - dsl) * t / 2.0
-            heave, roll, ride = ("1", "2", "5") if i == 0 else ("3", "4", "6")
-            col_ps, col_z = str(1 + 2 * i), str(2 + 2 * i)
-            entries[heave + col_ps] = dm_dz
-            entries[heave + col_z] = dsl + dsr
-            entries[heave + "5"] = -dchange[i][0]
-            entries[heave + "6"] = -dchange[i][1]
-            entries[roll + col_ps] = 1.0 + compliance[i] * dm_dps
-            entries[roll + col_z] = (
-                compliance[i] * dm_dz + tyre_roll_per_transfer[i] * rc_force[i] * rc_slope[i] / t
-            )
-            entries[ride + "5"] = (1.0 if i == 0 else 0.0) + dchange[i][0] / (2.0 * kt)
-            entries[ride + "6"] = (1.0 if i == 1 else 0.0) + dchange[i][1] / (2.0 * kt)
-            entries["0" + col_ps] = dm_dps
-            # The roll arm d = h_s - h_ra moves with heave where a roll-centre table is given.
-            share = s.cg_to_front_axle / length if i == 1 else 1.0 - s.cg_to_front_axle / length
-            entries["0" + col_z] = dm_dz + s.mass * (GRAVITY * phi + ay) * share * rc_slope[i]
-        u += chassis_newton_step(entries, -res)
-
-    # Outputs from the last evaluated state (the loop exits before stepping).
-    phi = u[:, 0]
-    fz_axle = (static[0] + change[0], static[1] + change[1])
-    elastic = [moments[0] / tf, moments[1] / tr]
-    geometric = (rc_force[0] * rc[0] / tf, rc_force[1] * rc[1] / tr)
-    fz, lift, tipped = _distribute(
-        fz_axle[0],
-        fz_axle[1],
-        unsprung[0] + geometric[0] + elastic[0],
-        unsprung[1] + geometric[1] + elastic[1],
-        tf,
-        tr,
-    )
-    travel = np.stack(
-        [
-            u[:, 2] - 0.5 * tf * u[:, 1],
-            u[:, 2] + 0.5 * tf * u[:, 1],
-            u[:, 4] - 0.5 * tr * u[:, 3],
-            u[:, 4] + 0.5 * tr * u[:, 3],
-        ],
-        axis=-1,
-    )
-    known = g.static_ride_height_front is not None and g.static_ride_height_rear is not None
-    state = LoadState(
-        fz=fz,
-        roll=phi,
-        suspension_roll_front=u[:, 1],
-        suspension_roll_rear=u[:, 3],
-        heave_front=u[:, 5] - rh_static[0],
-        heave_rear=u[:, 6] - rh_static[1],
-        wheel_travel=travel,
-        unsprung_front=unsprung[0],
-        unsprung_rear=unsprung[1],
-        geometric_front=geometric[0],
-        geometric_rear=geometric[1],
-        elastic_front=elastic[0],
-        elastic_rear=elastic[1],
-        longitudinal_transfer=long_transfer,
-        axle_load_front=fz_axle[0],
-        axle_load_rear=fz_axle[1],
-        wheel_lift=lift,
-        tipped=tipped,
-        table_clamped=clamped,
-        downforce_front=dff,
-        downforce_rear=dfr,
-        drag=drag,
-        ride_height_front=u[:, 5] if known else np.full(n, np.nan),
-        ride_height_rear=u[:, 6] if known else np.full(n, np.nan),
-    )
+    final = result.evaluation
+    if final is None:  # no points
+        final = system.evaluate(result.x, np.arange(0), None)
+    state = system.load_state(result.x, final)
     # A warm start can land where a clamped table is flat (no stiffness) and the iteration
     # does not recover: those points start again from the linear solution.
-    failed = ~np.all(np.isfinite(res) & (np.abs(res) < tolerance), axis=1)
-    if warm is not None and np.any(failed):
-        idx = np.flatnonzero(failed)
+    if warm is not None and not np.all(result.converged):
+        idx = np.flatnonzero(~result.converged)
         again = chassis_loads(
             vehicle,
             ax[idx],
@@ -767,12 +975,7 @@ def chassis_loads(
             if roll_centre_force is None
             else (roll_centre_force[0][idx], roll_centre_force[1][idx]),
         )
-        values = {}
-        for f in dataclasses.fields(state):
-            merged = getattr(state, f.name).copy()
-            merged[idx] = getattr(again, f.name)
-            values[f.name] = merged
-        state = LoadState(**values)
+        state = records.scatter(state, idx, again)
     return state
 
 

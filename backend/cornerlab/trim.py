@@ -26,10 +26,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cornerlab import records
+from cornerlab.newton import Near, Step
+from cornerlab.newton import newton as solve_newton
 from cornerlab.solver import CONVERGED, OperatingPoints, solve_points
 from cornerlab.solver.model import VehicleModel
-from cornerlab.solver.newton import Near, Step
-from cornerlab.solver.newton import newton as solve_newton
 from cornerlab.vehicle import GRAVITY, Vehicle
 from cornerlab.ymd import trim_line
 
@@ -142,7 +142,7 @@ class _TrimEvaluation:
 
 
 class _TrimSystem:
-    """The trim of k targets as a `NewtonSystem` (solver.newton): one evaluation solves each
+    """The trim of k targets as a `NewtonSystem` (cornerlab.newton): one evaluation solves each
     target's operating point and two perturbed copies in one batch, which also gives the
     Jacobian; the step is the 2 x 2 Newton step capped at MAX_STEP."""
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cornerlab import records
 from cornerlab.progress import Cancelled, Progress, check_cancelled
 from cornerlab.solver import OperatingPoints, solve_points
 from cornerlab.solver.core import Method
@@ -215,22 +216,10 @@ def yaw_moment_diagram(
         )
         if progress is not None:
             progress(min(start + rows, b.size) / b.size * 0.99)
-    pts = concatenate_points(parts) if len(parts) > 1 else parts[0]
+    pts = records.concat(parts) if len(parts) > 1 else parts[0]
     metrics = ymd_metrics(b, d, pts, vehicle, speed)
     _refine(model, metrics, b, d, pts, speed, throttle, tangential_accel, method)
     return pts, metrics
-
-
-def concatenate_points(parts: list[OperatingPoints]) -> OperatingPoints:
-    """Join operating points solved in chunks along the first axis."""
-    import dataclasses
-
-    return OperatingPoints(
-        **{
-            f.name: np.concatenate([getattr(p, f.name) for p in parts], axis=0)
-            for f in dataclasses.fields(OperatingPoints)
-        }
-    )
 
 
 PERTURBATION = 0.05 * np.pi / 180
@@ -333,9 +322,7 @@ def _refine(
         )
         start = 0
         if step == 0 and linear is not None:
-            _linear_range(
-                metrics, _slice_points(local, slice(0, 5)), speed, model.vehicle.wheelbase
-            )
+            _linear_range(metrics, records.take(local, slice(0, 5)), speed, model.vehicle.wheelbase)
             start = 5
         for found, sign in zip(best, (1.0, -1.0), strict=False):
             if found is None:
@@ -355,11 +342,3 @@ def _refine(
         metrics.max_ay, metrics.limit_yaw_moment = best[0][2], best[0][3]
     if len(best) > 1 and best[1] is not None:
         metrics.max_ay_right, metrics.limit_yaw_moment_right = -best[1][2], best[1][3]
-
-
-def _slice_points(pts: OperatingPoints, part: slice) -> OperatingPoints:
-    import dataclasses
-
-    return OperatingPoints(
-        **{f.name: getattr(pts, f.name)[part] for f in dataclasses.fields(OperatingPoints)}
-    )

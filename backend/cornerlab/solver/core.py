@@ -23,6 +23,9 @@ from typing import Literal
 import numpy as np
 
 from cornerlab import driveline, records
+from cornerlab.newton import Near, Step
+from cornerlab.newton import Status as NewtonStatus
+from cornerlab.newton import newton as solve_newton
 from cornerlab.solver.model import (
     KAPPA,
     MOMENT,
@@ -31,9 +34,6 @@ from cornerlab.solver.model import (
     PointInputs,
     VehicleModel,
 )
-from cornerlab.solver.newton import Near, Step
-from cornerlab.solver.newton import Status as NewtonStatus
-from cornerlab.solver.newton import newton as solve_newton
 from cornerlab.suspension import LoadState
 from cornerlab.vehicle import GRAVITY
 
@@ -42,7 +42,7 @@ Method = Literal["fast", "reference"]
 
 class PointStatus(IntEnum):
     """Status code per point (0 = converged; anything else: NaN state, not a valid point). The
-    Newton driver's outcomes (solver.newton.Status) keep their values."""
+    Newton driver's outcomes (cornerlab.newton.Status) keep their values."""
 
     CONVERGED = NewtonStatus.CONVERGED
     MAX_ITERATIONS = NewtonStatus.MAX_ITERATIONS
@@ -222,7 +222,7 @@ def _step_limits(model: VehicleModel, inputs: PointInputs) -> np.ndarray:
 
 
 class OperatingPointSystem:
-    """The steady-state equations of flat points as a `NewtonSystem` (solver.newton).
+    """The steady-state equations of flat points as a `NewtonSystem` (cornerlab.newton).
 
     Jacobian by finite differences (`_jacobian`), steps capped per unknown (`_step_limits`) and
     scaled together; a trial step's chassis solve starts from the first-order prediction along

@@ -62,17 +62,6 @@ class PointInputs:
     target_accel: bool
     """True: a_t is given and u is solved; False: u is given and a_t is solved."""
 
-    def take(self, index: np.ndarray) -> PointInputs:
-        return PointInputs(
-            speed=self.speed[index],
-            beta=self.beta[index],
-            steer=self.steer[index],
-            rack=self.rack[index],
-            throttle=self.throttle[index],
-            tangential_accel=self.tangential_accel[index],
-            target_accel=self.target_accel,
-        )
-
 
 @dataclass
 class Evaluation:

@@ -108,6 +108,7 @@ def newton(
     stall_window: int | None = None,
     stall_reduction: float = 10.0,
     min_fraction: float = 1.0 / 64.0,
+    active_set: bool = True,
 ) -> NewtonResult[E]:
     """Solve the system for every point of x0 (m, n) at once.
 
@@ -122,10 +123,20 @@ def newton(
     stall_window, stall_reduction : A point whose residual did not shrink by the factor
         `stall_reduction` over `stall_window` iterations is given up as stalled (None: never).
     min_fraction : Retry: the smallest share of a step tried.
+    active_set : Line search: False keeps every point iterating until all have converged (a
+        system cheap enough that shrinking its arrays gains nothing, and whose converged points
+        should keep refining with the others).
     """
     if damping == "line_search":
         return _line_search(
-            system, x0, tolerance, max_iterations, halvings, stall_window, stall_reduction
+            system,
+            x0,
+            tolerance,
+            max_iterations,
+            halvings,
+            stall_window,
+            stall_reduction,
+            active_set,
         )
     return _retry(
         system, x0, tolerance, max_iterations, stall_window, stall_reduction, min_fraction
@@ -149,6 +160,7 @@ def _line_search(
     halvings: int,
     stall_window: int | None,
     stall_reduction: float,
+    active_set: bool,
 ) -> NewtonResult[E]:
     m = x0.shape[0]
     x = x0.copy()
@@ -170,7 +182,10 @@ def _line_search(
         residual[active] = norm
         iterations[active] = it
         done = norm < tolerance
-        converged[active[done]] = True
+        if active_set:
+            converged[active[done]] = True
+        else:
+            converged[active] = done
         keep = ~done
         if stall_window is not None:
             oldest = history[active, it % window]
@@ -181,6 +196,8 @@ def _line_search(
         if it == max_iterations or not np.any(keep):
             final = _store(final, m, active, ev)
             break
+        if not active_set:
+            keep[:] = True
         if not np.all(keep):
             leaving = np.flatnonzero(~keep)
             final = _store(final, m, active[leaving], records.take(ev, leaving))
