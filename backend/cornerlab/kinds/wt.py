@@ -149,7 +149,6 @@ class WtResult(ResultBase):
     )
     solver_status: str = Field(description="Trim status, e.g. `converged` or why not.")
     solver_max_trim_ay_mps2: float | None = Field(
-        default=None,
         description="Without a trim: the maximum trimmed ay at this speed and a_t [m/s^2], "
         "where the request is beyond it (`beyond_max_trim_ay`).",
     )
