@@ -22,6 +22,8 @@ COMMAND_MODULES = (
     "token",
     "analysis",
     "sweep",
+    "study",
+    "lap",
 )
 
 
