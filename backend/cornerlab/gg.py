@@ -964,9 +964,12 @@ def _envelope_rows(
     return out
 
 
-FULL_THROTTLE_STEPS = 8
-FULL_THROTTLE_TOLERANCE = 1e-6
-"""Secant steps in ay, and the a_t tolerance [m/s^2], of a powertrain-limited level's limit."""
+FULL_THROTTLE_STEPS = 10
+FULL_THROTTLE_TOLERANCE = 1e-9
+FULL_THROTTLE_TRIM_TOLERANCE = 1e-10
+"""Secant steps in ay and their a_t tolerance [m/s^2] for a powertrain-limited level's limit,
+and the tolerance of the full-throttle trims they evaluate (tighter than trim.TOLERANCE: the
+left and right limits of a symmetric car then agree to ~1e-11 m/s^2, as the grid's do)."""
 
 
 def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) -> None:
@@ -985,7 +988,16 @@ def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) 
     steer = np.array([row.steer[m] for row, m in points])
 
     def excess(ay: np.ndarray, b0: np.ndarray, d0: np.ndarray) -> tuple[TrimResult, np.ndarray]:
-        res = trim(model, speed, ay, throttle=1.0, beta0=b0, steer0=d0, search=False)
+        res = trim(
+            model,
+            speed,
+            ay,
+            throttle=1.0,
+            beta0=b0,
+            steer0=d0,
+            tolerance=FULL_THROTTLE_TRIM_TOLERANCE,
+            search=False,
+        )
         return res, np.where(res.converged, res.points.tangential_accel - level, np.nan)
 
     ya, (ra, ga) = ay0, excess(ay0, beta, steer)
