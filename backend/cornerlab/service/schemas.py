@@ -191,9 +191,26 @@ class SetupUpdate(BaseModel):
 class SetupRevisionCreate(SetupBase):
     """Body of `POST /api/setups/{id}/revisions`: a new revision on top of the latest."""
 
+    parent_revision: int | None = Field(
+        default=None,
+        ge=1,
+        le=2_147_483_647,
+        description="The latest revision when the edit started, which the new one is to be "
+        "stored on top of (its `parent_revision`): when another revision has been stored on "
+        "top of it since, the answer is 409 and nothing is stored (optimistic concurrency). "
+        "Default: on top of whatever revision is the latest.",
+    )
+
     model_config = ConfigDict(
         json_schema_extra={
-            "examples": [{"setup": EXAMPLE_SETUP, "author": "jo", "note": "stiffer rear ARB"}]
+            "examples": [
+                {
+                    "setup": EXAMPLE_SETUP,
+                    "author": "jo",
+                    "note": "stiffer rear ARB",
+                    "parent_revision": 1,
+                }
+            ]
         }
     )
 
@@ -477,6 +494,9 @@ class JobPublic(BaseModel):
     params: dict[str, Any] = Field(description="The normalised parameters the job runs with.")
     grid_points: int
     author: str
+    token_name: str | None = Field(
+        default=None, description="Name of the API token it was submitted with (null: none)."
+    )
     attempts: int = Field(description="How many times it was started (restarts re-queue it).")
     created_at: datetime
     started_at: datetime | None
@@ -558,6 +578,9 @@ class HealthPublic(BaseModel):
     runner: str
     database: str
     auth: bool = Field(description="True once API tokens exist (writes need a bearer token).")
+    reads_need_token: bool = Field(
+        description="True when every request but this one needs a bearer token."
+    )
 
 
 # --- telemetry --------------------------------------------------------------------------------
