@@ -21,7 +21,7 @@ from cornerlab.gg import gg_envelopes, longitudinal_limits
 from cornerlab.kinds.lap import TrackContext
 from cornerlab.lap import LIMITS, lap_states, quasi_steady_lap, run_lap, sector_times
 from cornerlab.lap_compare import compare_measured
-from cornerlab.lap_envelope import compute_envelopes, ggv_from_envelopes, throttle_scan
+from cornerlab.lap_envelope import GGV, compute_envelopes, ggv_from_envelopes, throttle_scan
 from cornerlab.telemetry import ray_radius
 from cornerlab.track import (
     MeasuredLap,
@@ -103,13 +103,12 @@ def test_straight_from_rest_matches_an_independent_integration(gt: CarGGV) -> No
     assert lap.speed[0] == 0.0
 
 
-def test_constant_power_closed_form() -> None:
-    # A linear-tyre (unlimited grip), no-drag, no-rolling-resistance car whose torque limit is
-    # out of reach above 2 m/s: only the power P limits it, m V dV/ds = P, so from V0
-    # V(s)³ = V0³ + 3 P s / m and t(s) = m (V² − V0²) / 2P. The tyres are vertically rigid so
-    # the loaded radius is the unloaded one (the solver caps the torque at P R0 / V).
-    tyre = LinearTyre(cornering_stiffness=80_000.0, longitudinal_stiffness=150_000.0)
-    power, mass, v0 = 370_000.0, 1300.0, 30.0
+def _power_limited_car(longitudinal_stiffness: float) -> tuple[GGV, float, float]:
+    """A linear-tyre (unlimited grip), no-drag, no-rolling-resistance RWD car whose torque limit
+    is out of reach above 2 m/s: only the power limits it. The tyres are vertically rigid so the
+    loaded radius is the unloaded one. Returns its g-g-V, power [W] and mass [kg]."""
+    tyre = LinearTyre(cornering_stiffness=80_000.0, longitudinal_stiffness=longitudinal_stiffness)
+    power, mass = 370_000.0, 1300.0
     car = dataclasses.replace(
         linear_car(),
         tyres=Tyres(tyre, tyre, 1e9, 0.3943, 0.0),
@@ -118,16 +117,45 @@ def test_constant_power_closed_form() -> None:
     scan = throttle_scan(car)
     assert scan.capped  # no drag: it still accelerates at 600 km/h
     envelopes, notes = compute_envelopes(car, np.array([50.0, 400.0]) / 3.6, ax_levels=3)
-    ggv = ggv_from_envelopes(envelopes, scan, warnings=notes)
+    return ggv_from_envelopes(envelopes, scan, warnings=notes), power, mass
+
+
+def test_constant_power_closed_form() -> None:
+    # The power is delivered at the driven wheels' spin V (1 + kappa) (issue 11), so a tyre
+    # this stiff (kappa < 5e-5 at 30 m/s) puts m V dV/ds = P within 5e-5: from V0,
+    # V(s)^3 = V0^3 + 3 P s / m and t(s) = m (V^2 - V0^2) / 2P.
+    ggv, power, mass = _power_limited_car(1.5e8)
+    v0 = 30.0
     track = straight(1000.0)
     lap = quasi_steady_lap(track, ggv, start_speed=v0)
     v = np.cbrt(v0**3 + 3 * power * track.distance / mass)
     t = mass * (v**2 - v0**2) / (2 * power)
-    # The scan's 2.5 km/h linear interpolation of P / (m V) errs by (ΔV / V)² / 8 < 1e-4, Heun
+    # The scan's 2.5 km/h linear interpolation of P / (m V) errs by (dV / V)^2 / 8 < 1e-4, Heun
     # on a 2 m mesh by less: 5e-4 leaves room and still fails a first-order integrator.
     np.testing.assert_allclose(lap.speed, v, rtol=5e-4)
     np.testing.assert_allclose(lap.time[1:], t[1:], rtol=5e-4)
     assert set(lap.limit) == {"powertrain"}
+
+
+def test_constant_power_with_wheel_slip() -> None:
+    # With C_kappa = 150 kN per tyre the driven wheels spin 4 % faster than the car at 30 m/s:
+    # the tractive force F = 2 C_kappa kappa then solves F V (1 + kappa) = P, i.e.
+    # kappa = (sqrt(1 + 2 P / (C_kappa V)) - 1) / 2, and m V dV/ds = F (0.75 % slower than the
+    # slip-free car after 1000 m). Independent: that ODE by RK45; tolerance as above.
+    stiffness = 150_000.0
+    ggv, power, mass = _power_limited_car(stiffness)
+    v0 = 30.0
+    track = straight(1000.0)
+    lap = quasi_steady_lap(track, ggv, start_speed=v0)
+
+    def rhs(_: float, y: np.ndarray) -> np.ndarray:
+        kappa = (np.sqrt(1.0 + 2.0 * power / (stiffness * y[0])) - 1.0) / 2.0
+        return 2.0 * stiffness * kappa / (mass * y[0])
+
+    sol = solve_ivp(rhs, (0.0, 1000.0), [v0], rtol=1e-10, atol=1e-10, dense_output=True)
+    np.testing.assert_allclose(lap.speed, sol.sol(track.distance)[0], rtol=5e-4)
+    slip_free = np.cbrt(v0**3 + 3 * power * track.distance / mass)
+    assert lap.speed[-1] < slip_free[-1] * (1 - 5e-3)
 
 
 # -- invariants -----------------------------------------------------------------------------------
