@@ -201,9 +201,10 @@ def test_json_schema_publishes_bounds_and_examples() -> None:
 
 def test_unknown_kind_and_a_sweep_without_its_setup() -> None:
     with pytest.raises(ParamError) as caught:
-        kinds.get("lap")
-    assert caught.value.field == "kind" and "ymd, solve, gg, wt, handling, sweep" in str(
-        caught.value
+        kinds.get("stint")
+    assert (
+        caught.value.field == "kind"
+        and "ymd, solve, gg, wt, handling, sweep, study, optimise, lap" in str(caught.value)
     )
     from cornerlab.setup import vehicle_from_file
 
@@ -231,6 +232,11 @@ SMALL = {
         "analysis": {"kind": "ymd", "params": YMD},
         "objective": {"output": "max_ay_mps2"},
         "budget": 4,
+    },
+    "lap": {
+        "track_csv": "distance_m,curvature_1pm\n0,0.025\n251.327,0.025\n",
+        "speeds_kph": [60.0, 90.0],
+        "ax_levels": 3,
     },
 }
 

@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "analysis",
     "sweep",
     "study",
+    "lap",
 )
 
 
