@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import subprocess
+from collections import Counter
 from collections.abc import Iterator
 from typing import Any
 
@@ -66,9 +67,13 @@ FUZZ = settings(
 
 
 def fuzz(schema: Any, headers: dict[str, str]) -> tuple[int, list[str]]:
-    """Run every operation's generated cases; (operations, failures as "METHOD path: why")."""
+    """Run every operation's generated cases; (operations, failures as "METHOD path: why").
+
+    Prints the number of requests sent and of 5xx answers (the figures issue 16 asks for;
+    `pytest -s` shows them)."""
     failures: list[str] = []
     operations = 0
+    sent: Counter[str] = Counter()
     for result in schema.get_all_operations():
         operation = result.ok()
         operations += 1
@@ -76,12 +81,18 @@ def fuzz(schema: Any, headers: dict[str, str]) -> tuple[int, list[str]]:
         @FUZZ
         @given(case=operation.as_strategy())
         def run(case: Any) -> None:
-            case.call_and_validate(checks=CHECKS, headers=headers, timeout=60)
+            response = case.call(headers=headers, timeout=60)
+            sent["requests"] += 1
+            sent["5xx"] += response.status_code >= 500
+            case.validate_response(response, checks=CHECKS, headers=headers)
 
         try:
             run()
         except Exception as exc:  # one line per operation; the case is in the message
             failures.append(f"{operation.label}: {type(exc).__name__}: {exc}"[:2000])
+    print(f"fuzz: {operations} operations, {sent['requests']} requests, {sent['5xx']} answers 5xx")
+    assert sent["requests"] >= operations  # every operation sent at least one request
+    assert sent["5xx"] == 0, failures
     return operations, failures
 
 
