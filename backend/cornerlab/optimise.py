@@ -606,7 +606,8 @@ def optimise_result(
     `{"kind": "optimise", "solver_version", "setup", "spec", "method", "parameters",
     "objective", "constraints", "best": {"index", "values", "outputs", "feasible",
     "constraints", "setup", "note"}, "base", "evaluations": [{"index", "values", "outputs",
-    "feasible", "status", "violation"}], "converged", "stop_reason", "summary", "runner"}`;
+    "feasible", "status", "violation"}], "converged", "stop_reason", "cancelled", "summary",
+    "runner"}`;
     `best.setup` is the setup JSON with the best values written in (null when only analysis
     parameters were optimised), ready to store as a revision with `best.note`.
     """
@@ -710,6 +711,7 @@ def optimise_result(
         "evaluations": [evaluation_json(e) for e in ev.history],
         "converged": converged,
         "stop_reason": stop_reason,
+        "cancelled": stop_reason == "cancelled",
         "summary": {
             "evaluations": len(ev.history),
             "budget": s.budget,

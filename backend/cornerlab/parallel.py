@@ -9,10 +9,11 @@ implementations:
   that may not start children, such as the service's daemonic job workers);
 - `ProcessExecutor`: a local pool of worker processes (the command line);
 - `DaskExecutor`: a Dask distributed cluster (`CORNERLAB_DASK_SCHEDULER`, or a given
-  `distributed.Client`).
+  `distributed.Client`); `WorkerClientExecutor` is that cluster seen from one of its own tasks.
 
-`make_executor` picks one. The service can add its own (chunks as tasks of its job runner) by
-implementing the same two methods.
+`make_executor` picks one. The service runs a study job's chunks on the slots its local runner
+gives the job (a `ProcessExecutor` of that many workers in the job's process) or, on Dask, from
+the job's task (`WorkerClientExecutor`).
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ __all__ = [
     "Executor",
     "ProcessExecutor",
     "SerialExecutor",
+    "WorkerClientExecutor",
     "make_executor",
 ]
 
@@ -258,6 +260,24 @@ class DaskExecutor:
         self.close()
 
 
+class WorkerClientExecutor(DaskExecutor):
+    """From inside a task on a Dask worker (a service job): the worker's own cluster, through
+    `distributed.worker_client`, which secedes the task's thread from the worker's pool while
+    it waits, so the samples it submits can use every thread (the job's included) and a
+    cluster of one thread does not deadlock. Close it in the thread that made it."""
+
+    def __init__(self) -> None:
+        from distributed import worker_client
+
+        self._context: Any = worker_client()
+        super().__init__(self._context.__enter__())
+
+    def close(self) -> None:
+        context, self._context = self._context, None
+        if context is not None:
+            context.__exit__(None, None, None)
+
+
 def _in_dask_worker() -> bool:
     if "distributed" not in sys.modules:  # a Dask worker has imported it; nobody else need
         return False
@@ -278,13 +298,13 @@ def make_executor(workers: int | None = None, *, dask: Any = None) -> Executor:
     workers : Local worker processes; None: one per core. 1 runs in this process.
     dask : A `distributed.Client` or a scheduler address; None reads `CORNERLAB_DASK_SCHEDULER`.
 
-    A task already running on a Dask worker (a service job) gets the serial executor: it holds
-    a worker thread, and waiting there for tasks of its own could starve the cluster. Else a
-    Dask scheduler wins; else a daemonic process (the service's job workers may not have
-    children) or `workers == 1` gets the serial executor; else a local process pool.
+    A task already running on a Dask worker (a service job) submits to that cluster, its thread
+    seceded from the worker's pool while it waits (`WorkerClientExecutor`). Else a Dask
+    scheduler wins; else a daemonic process (it may not have children) or `workers == 1` gets
+    the serial executor; else a local process pool.
     """
     if dask is None and _in_dask_worker():
-        return SerialExecutor()
+        return WorkerClientExecutor()
     target = dask if dask is not None else os.environ.get(DASK_SCHEDULER_ENV) or None
     if target is not None:
         return DaskExecutor(target)

@@ -334,13 +334,12 @@ def test_lap_kind_errors_name_the_field(gt: CarGGV) -> None:
     with pytest.raises(kinds.ParamError) as caught:
         kinds.parse("lap", {"mesh_m": 2.0})
     assert str(caught.value) == "track_sha256 or track_csv is required (give one)"
-    # The service checks a job before storing it: the inline track must parse, and a stored
-    # track cannot be looked up there yet.
+    # The service checks a job before storing it: the inline track must parse; a stored track
+    # is the service's to look up (its track library, issue 13: the check used to refuse a
+    # sha256 when the service had none), so the kind's check leaves it alone.
     kind = kinds.get("lap")
     assert kind.check is not None
-    with pytest.raises(kinds.ParamError) as caught:
-        kind.check(kind.parse({"track_sha256": "a" * 64}), {})
-    assert caught.value.field == "track_sha256" and "no track store" in str(caught.value)
+    kind.check(kind.parse({"track_sha256": "a" * 64}), {})
     with pytest.raises(kinds.ParamError) as caught:
         kind.check(kind.parse({"track_csv": "x_m,y_m\n0,0\n"}), {})
     assert caught.value.field == "track_csv" and "at least 5" in str(caught.value)

@@ -26,6 +26,7 @@ TABLES = {
     "jobs",
     "results",
     "api_tokens",
+    "tracks",
 }
 
 
@@ -258,5 +259,32 @@ def test_upgrade_to_0004_keeps_the_rows_and_adds_the_constraints(tmp_path: Path)
             # The rebuild of `jobs` left the foreign keys of `results` intact, and on.
             assert connection.exec_driver_sql("PRAGMA foreign_key_check").all() == []
             assert connection.exec_driver_sql("PRAGMA foreign_keys").scalar() == 1
+    finally:
+        engine.dispose()
+
+
+def test_upgrade_to_0005_keeps_results_and_adds_the_track_library(tmp_path: Path) -> None:
+    url = f"sqlite:///{tmp_path / 'tracks.db'}"
+    config = alembic_config(url, ALEMBIC_DIR)
+    command.upgrade(config, "0003")
+    engine = make_engine(url)
+    try:
+        with engine.begin() as connection:
+            _fill_0003(connection)
+        command.upgrade(config, "0004")
+        migrate(url, ALEMBIC_DIR)
+        with engine.connect() as connection:
+            # The result written before the track library has no track.
+            row = connection.execute(text("SELECT job_id, track_sha256 FROM results")).one()
+            assert tuple(row) == (1, None)
+            assert connection.execute(text("SELECT COUNT(*) FROM tracks")).scalar() == 0
+        command.downgrade(config, "0004")
+        assert "tracks" not in inspect(engine).get_table_names()
+        with engine.connect() as connection:
+            assert connection.execute(text("SELECT COUNT(*) FROM results")).scalar() == 1
+        migrate(url, ALEMBIC_DIR)
+        with engine.connect() as connection:
+            context = MigrationContext.configure(connection, opts={"compare_type": True})
+            assert compare_metadata(context, Base.metadata) == []
     finally:
         engine.dispose()

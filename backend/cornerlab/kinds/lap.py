@@ -40,6 +40,8 @@ MAX_TRACK_CSV = 5_000_000
 """Largest track or measured-lap text given inline [characters]."""
 STATE_POINTS_PER_NODE = 9
 """Operating points a node's trim solves, about (three per Newton step)."""
+NEWTON_POINTS_PER_NODE = 3
+"""Operating points a node's Newton step solves at once (all nodes are one array)."""
 NOMINAL_NODES = 3000
 """Nodes assumed for the point count before the track is read (a 6 km lap at 2 m)."""
 
@@ -151,18 +153,12 @@ def _text(context: RunContext, sha: str, field: str) -> str:
     return text
 
 
-def load_track(params: LapParams, context: RunContext) -> tuple[Track, MeasuredLap | None]:
-    """The job's track and measured lap (ParamError at the field, with the file's line)."""
-    from cornerlab.lap_compare import parse_measured_lap
-
-    field = "track_sha256" if params.track_sha256 is not None else "track_csv"
-    text = params.track_csv if params.track_csv is not None else None
-    if text is None:
-        assert params.track_sha256 is not None
-        text = _text(context, params.track_sha256, field)
+def _parse_track(params: LapParams, text: str, field: str) -> Track:
+    # A stored file keeps its byte-order mark (its sha256 is of the bytes sent); the command
+    # line reads files as utf-8-sig, so both parse the same text.
     try:
-        track = parse_track(
-            text,
+        return parse_track(
+            text.removeprefix("\ufeff"),
             path=params.track_name,
             closed=params.closed,
             mesh_m=params.mesh_m,
@@ -170,38 +166,55 @@ def load_track(params: LapParams, context: RunContext) -> tuple[Track, MeasuredL
         )
     except TrackError as exc:
         raise ParamError((field,), str(exc)) from exc
+
+
+def _parse_measured(params: LapParams, text: str, field: str) -> MeasuredLap:
+    from cornerlab.lap_compare import parse_measured_lap
+
+    try:
+        return parse_measured_lap(text.removeprefix("\ufeff"), path=params.measured_name)
+    except TrackError as exc:
+        raise ParamError((field,), str(exc)) from exc
+
+
+def load_track(params: LapParams, context: RunContext) -> tuple[Track, MeasuredLap | None]:
+    """The job's track and measured lap (ParamError at the field, with the file's line)."""
+    if params.track_csv is not None:
+        track = _parse_track(params, params.track_csv, "track_csv")
+    else:
+        assert params.track_sha256 is not None
+        text = _text(context, params.track_sha256, "track_sha256")
+        track = _parse_track(params, text, "track_sha256")
     measured = None
-    if params.measured_sha256 is not None or params.measured_csv is not None:
-        field = "measured_sha256" if params.measured_sha256 is not None else "measured_csv"
-        log = params.measured_csv
-        if log is None:
-            assert params.measured_sha256 is not None
-            log = _text(context, params.measured_sha256, field)
-        try:
-            measured = parse_measured_lap(log, path=params.measured_name)
-        except TrackError as exc:
-            raise ParamError((field,), str(exc)) from exc
+    if params.measured_csv is not None:
+        measured = _parse_measured(params, params.measured_csv, "measured_csv")
+    elif params.measured_sha256 is not None:
+        log = _text(context, params.measured_sha256, "measured_sha256")
+        measured = _parse_measured(params, log, "measured_sha256")
     return track, measured
 
 
 def check(params: LapParams, setup_json: Mapping[str, Any]) -> None:
-    """Before a job is stored: the inline track and measured lap must parse; a stored one
-    cannot be looked up by the service yet (it has no track store)."""
-    for field in ("track_sha256", "measured_sha256"):
-        if getattr(params, field) is not None:
-            raise ParamError(
-                (field,),
-                "cannot be looked up: the service has no track store yet; give the file's "
-                f"text as {field.replace('_sha256', '_csv')}",
-            )
-    load_track(params, RunContext(setup=setup_json))
+    """Before a job is stored: an inline track or measured lap must parse. Files named by
+    sha256 are checked by whoever holds the store (the service reads them from its track
+    library with `load_track` and a `TrackContext`)."""
+    if params.track_csv is not None:
+        _parse_track(params, params.track_csv, "track_csv")
+    if params.measured_csv is not None:
+        _parse_measured(params, params.measured_csv, "measured_csv")
+
+
+def lap_points(params: LapParams, nodes: int = NOMINAL_NODES) -> int:
+    """Operating points of a lap on a track of `nodes` nodes: the g-g-V's envelopes (every
+    level of every speed), the throttle scan, and the trims of `states`."""
+    count = len(params.speeds_kph) if params.speeds_kph is not None else params.speed_count
+    envelopes = count * (params.ax_levels * points_per_level() + 100)
+    states = nodes * STATE_POINTS_PER_NODE if params.states else 0
+    return int(envelopes + THROTTLE_SCAN.size + states)
 
 
 def job_points(params: LapParams) -> int:
-    count = len(params.speeds_kph) if params.speeds_kph is not None else params.speed_count
-    envelopes = count * (params.ax_levels * points_per_level() + 100)
-    states = NOMINAL_NODES * STATE_POINTS_PER_NODE if params.states else 0
-    return int(envelopes + THROTTLE_SCAN.size + states)
+    return lap_points(params)
 
 
 def compute(params: LapParams, context: RunContext) -> LapRun:

@@ -10,7 +10,7 @@ from pydantic import ConfigDict, Field
 
 from cornerlab.kinds.base import Kind, KindParams, RunContext
 from cornerlab.kinds.schemas import ResultBase
-from cornerlab.kinds.study import analysis_points
+from cornerlab.kinds.study import analysis_points, executor_for
 from cornerlab.optimise import OptimiseSpec, optimise_result
 
 EXAMPLE: dict[str, Any] = {
@@ -49,10 +49,8 @@ def points(params: OptimiseParams) -> int:
 
 
 def compute(params: OptimiseParams, context: RunContext) -> dict[str, Any]:
-    from cornerlab.parallel import make_executor
-
     assert context.setup is not None
-    executor = make_executor()
+    executor = executor_for(context)
     try:
         return optimise_result(
             dict(context.setup),
@@ -110,6 +108,9 @@ class OptimiseResult(ResultBase):
     converged: bool = Field(description="The method's own criterion was met.")
     stop_reason: str = Field(
         description="converged, budget, iterations, space_evaluated, repeating or cancelled."
+    )
+    cancelled: bool = Field(
+        description="The optimisation was cancelled; the evaluations it finished are kept."
     )
     summary: dict[str, Any] = Field(description="Evaluations, budget, feasible and failed counts.")
     runner: str = Field(description="Where the evaluations ran: serial, local or dask.")

@@ -8,13 +8,14 @@ and inside a Dask task that is this process (a job already holds a worker).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any, ClassVar, Literal
 
 from pydantic import ConfigDict, Field
 
 from cornerlab.kinds.base import Kind, KindParams, RunContext
 from cornerlab.kinds.schemas import ResultBase
+from cornerlab.parallel import Executor
 from cornerlab.study import StudySpec, study_result
 
 EXAMPLE: dict[str, Any] = {
@@ -60,10 +61,9 @@ def sample_count(params: StudySpec) -> int:
     return count + 1 + (2 * len(params.parameters) if params.tornado else 0)
 
 
-def analysis_points(params: Mapping[str, Any] | Any, kind: str, parameters: Any) -> int:
-    """Operating points of one analysis (analysis parameters at their lower ends, so a spec that
-    leaves them out still counts)."""
-    from cornerlab import kinds
+def analysis_params(params: Mapping[str, Any] | Any, parameters: Any) -> dict[str, Any]:
+    """The analysis parameters of one sample, for counting its points: the study's analysis
+    parameters at their lower ends, so a spec that leaves them out still counts."""
     from cornerlab.study import ANALYSIS_PREFIX
 
     merged = dict(params)
@@ -71,7 +71,14 @@ def analysis_points(params: Mapping[str, Any] | Any, kind: str, parameters: Any)
         if p.path.startswith(ANALYSIS_PREFIX):
             key = p.path[len(ANALYSIS_PREFIX) :]
             merged.setdefault(key, min(p.values) if p.values is not None else p.min)
-    return kinds.points(kind, merged)
+    return merged
+
+
+def analysis_points(params: Mapping[str, Any] | Any, kind: str, parameters: Any) -> int:
+    """Operating points of one analysis (see `analysis_params`)."""
+    from cornerlab import kinds
+
+    return kinds.points(kind, analysis_params(params, parameters))
 
 
 def points(params: StudyParams) -> int:
@@ -79,11 +86,19 @@ def points(params: StudyParams) -> int:
     return sample_count(params) * per
 
 
-def compute(params: StudyParams, context: RunContext) -> dict[str, Any]:
+def executor_for(context: RunContext) -> Executor:
+    """Where the samples run: the run context's `executor_factory` when it has one (the
+    service's job: the slots its runner gave it, or its Dask cluster), else `make_executor()`
+    (the command line: a local pool, or `CORNERLAB_DASK_SCHEDULER`)."""
     from cornerlab.parallel import make_executor
 
+    factory: Callable[[], Executor] | None = getattr(context, "executor_factory", None)
+    return factory() if factory is not None else make_executor()
+
+
+def compute(params: StudyParams, context: RunContext) -> dict[str, Any]:
     assert context.setup is not None
-    executor = make_executor()
+    executor = executor_for(context)
     try:
         return study_result(
             dict(context.setup),

@@ -28,6 +28,7 @@ CONDITION_OF_PARAMETER: dict[str, str] = {
     "tangential_accel_mps2": "throttle mode",
     "method": "method",
     "track_sha256": "track",
+    "measured_sha256": "measured lap",
     "closed": "track",
     "start_speed_kph": "track",
     "ay_mps2": "lateral acceleration",
@@ -175,6 +176,23 @@ def metric_table(
                 verdicts.append("better" if abs(base + delta) > abs(base) else "worse")
         table[name] = {**entry, "percent": percents, "better": verdicts, "resolution": resolution}
     return table
+
+
+def lap_conditions(params: dict[str, Any], track_sha256: str | None) -> dict[str, Any]:
+    """A lap job's parameters as conditions: its track by the sha256 its result was stored with
+    (a file's text given inline counts as the stored file of the same text), a measured lap's
+    text by its sha256, names of files left out (the same file under two names is the same
+    track)."""
+    from cornerlab.track import track_sha256 as text_sha256
+
+    out = {k: v for k, v in params.items() if k not in ("track_csv", "measured_csv")}
+    out.pop("track_name", None)
+    out.pop("measured_name", None)
+    if track_sha256 is not None:
+        out["track_sha256"] = track_sha256
+    if params.get("measured_csv") is not None:
+        out["measured_sha256"] = text_sha256(str(params["measured_csv"]))
+    return out
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from cornerlab import results
+from cornerlab.kinds.lap import TrackContext
+from cornerlab.parallel import Executor, make_executor
 
 ProgressCallback = Callable[[float], None]
 CancelledCallback = Callable[[], bool]
@@ -34,6 +36,17 @@ class JobOutput:
     kind: str
     solver_version: str
     metrics: dict[str, Any]
+    cancelled: bool = False
+    """A study or optimisation stopped by a cancel: the body is its partial result."""
+
+
+class JobContext(TrackContext):
+    """A job's run context: the track library's files (`track_text`) and where a study's or an
+    optimisation's samples run (`executor_factory`, read by `kinds.study.executor_for`)."""
+
+    def __init__(self, *, executor_factory: Callable[[], Executor], **options: Any) -> None:
+        super().__init__(**options)
+        self.executor_factory = executor_factory
 
 
 def execute(
@@ -45,13 +58,25 @@ def execute(
     from cornerlab.progress import JobCancelled as Stopped
 
     tyres: dict[str, str] = payload["tyres"]
+    tracks: dict[str, str] = payload.get("tracks") or {}
+    pool_workers = int(payload.get("pool_workers") or 1)
 
     def tyre_text(sha256: str) -> str:
         return tyres[sha256.lower()]
 
-    context = kinds.RunContext(
+    def track_text(sha256: str) -> str:
+        return tracks[sha256.lower()]  # KeyError is a LookupError: the kind names the field
+
+    def executor_factory() -> Executor:
+        # The slots the runner gave this job (a local pool of them), or the Dask cluster the
+        # job runs on (make_executor secedes from the worker's pool and submits there).
+        return make_executor(pool_workers)
+
+    context = JobContext(
+        executor_factory=executor_factory,
         setup=payload["setup"],
         tyre_text=tyre_text,
+        track_text=track_text,
         setup_name=payload["setup_name"],
         setup_sha256=payload["setup_sha256"],
         progress=progress,
@@ -78,11 +103,13 @@ def run_and_package(
 ) -> JobOutput:
     """Run `job_function` and serialise and compress its result once (in the worker, off the
     supervisor's CPU); the supervisor stores the bytes as they are."""
-    packed = results.pack(job_function(payload, progress, cancelled))
+    body = job_function(payload, progress, cancelled)
+    packed = results.pack(body)
     return JobOutput(
         body_zlib=packed.compressed,
         size_bytes=len(packed.text),
         kind=packed.kind or str(payload["kind"]),
         solver_version=packed.solver_version,
         metrics=packed.metrics,
+        cancelled=bool(body.get("cancelled") is True),
     )

@@ -134,6 +134,28 @@ class Tyre(Base):
     gives back exactly the bytes sent, whose sha256 is the key."""
 
 
+class Track(Base):
+    """A track file (SPEC §8: curvature, centreline or logged lap), content-addressed by the
+    sha256 of the bytes uploaded (UTF-8 text, stored as sent), with what `cornerlab track`
+    reports of it."""
+
+    __tablename__ = "tracks"
+
+    sha256: Mapped[str] = mapped_column(String(64), primary_key=True)
+    filename: Mapped[str] = mapped_column(String(300))
+    name: Mapped[str] = mapped_column(String(200))
+    form: Mapped[str] = mapped_column(String(20))
+    length_m: Mapped[float] = mapped_column(Float)
+    closed: Mapped[bool] = mapped_column(Boolean)
+    corners: Mapped[int] = mapped_column(Integer)
+    tightest_radius_m: Mapped[float | None] = mapped_column(Float, nullable=True)
+    size_bytes: Mapped[int] = mapped_column(Integer)
+    author: Mapped[str] = mapped_column(String(200))
+    created_at: Mapped[datetime] = mapped_column(UtcDateTime(), default=utcnow)
+    text: Mapped[str] = mapped_column(Text)
+    """The file decoded as UTF-8 (a byte-order mark kept): encoded back it is the bytes sent."""
+
+
 class SetupRevisionTyre(Base):
     """Which stored tyre file a setup revision uses at which axle."""
 
@@ -193,6 +215,8 @@ class Result(Base):
     kind: Mapped[str] = mapped_column(String(20))
     solver_version: Mapped[str] = mapped_column(String(50))
     tyre_sha256: Mapped[list[str]] = mapped_column(JSON)
+    track_sha256: Mapped[str | None] = mapped_column(String(64), nullable=True, index=True)
+    """The track file a lap ran on (sha256 of its text), for comparisons; None for others."""
     params: Mapped[dict[str, Any]] = mapped_column(JSON)
     metrics: Mapped[dict[str, Any]] = mapped_column(JSON)
     size_bytes: Mapped[int] = mapped_column(Integer)

@@ -36,6 +36,10 @@ _PRELOAD = [
 # Least time between two progress messages of one worker [s]; keeps the pipe quiet.
 _PROGRESS_INTERVAL_S = 0.1
 
+POOL_KINDS = frozenset({"study", "optimise"})
+"""Kinds whose samples run in parallel: on the local runner such a job takes every free slot
+when it starts and runs its chunks on a pool of that many processes of its own."""
+
 
 @dataclass(frozen=True)
 class RunnerEvent:
@@ -81,6 +85,10 @@ def _worker_main(
     """Body of a worker process: run the job, send progress and the outcome over `conn`."""
     # The service handles Ctrl-C; a worker stops only when told to or killed.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if payload.get("pool_workers"):
+        # A process group of its own: a kill takes the job's pool (and its forkserver) down
+        # with it. Without a kill the pool ends with the job, or when the pipe breaks.
+        os.setpgrp()
     state = {"cancelled": False, "last": 0.0}
 
     def cancelled() -> bool:
@@ -106,7 +114,8 @@ def _worker_main(
 
     try:
         output = run_and_package(job_function, payload, progress, cancelled)
-        message: tuple[str, Any] = ("done", output)
+        # A cancelled study or optimisation ends cancelled, with the samples it finished.
+        message: tuple[str, Any] = ("cancelled" if output.cancelled else "done", output)
     except JobCancelled:
         message = ("cancelled", None)
     except Exception as exc:
@@ -125,6 +134,23 @@ class _LocalWorker:
     conn: multiprocessing.connection.Connection
     finished: bool = False
     killed: bool = False
+    slots: int = 1
+    """Runner slots the job holds (a study's pool holds every slot free when it started)."""
+    own_group: bool = False
+    """The job runs in a process group of its own (with its pool), killed as a whole."""
+
+
+def _kill(worker: _LocalWorker) -> None:
+    """SIGKILL the job's process, and its whole group when it has one (its pool)."""
+    pid = worker.process.pid
+    if worker.own_group and pid is not None:
+        try:
+            if os.getpgid(pid) == pid:
+                os.killpg(pid, signal.SIGKILL)
+                return
+        except ProcessLookupError:
+            return
+    worker.process.kill()
 
 
 @dataclass
@@ -145,19 +171,27 @@ class LocalRunner:
             self._context.set_forkserver_preload(_PRELOAD)
 
     def free_slots(self) -> int:
-        return max(0, self.workers - len(self._active))
+        return max(0, self.workers - sum(w.slots for w in self._active.values()))
 
     def start(self, job_id: int, payload: dict[str, Any]) -> None:
+        slots = 1
+        pooled = payload.get("kind") in POOL_KINDS
+        if pooled:
+            slots = max(1, self.free_slots())
+            payload = {**payload, "pool_workers": slots}
         parent, child = self._context.Pipe(duplex=True)
         process = self._context.Process(
             target=_worker_main,
             args=(child, self.job_function, payload),
             name=f"cornerlab-job-{job_id}",
-            daemon=True,
+            # A daemonic process may not start the pool; `shutdown` kills it either way.
+            daemon=not pooled,
         )
         process.start()
         child.close()
-        self._active[job_id] = _LocalWorker(process=process, conn=parent)
+        self._active[job_id] = _LocalWorker(
+            process=process, conn=parent, slots=slots, own_group=pooled
+        )
 
     def cancel(self, job_id: int) -> None:
         worker = self._active.get(job_id)
@@ -171,7 +205,7 @@ class LocalRunner:
         worker = self._active.get(job_id)
         if worker is not None and worker.process.is_alive():
             worker.killed = True
-            worker.process.kill()
+            _kill(worker)
 
     def pids(self) -> dict[int, int | None]:
         """Job id -> worker process id, for the jobs running now."""
@@ -188,7 +222,7 @@ class LocalRunner:
                     events.append(RunnerEvent(job_id, "done", output=value))
                     worker.finished = True
                 elif kind == "cancelled":
-                    events.append(RunnerEvent(job_id, "cancelled"))
+                    events.append(RunnerEvent(job_id, "cancelled", output=value))
                     worker.finished = True
                 else:
                     events.append(RunnerEvent(job_id, "failed", error=str(value)))
@@ -231,7 +265,7 @@ class LocalRunner:
     def shutdown(self) -> None:
         for worker in self._active.values():
             if worker.process.is_alive():
-                worker.process.kill()
+                _kill(worker)
             worker.process.join(timeout=5)
             worker.conn.close()
         self._active.clear()
@@ -326,7 +360,9 @@ class DaskRunner:
                 continue
             status = job.future.status
             if status == "finished":
-                events.append(RunnerEvent(job_id, "done", output=job.future.result()))
+                output = job.future.result()
+                kind: EventKind = "cancelled" if output.cancelled else "done"
+                events.append(RunnerEvent(job_id, kind, output=output))
             elif status == "cancelled":
                 events.append(RunnerEvent(job_id, "cancelled"))
             else:

@@ -229,6 +229,17 @@ class SetupRevert(BaseModel):
     note: str = Field(default="", max_length=5000, description="Default: `revert to rN`.")
 
 
+class BestSetupCreate(BaseModel):
+    """Body of `POST /api/jobs/{id}/best-setup`: store a done optimisation's best setup."""
+
+    author: str | None = Field(default=None, max_length=200)
+    note: str = Field(
+        default="",
+        max_length=5000,
+        description="Put before the note the service writes (how the setup was found, the job).",
+    )
+
+
 class SetupCheck(BaseModel):
     """Body of `POST /api/setups/validate`: a setup to check without storing it."""
 
@@ -382,6 +393,32 @@ class TyresPublic(Page):
     data: list[TyrePublic]
 
 
+# --- tracks -----------------------------------------------------------------------------------
+
+
+class TrackPublic(BaseModel):
+    """A track file in the library (SPEC §8), with what `cornerlab track` reports of it."""
+
+    sha256: str = Field(description="sha256 of the bytes uploaded: a lap job's `track_sha256`.")
+    filename: str
+    name: str = Field(description="The track's name (the upload's `name`, else the file's).")
+    form: str = Field(
+        description="curvature, centreline or logged; `measured` for a measured lap (distance "
+        "or time and speed, no path), usable as a lap job's `measured_sha256`."
+    )
+    length_m: float = Field(description="Path length [m].")
+    closed: bool = Field(description="It closes (a circuit); else an open path.")
+    corners: int = Field(description="Number of corners.")
+    tightest_radius_m: float | None = Field(description="Tightest corner radius [m].")
+    size_bytes: int
+    author: str
+    created_at: datetime
+
+
+class TracksPublic(Page):
+    data: list[TrackPublic]
+
+
 # --- jobs and results -------------------------------------------------------------------------
 
 
@@ -469,6 +506,9 @@ class ResultPublic(BaseModel):
     setup_sha256: str
     solver_version: str
     tyre_sha256: list[str]
+    track_sha256: str | None = Field(
+        default=None, description="sha256 of the track file a lap ran on (null: no track)."
+    )
     params: dict[str, Any]
     metrics: dict[str, Any]
     size_bytes: int = Field(description="Size of the result JSON [bytes].")

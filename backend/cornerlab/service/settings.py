@@ -35,7 +35,16 @@ class Settings(BaseSettings):
         default_factory=_default_workers, ge=1, le=64, description="Local worker processes."
     )
     max_grid_points: int = Field(
-        default=20_000, ge=1, description="Largest number of operating points one job may ask for."
+        default=20_000,
+        ge=1,
+        description="Most operating points of a job of one computation (ymd, solve, wt, "
+        "handling, sweep), and of each analysis of a batch job (one g-g diagram, one lap's "
+        "states, one study sample).",
+    )
+    max_job_points: int = Field(
+        default=2_000_000,
+        ge=1,
+        description="Most operating points of a batch job (gg, lap, study, optimise) in all.",
     )
     max_body_bytes: int = Field(
         default=2_000_000, ge=1024, description="Largest request body [bytes]; larger get 413."

@@ -26,6 +26,7 @@ from cornerlab.service.models import (
     Setup,
     SetupRevision,
     SetupRevisionTyre,
+    Track,
     Tyre,
     utcnow,
 )
@@ -544,6 +545,126 @@ def get_tyre(session: Session, sha256: str) -> Tyre:
 
 def list_tyres(session: Session, *, limit: int, offset: int) -> tuple[list[Tyre], int]:
     return page(session, select(Tyre).order_by(Tyre.created_at, Tyre.sha256), limit, offset)
+
+
+# --- tracks -----------------------------------------------------------------------------------
+
+TRACK_FILE_LOC = ("body", "file")
+
+
+def read_track_file(text: str, filename: str, name: str | None = None) -> Any:
+    """The track of a file's text as a lap reads it (`cornerlab.track.parse_track`), closed
+    when it closes (a circuit), else open; `InvalidInputError` at `body.file` naming the file,
+    line and column of the first problem."""
+    from cornerlab.track import TrackError, parse_track
+
+    body = text.removeprefix("\ufeff")  # as `cornerlab track` reads a file (utf-8-sig)
+    try:
+        closed = parse_track(body, path=filename, name=name)
+    except TrackError:
+        pass  # e.g. a centreline that does not close: read it as an open path
+    else:
+        # A closed track turns through ±360°; one that does not is an open path.
+        if not any("turns through ±360°" in w for w in closed.warnings):
+            return closed
+    try:
+        return parse_track(body, path=filename, name=name, closed=False)
+    except TrackError as exc:
+        raise InvalidInputError.single(TRACK_FILE_LOC, str(exc), "track_error") from exc
+
+
+def store_track(
+    session: Session, data: bytes, filename: str, *, name: str | None, author: str
+) -> tuple[Track, bool]:
+    """Store a track file once under the sha256 of its bytes; return it and whether it was new.
+
+    The file must be UTF-8 text of one of SPEC §8's forms; it is read as a lap will read it
+    first (`read_track_file`) and kept byte for byte."""
+    from cornerlab.track import corners, track_json
+
+    sha = hashlib.sha256(data).hexdigest()
+    existing = session.get(Track, sha)
+    if existing is not None:
+        return existing, False
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise InvalidInputError.single(
+            TRACK_FILE_LOC,
+            f"{filename}:{line}: not UTF-8 text (byte 0x{data[exc.start]:02x}): save the file "
+            "as UTF-8",
+            "track_error",
+        ) from exc
+    if not text.strip():
+        raise InvalidInputError.single(TRACK_FILE_LOC, f"{filename}: the track file is empty")
+    clean = (name or "").strip() or None
+    summary: dict[str, Any] | None
+    try:
+        track = read_track_file(text, filename, clean)
+        summary = {**track_json(track), "corners": len(corners(track))}
+    except InvalidInputError as exc:
+        # Not a track: a measured lap (distance or time, speed) is stored for lap comparisons.
+        summary = _measured_summary(text, filename, clean)
+        if summary is None:
+            raise exc from None
+    row = Track(
+        sha256=sha,
+        filename=filename[:300],
+        name=str(summary["name"])[:200],
+        form=str(summary["form"]),
+        length_m=float(summary["length_m"]),
+        closed=bool(summary["closed"]),
+        corners=int(summary["corners"]),
+        tightest_radius_m=summary["tightest_radius_m"],
+        size_bytes=len(data),
+        author=author,
+        created_at=utcnow(),
+        text=text,
+    )
+    session.add(row)
+    session.flush()
+    return row, True
+
+
+def _measured_summary(text: str, filename: str, name: str | None) -> dict[str, Any] | None:
+    """What the library records of a measured lap (`form` `measured`), or None if it is not
+    one either."""
+    from pathlib import PurePath
+
+    from cornerlab.lap_compare import parse_measured_lap
+    from cornerlab.track import TrackError
+
+    try:
+        lap = parse_measured_lap(text.removeprefix("\ufeff"), path=filename)
+    except TrackError:
+        return None
+    return {
+        "name": name or PurePath(filename).stem,
+        "form": "measured",
+        "length_m": float(lap.distance[-1]),
+        "closed": False,
+        "corners": 0,
+        "tightest_radius_m": None,
+    }
+
+
+def get_track(session: Session, sha256: str) -> Track:
+    track = session.get(Track, sha256.lower())
+    if track is None:
+        raise NotFoundError(f"track {sha256} not found")
+    return track
+
+
+def list_tracks(session: Session, *, limit: int, offset: int) -> tuple[list[Track], int]:
+    return page(session, select(Track).order_by(Track.created_at, Track.sha256), limit, offset)
+
+
+def track_texts(session: Session, hashes: Sequence[str]) -> dict[str, str]:
+    """The text of each stored track file, by sha256 (unknown hashes are left out)."""
+    wanted = [h.lower() for h in hashes]
+    rows = session.scalars(select(Track).where(Track.sha256.in_(wanted))).all()
+    return {row.sha256: row.text for row in rows}
 
 
 # --- results ----------------------------------------------------------------------------------

@@ -22,11 +22,32 @@ from cornerlab.service.events import JobEvents, JobState
 from cornerlab.service.jobs import JobOutput
 from cornerlab.service.models import TERMINAL_STATUSES, Job, Result, SetupRevision, utcnow
 from cornerlab.service.runner import Runner, RunnerEvent
-from cornerlab.service.store import revision_tyres, tyre_texts
+from cornerlab.service.store import revision_tyres, track_texts, tyre_texts
 
 log = logging.getLogger("cornerlab.service")
 
 _LOOK_INTERVAL_S = 5.0
+
+
+def job_tracks(kind: str, params: dict[str, Any]) -> list[str]:
+    """The stored track files a job reads (a lap's track and measured lap), by sha256."""
+    if kind != "lap":
+        return []
+    return [str(params[k]) for k in ("track_sha256", "measured_sha256") if params.get(k)]
+
+
+def result_track(kind: str, params: dict[str, Any]) -> str | None:
+    """The sha256 of the track a lap ran on, stored or inline (as `cornerlab.track` hashes its
+    text), recorded with the result for comparisons."""
+    if kind != "lap":
+        return None
+    if params.get("track_sha256"):
+        return str(params["track_sha256"]).lower()
+    if params.get("track_csv"):
+        from cornerlab.track import track_sha256
+
+        return track_sha256(str(params["track_csv"]))
+    return None
 
 
 def job_state(job: Job) -> JobState:
@@ -206,6 +227,7 @@ class Supervisor:
                 "setup_name": revision.name,
                 "setup_sha256": revision.sha256,
                 "tyres": tyre_texts(session, hashes),
+                "tracks": track_texts(session, job_tracks(job.kind, job.params)),
             }
             job.status = "running"
             job.progress = 0.0
@@ -241,7 +263,8 @@ class Supervisor:
             elif event.kind == "done" and event.output is not None:
                 self._finish(event.job_id, "done", output=event.output)
             elif event.kind == "cancelled":
-                self._finish(event.job_id, "cancelled")
+                # A study or optimisation stopped by its cancel keeps what it finished.
+                self._finish(event.job_id, "cancelled", output=event.output)
             elif event.kind == "failed":
                 self._finish(event.job_id, "failed", error=event.error or "failed")
         now = time.monotonic()
@@ -295,8 +318,9 @@ class Supervisor:
             job.status = status
             job.finished_at = utcnow()
             job.error = error
-            if status == "done" and output is not None:
+            if status == "done":
                 job.progress = 1.0
+            if status in ("done", "cancelled") and output is not None:
                 revision = session.get(SetupRevision, job.setup_revision_id)
                 assert revision is not None
                 session.add(
@@ -306,6 +330,7 @@ class Supervisor:
                         kind=output.kind,
                         solver_version=output.solver_version,
                         tyre_sha256=sorted(set(revision_tyres(revision).values())),
+                        track_sha256=result_track(job.kind, job.params),
                         params=job.params,
                         metrics=output.metrics,
                         size_bytes=output.size_bytes,

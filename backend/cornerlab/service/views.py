@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from cornerlab.service.models import Job, Result, Setup, SetupRevision, Tyre
+from cornerlab.service.models import Job, Result, Setup, SetupRevision, Track, Tyre
 from cornerlab.service.schemas import (
     JobPublic,
     ResultPublic,
@@ -10,6 +10,7 @@ from cornerlab.service.schemas import (
     SetupRevisionPublic,
     SetupRevisionSummary,
     SetupSummary,
+    TrackPublic,
     TyrePublic,
 )
 from cornerlab.service.store import revision_tyres
@@ -73,6 +74,22 @@ def tyre_public(row: Tyre) -> TyrePublic:
     )
 
 
+def track_public(row: Track) -> TrackPublic:
+    return TrackPublic(
+        sha256=row.sha256,
+        filename=row.filename,
+        name=row.name,
+        form=row.form,
+        length_m=row.length_m,
+        closed=row.closed,
+        corners=row.corners,
+        tightest_radius_m=row.tightest_radius_m,
+        size_bytes=row.size_bytes,
+        author=row.author,
+        created_at=row.created_at,
+    )
+
+
 def result_public(row: Result) -> ResultPublic:
     revision = row.setup_revision
     return ResultPublic(
@@ -84,6 +101,7 @@ def result_public(row: Result) -> ResultPublic:
         setup_sha256=revision.sha256,
         solver_version=row.solver_version,
         tyre_sha256=list(row.tyre_sha256),
+        track_sha256=row.track_sha256,
         params=row.params,
         metrics=row.metrics,
         size_bytes=row.size_bytes,

@@ -17,6 +17,7 @@ from cornerlab.service.routes.jobs import router as jobs_router
 from cornerlab.service.routes.results import router as results_router
 from cornerlab.service.routes.setups import router as setups_router
 from cornerlab.service.routes.telemetry import router as telemetry_router
+from cornerlab.service.routes.tracks import router as tracks_router
 from cornerlab.service.routes.tyres import router as tyres_router
 from cornerlab.service.schemas import ErrorBody
 
@@ -35,6 +36,7 @@ _protected = APIRouter(dependencies=[Depends(get_reader)])
 for _router in (
     setups_router,
     tyres_router,
+    tracks_router,
     jobs_router,
     results_router,
     compare_router,

@@ -10,6 +10,7 @@ from cornerlab.service import store
 from cornerlab.service.compare import (
     JobConditions,
     condition_warnings,
+    lap_conditions,
     metric_table,
     parameter_diff,
 )
@@ -79,7 +80,9 @@ def compare(
         JobConditions(
             job_id=row.id,
             kind=row.kind,
-            params=dict(row.params),
+            params=lap_conditions(dict(row.params), row.result.track_sha256)
+            if row.kind == "lap" and row.result is not None
+            else dict(row.params),
             solver_version=row.result.solver_version if row.result else None,
         )
         for row in rows

@@ -10,11 +10,12 @@ from fastapi import APIRouter, Query, Request, status
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import Response, StreamingResponse
 from fastapi.routing import APIRoute
+from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
 from cornerlab import kinds
 from cornerlab.kinds import ParamError
-from cornerlab.service import store
+from cornerlab.service import limits, store
 from cornerlab.service.db import session_scope
 from cornerlab.service.deps import (
     IdPath,
@@ -34,11 +35,19 @@ from cornerlab.service.errors import (
 )
 from cornerlab.service.events import JobState, TooManyStreams
 from cornerlab.service.http import content_disposition
-from cornerlab.service.models import TERMINAL_STATUSES, Job
+from cornerlab.service.models import TERMINAL_STATUSES, Job, Track
 from cornerlab.service.routes.head import headers_only
-from cornerlab.service.schemas import JobCreate, JobPublic, JobsPublic, JobStatus, ResultBody
+from cornerlab.service.schemas import (
+    BestSetupCreate,
+    JobCreate,
+    JobPublic,
+    JobsPublic,
+    JobStatus,
+    ResultBody,
+    SetupRevisionPublic,
+)
 from cornerlab.service.supervisor import job_state
-from cornerlab.service.views import job_public
+from cornerlab.service.views import job_public, revision_public
 
 _NOT_FOUND: dict[int | str, dict[str, Any]] = {404: {"description": "No such job."}}
 
@@ -114,19 +123,28 @@ def submit_job(
     job = body.job
     kind = kinds.get(job.kind)
     revision = store.get_revision(session, job.setup_id, job.revision)
-    points = int(kind.points(job.params))
-    if points > settings.max_grid_points:
-        raise InvalidInputError.single(
-            ("body", "params"),
-            f"the job asks for {points} grid points; at most {settings.max_grid_points} are "
-            "allowed per job",
-            "too_many_points",
-        )
+    tracks = _lap_tracks(session, job.kind, job.params)
+    work = limits.job_work(
+        kind.name,
+        job.params,
+        track_length_m=tracks[0].length_m if tracks and job.kind == "lap" else None,
+    )
+    problem = limits.refusal(
+        kind.name,
+        work,
+        max_grid_points=settings.max_grid_points,
+        max_job_points=settings.max_job_points,
+    )
+    if problem is not None:
+        raise InvalidInputError.single(("body", "params"), problem, "too_many_points")
+    points = work.total
     if kind.check is not None:
         try:
             kind.check(job.params, revision.body)
         except ParamError as exc:
             raise InvalidInputError(exc.detail(("body", "params"))) from exc
+    if job.kind == "lap" and tracks:
+        _check_lap_files(job.params, revision.body, {t.sha256: t.text for t in tracks})
     job_id = supervisor.submit(
         setup_revision_id=revision.id,
         kind=kind.name,
@@ -136,6 +154,37 @@ def submit_job(
         token_name=writer,
     )
     return job_public(store.get_job(session, job_id))
+
+
+def _lap_tracks(session: Session, kind: str, params: Any) -> list[Track]:
+    """The stored files a lap job names (track first), each known to the library; a 422 at
+    the field that names an unknown one."""
+    if kind != "lap":
+        return []
+    found = []
+    for field in ("track_sha256", "measured_sha256"):
+        sha = getattr(params, field)
+        if sha is None:
+            continue
+        try:
+            found.append(store.get_track(session, sha))
+        except NotFoundError as exc:
+            raise InvalidInputError.single(
+                ("body", "params", field),
+                f"{field} names no stored track file ({sha}): upload it to POST /api/tracks",
+            ) from exc
+    return found
+
+
+def _check_lap_files(params: Any, setup: dict[str, Any], texts: dict[str, str]) -> None:
+    """The stored track and measured lap read with the job's options (closed or open, mesh,
+    smoothing), as the job will read them."""
+    from cornerlab.kinds.lap import TrackContext, load_track
+
+    try:
+        load_track(params, TrackContext(setup=setup, track_text=texts.__getitem__))
+    except ParamError as exc:
+        raise InvalidInputError(exc.detail(("body", "params"))) from exc
 
 
 @router.get("", response_model=JobsPublic)
@@ -169,6 +218,56 @@ def cancel_job(
     """Cancel a queued job, or ask a running one to stop."""
     supervisor.cancel(job_id)
     return job_public(store.get_job(session, job_id))
+
+
+@router.post(
+    "/{job_id}/best-setup",
+    status_code=status.HTTP_201_CREATED,
+    response_model=SetupRevisionPublic,
+    responses={
+        **_NOT_FOUND,
+        409: {
+            "description": "The job is not a done optimise job, its best changes no setup "
+            "field (analysis parameters only), or the best setup is the latest revision's."
+        },
+    },
+)
+def store_best_setup(
+    job_id: IdPath, body: BestSetupCreate, session: SessionDep, writer: WriterDep
+) -> SetupRevisionPublic:
+    """Store the best setup of a done optimisation as a new revision of the job's setup (on
+    top of its latest revision, based on the revision the job ran on), its note saying how it
+    was found: the result's `best.note` and the job id."""
+    job = store.get_job(session, job_id)
+    loc = ("path", "job_id")
+    if job.kind != "optimise":
+        raise ConflictError(f"job {job_id} is a {job.kind} job, not an optimise job", loc)
+    if job.status != "done" or job.result is None:
+        raise ConflictError(f"job {job_id} is {job.status}: only a done optimisation", loc)
+    best = store.result_body(job.result).get("best") or {}
+    if not isinstance(best.get("setup"), dict):
+        raise ConflictError(
+            f"job {job_id} has no best setup (it optimised analysis parameters only)", loc
+        )
+    found = f"{best.get('note') or 'cornerlab optimise'} (optimise job {job_id})"
+    note = f"{body.note.strip()}; {found}" if body.note.strip() else found
+    revision = job.setup_revision
+    row, created = store.add_revision(
+        session,
+        revision.setup_id,
+        best["setup"],
+        author=author_name(writer, body.author),
+        note=note,
+        based_on=revision.revision,
+    )
+    if not created:
+        raise ConflictError(
+            f"the best setup of job {job_id} is revision {row.revision} of setup "
+            f"{revision.setup_id} already: nothing stored",
+            loc,
+        )
+    session.commit()
+    return revision_public(row)
 
 
 def _event_state(request: Request, job_id: int) -> JobState | None:
@@ -248,7 +347,8 @@ def _revision_label(job: Job) -> str:
 
 def result_response(job: Job, fmt: str) -> Response:
     """A finished job's result as JSON (the command line's bytes) or CSV."""
-    if job.status != "done" or job.result is None:
+    # A cancelled study or optimisation has the partial result it stored (`"cancelled": true`).
+    if job.status not in ("done", "cancelled") or job.result is None:
         raise ConflictError(f"job {job.id} has no result (status {job.status})")
     name = f"{job.kind}-job{job.id}"
     if fmt == "csv":
@@ -274,7 +374,7 @@ RESULT_RESPONSES: dict[int | str, dict[str, Any]] = {
         "content": {"text/csv": {"schema": {"type": "string"}}},
     },
     404: {"description": "No such job."},
-    409: {"description": "The job has not finished."},
+    409: {"description": "The job has not finished, or ended without a result."},
 }
 
 
@@ -282,7 +382,8 @@ RESULT_RESPONSES: dict[int | str, dict[str, Any]] = {
 def get_result(
     job_id: IdPath, session: SessionDep, format: Literal["json", "csv"] = "json"
 ) -> Response:
-    """The result JSON of SPEC §7 (the same body the command line writes), or `?format=csv`."""
+    """The result JSON of SPEC §7 (the same body the command line writes), or `?format=csv`.
+    A cancelled study or optimisation answers the samples it finished (`"cancelled": true`)."""
     return result_response(store.get_job(session, job_id), format)
 
 
