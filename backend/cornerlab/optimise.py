@@ -594,6 +594,7 @@ def optimise_result(
     executor: Executor | None = None,
     progress: Progress | None = None,
     cancelled: Cancelled | None = None,
+    track_text: Callable[[str], str] | None = None,
 ) -> dict[str, Any]:
     """Run an optimisation (SPEC §9) and return its result JSON (NaN inside; see
     `to_jsonable`).
@@ -631,6 +632,7 @@ def optimise_result(
         setup_name=setup_name,
         setup_sha256=setup_sha256,
         output_field=output_field,
+        track_text=track_text,
     )
     context = prepared.context
     parameters = context.parameters

@@ -27,8 +27,8 @@ import time
 import traceback
 import warnings
 from collections import OrderedDict
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -223,10 +223,17 @@ def check_analysis_params(kind: str, params: dict[str, Any]) -> dict[str, Any]:
     return kinds.parse(kind, params).normalised()
 
 
-def run_analysis(kind: str, vehicle: Vehicle, params: dict[str, Any]) -> dict[str, Any]:
-    """The result JSON of one analysis of a vehicle (numpy values inside)."""
+def run_analysis(
+    kind: str, vehicle: Vehicle, params: dict[str, Any], tracks: Mapping[str, str] | None = None
+) -> dict[str, Any]:
+    """The result JSON of one analysis of a vehicle (numpy values inside); `tracks` are the
+    stored track files (sha256 -> text) a lap names by `track_sha256`/`measured_sha256`."""
     from cornerlab import kinds
+    from cornerlab.kinds.lap import TrackContext
 
+    if tracks:
+        context = TrackContext(vehicle=vehicle, track_text=lambda sha: tracks[sha.lower()])
+        return kinds.run(kind, context, params)
     return kinds.run(kind, kinds.RunContext(vehicle=vehicle), params)
 
 
@@ -429,6 +436,8 @@ class StudyContext:
     outputs: tuple[str, ...]
     key: str
     """Identity of (setup, tyres) for a worker's vehicle cache."""
+    tracks: dict[str, str] = field(default_factory=dict)
+    """sha256 -> text of the stored track files the analysis names (a lap's `track_sha256`)."""
 
 
 @dataclass
@@ -507,6 +516,7 @@ def prepare(
     setup_name: str = "",
     setup_sha256: str = "",
     output_field: Callable[[int], str] = lambda n: f"outputs[{n}]",
+    track_text: Callable[[str], str] | None = None,
 ) -> Prepared:
     """Check a study's (or an optimisation's) setup, parameters, analysis and outputs.
 
@@ -595,6 +605,7 @@ def prepare(
         parameters=tuple(parameters),
         outputs=tuple(outputs),
         key=digest,
+        tracks=_track_files(normalised, track_text),
     )
     return Prepared(
         context=context,
@@ -605,6 +616,21 @@ def prepare(
         tyre_sha256=list(vehicle.tyre_hashes),
         available_outputs=available,
     )
+
+
+def _track_files(params: dict[str, Any], track_text: Callable[[str], str] | None) -> dict[str, str]:
+    """The stored files a lap analysis names, looked up once (sent with every chunk)."""
+    found: dict[str, str] = {}
+    for field_name in ("track_sha256", "measured_sha256"):
+        sha = params.get(field_name)
+        if isinstance(sha, str) and track_text is not None:
+            try:
+                found[sha.lower()] = track_text(sha)
+            except LookupError:
+                raise param_error(
+                    f"analysis.params.{field_name}", f"is not a stored track ({sha})"
+                ) from None
+    return found
 
 
 def _check_values(
@@ -736,7 +762,7 @@ def evaluate(context: StudyContext, values: Sequence[float]) -> Outcome:
         for p, v in zip(context.parameters, values, strict=True):
             if p.target == "analysis":
                 params[p.key] = float(v)
-        result = run_analysis(context.kind, vehicle, params)
+        result = run_analysis(context.kind, vehicle, params, context.tracks)
         found = ANALYSES[context.kind].outputs(result)
     except (ParamError, SetupError, ValueError) as exc:
         message = format_errors(exc) if isinstance(exc, pydantic.ValidationError) else [str(exc)]
@@ -1013,6 +1039,7 @@ def study_result(
     progress: Progress | None = None,
     cancelled: Cancelled | None = None,
     on_sample: Callable[[int, Outcome], None] | None = None,
+    track_text: Callable[[str], str] | None = None,
 ) -> dict[str, Any]:
     """Run a study (SPEC §9) and return its result JSON (NaN inside; see `to_jsonable`).
 
@@ -1029,6 +1056,8 @@ def study_result(
         (`"cancelled": true`, the others with status `cancelled`).
     on_sample : Called with (row, outcome) as each sample finishes: rows are the design's
         samples, then the one-at-a-time runs (per-sample events, timings).
+    track_text : Look-up of stored track files by sha256, for a lap analysis that names its
+        track by `track_sha256`.
 
     Returns
     -------
@@ -1050,6 +1079,7 @@ def study_result(
         tyre_text=tyre_text,
         setup_name=setup_name,
         setup_sha256=setup_sha256,
+        track_text=track_text,
     )
     context = prepared.context
     parameters = context.parameters

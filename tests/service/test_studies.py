@@ -356,3 +356,32 @@ def test_worked_examples_one_and_two_over_rest(local: Live) -> None:
     _, inputs = local.run("optimise", driver)
     assert inputs["best"]["feasible"]
     assert abs(inputs["best"]["outputs"]["ay_mps2"] - ymd[49]) <= tolerance
+
+
+def test_a_study_of_lap_time_on_a_stored_track(local: Live) -> None:
+    track = EXAMPLES.parent / "tracks" / "skidpad.csv"
+    sha = local.client.post(
+        "/api/tracks", files={"file": (track.name, track.read_bytes(), "text/csv")}
+    ).json()["sha256"]
+    lap = {"track_sha256": sha, "track_name": track.name, "speed_count": 3, "ax_levels": 1}
+    spec = {
+        "parameters": [{"path": "aero.downforce_area_m2", "values": [2.2, 2.42]}],
+        "design": "grid",
+        "analysis": {"kind": "lap", "params": lap},
+        "outputs": ["lap_time_s"],
+        "tornado": False,
+    }
+    unknown = {**spec, "analysis": {"kind": "lap", "params": {**lap, "track_sha256": "3" * 64}}}
+    refused = local.client.post(
+        "/api/jobs", json={"setup_id": local.setup_id, "kind": "study", "params": unknown}
+    )
+    assert refused.status_code == 422
+    loc = refused.json()["detail"][0]["loc"]
+    assert loc == ["body", "params", "analysis", "params", "track_sha256"]
+    _, study = local.run("study", spec)
+    assert study["summary"]["done"] == 2, study["samples"]
+    _, alone = local.run("lap", lap)
+    # The first sample is the GT car as it is: the lap job's time exactly (same code and
+    # input); the other one's downforce reached its lap.
+    times = [s["outputs"]["lap_time_s"] for s in study["samples"]]
+    assert times[0] == alone["lap_time_s"] and times[1] != times[0]

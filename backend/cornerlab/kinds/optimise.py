@@ -62,6 +62,7 @@ def compute(params: OptimiseParams, context: RunContext) -> dict[str, Any]:
             executor=executor,
             progress=context.progress,
             cancelled=context.cancelled,
+            track_text=getattr(context, "track_text", None),
         )
     finally:
         executor.close()

@@ -30,7 +30,11 @@ _LOOK_INTERVAL_S = 5.0
 
 
 def job_tracks(kind: str, params: dict[str, Any]) -> list[str]:
-    """The stored track files a job reads (a lap's track and measured lap), by sha256."""
+    """The stored track files a job reads (a lap's track and measured lap, or those of the lap
+    a study or an optimisation runs), by sha256."""
+    if kind in ("study", "optimise"):
+        analysis = params.get("analysis") or {}
+        kind, params = str(analysis.get("kind")), analysis.get("params") or {}
     if kind != "lap":
         return []
     return [str(params[k]) for k in ("track_sha256", "measured_sha256") if params.get(k)]

@@ -157,20 +157,26 @@ def submit_job(
 
 
 def _lap_tracks(session: Session, kind: str, params: Any) -> list[Track]:
-    """The stored files a lap job names (track first), each known to the library; a 422 at
-    the field that names an unknown one."""
-    if kind != "lap":
-        return []
+    """The stored files a lap job (or the lap of a study or an optimisation) names, track
+    first, each known to the library; a 422 at the field that names an unknown one."""
+    if kind in ("study", "optimise"):
+        analysis = params.analysis
+        loc = ("body", "params", "analysis", "params")
+        return _stored(session, dict(analysis.params), loc) if analysis.kind == "lap" else []
+    return _stored(session, params.model_dump(), ("body", "params")) if kind == "lap" else []
+
+
+def _stored(session: Session, params: dict[str, Any], loc: tuple[str, ...]) -> list[Track]:
     found = []
     for field in ("track_sha256", "measured_sha256"):
-        sha = getattr(params, field)
-        if sha is None:
+        sha = params.get(field)
+        if not isinstance(sha, str):
             continue
         try:
             found.append(store.get_track(session, sha))
         except NotFoundError as exc:
             raise InvalidInputError.single(
-                ("body", "params", field),
+                (*loc, field),
                 f"{field} names no stored track file ({sha}): upload it to POST /api/tracks",
             ) from exc
     return found
