@@ -916,10 +916,17 @@ def sobol_indices(
         return None
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
+        # SALib's HDMR accepts `seed` but draws its bootstrap from the global legacy
+        # `np.random` (hdmr.py: `np.random.rand(N, K)`): seed that state for the call and put
+        # it back, so the confidence intervals depend on `seed` only, not on what ran before.
+        state = np.random.get_state()  # noqa: NPY002 (SALib uses the legacy state)
+        np.random.seed(seed)  # noqa: NPY002
         try:
             found = hdmr.analyze(problem, x[:, moving], y, seed=seed, print_to_console=False)
         except (ValueError, np.linalg.LinAlgError, ZeroDivisionError):
             return None
+        finally:
+            np.random.set_state(state)  # noqa: NPY002
     out = {name: np.zeros(k) for name in ("S1", "S1_conf", "ST")}
     out["S1"][moving] = np.asarray(found["S"], dtype=float)[: len(names)]
     out["S1_conf"][moving] = np.asarray(found["S_conf"], dtype=float)[: len(names)]

@@ -40,11 +40,14 @@ def test_sobol_indices_of_a_polynomial_with_an_interaction() -> None:
     y = x[:, 0] + x[:, 1] ** 2 + x[:, 0] * x[:, 1]
     found = sobol_indices(x, y, np.full(3, -1.0), np.full(3, 1.0), seed=1)
     assert found is not None
-    # HDMR estimates from 500 samples: SALib reports 95 % half-widths of 0.03-0.05 here; 0.06
-    # is that plus a margin, while the indices differ from each other by far more.
+    # HDMR estimates from 500 samples: the indices are within 0.06 of the exact ones, while
+    # they differ from each other by far more. SALib's bootstrap 95 % half-widths here are
+    # 0.035-0.075 over 20 bootstrap seeds (0.058 for x1 with seed 1: the study seeds SALib's
+    # global draws, so this is deterministic); 0.08 bounds them, and they cover the error.
     np.testing.assert_allclose(found["S1"], [15 / 24, 4 / 24, 0.0], atol=0.06)
     np.testing.assert_allclose(found["ST"], [20 / 24, 9 / 24, 0.0], atol=0.06)
-    assert np.all(found["S1_conf"] < 0.06)
+    assert np.all(found["S1_conf"] < 0.08)
+    assert np.all(np.abs(found["S1"] - [15 / 24, 4 / 24, 0.0]) < found["S1_conf"])
     # The regression ranking misses the quadratic term (its SRC is near 0): why sampled
     # designs of enough samples get Sobol indices as well.
     reg = regression_ranking(x, y)
@@ -72,3 +75,17 @@ def test_unit_points_map_to_ranges_and_discrete_shares() -> None:
     np.testing.assert_allclose(continuous.from_unit(u), [300.0, 660.0, 900.0, 1498.8])
     # Each of the three values takes a third of [0, 1).
     assert discrete.from_unit(u).tolist() == [1.0, 1.0, 2.0, 4.0]
+
+
+def test_sobol_confidence_depends_on_the_seed_only() -> None:
+    # SALib draws its bootstrap from the global np.random: whatever ran before in the process
+    # must not change a study's reported confidence intervals.
+    x = qmc.scale(qmc.LatinHypercube(d=2, rng=np.random.default_rng(2)).random(300), -1.0, 1.0)
+    y = x[:, 0] + 0.5 * x[:, 1] ** 2
+    answers = []
+    for prior in (0, 5):
+        np.random.seed(prior)  # noqa: NPY002 (the legacy state SALib draws from)
+        found = sobol_indices(x, y, np.full(2, -1.0), np.full(2, 1.0), seed=3)
+        assert found is not None
+        answers.append(found["S1_conf"])
+    np.testing.assert_array_equal(answers[0], answers[1])
