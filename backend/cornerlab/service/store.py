@@ -561,7 +561,7 @@ def read_track_file(text: str, filename: str, name: str | None = None) -> Any:
     body = text.removeprefix("\ufeff")  # as `cornerlab track` reads a file (utf-8-sig)
     try:
         closed = parse_track(body, path=filename, name=name)
-    except TrackError:
+    except (ValueError, TypeError, ArithmeticError, IndexError):
         pass  # e.g. a centreline that does not close: read it as an open path
     else:
         # A closed track turns through ±360°; one that does not is an open path.
@@ -571,6 +571,11 @@ def read_track_file(text: str, filename: str, name: str | None = None) -> Any:
         return parse_track(body, path=filename, name=name, closed=False)
     except TrackError as exc:
         raise InvalidInputError.single(TRACK_FILE_LOC, str(exc), "track_error") from exc
+    except (ValueError, TypeError, ArithmeticError, IndexError) as exc:
+        # A file the reader did not foresee: still the client's input, so a 422 and not a 500.
+        raise InvalidInputError.single(
+            TRACK_FILE_LOC, f"{filename}: not a readable track file: {exc}", "track_error"
+        ) from exc
 
 
 def store_track(
@@ -598,6 +603,8 @@ def store_track(
         ) from exc
     if not text.strip():
         raise InvalidInputError.single(TRACK_FILE_LOC, f"{filename}: the track file is empty")
+    if "\x00" in text:
+        raise InvalidInputError.single(TRACK_FILE_LOC, f"{filename}: not a text file (NUL bytes)")
     clean = (name or "").strip() or None
     summary: dict[str, Any] | None
     try:
@@ -633,11 +640,10 @@ def _measured_summary(text: str, filename: str, name: str | None) -> dict[str, A
     from pathlib import PurePath
 
     from cornerlab.lap_compare import parse_measured_lap
-    from cornerlab.track import TrackError
 
     try:
         lap = parse_measured_lap(text.removeprefix("\ufeff"), path=filename)
-    except TrackError:
+    except (ValueError, TypeError, ArithmeticError, IndexError):  # TrackError among them
         return None
     return {
         "name": name or PurePath(filename).stem,
