@@ -19,6 +19,8 @@ const LABELS = {
   cornering_stiffness_rear: "Rear axle cornering stiffness",
   characteristic_speed: "Characteristic speed",
   critical_speed: "Critical speed",
+  lap_time: "Lap time",
+  grip_factor: "Grip factor (fitted to the measured lap)",
 };
 
 // Dimensionless shares that engineers read in percent.
@@ -33,7 +35,7 @@ const SHARES = new Set(["lltd_front", "solver_lltd_front", "weight_front"]);
  */
 export function describeMetric(key, value) {
   let { stem, unit, factor } = unitOfName(key);
-  if (SHARES.has(stem)) {
+  if (SHARES.has(stem) || stem.startsWith("time_share_")) {
     unit = "%";
     factor = 100;
   }

@@ -102,6 +102,21 @@ export function figureToCsv(data, layout, metadata = {}) {
   return `${lines.join("\n")}\n`;
 }
 
+/**
+ * Rows as CSV with the same metadata header and cells as `figureToCsv`, for plots whose data
+ * are not points along x (parallel coordinates, a scatter matrix, a contour of samples).
+ * @param {string[]} columns header (SI-suffix names).
+ * @param {Array[]} rows cells.
+ */
+export function tableToCsv(columns, rows, metadata = {}) {
+  const lines = Object.entries(metadata)
+    .filter(([, value]) => value !== undefined && value !== null && value !== "")
+    .map(([key, value]) => `# ${key}: ${unescapeEntities(value).replace(/[\r\n]+/g, " ")}`);
+  lines.push(columns.map(csvCell).join(","));
+  for (const row of rows) lines.push(row.map(csvCell).join(","));
+  return `${lines.join("\n")}\n`;
+}
+
 /** What an export says about itself: title, setup(s), conditions, solver, date. */
 function describeExport(title, context = {}) {
   return {
@@ -141,7 +156,8 @@ async function exportPng(plot, filename, title, context, height) {
  * @param {{data: Object[], layout: Object}} figure
  * @param {string} name base name of the exported files (sanitised).
  * @param {Object} [options] `height` in px, `testid` for tests, `context` ({setup, conditions,
- *   solver, source}: what the exports say about themselves), `tools` (nodes for the toolbar).
+ *   solver, source}: what the exports say about themselves), `tools` (nodes for the toolbar),
+ *   `csv` (a function giving `{columns, rows}` to export instead of the plotted points).
  * @returns {HTMLElement} the panel; the plot is drawn once it is attached.
  */
 export function plotPanel(title, figure, name, options = {}) {
@@ -153,8 +169,13 @@ export function plotPanel(title, figure, name, options = {}) {
   const pngButton = el("button", { type: "button", onclick: () => exportPng(plot, filename, title, options.context, height) }, "Export PNG");
   const csvButton = el("button", {
     type: "button",
-    onclick: () =>
-      downloadText(`${filename}.csv`, figureToCsv(plot.data ?? figure.data, plot.layout ?? figure.layout, describeExport(title, options.context))),
+    onclick: () => {
+      const about = describeExport(title, options.context);
+      const text = options.csv
+        ? (({ columns, rows }) => tableToCsv(columns, rows, about))(options.csv())
+        : figureToCsv(plot.data ?? figure.data, plot.layout ?? figure.layout, about);
+      downloadText(`${filename}.csv`, text);
+    },
   }, "Export CSV");
   const panel = el(
     "section",

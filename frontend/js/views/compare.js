@@ -13,6 +13,7 @@ import { limitRegion, unionRegion, ymdLayout, ymdTraces } from "../plots/ymd.js"
 import { labelOfPath, unitOfPath } from "../setup-fields.js";
 import { fmt, fromG, inG, kph, parseDecimal, parseList, toDisplay } from "../units.js";
 import { parameterText } from "./library.js";
+import { lapComparison } from "./compare-lap.js";
 import { zoomButtons } from "./result.js";
 import { followJob, jobsBrowser } from "./run.js";
 
@@ -388,6 +389,12 @@ async function renderComparison(container, ids, requestedReference) {
       plotPanel("Lateral load-transfer distribution (front share)", tagFigure(figures.lltd), "wt-lltd-compare", { height: 420, testid: "compare-wt-lltd", context, onDrawn: drawn }),
       plotPanel("Wheel loads", tagFigure(figures.loads), "wt-loads-compare", { height: 420, testid: "compare-wt-loads", context, onDrawn: drawn }),
     );
+  }
+  const laps = jobs.map((job, k) => k).filter((k) => jobs[k].kind === "lap");
+  if (laps.length) {
+    // Deltas against the reference when it is a lap, else against the first lap.
+    const lapReference = laps.includes(referenceIndex) ? referenceIndex : laps[0];
+    lapComparison({ container, results, labels, referenceIndex: lapReference, laps, context, colorOf, tag, drawn });
   }
   container.append(
     el(

@@ -1,4 +1,5 @@
-// Result viewers: YMD, g-g-V (with measured overlay), weight transfer, handling, sweep.
+// Result viewers: YMD, g-g-V (with measured overlay), weight transfer, handling, sweep; the lap
+// (result-lap.js), studies and optimisations (result-study.js).
 
 import { ApiError, api } from "../api.js";
 import { conditionsText, kindTitle } from "../conditions.js";
@@ -10,6 +11,9 @@ import { breakdowns, planViewFigure, transferBarsFigure } from "../plots/wt.js";
 import { limitRegion, ymdFigure } from "../plots/ymd.js";
 import { labelOfPath, unitOfPath } from "../setup-fields.js";
 import { fmt, inG, kph, toDisplay } from "../units.js";
+import { renderLap } from "./result-lap.js";
+import { renderOptimise, renderStudy } from "./result-study.js";
+import { hasResult, partialNote } from "./run.js";
 
 /** Metrics as a table in engineering units. */
 export function metricsTable(metrics, testid = "metrics") {
@@ -320,7 +324,7 @@ const COLORS = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00"];
 /** #/results/:jobId */
 export async function renderResult(view, jobId) {
   const job = await api.get(`/api/jobs/${jobId}`);
-  if (job.status !== "done") {
+  if (!hasResult(job)) {
     clear(view).append(el("section", { class: "panel" }, el("h2", {}, `Job #${jobId}: ${job.status}`), job.error ? el("p", { class: "error" }, job.error) : null));
     return;
   }
@@ -339,6 +343,7 @@ export async function renderResult(view, jobId) {
       el("h2", {}, `${kindTitle(kind)} — `, el("span", {}, name)),
       el("p", { "data-testid": "result-conditions" }, conditionsText(job.params)),
       provenance(job, result, revision.name),
+      partialNote(job, result),
     ),
     body,
   );
@@ -358,7 +363,7 @@ export function exportContext(job, result, name) {
 /**
  * Draw the viewer of one result into `body`.
  * @param {HTMLElement} body
- * @param {string} kind "ymd", "gg", "wt", "handling" or "sweep".
+ * @param {string} kind "ymd", "gg", "wt", "handling", "sweep", "lap", "study" or "optimise".
  * @param {Object} result the result JSON (SPEC §7).
  * @param {Object|null} setup the setup revision's body (C_N, plan view).
  * @param {string} name label of the result in titles and legends.
@@ -371,5 +376,8 @@ export function renderResultBody(body, kind, result, setup, name, job) {
   else if (kind === "wt") renderWt(body, result, setup, name, context);
   else if (kind === "handling") renderHandling(body, result, name, context);
   else if (kind === "sweep") renderSweep(body, result, name, context);
+  else if (kind === "lap") renderLap(body, result, name, context);
+  else if (kind === "study") renderStudy(body, result, name, context);
+  else if (kind === "optimise") renderOptimise(body, result, setup, name, context, job);
   else body.append(el("pre", {}, JSON.stringify(result, null, 1)));
 }

@@ -1,167 +1,26 @@
-// Run panel: start YMD, g-g-V and weight-transfer jobs; live progress; cancel. Job tables.
+// Run panel: start any job kind (forms in run-forms.js, run-lap.js, run-studies.js); live
+// progress; cancel; the result opens when done. Job tables.
 
 import { ApiError, api } from "../api.js";
-import { conditionsText, kindTitle } from "../conditions.js";
+import { conditionsText, kindTitle, progressUnits } from "../conditions.js";
 import { clear, el, formatTime, setStatus, table } from "../dom.js";
-import { FIELD_GROUPS } from "../setup-fields.js";
-import { STANDARD_GRAVITY_MPS2, fmt, fromDisplay, inG } from "../units.js";
+import { fmt, inG } from "../units.js";
+import { kindForm } from "./run-forms.js";
+import { studyForm } from "./run-studies.js";
 
 const TERMINAL = new Set(["done", "failed", "cancelled"]);
 
-function numberField(id, label, value, unit, attrs = {}) {
-  const input = el("input", { type: "number", step: "any", id, value: String(value), ...attrs });
-  return {
-    input,
-    row: el("div", { class: "field" }, el("label", { for: id }, label), el("div", { class: "control" }, input, unit ? el("span", { class: "unit" }, unit) : null)),
-  };
+/** The form of a kind: studies and optimisations have their own (they hold another kind's). */
+function formFor(kind, setup) {
+  return kind === "study" || kind === "optimise" ? studyForm(kind, setup) : kindForm(kind, setup);
 }
 
-function rangeFields(prefix, label, start, stop, count) {
-  const s = numberField(`${prefix}-start`, `${label} from`, start, "deg");
-  const e = numberField(`${prefix}-stop`, "to", stop, "deg");
-  const c = numberField(`${prefix}-count`, "points", count, "", { step: "1", min: "1" });
-  return {
-    rows: el("div", { class: "range" }, s.row, e.row, c.row),
-    value: () => ({ start: s.input.valueAsNumber, stop: e.input.valueAsNumber, count: c.input.valueAsNumber }),
-  };
-}
-
-/** The parameter form of each job kind; `params()` returns the SI job parameters. */
-function kindForm(kind, setup) {
-  if (kind === "ymd") {
-    const speed = numberField("ymd-speed", "Speed", 100, "km/h");
-    const beta = rangeFields("ymd-beta", "β", -8, 8, 17);
-    const steer = rangeFields("ymd-steer", "Steer δ", -8, 8, 17);
-    // With a front steer table over rack travel the grid may run over the rack instead.
-    const rackTravel = setup?.suspension?.front?.tables?.steer?.rack_travel_mm;
-    const rackSpan = Array.isArray(rackTravel) && rackTravel.length ? Math.min(...rackTravel.map(Math.abs).filter((v) => v > 0)) : null;
-    const rack = rackSpan ? rangeFields("ymd-rack", "Rack travel", -rackSpan, rackSpan, 9) : null;
-    rack?.rows.querySelectorAll(".unit").forEach((u) => {
-      if (u.textContent === "deg") u.textContent = "mm";
-    });
-    const axis = rack
-      ? el("select", { id: "ymd-steer-axis" }, el("option", { value: "steer" }, "mean road-wheel angle δ"), el("option", { value: "rack" }, "rack travel"))
-      : null;
-    if (rack) {
-      rack.rows.hidden = true;
-      axis.addEventListener("change", () => {
-        rack.rows.hidden = axis.value !== "rack";
-        steer.rows.hidden = axis.value === "rack";
-      });
-    }
-    const mode = el(
-      "select",
-      { id: "ymd-long-mode" },
-      el("option", { value: "accel" }, "tangential acceleration"),
-      el("option", { value: "throttle" }, "fixed throttle/brake u"),
-    );
-    const longitudinal = numberField("ymd-long", "value", 0, "");
-    const unit = longitudinal.row.querySelector(".unit") ?? el("span", { class: "unit" });
-    longitudinal.row.querySelector(".control").append(unit);
-    const syncUnit = () => {
-      unit.textContent = mode.value === "accel" ? "g" : "(−1..1)";
-    };
-    mode.addEventListener("change", syncUnit);
-    syncUnit();
-    return {
-      node: el(
-        "div",
-        {},
-        speed.row,
-        beta.rows,
-        axis ? el("div", { class: "field" }, el("label", { for: axis.id }, "Steer axis"), el("div", { class: "control" }, axis)) : null,
-        steer.rows,
-        rack?.rows,
-        el("div", { class: "field" }, el("label", { for: mode.id }, "Longitudinal"), el("div", { class: "control" }, mode)),
-        longitudinal.row,
-      ),
-      params: () => {
-        const params = { speed_kph: speed.input.valueAsNumber, beta_deg: beta.value() };
-        if (axis?.value === "rack") params.rack_mm = rack.value();
-        else params.steer_deg = steer.value();
-        if (mode.value === "accel") params.tangential_accel_mps2 = longitudinal.input.valueAsNumber * STANDARD_GRAVITY_MPS2;
-        else params.throttle = longitudinal.input.valueAsNumber;
-        return params;
-      },
-    };
-  }
-  if (kind === "gg") {
-    const speeds = el("input", { type: "text", id: "gg-speeds", value: "60, 100, 160" });
-    const levels = numberField("gg-levels", "ax levels", 9, "", { step: "1", min: "2" });
-    return {
-      node: el(
-        "div",
-        {},
-        el("div", { class: "field" }, el("label", { for: speeds.id }, "Speeds (comma separated)"), el("div", { class: "control" }, speeds, el("span", { class: "unit" }, "km/h"))),
-        levels.row,
-      ),
-      params: () => ({
-        speed_kph: speeds.value.split(",").map((s) => s.trim()).filter((s) => s !== "").map(Number),
-        ax_levels: levels.input.valueAsNumber,
-      }),
-    };
-  }
-  if (kind === "sweep") {
-    // One numeric setup field over a list of values; each value is a full YMD.
-    const numeric = FIELD_GROUPS.flatMap((group) =>
-      group.fields.filter((f) => f.unit !== undefined && !f.nullable).map((f) => ({ ...f, group: group.title })),
-    );
-    const parameter = el(
-      "select",
-      { id: "sweep-parameter" },
-      numeric.map((f) =>
-        el("option", { value: f.path, selected: f.path === "suspension.front.arb_roll_stiffness_Nm_per_deg" }, `${f.group}: ${f.label}${f.unit ? ` [${f.unit}]` : ""}`),
-      ),
-    );
-    const values = el("input", { type: "text", id: "sweep-values", value: "500, 900, 1300" });
-    const unit = el("span", { class: "unit" });
-    const syncUnit = () => {
-      unit.textContent = numeric.find((f) => f.path === parameter.value)?.unit ?? "";
-    };
-    parameter.addEventListener("change", syncUnit);
-    syncUnit();
-    const ymd = kindForm("ymd", setup);
-    return {
-      node: el(
-        "div",
-        {},
-        el("div", { class: "field" }, el("label", { for: parameter.id }, "Parameter"), el("div", { class: "control" }, parameter)),
-        el("div", { class: "field" }, el("label", { for: values.id }, "Values (comma separated)"), el("div", { class: "control" }, values, unit)),
-        el("p", { class: "muted" }, "Each value runs this YMD:"),
-        ymd.node,
-      ),
-      params: () => {
-        const displayUnit = numeric.find((f) => f.path === parameter.value)?.unit ?? "";
-        return {
-          ...ymd.params(),
-          parameter: parameter.value,
-          values: values.value.split(",").map((v) => v.trim()).filter((v) => v !== "").map((v) => fromDisplay(Number(v), displayUnit)),
-        };
-      },
-    };
-  }
-  if (kind === "handling") {
-    const radii = el("input", { type: "text", id: "handling-radii", value: "40, 100" });
-    return {
-      node: el(
-        "div",
-        {},
-        el("div", { class: "field" }, el("label", { for: radii.id }, "Circle radii (comma separated)"), el("div", { class: "control" }, radii, el("span", { class: "unit" }, "m"))),
-      ),
-      params: () => ({ radius_m: radii.value.split(",").map((s) => s.trim()).filter((s) => s !== "").map(Number) }),
-    };
-  }
-  const speed = numberField("wt-speed", "Speed", 100, "km/h");
-  const ay = numberField("wt-ay", "Lateral acceleration ay", 1.0, "g");
-  const ax = numberField("wt-ax", "Longitudinal acceleration ax", 0, "g");
-  return {
-    node: el("div", {}, speed.row, ay.row, ax.row),
-    params: () => ({
-      speed_kph: speed.input.valueAsNumber,
-      ay_mps2: ay.input.valueAsNumber * STANDARD_GRAVITY_MPS2,
-      ax_mps2: ax.input.valueAsNumber * STANDARD_GRAVITY_MPS2,
-    }),
-  };
+/**
+ * A job that ended with a result to show: done, or a study or optimisation cancelled part way
+ * (it keeps the samples it finished; `job.result` says a result was stored).
+ */
+export function hasResult(job) {
+  return job.status === "done" || (job.status === "cancelled" && Boolean(job.result));
 }
 
 /**
@@ -215,11 +74,12 @@ export function followJob(jobId, onUpdate) {
 
 function progressView(job, startedAt) {
   const percent = Math.round(100 * (job.progress ?? 0));
-  const points = job.grid_points ?? null;
+  // Grid points of most kinds; samples of a study, evaluations of an optimisation.
+  const { unit, total } = progressUnits(job);
   const running = job.status === "running" || job.status === "queued";
   const seconds = startedAt ? Math.round((Date.now() - startedAt) / 1000) : null;
   const detail = [
-    points ? `${Math.round(points * (job.progress ?? 0))} of ${points} points` : null,
+    total ? `${Math.round(total * (job.progress ?? 0))} of ${total} ${unit}` : null,
     running && seconds !== null ? `${seconds} s` : null,
   ].filter(Boolean);
   // No value: an indeterminate (moving) bar until the first progress arrives.
@@ -243,14 +103,17 @@ export function runPanel(detail, onFinished) {
     ["wt", "Weight transfer"],
     ["handling", "Handling summary (single track)"],
     ["sweep", "Parameter sweep (YMD metrics)"],
+    ["lap", "Lap time on a track"],
+    ["study", "Study (design of experiments, sensitivity)"],
+    ["optimise", "Optimisation (best setup under constraints)"],
   ];
   const kindSelect = el("select", { id: "run-kind" }, kinds.map(([value, label]) => el("option", { value }, label)));
   const paramsHolder = el("div", { class: "params" });
   const setup = detail.latest?.setup ?? null;
-  let form = kindForm("ymd", setup);
+  let form = formFor("ymd", setup);
   paramsHolder.append(form.node);
   kindSelect.addEventListener("change", () => {
-    form = kindForm(kindSelect.value, setup);
+    form = formFor(kindSelect.value, setup);
     clear(paramsHolder).append(form.node);
   });
   const errors = el("p", { class: "field-error", role: "alert", hidden: true, id: "run-errors" });
@@ -272,7 +135,9 @@ export function runPanel(detail, onFinished) {
     errors.hidden = true;
     let job;
     try {
-      job = await api.post("/api/jobs", { setup_id: detail.id, revision: detail.revision, kind: kindSelect.value, params: form.params() });
+      // A form may need the service first (a lap's track upload): params() may be a promise.
+      const params = await form.params();
+      job = await api.post("/api/jobs", { setup_id: detail.id, revision: detail.revision, kind: kindSelect.value, params });
     } catch (error) {
       errors.textContent = error instanceof ApiError ? error.message : String(error.message ?? error);
       errors.hidden = false;
@@ -293,7 +158,7 @@ export function runPanel(detail, onFinished) {
     );
     let last = job;
     const statusHolder = el("div", {}, progressView(job, startedAt));
-    row.append(el("strong", {}, `Job ${job.id} (${kindSelect.value})`), statusHolder, cancel);
+    row.append(el("strong", {}, `Job ${job.id} (${job.kind})`), statusHolder, cancel);
     live.prepend(row);
     // The elapsed time moves even while the service has no new progress to report.
     const ticker = setInterval(() => {
@@ -306,10 +171,17 @@ export function runPanel(detail, onFinished) {
       if (TERMINAL.has(update.status)) {
         clearInterval(ticker);
         cancel.remove();
-        if (update.status === "done") {
-          row.append(el("a", { href: `#/results/${job.id}`, class: "button primary", "data-testid": "open-result" }, "Open result"));
-          setStatus(`Job ${job.id} done`);
-          if (row.isConnected) await openResult(opened, job.id);
+        // The event stream carries the state only: the job says whether a result was kept.
+        const ended = update.status === "cancelled" ? await api.get(`/api/jobs/${job.id}`) : last;
+        if (hasResult(ended)) {
+          const link = el("a", { href: `#/results/${job.id}`, class: "button primary", "data-testid": "open-result" }, "Open result");
+          row.append(link);
+          setStatus(`Job ${job.id} ${ended.status}`);
+          const result = row.isConnected ? await openResult(opened, job.id) : null;
+          if (result && isPartial(ended, result)) {
+            link.textContent = "Open result (partial)";
+            setStatus(`Job ${job.id} cancelled part way: the samples it finished are shown`);
+          }
         }
         onFinished?.(update);
       }
@@ -318,7 +190,19 @@ export function runPanel(detail, onFinished) {
   return el("div", {}, panel, opened);
 }
 
-/** The viewer of a finished job, opened in place under the run panel. */
+/** A result cancelled part way (a study's or an optimisation's finished samples). */
+function isPartial(job, result) {
+  return job.status === "cancelled" || result?.cancelled === true || result?.stop_reason === "cancelled";
+}
+
+/** A banner for a result that is only part of what was asked for (cancelled part way). */
+export function partialNote(job, result) {
+  if (!isPartial(job, result)) return null;
+  const what = job.kind === "optimise" ? "evaluations" : "samples";
+  return el("p", { class: "warning", role: "status", "data-testid": "result-partial" }, `Cancelled part way: this result keeps the ${what} that finished before the cancel.`);
+}
+
+/** The viewer of a finished job, opened in place under the run panel; its result. */
 async function openResult(holder, jobId) {
   const { renderResultBody } = await import("./result.js");
   const [job, result] = await Promise.all([api.get(`/api/jobs/${jobId}`), api.get(`/api/jobs/${jobId}/result`)]);
@@ -336,10 +220,12 @@ async function openResult(holder, jobId) {
         el("a", { href: `#/results/${job.id}`, class: "button" }, "Open on its own page"),
       ),
       el("p", { class: "muted" }, conditionsText(job.params)),
+      partialNote(job, result),
       body,
     ),
   );
   renderResultBody(body, job.kind, result, revision.setup, name, job);
+  return result;
 }
 
 // Key metrics of a result as list columns: [header, pick(job) -> text].
@@ -376,6 +262,13 @@ const KEY_COLUMNS = [
       return typeof value === "number" ? fmt(100 * value, 3) : "";
     },
   ],
+  [
+    "Lap [s]",
+    (job) => {
+      const value = job.result?.metrics?.lap_time_s;
+      return typeof value === "number" ? fmt(value, 6) : "";
+    },
+  ],
 ];
 
 /**
@@ -410,7 +303,7 @@ export function jobsTable(jobs, options = {}) {
       "tr",
       { "data-job-id": job.id },
       options.compare ? el("td", {}, box) : null,
-      el("td", { class: "num" }, job.status === "done" ? el("a", { href: `#/results/${job.id}` }, `#${job.id}`) : `#${job.id}`),
+      el("td", { class: "num" }, hasResult(job) ? el("a", { href: `#/results/${job.id}` }, `#${job.id}`) : `#${job.id}`),
       el("td", {}, job.kind),
       options.names ? el("td", {}, el("a", { href: `#/setups/${job.setup_id}` }, options.names.get(job.setup_id) ?? `setup ${job.setup_id}`)) : null,
       el("td", { class: "num" }, `r${job.revision}`),
