@@ -15,6 +15,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.openapi.docs import get_swagger_ui_html, get_swagger_ui_oauth2_redirect_html
 from fastapi.staticfiles import StaticFiles
+from sqlalchemy.exc import IntegrityError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.responses import HTMLResponse, JSONResponse
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
@@ -22,9 +23,16 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 from cornerlab import SOLVER_VERSION
 from cornerlab.service.db import make_engine, make_session_factory
 from cornerlab.service.errors import STATUS_TYPES, AuthenticationError, ServiceError, error_body
+from cornerlab.service.events import JobEvents
 from cornerlab.service.jobs import JobFunction, execute
 from cornerlab.service.routes import api_router
 from cornerlab.service.runner import Runner, make_runner
+from cornerlab.service.security import (
+    SAFE_METHODS,
+    CrossSiteWriteRefusal,
+    SecurityHeaders,
+    policy_allowing_inline_scripts,
+)
 from cornerlab.service.settings import Settings, get_settings
 from cornerlab.service.supervisor import Supervisor
 
@@ -108,6 +116,19 @@ def _validation_error(_request: Request, exc: Exception) -> JSONResponse:
     return JSONResponse({"detail": detail}, status_code=422)
 
 
+def _integrity_error(_request: Request, exc: Exception) -> JSONResponse:
+    # A write the database refused for a constraint another writer got to first (the routes
+    # serialise the writers they know of; this is the backstop): the client's request conflicts
+    # with the current state, it may retry, and the error is not the server's.
+    log.warning("write refused by a database constraint: %s", exc)
+    return JSONResponse(
+        error_body(
+            [], "the write conflicts with another one made at the same time: retry", "conflict"
+        ),
+        status_code=409,
+    )
+
+
 def _http_error(request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, StarletteHTTPException)
     headers = dict(exc.headers or {})
@@ -162,7 +183,8 @@ _GENERIC_ERRORS = {
 
 def _document_errors(app: FastAPI) -> None:
     """Every operation documents its 4xx answers with the one error body: 400 and 422
-    everywhere, 401 where a bearer token is taken, 413 where there is a body."""
+    everywhere, 401 where a bearer token is taken, 403 on writes (cross-site refusal), 413
+    where there is a body."""
     build = app.openapi
 
     def openapi() -> dict[str, Any]:
@@ -170,8 +192,13 @@ def _document_errors(app: FastAPI) -> None:
             return app.openapi_schema
         schema = build()
         for operations in schema.get("paths", {}).values():
-            for operation in operations.values():
+            for method, operation in operations.items():
                 responses = operation.setdefault("responses", {})
+                if method.upper() not in SAFE_METHODS:
+                    responses.setdefault(
+                        "403",
+                        {"description": "Sent by a browser page of another origin (`Origin`)."},
+                    )
                 for code, text in _GENERIC_ERRORS.items():
                     responses.setdefault(code, {"description": text})
                 if operation.get("security"):
@@ -201,20 +228,30 @@ def _offline_docs(app: FastAPI) -> None:
 
     @app.get("/docs", include_in_schema=False)
     def swagger_ui() -> HTMLResponse:
-        return get_swagger_ui_html(
-            openapi_url=app.openapi_url or "/openapi.json",
-            title=f"{app.title} API",
-            swagger_js_url=f"{SWAGGER_UI_ASSETS}/swagger-ui-bundle.js",
-            swagger_css_url=f"{SWAGGER_UI_ASSETS}/swagger-ui.css",
-            swagger_favicon_url=f"{SWAGGER_UI_ASSETS}/favicon-32x32.png",
-            oauth2_redirect_url=oauth2_redirect,
-            # The default online validator would fetch a badge from validator.swagger.io.
-            swagger_ui_parameters={"validatorUrl": None},
+        return _with_inline_scripts(
+            get_swagger_ui_html(
+                openapi_url=app.openapi_url or "/openapi.json",
+                title=f"{app.title} API",
+                swagger_js_url=f"{SWAGGER_UI_ASSETS}/swagger-ui-bundle.js",
+                swagger_css_url=f"{SWAGGER_UI_ASSETS}/swagger-ui.css",
+                swagger_favicon_url=f"{SWAGGER_UI_ASSETS}/favicon-32x32.png",
+                oauth2_redirect_url=oauth2_redirect,
+                # The default online validator would fetch a badge from validator.swagger.io.
+                swagger_ui_parameters={"validatorUrl": None},
+            )
         )
 
     @app.get(oauth2_redirect, include_in_schema=False)
     def swagger_ui_redirect() -> HTMLResponse:
-        return get_swagger_ui_oauth2_redirect_html()
+        return _with_inline_scripts(get_swagger_ui_oauth2_redirect_html())
+
+
+def _with_inline_scripts(page: HTMLResponse) -> HTMLResponse:
+    """The generated Swagger UI pages start with an inline script: allow it by its hash only."""
+    page.headers["Content-Security-Policy"] = policy_allowing_inline_scripts(
+        bytes(page.body).decode()
+    )
+    return page
 
 
 def create_app(
@@ -244,6 +281,7 @@ def create_app(
             poll_interval_s=settings.poll_interval_s,
             progress_write_interval_s=settings.progress_write_interval_s,
             cancel_grace_s=settings.cancel_grace_s,
+            events=JobEvents(max_per_client=settings.max_event_streams_per_client),
         )
         app.state.supervisor = supervisor
         supervisor.start()
@@ -269,6 +307,7 @@ def create_app(
     app.add_exception_handler(ServiceError, _service_error)
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(StarletteHTTPException, _http_error)
+    app.add_exception_handler(IntegrityError, _integrity_error)
     app.include_router(api_router)
     # After every API route, before the dashboard's catch-all mount.
     app.add_api_route(
@@ -280,6 +319,9 @@ def create_app(
     )
     _document_errors(app)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
+    # Added last, so they run first: a cross-site write is refused before its body is read.
+    app.add_middleware(CrossSiteWriteRefusal, trusted_origins=settings.trusted_origins)
+    app.add_middleware(SecurityHeaders)
     frontend = settings.frontend_dir
     if frontend.is_dir():
         app.mount("/", StaticFiles(directory=frontend, html=True), name="frontend")

@@ -44,13 +44,38 @@ class Settings(BaseSettings):
         default=10_000, ge=0, description="How long SQLite waits on a locked database [ms]."
     )
     poll_interval_s: float = Field(
-        default=0.2, gt=0, le=5, description="Supervisor and event-stream polling period [s]."
+        default=0.2, gt=0, le=5, description="Supervisor's polling period of its workers [s]."
+    )
+    max_event_streams_per_client: int = Field(
+        default=8,
+        ge=1,
+        le=1000,
+        description="Event streams (`GET /api/jobs/{id}/events`) one client address may hold "
+        "open at once; more get 429.",
+    )
+    event_keepalive_s: float = Field(
+        default=15.0,
+        gt=0,
+        le=300,
+        description="Longest silence of an event stream; a comment line is sent then [s].",
     )
     progress_write_interval_s: float = Field(
         default=0.25, ge=0, description="Least time between two progress writes of one job [s]."
     )
     cancel_grace_s: float = Field(
         default=5.0, ge=0, description="Time a running job gets to stop before it is killed [s]."
+    )
+    require_token_for_reads: bool = Field(
+        default=False,
+        description="Every API request needs a valid `Authorization: Bearer` token, reads "
+        "included (a team server holding proprietary setups); `GET /api/health` stays open. "
+        "Off: reads are open and writes need a token once one exists.",
+    )
+    trusted_origins: list[str] = Field(
+        default_factory=list,
+        description="Origins besides the service's own (the `Host` a request is sent to) whose "
+        'pages may write, as a JSON list, e.g. `["https://cornerlab.example.com"]` behind a '
+        "proxy that rewrites `Host`.",
     )
     frontend_dir: Path = Field(
         default=_REPO_ROOT / "frontend", description="Static dashboard served at `/`."

@@ -8,6 +8,7 @@ sha256. Errors are raised as `InvalidInputError` whose `loc` is the field's path
 from __future__ import annotations
 
 import copy
+import hashlib
 import json
 import zlib
 from collections.abc import Sequence
@@ -15,10 +16,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from pydantic import ValidationError
-from sqlalchemy import Select, func, select
+from sqlalchemy import Select, func, select, update
 from sqlalchemy.orm import Session
 
-from cornerlab.service.errors import InvalidInputError, NotFoundError
+from cornerlab.service.errors import ConflictError, InvalidInputError, NotFoundError
 from cornerlab.service.models import (
     Job,
     Result,
@@ -268,6 +269,26 @@ def update_record(
     return setup
 
 
+def lock_setup(session: Session, setup_id: int) -> Setup:
+    """Setup `setup_id` with the database's write lock on it, held until the session ends.
+
+    A no-op UPDATE is the first statement of the transaction: PostgreSQL locks the row, SQLite
+    (which ignores SELECT ... FOR UPDATE) takes its database write lock, so a second writer
+    waits here (up to the busy timeout) and then reads the first one's revision.
+    """
+    locked = session.execute(
+        update(Setup)
+        .where(Setup.id == setup_id)
+        .values(latest_revision=Setup.latest_revision)
+        .execution_options(synchronize_session=False)
+    )
+    if not locked.rowcount:  # type: ignore[attr-defined]
+        raise NotFoundError(f"setup {setup_id} not found", ("path", "setup_id"))
+    setup = session.get(Setup, setup_id, populate_existing=True)
+    assert setup is not None
+    return setup
+
+
 def add_revision(
     session: Session,
     setup_id: int,
@@ -276,27 +297,46 @@ def add_revision(
     author: str,
     note: str,
     based_on: int | None = None,
+    parent_revision: int | None = None,
 ) -> tuple[SetupRevision, bool]:
     """A new revision on top of the latest one of setup `setup_id`, and True; or, when the body
     is the latest revision's setup (same canonical sha256), that revision and False: nothing new
     is stored.
 
     `based_on` is the revision the body was edited from (default: the latest).
+
+    Writers of one setup are serialised (`lock_setup`). `parent_revision`, when given, is the
+    revision the edit was made on top of: once another revision has been stored on top of it,
+    the edit is a `ConflictError` (409) and nothing is stored.
     """
-    # Row lock where the database has one, so two writers cannot take the same number.
-    setup = session.scalar(select(Setup).where(Setup.id == setup_id).with_for_update())
-    if setup is None:
-        raise NotFoundError(f"setup {setup_id} not found", ("path", "setup_id"))
-    latest = setup.latest_revision
-    if based_on is not None and not 1 <= based_on <= latest:
+    current = get_setup(session, setup_id).latest_revision
+    if based_on is not None and not 1 <= based_on <= current:
         raise InvalidInputError.single(
             ("body", "based_on_revision"),
-            f"based_on_revision must be an existing revision in [1, {latest}] (got {based_on})",
+            f"based_on_revision must be an existing revision in [1, {current}] (got {based_on})",
         )
+    # The expensive check runs before the lock, so writers wait only for each other's insert.
     checked = check_setup(session, body)
+    setup = lock_setup(session, setup_id)
+    latest = setup.latest_revision
     parent = get_revision(session, setup_id, latest)
     if parent.sha256 == checked.sha256:
         return parent, False
+    if parent_revision is not None:
+        loc = ("body", "parent_revision")
+        if parent_revision > latest:
+            raise InvalidInputError.single(
+                loc,
+                f"must be an existing revision of setup {setup_id}, at most {latest} "
+                f"(got {parent_revision})",
+            )
+        if parent_revision != latest:
+            raise ConflictError(
+                f"the edit was made on revision {parent_revision}, but revision {latest} is the "
+                f"latest of setup {setup_id} now: fetch it, apply the edit there and send "
+                f"parent_revision {latest}",
+                loc,
+            )
     row = _add_revision(
         session,
         setup,
@@ -437,6 +477,20 @@ def revision_tyres(revision: SetupRevision) -> dict[str, str]:
 # --- tyres ------------------------------------------------------------------------------------
 
 
+def decode_tyre_file(data: bytes) -> tuple[str, str]:
+    """(text, encoding) of an uploaded .tir file: UTF-8, else Latin-1 (old files); encoding the
+    text with that encoding gives `data` back exactly."""
+    try:
+        return data.decode("utf-8"), "utf-8"
+    except UnicodeDecodeError:
+        return data.decode("latin-1"), "latin-1"
+
+
+def tyre_file_bytes(tyre: Tyre) -> bytes:
+    """A stored tyre file exactly as it was uploaded."""
+    return tyre.text.encode(tyre.encoding or "utf-8")
+
+
 def check_tyre_text(text: str, filename: str) -> int | None:
     """Parse a .tir file as the solver will; return its FITTYP. Raise `InvalidInputError`."""
     from cornerlab.tyre import MagicFormulaTyre
@@ -451,23 +505,30 @@ def check_tyre_text(text: str, filename: str) -> int | None:
     return int(fittyp) if isinstance(fittyp, int | float) else None
 
 
-def store_tyre(session: Session, text: str, filename: str, *, author: str) -> tuple[Tyre, bool]:
-    """Store a tyre file once under its sha256; return it and whether it was new."""
-    from cornerlab.tyre import sha256_of_text
+def store_tyre(session: Session, data: bytes, filename: str, *, author: str) -> tuple[Tyre, bool]:
+    """Store a tyre file once under the sha256 of its bytes; return it and whether it was new.
 
-    sha = sha256_of_text(text)
+    The file is parsed as the solver will read it first (`InvalidInputError` at `body.file`,
+    naming the key and line of a bad value such as `nan`); it is kept so that it is served
+    back byte for byte (`tyre_file_bytes`).
+    """
+    sha = hashlib.sha256(data).hexdigest()
     existing = session.get(Tyre, sha)
     if existing is not None:
         return existing, False
+    text, encoding = decode_tyre_file(data)
+    if not text.strip():
+        raise InvalidInputError.single(("body", "file"), "the tyre file is empty")
     fittyp = check_tyre_text(text, filename)
     tyre = Tyre(
         sha256=sha,
         filename=filename[:300],
-        size_bytes=len(text.encode("utf-8")),
+        size_bytes=len(data),
         fittyp=fittyp,
         author=author,
         created_at=utcnow(),
         text=text,
+        encoding=encoding,
     )
     session.add(tyre)
     session.flush()

@@ -142,6 +142,7 @@ def update_setup(
     responses={
         **_NOT_FOUND,
         **_INVALID,
+        409: {"description": "`parent_revision` is no longer the latest revision."},
         200: {
             "model": SetupRevisionPublic,
             "description": "The setup is the latest revision's: nothing was stored, and the "
@@ -158,7 +159,9 @@ def create_revision(
 ) -> SetupRevisionPublic:
     """A new revision on top of the latest (201); earlier revisions never change. A setup equal
     to the latest revision's (same canonical sha256) stores nothing and answers 200 with it.
-    `based_on_revision` records the revision the body was edited from."""
+    `based_on_revision` records the revision the body was edited from. Concurrent writers are
+    serialised; with `parent_revision`, an edit made on top of a revision that is no longer the
+    latest is a 409."""
     row, created = store.add_revision(
         session,
         setup_id,
@@ -166,6 +169,7 @@ def create_revision(
         author=author_name(writer, body.author),
         note=body.note,
         based_on=body.based_on_revision,
+        parent_revision=body.parent_revision,
     )
     session.commit()
     if not created:
