@@ -13,10 +13,11 @@ import re
 from pathlib import Path
 from typing import Any
 
+import httpx
 import pytest
 from playwright.sync_api import Page, expect
 
-from tests.browser.conftest import ServedApp, screenshot
+from tests.browser.conftest import REPO, ServedApp, screenshot
 from tests.browser.test_dashboard import GRAVITY_MPS2, SMALL_GRID
 
 pytestmark = pytest.mark.browser
@@ -55,8 +56,12 @@ def traces_of(page: Page, testid: str) -> list[dict[str, Any]]:
 
 def start_and_wait(page: Page, timeout_ms: float = 120_000) -> int:
     """Press Start on the run panel, wait until the job's row says done; its job id."""
+    rows = page.locator(".job-row")
+    before = rows.count()
     page.locator("#run-start").click()
-    row = page.locator(".job-row").first
+    # The new job's row comes first once the service has accepted it.
+    expect(rows).to_have_count(before + 1)
+    row = rows.first
     expect(row.get_by_test_id("job-status")).to_contain_text("done", timeout=timeout_ms)
     return int(row.get_attribute("data-job-id") or 0)
 
@@ -134,9 +139,9 @@ def test_study_from_the_run_panel_contour_constraints_and_sensitivities(
     bars = traces_of(page, "study-sensitivity")
     tornado = result["sensitivity"]["max_trim_ay_mps2"]["tornado"]
     base_g = result["base"]["outputs"]["max_trim_ay_mps2"] / GRAVITY_MPS2
-    low = next(t for t in bars if "low end" in t["name"])
-    assert low["base"] == pytest.approx(base_g, rel=ROUNDING)
-    assert [base_g + x for x in low["x"]] == pytest.approx(
+    low_end = next(t for t in bars if "low end" in t["name"])
+    assert low_end["base"] == pytest.approx(base_g, rel=ROUNDING)
+    assert [base_g + x for x in low_end["x"]] == pytest.approx(
         [b["low"] / GRAVITY_MPS2 for b in tornado], rel=1e-9
     )
     page.locator("#study-sensitivity-method").select_option("regression")
@@ -314,3 +319,192 @@ def test_optimise_from_the_run_panel_history_and_best(page: Page, served_app: Se
         expect(diff).to_contain_text(path)
     expect(panel.get_by_test_id("opt-best-constraints")).to_contain_text("holds")
     screenshot(page, "24-optimise-history-best")
+
+
+# --- laps ---------------------------------------------------------------------------------------
+
+TRACKS = REPO / "examples" / "tracks"
+# A fast lap: a 20 m mesh (69 points on the 1.34 km oval) on a g-g-V of three speeds over the
+# lap's range (107-222 km/h on the oval) with three ax levels: seconds of work per lap.
+FAST_LAP = {"mesh_m": 20.0, "speeds_kph": [60.0, 140.0, 230.0], "ax_levels": 3}
+
+
+def upload_track(served_app: ServedApp, path: Path) -> dict[str, Any]:
+    """`POST /api/tracks` (multipart, as the dashboard sends it); the stored track."""
+    response = httpx.post(
+        f"{served_app.url}/api/tracks",
+        files={"file": (path.name, path.read_bytes(), "text/csv")},
+        timeout=30,
+    )
+    assert response.status_code in (200, 201), response.text
+    track: dict[str, Any] = response.json()
+    return track
+
+
+def lap_job(served_app: ServedApp, setup_name: str, track: dict[str, Any]) -> int:
+    """A finished fast lap of a reference setup on a stored track, run over REST."""
+    params = {"track_sha256": track["sha256"], "track_name": track["filename"], **FAST_LAP}
+    job = served_app.post(
+        "/api/jobs",
+        {
+            "setup_id": served_app.setup_id(setup_name),
+            "revision": 1,
+            "kind": "lap",
+            "params": params,
+        },
+    )
+    assert served_app.wait_job(job["id"])["status"] == "done"
+    return int(job["id"])
+
+
+def measured_lap_csv(result: dict[str, Any], path: Path, scale: float = 0.95) -> Path:
+    """A logged lap (distance, speed, ay) of a driver at `scale` of the simulated speed."""
+    c = result["channels"]
+    rows = ["# a made-up logged lap for the browser tests", "distance_m,speed_kph,ay_mps2"]
+    for distance, speed, curvature in zip(
+        c["distance_m"], c["speed_mps"], c["curvature_1pm"], strict=True
+    ):
+        v = scale * speed
+        rows.append(f"{distance:.3f},{3.6 * v:.4f},{v * v * curvature:.5f}")
+    path.write_text("\n".join(rows) + "\n", encoding="utf-8")
+    return path
+
+
+def test_lap_from_the_run_panel_map_sectors_measured_and_states(
+    page: Page, served_app: ServedApp, tmp_path: Path
+) -> None:
+    setup_id = served_app.setup_id("RWD GT car")
+    page.goto(f"/#/setups/{setup_id}")
+    page.locator("#run-kind").select_option("lap")
+    page.locator("#lap-track-file").set_input_files(str(TRACKS / "oval.csv"))
+    summary = page.get_by_test_id("lap-track-summary")
+    expect(summary).to_contain_text("centreline")
+    expect(summary).to_contain_text("closed, 2 corners, tightest radius 80 m")
+    expect(page.locator("#lap-closed")).to_have_value("closed")
+    page.locator("#lap-mesh").fill("20")
+    page.locator("#lap-speeds").fill("60, 140, 230")
+    page.locator("#lap-ax-levels").fill("3")
+    screenshot(page, "26-lap-run-panel")
+    job_id = start_and_wait(page)
+    job = served_app.get(f"/api/jobs/{job_id}")
+    result = served_app.get(f"/api/jobs/{job_id}/result")
+    track = result["track"]
+    assert job["params"]["track_sha256"] == track["sha256"]
+    # The result names the track by its file's stem.
+    assert track["name"] == "oval" and track["closed"] is True
+
+    opened = page.get_by_test_id("run-result")
+    expect(opened.get_by_test_id("lap-time")).to_have_text(f"{result['lap_time_s']:.3f} s")
+    sectors = opened.get_by_test_id("lap-sectors").locator("tbody tr")
+    expect(sectors).to_have_count(len(result["sectors"]) + 1)
+    for n, sector in enumerate(result["sectors"]):
+        cells = sectors.nth(n).locator("td")
+        assert float(cells.nth(3).text_content() or "nan") == pytest.approx(
+            sector["time_s"], rel=1e-4
+        )
+    speed = traces_of(page, "lap-speed")[0]
+    assert speed["x"] == result["channels"]["distance_m"]
+    assert speed["y"] == pytest.approx(
+        [3.6 * v for v in result["channels"]["speed_mps"]], rel=ROUNDING
+    )
+    ax = traces_of(page, "lap-accel")[0]
+    assert ax["y"] == pytest.approx(
+        [a / GRAVITY_MPS2 for a in result["channels"]["ax_mps2"]], rel=ROUNDING
+    )
+    by_speed = traces_of(page, "lap-map")
+    assert by_speed[1]["x"] == result["channels"]["x_m"]
+    page.get_by_test_id("lap-map").scroll_into_view_if_needed()
+    screenshot(page, "26-lap-view")
+    page.locator("#lap-map-colour").select_option("limit")
+    page.wait_for_function(
+        "() => { const gd = document.querySelector('[data-testid=lap-map]');"
+        " return gd && gd.data && gd.data[1].name !== 'speed'; }"
+    )
+    by_limit = traces_of(page, "lap-map")
+    limits = set(result["channels"]["limit"])
+    shown = {t["name"] for t in by_limit[1:-1]}
+    assert shown == limits
+    assert sum(len(t["x"]) for t in by_limit[1:-1]) == len(result["channels"]["x_m"])
+    screenshot(page, "27-lap-map-by-limit")
+
+    # The same lap over REST gives the same result, number for number.
+    again = served_app.post(
+        "/api/jobs",
+        {"setup_id": setup_id, "revision": 1, "kind": "lap", "params": job["params"]},
+    )
+    assert served_app.wait_job(again["id"])["status"] == "done"
+    rest = served_app.get(f"/api/jobs/{again['id']}/result")
+    assert rest["lap_time_s"] == result["lap_time_s"]
+    assert rest["channels"] == result["channels"]
+
+    # A measured lap (uploaded as a logged lap) and the car's state at every point.
+    log = measured_lap_csv(result, tmp_path / "driver-95.csv")
+    page.locator("#lap-measured-file").set_input_files(str(log))
+    expect(page.locator("#lap-measured option:checked")).to_contain_text("driver-95.csv")
+    page.locator("#lap-states").check()
+    job_id = start_and_wait(page)
+    result = served_app.get(f"/api/jobs/{job_id}/result")
+    measured = result["measured"]
+    expect(opened.get_by_test_id("grip-factor")).to_contain_text(
+        f"Fitted grip factor {measured['grip_factor']:.4g}"
+    )
+    delta = traces_of(page, "lap-delta")
+    assert delta[0]["y"] == pytest.approx(measured["delta_time_s"], rel=ROUNDING, abs=1e-12)
+    # A driver at 95 % of the speed everywhere ends behind by about 5 % of the lap.
+    assert measured["delta_time_s"][-1] > 0
+    header = opened.get_by_test_id("lap-sectors").locator("thead")
+    expect(header).to_contain_text("measured − simulated [s]")
+    states = traces_of(page, "lap-states")
+    assert states[0]["y"] == pytest.approx(result["states"]["beta_deg"], rel=ROUNDING)
+    loads = traces_of(page, "lap-loads")
+    assert loads[0]["y"] == pytest.approx(
+        [row[0] for row in result["states"]["fz_N"]], rel=ROUNDING
+    )
+    expect(opened.get_by_test_id("lap-states-note")).to_contain_text("of the points trimmed")
+    screenshot(page, "28-lap-measured-and-states")
+
+
+def test_lap_comparison_delta_time_sector_deltas_and_track_warning(
+    page: Page, served_app: ServedApp
+) -> None:
+    oval = upload_track(served_app, TRACKS / "oval.csv")
+    skidpad = upload_track(served_app, TRACKS / "skidpad.csv")
+    gt = lap_job(served_app, "RWD GT car", oval)
+    fwd = lap_job(served_app, "FWD touring car", oval)
+    results = {j: served_app.get(f"/api/jobs/{j}/result") for j in (gt, fwd)}
+    page.goto(f"/#/compare?jobs={gt},{fwd}")
+    expect(page.get_by_test_id("conditions-match")).to_contain_text("track oval.csv")
+    speed = traces_of(page, "compare-lap-speed")
+    assert len(speed) == 2
+    # Delta time against the reference (the GT car) at its distances; at the finish line it is
+    # the difference of the lap times.
+    delta = traces_of(page, "compare-lap-delta")[0]
+    difference = results[fwd]["lap_time_s"] - results[gt]["lap_time_s"]
+    assert delta["x"][-1] == pytest.approx(results[gt]["track"]["length_m"], rel=ROUNDING)
+    assert delta["y"][-1] == pytest.approx(difference, rel=1e-9)
+    assert delta["y"][0] == 0
+    dspeed = traces_of(page, "compare-lap-dspeed")[0]
+    assert dspeed["y"][0] == pytest.approx(
+        3.6 * (results[fwd]["channels"]["speed_mps"][0] - results[gt]["channels"]["speed_mps"][0]),
+        rel=1e-9,
+    )
+    table = page.get_by_test_id("lap-sector-deltas")
+    lap_row = table.locator("tbody tr").last
+    expect(lap_row.locator("td").last).to_contain_text(f"{difference:+.3f}")
+    # The touring car is slower: red, marked worse.
+    expect(lap_row.locator("td").last).to_have_class(re.compile("worse"))
+    screenshot(page, "29-lap-compare")
+
+    # The other car as the reference: the deltas change sign.
+    page.get_by_label(re.compile(rf"reference FWD touring car r1 \(#{fwd}\)")).check()
+    page.wait_for_function(f"location.hash.includes('reference={fwd}')")
+    expect(page.get_by_test_id("lap-sector-deltas").locator("tbody tr").last).to_contain_text(
+        f"{-difference:+.3f}"
+    )
+
+    # A lap on another track: the comparison warns that the tracks differ.
+    other = lap_job(served_app, "RWD GT car", skidpad)
+    page.goto(f"/#/compare?jobs={gt},{other}")
+    warnings = page.get_by_test_id("condition-warnings")
+    expect(warnings.locator('li[data-condition="track"]')).to_have_count(1)
+    screenshot(page, "29-lap-compare-other-track")

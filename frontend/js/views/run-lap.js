@@ -4,7 +4,7 @@
 // them by sha256.
 
 import { ApiError, api } from "../api.js";
-import { clear, el } from "../dom.js";
+import { append, clear, el } from "../dom.js";
 import { field, readNumber, textInput } from "../form-controls.js";
 import { fmt, parseList } from "../units.js";
 
@@ -48,17 +48,17 @@ export function lapForm() {
   const fillSelects = (pick = {}) => {
     const keep = { track: pick.track ?? trackSelect.value, measured: pick.measured ?? measuredSelect.value };
     const options = [...tracks.values()].map((t) => [t.sha256, trackSummary(t)]);
-    clear(trackSelect).append(
+    append(clear(trackSelect), [
       el("option", { value: "" }, options.length ? "pick a track…" : "no stored track: upload one"),
       options.map(([sha, text]) => el("option", { value: sha, selected: sha === keep.track }, text)),
-    );
-    clear(measuredSelect).append(
+    ]);
+    append(clear(measuredSelect), [
       el("option", { value: "" }, "none"),
       // Measured laps are logged laps; any stored file can be picked.
       [...tracks.values()]
         .sort((a, b) => Number(b.form === "logged") - Number(a.form === "logged"))
         .map((t) => el("option", { value: t.sha256, selected: t.sha256 === keep.measured }, trackSummary(t))),
-    );
+    ]);
     syncTrack();
   };
   const syncTrack = () => {
