@@ -320,6 +320,28 @@ def test_optimise_from_the_run_panel_history_and_best(page: Page, served_app: Se
     expect(panel.get_by_test_id("opt-best-constraints")).to_contain_text("holds")
     screenshot(page, "24-optimise-history-best")
 
+    # "Store as new revision": the best setup becomes r2 of the job's setup (best-setup endpoint).
+    assert changed, "the seeded search moves off the base, so there is something to store"
+    panel.locator("#store-best-note").fill("for the next run")
+    panel.get_by_test_id("store-best").click()
+    outcome = panel.get_by_test_id("store-best-result")
+    expect(outcome).to_contain_text("Stored as r2 of")
+    expect(panel.get_by_test_id("store-best")).to_be_disabled()
+    stored = served_app.get(f"/api/setups/{setup_id}/revisions/2")
+    for path in (BALANCE, ARB):
+        group, *inner, leaf = path.split(".")
+        node = stored["setup"][group]
+        for key in inner:
+            node = node[key]
+        assert node[leaf] == pytest.approx(best["values"][path], rel=1e-12)
+    assert stored["note"]
+    screenshot(page, "25-optimise-stored-best")
+    # Storing it again would add nothing: the service refuses (409), the page says why.
+    again = httpx.post(f"{served_app.url}/api/jobs/{job_id}/best-setup", json={}, timeout=30)
+    assert again.status_code == 409, again.text
+    outcome.get_by_role("link").click()
+    expect(page.get_by_text(re.compile(r"Latest r2 by"))).to_be_visible()
+
 
 # --- laps ---------------------------------------------------------------------------------------
 

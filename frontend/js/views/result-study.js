@@ -248,9 +248,17 @@ function storeBest(job, result) {
     try {
       const body = { author: localStorage.getItem("cornerlab.author") || null, note: note.value.trim() || null };
       const stored = await api.post(`/api/jobs/${job.id}/best-setup`, body);
+      const href = `#/setups/${stored.setup_id ?? job.setup_id}`;
+      // Opened under the setup's own run panel, the link is the page's address: it reloads the
+      // page (with the new revision in its history) instead of doing nothing.
+      const reload = (event) => {
+        if (location.hash !== href) return;
+        event.preventDefault();
+        window.dispatchEvent(new HashChangeEvent("hashchange"));
+      };
       clear(outcome).append(
         `Stored as r${stored.revision} of `,
-        el("a", { href: `#/setups/${stored.setup_id ?? job.setup_id}` }, stored.name ?? `setup ${job.setup_id}`),
+        el("a", { href, onclick: reload }, stored.name ?? `setup ${job.setup_id}`),
         ". ",
         el("span", { class: "muted" }, stored.note ?? ""),
       );
