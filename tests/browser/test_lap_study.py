@@ -17,7 +17,7 @@ import httpx
 import pytest
 from playwright.sync_api import Page, expect
 
-from tests.browser.conftest import REPO, ServedApp, screenshot
+from tests.browser.conftest import REPO, ConsoleLog, ServedApp, screenshot
 from tests.browser.test_dashboard import GRAVITY_MPS2, SMALL_GRID
 
 pytestmark = pytest.mark.browser
@@ -393,12 +393,20 @@ def measured_lap_csv(result: dict[str, Any], path: Path, scale: float = 0.95) ->
 
 
 def test_lap_from_the_run_panel_map_sectors_measured_and_states(
-    page: Page, served_app: ServedApp, tmp_path: Path
+    page: Page, served_app: ServedApp, console: ConsoleLog, tmp_path: Path
 ) -> None:
+    # Chromium logs the refused upload of the bad track file (a network line, not a script error).
+    console.expected.append("status of 422")
     setup_id = served_app.setup_id("RWD GT car")
     page.goto(f"/#/setups/{setup_id}")
     page.locator("#run-kind").select_option("lap")
+    # A bad file is refused with the service's message, naming the file and its line.
+    bad = tmp_path / "bad.csv"
+    bad.write_text("distance_m,curvature_1pm\n0,0.01\n10,abc\n", encoding="utf-8")
+    page.locator("#lap-track-file").set_input_files(str(bad))
+    expect(page.locator("#lap-upload-error")).to_contain_text(re.compile(r"^bad\.csv:3\b"))
     page.locator("#lap-track-file").set_input_files(str(TRACKS / "oval.csv"))
+    expect(page.locator("#lap-upload-error")).to_be_hidden()
     summary = page.get_by_test_id("lap-track-summary")
     expect(summary).to_contain_text("centreline")
     expect(summary).to_contain_text("closed, 2 corners, tightest radius 80 m")

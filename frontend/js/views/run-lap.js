@@ -88,7 +88,8 @@ export function lapForm() {
       return track;
     } catch (error) {
       const message = error instanceof ApiError ? error.fieldErrors.map((e) => e.message).join("; ") || error.message : String(error.message ?? error);
-      uploadError.textContent = `${file.name}: ${message}`;
+      // The service's message names the file (file:line: …); others get the name in front.
+      uploadError.textContent = message.startsWith(file.name) ? message : `${file.name}: ${message}`;
       uploadError.hidden = false;
       return null;
     } finally {
