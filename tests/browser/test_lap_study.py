@@ -494,6 +494,30 @@ def test_lap_from_the_run_panel_map_sectors_measured_and_states(
     screenshot(page, "28-lap-measured-and-states")
 
 
+def test_open_track_lap_starts_at_the_given_speed(page: Page, served_app: ServedApp) -> None:
+    page.goto(f"/#/setups/{served_app.setup_id('RWD GT car')}")
+    page.locator("#run-kind").select_option("lap")
+    page.locator("#lap-track-file").set_input_files(str(TRACKS / "straight.csv"))
+    expect(page.get_by_test_id("lap-track-summary")).to_contain_text("straight")
+    # The start speed is asked for only on an open path.
+    expect(page.locator("#lap-start-speed")).to_be_hidden()
+    page.locator("#lap-closed").select_option("open")
+    page.locator("#lap-start-speed").fill("100")
+    page.locator("#lap-mesh").fill("20")
+    page.locator("#lap-speeds").fill("60, 140, 230")
+    page.locator("#lap-ax-levels").fill("3")
+    job_id = start_and_wait(page)
+    params = served_app.get(f"/api/jobs/{job_id}")["params"]
+    assert params["closed"] is False and params["start_speed_kph"] == 100
+    result = served_app.get(f"/api/jobs/{job_id}/result")
+    assert result["track"]["closed"] is False
+    speed = traces_of(page, "lap-speed")[0]
+    # The lap starts at the given speed and accelerates down the straight.
+    assert speed["y"][0] == pytest.approx(100.0, rel=1e-9)
+    assert speed["y"][-1] > speed["y"][0]
+    expect(page.get_by_test_id("run-result")).to_contain_text("open from 100 km/h")
+
+
 def test_lap_comparison_delta_time_sector_deltas_and_track_warning(
     page: Page, served_app: ServedApp
 ) -> None:

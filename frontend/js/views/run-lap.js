@@ -20,6 +20,8 @@ export function trackSummary(track) {
   return `${track.name || track.filename} — ${parts.join(", ")}`;
 }
 
+const lapFirst = (track) => ({ measured: 2, logged: 1 })[track.form] ?? 0;
+
 /**
  * The lap form (a lap needs no more of the setup than the job's revision).
  * @returns {{node: HTMLElement, params: () => Promise<Object>}}
@@ -47,16 +49,17 @@ export function lapForm() {
 
   const fillSelects = (pick = {}) => {
     const keep = { track: pick.track ?? trackSelect.value, measured: pick.measured ?? measuredSelect.value };
-    const options = [...tracks.values()].map((t) => [t.sha256, trackSummary(t)]);
+    // A measured lap (form `measured`: distance or time and speed, no path) is no track.
+    const options = [...tracks.values()].filter((t) => t.form !== "measured").map((t) => [t.sha256, trackSummary(t)]);
     append(clear(trackSelect), [
       el("option", { value: "" }, options.length ? "pick a track…" : "no stored track: upload one"),
       options.map(([sha, text]) => el("option", { value: sha, selected: sha === keep.track }, text)),
     ]);
     append(clear(measuredSelect), [
       el("option", { value: "" }, "none"),
-      // Measured laps are logged laps; any stored file can be picked.
+      // Measured and logged laps first; any stored file can be picked.
       [...tracks.values()]
-        .sort((a, b) => Number(b.form === "logged") - Number(a.form === "logged"))
+        .sort((a, b) => lapFirst(b) - lapFirst(a))
         .map((t) => el("option", { value: t.sha256, selected: t.sha256 === keep.measured }, trackSummary(t))),
     ]);
     syncTrack();
@@ -98,7 +101,11 @@ export function lapForm() {
   };
   trackFile.addEventListener("change", async () => {
     const track = await upload(trackFile, trackName.value.trim());
-    if (track) fillSelects({ track: track.sha256 });
+    if (track?.form === "measured") {
+      fillSelects({ measured: track.sha256 });
+      uploadError.textContent = `${track.filename}: a measured lap (no path), so it is picked as the measured lap; a track needs curvature, a centreline or a logged lap.`;
+      uploadError.hidden = false;
+    } else if (track) fillSelects({ track: track.sha256 });
   });
   measuredFile.addEventListener("change", async () => {
     const track = await upload(measuredFile, "");
