@@ -81,7 +81,9 @@ def test_two_session_debrief_end_to_end(
     page.locator("#rc-count").fill(SMALL_GRID)
     screenshot(page, "10-debrief-pick-revisions")
     page.locator("#rc-start").click()
-    page.wait_for_function("location.hash.includes('jobs=')", timeout=180_000)
+    # A function, not an expression: Playwright polls an expression with eval, which the page's
+    # Content-Security-Policy (script-src 'self') refuses.
+    page.wait_for_function("() => location.hash.includes('jobs=')", timeout=180_000)
     job_ids = [int(j) for j in page.url.split("jobs=")[1].split("&")[0].split(",")]
     assert len(job_ids) == 3
     jobs = [served_app.get(f"/api/jobs/{j}") for j in job_ids]

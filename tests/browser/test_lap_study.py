@@ -551,7 +551,7 @@ def test_lap_comparison_delta_time_sector_deltas_and_track_warning(
 
     # The other car as the reference: the deltas change sign.
     page.get_by_label(re.compile(rf"reference FWD touring car r1 \(#{fwd}\)")).check()
-    page.wait_for_function(f"location.hash.includes('reference={fwd}')")
+    page.wait_for_function(f"() => location.hash.includes('reference={fwd}')")
     expect(page.get_by_test_id("lap-sector-deltas").locator("tbody tr").last).to_contain_text(
         f"{-difference:+.3f}"
     )
