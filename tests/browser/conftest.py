@@ -38,10 +38,6 @@ CHROMIUM_ARGS = [
     "--disable-sync",
 ]
 SCREENSHOTS = REPO / "test-output" / "screenshots"
-# Above the default 20,000: before it reads the track, the lap kind counts a lap with the car's
-# state at every point as 3,000 nodes x 9 trims (27,000 points), whatever the track's length, so
-# no `states` lap passes the service's default limit (the dashboard's states lap needs this).
-MAX_GRID_POINTS = 40_000
 # Generous: the first start migrates the database and loads three setups with their tyre files.
 STARTUP_TIMEOUT_S = 60.0
 
@@ -116,12 +112,7 @@ def serve(workdir: Path) -> Iterator[ServedApp]:
     with log.open("wb") as out:
         # Own process group, so teardown stops the server and its worker processes together.
         process = subprocess.Popen(
-            command,
-            cwd=workdir,
-            stdout=out,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-            env={**os.environ, "CORNERLAB_MAX_GRID_POINTS": str(MAX_GRID_POINTS)},
+            command, cwd=workdir, stdout=out, stderr=subprocess.STDOUT, start_new_session=True
         )
     url = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + STARTUP_TIMEOUT_S

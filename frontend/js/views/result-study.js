@@ -246,7 +246,11 @@ function storeBest(job, result) {
     button.disabled = true;
     outcome.className = "";
     try {
-      const body = { author: localStorage.getItem("cornerlab.author") || null, note: note.value.trim() || null };
+      // Only what was given: both fields are optional in the contract.
+      const body = {};
+      const author = localStorage.getItem("cornerlab.author");
+      if (author) body.author = author;
+      if (note.value.trim()) body.note = note.value.trim();
       const stored = await api.post(`/api/jobs/${job.id}/best-setup`, body);
       const href = `#/setups/${stored.setup_id ?? job.setup_id}`;
       // Opened under the setup's own run panel, the link is the page's address: it reloads the
