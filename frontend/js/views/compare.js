@@ -117,9 +117,17 @@ function parameterDiffTable(compare, labels, tyreNames, referenceIndex) {
   return table(["Parameter", ...labels, ...others.map((k) => `Δ ${labels[k]}`), "Field"], rows, { class: "grid diff-table", "data-testid": "param-diff" });
 }
 
-function conditionsPanel(compare, labels) {
+function conditionsPanel(compare, labels, results) {
   const warnings = compare.warnings ?? [];
-  const rows = compare.jobs.map((job, k) => [labels[k], job.kind, conditionsText(job.conditions), job.solver_version ?? "?"]);
+  // A lap's conditions may name its files by sha256 only (the same file under two names is the
+  // same track); the names shown then come from the parameters its result was computed with.
+  const named = (entry) => {
+    const params = results[compare.jobs.indexOf(entry)]?.params ?? {};
+    const names = {};
+    for (const key of ["track_name", "measured_name"]) if (entry.conditions?.[key] === undefined && params[key] !== undefined) names[key] = params[key];
+    return { ...entry.conditions, ...names };
+  };
+  const rows = compare.jobs.map((job, k) => [labels[k], job.kind, conditionsText(named(job)), job.solver_version ?? "?"]);
   return el(
     "section",
     { class: "panel", "data-testid": "compare-conditions" },
@@ -131,7 +139,7 @@ function conditionsPanel(compare, labels) {
           el("strong", {}, `The results ran under different conditions (${warnings.map((w) => w.condition).join(", ")}): their differences are not the setups' alone.`),
           el("ul", {}, warnings.map((w) => el("li", { "data-condition": w.condition }, w.msg))),
         )
-      : el("p", { class: "ok", "data-testid": "conditions-match" }, `Conditions match: ${conditionsText(compare.jobs[0].conditions)}.`),
+      : el("p", { class: "ok", "data-testid": "conditions-match" }, `Conditions match: ${conditionsText(named(compare.jobs[0]))}.`),
     table(["Result", "Kind", "Conditions", "Solver"], rows, { class: "grid" }),
   );
 }
@@ -318,7 +326,7 @@ async function renderComparison(container, ids, requestedReference) {
       el("p", { class: "muted" }, "Untick a result to hide it in every plot; the reference is what the deltas are taken against."),
       legend,
     ),
-    conditionsPanel(compare, labels),
+    conditionsPanel(compare, labels, results),
   );
   const drawn = (plot) => plots.push(plot);
   // Each trace knows its job (for the toggles); the legend lists the setups in the page's order
