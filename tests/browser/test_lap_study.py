@@ -363,20 +363,25 @@ def upload_track(served_app: ServedApp, path: Path) -> dict[str, Any]:
     return track
 
 
-def lap_job(served_app: ServedApp, setup_name: str, track: dict[str, Any]) -> int:
-    """A finished fast lap of a reference setup on a stored track, run over REST."""
-    params = {"track_sha256": track["sha256"], "track_name": track["filename"], **FAST_LAP}
-    job = served_app.post(
-        "/api/jobs",
-        {
-            "setup_id": served_app.setup_id(setup_name),
-            "revision": 1,
-            "kind": "lap",
-            "params": params,
-        },
-    )
-    assert served_app.wait_job(job["id"])["status"] == "done"
-    return int(job["id"])
+def lap_jobs(served_app: ServedApp, runs: list[tuple[str, dict[str, Any]]]) -> list[int]:
+    """Fast laps of reference setups on stored tracks, run over REST, all queued at once (the
+    served app has two workers); their job ids once every one is done."""
+    ids = []
+    for setup_name, track in runs:
+        params = {"track_sha256": track["sha256"], "track_name": track["filename"], **FAST_LAP}
+        job = served_app.post(
+            "/api/jobs",
+            {
+                "setup_id": served_app.setup_id(setup_name),
+                "revision": 1,
+                "kind": "lap",
+                "params": params,
+            },
+        )
+        ids.append(int(job["id"]))
+    for job_id in ids:
+        assert served_app.wait_job(job_id)["status"] == "done"
+    return ids
 
 
 def measured_lap_csv(result: dict[str, Any], path: Path, scale: float = 0.95) -> Path:
@@ -523,8 +528,9 @@ def test_lap_comparison_delta_time_sector_deltas_and_track_warning(
 ) -> None:
     oval = upload_track(served_app, TRACKS / "oval.csv")
     skidpad = upload_track(served_app, TRACKS / "skidpad.csv")
-    gt = lap_job(served_app, "RWD GT car", oval)
-    fwd = lap_job(served_app, "FWD touring car", oval)
+    gt, fwd, other = lap_jobs(
+        served_app, [("RWD GT car", oval), ("FWD touring car", oval), ("RWD GT car", skidpad)]
+    )
     results = {j: served_app.get(f"/api/jobs/{j}/result") for j in (gt, fwd)}
     page.goto(f"/#/compare?jobs={gt},{fwd}")
     expect(page.get_by_test_id("conditions-match")).to_contain_text("track oval.csv")
@@ -557,7 +563,6 @@ def test_lap_comparison_delta_time_sector_deltas_and_track_warning(
     )
 
     # A lap on another track: the comparison warns that the tracks differ.
-    other = lap_job(served_app, "RWD GT car", skidpad)
     page.goto(f"/#/compare?jobs={gt},{other}")
     warnings = page.get_by_test_id("condition-warnings")
     expect(warnings.locator('li[data-condition="track"]')).to_have_count(1)
