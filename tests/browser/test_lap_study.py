@@ -17,6 +17,7 @@ import httpx
 import pytest
 from playwright.sync_api import Page, expect
 
+from cornerlab.kinds.optimise import EXAMPLE as OPTIMISE_EXAMPLE
 from tests.browser.conftest import REPO, ConsoleLog, ServedApp, screenshot
 from tests.browser.test_dashboard import GRAVITY_MPS2, SMALL_GRID
 
@@ -320,8 +321,26 @@ def test_optimise_from_the_run_panel_history_and_best(page: Page, served_app: Se
     expect(panel.get_by_test_id("opt-best-constraints")).to_contain_text("holds")
     screenshot(page, "24-optimise-history-best")
 
-    # "Store as new revision": the best setup becomes r2 of the job's setup (best-setup endpoint).
+
+def test_optimise_best_stored_as_a_new_revision(page: Page, served_app: ServedApp) -> None:
+    gt = served_app.get(f"/api/setups/{served_app.setup_id('RWD GT car')}")["latest"]["setup"]
+    created = served_app.post(
+        "/api/setups", {"setup": {**copy.deepcopy(gt), "name": "Stored-best GT"}, "note": "base"}
+    )
+    setup_id = created["id"]
+    spec = {**copy.deepcopy(OPTIMISE_EXAMPLE), "budget": 8}
+    job = served_app.post(
+        "/api/jobs", {"setup_id": setup_id, "revision": 1, "kind": "optimise", "params": spec}
+    )
+    job_id = job["id"]
+    assert served_app.wait_job(job_id)["status"] == "done"
+    result = served_app.get(f"/api/jobs/{job_id}/result")
+    best = result["best"]
+    changed = [p for p in (BALANCE, ARB) if best["values"][p] != result["base"]["values"][p]]
     assert changed, "the seeded search moves off the base, so there is something to store"
+    page.goto(f"/#/results/{job_id}")
+    panel = page.get_by_test_id("opt-best")
+    # "Store as new revision": the best setup becomes r2 of the job's setup (best-setup endpoint).
     panel.locator("#store-best-note").fill("for the next run")
     panel.get_by_test_id("store-best").click()
     outcome = panel.get_by_test_id("store-best-result")
@@ -334,9 +353,9 @@ def test_optimise_from_the_run_panel_history_and_best(page: Page, served_app: Se
         for key in inner:
             node = node[key]
         assert node[leaf] == pytest.approx(best["values"][path], rel=1e-12)
-    assert stored["note"]
+    assert "for the next run" in stored["note"]
     screenshot(page, "25-optimise-stored-best")
-    # Storing it again would add nothing: the service refuses (409), the page says why.
+    # Storing it again would add nothing: the service refuses (409).
     again = httpx.post(f"{served_app.url}/api/jobs/{job_id}/best-setup", json={}, timeout=30)
     assert again.status_code == 409, again.text
     outcome.get_by_role("link").click()
