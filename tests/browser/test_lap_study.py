@@ -3,6 +3,9 @@
 Small, fast jobs on the shared served app: laps on the example oval at a 20 m mesh with a
 three-speed g-g-V of three ax levels, a 2 x 2 grid study on a 9 x 9 YMD, an optimisation with
 a budget of 8. Screenshots under test-output/screenshots/ (20-29-*).
+
+The lap tests and the stored-best test call the backend contract of issues 13 and 14
+(`POST /api/tracks`, lap jobs by `track_sha256`, `POST /api/jobs/{id}/best-setup`).
 """
 
 from __future__ import annotations
