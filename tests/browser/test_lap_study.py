@@ -527,8 +527,10 @@ def test_open_track_lap_starts_at_the_given_speed(page: Page, served_app: Served
     page.locator("#lap-track-file").set_input_files(str(TRACKS / "straight.csv"))
     expect(page.get_by_test_id("lap-track-summary")).to_contain_text("straight")
     # The start speed is asked for only on an open path.
+    page.locator("#lap-closed").select_option("closed")
     expect(page.locator("#lap-start-speed")).to_be_hidden()
     page.locator("#lap-closed").select_option("open")
+    expect(page.locator("#lap-start-speed")).to_be_visible()
     page.locator("#lap-start-speed").fill("100")
     page.locator("#lap-mesh").fill("20")
     page.locator("#lap-speeds").fill("60, 140, 230")
