@@ -325,6 +325,36 @@ def test_optimise_from_the_run_panel_history_and_best(page: Page, served_app: Se
     screenshot(page, "24-optimise-history-best")
 
 
+def test_optimise_cancelled_part_way_keeps_its_evaluations(
+    page: Page, served_app: ServedApp
+) -> None:
+    page.goto(f"/#/setups/{served_app.setup_id('RWD GT car')}")
+    page.locator("#run-kind").select_option("optimise")
+    page.locator("#ymd-beta-count").fill(SMALL_GRID)
+    page.locator("#ymd-steer-count").fill(SMALL_GRID)
+    page.locator("#opt-budget").fill("200")
+    page.locator("#run-start").click()
+    row = page.locator(".job-row").first
+    # The count moves before the cancel.
+    expect(row.get_by_test_id("job-detail")).to_contain_text(
+        re.compile(r"\b[1-9]\d* of 200 evaluations"), timeout=60_000
+    )
+    row.get_by_role("button", name="Cancel").click()
+    expect(row.get_by_test_id("job-status")).to_contain_text(
+        re.compile("cancelled|done"), timeout=60_000
+    )
+    job_id = int(row.get_attribute("data-job-id") or 0)
+    result = served_app.get(f"/api/jobs/{job_id}/result")
+    assert result["stop_reason"] == "cancelled"
+    finished = [e for e in result["evaluations"] if e["status"] == "done"]
+    assert 0 < len(finished) < 200
+    opened = page.get_by_test_id("run-result")
+    expect(opened.get_by_test_id("result-partial")).to_contain_text("Cancelled part way")
+    expect(row.get_by_test_id("open-result")).to_contain_text("partial")
+    feasible = next(t for t in traces_of(page, "opt-history") if t["name"] == "feasible")
+    assert feasible["x"] == [e["index"] for e in result["evaluations"] if e["feasible"]]
+
+
 def test_optimise_best_stored_as_a_new_revision(page: Page, served_app: ServedApp) -> None:
     gt = served_app.get(f"/api/setups/{served_app.setup_id('RWD GT car')}")["latest"]["setup"]
     created = served_app.post(
