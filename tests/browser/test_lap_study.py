@@ -231,15 +231,16 @@ def test_study_progress_moves_and_a_cancel_keeps_the_finished_samples(
     page.goto(f"/#/setups/{setup_id}")
     page.locator("#run-kind").select_option("study")
     page.locator("#study-design").select_option("lhs")
-    page.locator("#study-samples").fill("48")
+    page.locator("#study-samples").fill("96")
     page.locator("#study-tornado").uncheck()
     page.locator("#ymd-beta-count").fill(SMALL_GRID)
     page.locator("#ymd-steer-count").fill(SMALL_GRID)
     page.locator("#run-start").click()
     row = page.locator(".job-row").first
-    # 48 samples and the base run; the count moves before the cancel.
+    # 96 samples and the base run; the count moves past the base run before the cancel (the
+    # samples run in chunks: those in flight at the cancel are not kept).
     expect(row.get_by_test_id("job-detail")).to_contain_text(
-        re.compile(r"\b[1-9]\d* of 49 samples"), timeout=60_000
+        re.compile(r"\b([2-9]|[1-8]\d|9[0-6]) of 97 samples"), timeout=60_000
     )
     row.get_by_role("button", name="Cancel").click()
     expect(row.get_by_test_id("job-status")).to_contain_text(
@@ -527,7 +528,7 @@ def test_lap_from_the_run_panel_map_sectors_measured_and_states(
     # A measured lap (uploaded as a logged lap) and the car's state at every point.
     log = measured_lap_csv(result, tmp_path / "driver-95.csv")
     page.locator("#lap-measured-file").set_input_files(str(log))
-    expect(page.locator("#lap-measured option:checked")).to_contain_text("driver-95.csv")
+    expect(page.locator("#lap-measured option:checked")).to_contain_text("driver-95")
     page.locator("#lap-states").check()
     job_id = start_and_wait(page)
     result = served_app.get(f"/api/jobs/{job_id}/result")
