@@ -104,11 +104,14 @@ def main() -> None:
     single = min(_timed(lambda: compute.run("ymd", vehicle, YMD)) for _ in range(args.repeat))
     body = json.loads(SETUP.read_text())
     local = []
-    for _ in range(args.repeat):
-        with ProcessExecutor(args.workers) as executor:
+    with ProcessExecutor(args.workers) as executor:
+        # Warm the pool (its workers import the solver on their first task), as the service's
+        # forkserver is warm.
+        study_result(body, spec(4), base_dir=SETUP.parent, executor=executor)
+        for _ in range(args.repeat):
             local.append(
                 _timed(
-                    lambda executor=executor: study_result(
+                    lambda: study_result(
                         body, spec(args.samples), base_dir=SETUP.parent, executor=executor
                     )
                 )
