@@ -7,6 +7,7 @@ results.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -25,8 +26,8 @@ from cornerlab.setup.schema import (
 )
 from cornerlab.setup.table_schema import FrontAxleTables, RearAxleTables
 from cornerlab.tyre import TyreModel
-from cornerlab.tyre.magic_formula import UseMode
-from cornerlab.tyre.tir import TirError, read_tir_text
+from cornerlab.tyre.magic_formula import DEFAULT_USE_MODE, UseMode
+from cornerlab.tyre.tir import TirError, TirFile, parse_tir, read_tir_text, sha256_of_text
 from cornerlab.vehicle import (
     Aero,
     AeroMap,
@@ -155,7 +156,13 @@ def _mf_tyre(
             raise SetupError(f"{prefix}.use_mode", str(exc).removeprefix("use_mode ")) from exc
         options["use_mode"] = spec.use_mode
     try:
-        model = tyre_models.MagicFormulaTyre.from_text(text, scaling=spec.scaling, **options)
+        tir, sha256 = _parsed_tir(text, source)
+        model = tyre_models.MagicFormulaTyre(
+            tir,
+            scaling=spec.scaling,
+            use_mode=options.get("use_mode", DEFAULT_USE_MODE),
+            sha256=sha256,
+        )
     except TirError as exc:
         raise SetupError(field, f"is not a usable tyre property file: {exc}") from exc
     except ValueError as exc:
@@ -170,6 +177,13 @@ def _mf_tyre(
         # The service keys a file by the bytes uploaded, and an old file is Latin-1 there.
         model.sha256 = spec.tir_sha256
     return model
+
+
+@functools.lru_cache(maxsize=16)
+def _parsed_tir(text: str, source: str) -> tuple[TirFile, str]:
+    """A `.tir` text parsed, and its sha256, kept for the last few texts: a sweep or study
+    builds a vehicle per setup from the same files (the parsed file is only read)."""
+    return parse_tir(text, source=source), sha256_of_text(text)
 
 
 def _latin1_sha256(text: str) -> str | None:

@@ -19,6 +19,7 @@ from pydantic import (
     model_validator,
 )
 
+from cornerlab.setup.docstrings import describe_fields
 from cornerlab.setup.fields import (
     Bound,
     Fraction,
@@ -33,7 +34,7 @@ from cornerlab.setup.table_schema import AeroMapTable, FrontAxleTables, RearAxle
 
 SCHEMA_VERSION = 1
 
-_STRICT = ConfigDict(strict=True, extra="forbid", use_attribute_docstrings=True)
+_STRICT = ConfigDict(strict=True, extra="forbid", defer_build=True)
 
 LengthM = Annotated[float, Bound(gt=0.0, le=10.0)]
 TrackM = Annotated[float, Bound(gt=0.0, le=5.0)]
@@ -321,9 +322,7 @@ def _schema_version_is_1(value: Any) -> Any:
 class Setup(BaseModel):
     """A complete car setup, schema_version 1 (SPEC §3)."""
 
-    model_config = ConfigDict(
-        strict=True, extra="forbid", use_attribute_docstrings=True, title="Setup"
-    )
+    model_config = ConfigDict(strict=True, extra="forbid", defer_build=True, title="Setup")
 
     schema_version: Literal[1]
     name: Annotated[str, StringConstraints(min_length=1, max_length=200)]
@@ -496,3 +495,7 @@ class Setup(BaseModel):
                     )
                 )
         return errors
+
+
+# The attribute docstrings as field descriptions, before any model builds its schema.
+describe_fields(__name__)

@@ -16,6 +16,7 @@ from typing import Annotated, Any, ClassVar, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError, ValidationInfo, model_validator
 
+from cornerlab.setup.docstrings import describe_fields
 from cornerlab.setup.fields import (
     Bound,
     Finite,
@@ -55,7 +56,7 @@ class ValueRule:
 class TableModel(BaseModel):
     """Common validation of the table models: axes, shapes, static position, trends."""
 
-    model_config = ConfigDict(strict=True, extra="forbid", use_attribute_docstrings=True)
+    model_config = ConfigDict(strict=True, extra="forbid", defer_build=True)
 
     axis_names: ClassVar[tuple[str, ...]]
     cover_zero: ClassVar[bool] = True
@@ -380,7 +381,7 @@ class AeroMapTable(TableModel):
 
 
 class AxleTablesBase(BaseModel):
-    model_config = ConfigDict(strict=True, extra="forbid", use_attribute_docstrings=True)
+    model_config = ConfigDict(strict=True, extra="forbid", defer_build=True)
 
     spring_force: SpringForceTable | None = None
     arb_moment: ArbMomentTable | None = None
@@ -420,3 +421,7 @@ class FrontAxleTables(AxleTablesBase):
 class RearAxleTables(AxleTablesBase):
     camber: CamberTable | None = None
     toe: ToeTable | None = None
+
+
+# The attribute docstrings as field descriptions, before any model builds its schema.
+describe_fields(__name__)
