@@ -439,19 +439,31 @@ def _fine_window(limit: LevelLimit, lock: float) -> LevelLimit:
 
 
 def _solve_windows(model: VehicleModel, windows: list[LevelLimit]) -> None:
-    """Solve the windows' beta x steer grids, one batched call per grid shape (all speeds and
-    levels together)."""
-    shapes: dict[tuple[int, int], list[LevelLimit]] = {}
-    for w in windows:
-        shapes.setdefault((w.beta_axis.size, w.steer_axis.size), []).append(w)
-    for group in shapes.values():
-        beta = np.stack([w.beta_axis for w in group])[:, :, None]
-        steer = np.stack([w.steer_axis for w in group])[:, None, :]
-        speed = np.array([w.speed for w in group])[:, None, None]
-        accel = np.array([w.tangential_accel for w in group])[:, None, None]
-        pts = solve_points(model, speed, beta, steer, tangential_accel=accel)
-        for k, w in enumerate(group):
-            w.points = records.take(pts, k)
+    """Solve the windows' beta x steer grids in one batched call (all speeds, levels and grid
+    shapes together: one call's fixed cost)."""
+    if not windows:
+        return
+    sizes = [(w.beta_axis.size, w.steer_axis.size) for w in windows]
+    beta, steer, speed, accel = (
+        np.concatenate(parts)
+        for parts in zip(
+            *(
+                (
+                    np.repeat(w.beta_axis, n),
+                    np.tile(w.steer_axis, m),
+                    np.full(m * n, w.speed),
+                    np.full(m * n, w.tangential_accel),
+                )
+                for w, (m, n) in zip(windows, sizes, strict=True)
+            ),
+            strict=True,
+        )
+    )
+    pts = solve_points(model, speed, beta, steer, tangential_accel=accel)
+    start = 0
+    for w, (m, n) in zip(windows, sizes, strict=True):
+        w.points = records.reshape(records.take(pts, slice(start, start + m * n)), (m, n))
+        start += m * n
 
 
 def points_per_level() -> int:

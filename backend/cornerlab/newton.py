@@ -51,9 +51,10 @@ class Near(Generic[E]):
     context: Any
     """What `NewtonSystem.step` returned beside the step."""
     step: np.ndarray
-    """The damped steps of all active points."""
+    """The damped steps of the points being evaluated, one row each."""
     rows: np.ndarray
-    """Positions among the active points of the points being evaluated."""
+    """Positions among the active points of the points being evaluated (a position may
+    repeat: several step lengths of one point)."""
 
 
 @dataclass(frozen=True)
@@ -109,6 +110,7 @@ def newton(
     stall_reduction: float = 10.0,
     min_fraction: float = 1.0 / 64.0,
     active_set: bool = True,
+    batch_rows: int = 0,
 ) -> NewtonResult[E]:
     """Solve the system for every point of x0 (m, n) at once.
 
@@ -126,6 +128,8 @@ def newton(
     active_set : Line search: False keeps every point iterating until all have converged (a
         system cheap enough that shrinking its arrays gains nothing, and whose converged points
         should keep refining with the others).
+    batch_rows : Line search: when the points still halving times the trials they have left
+        are at most this many rows, those trials are one evaluation (0: one per halving).
     """
     if damping == "line_search":
         return _line_search(
@@ -137,6 +141,7 @@ def newton(
             stall_window,
             stall_reduction,
             active_set,
+            batch_rows,
         )
     return _retry(
         system, x0, tolerance, max_iterations, stall_window, stall_reduction, min_fraction
@@ -161,6 +166,7 @@ def _line_search(
     stall_window: int | None,
     stall_reduction: float,
     active_set: bool,
+    batch_rows: int,
 ) -> NewtonResult[E]:
     m = x0.shape[0]
     x = x0.copy()
@@ -201,20 +207,31 @@ def _line_search(
         if not np.all(keep):
             leaving = np.flatnonzero(~keep)
             final = _store(final, m, active[leaving], records.take(ev, leaving))
-        active, norm = active[keep], norm[keep]
-        base = records.take(ev, keep)
+        if np.all(keep):
+            base = ev  # every point iterates on: no copy of the evaluation
+        else:
+            active, norm = active[keep], norm[keep]
+            base = records.take(ev, keep)
         xa = x[active]
         proposed = system.step(xa, base, active)
         dx = proposed.dx
         # Halve the step where the residual did not decrease; each point keeps the evaluation of
-        # the step it takes, which is the next iteration's base evaluation.
+        # the step it takes, which is the next iteration's base evaluation. Once few points are
+        # left, all their remaining halvings are evaluated in one call (the same trial points,
+        # the first that improves is taken): a call's fixed cost, not one per halving.
         lam = np.ones(active.size)
         trial = np.arange(active.size)
         ev = base
         for attempt in range(halvings + 1):
-            xt = xa[trial] + lam[trial, None] * dx[trial]
-            near = Near(base, proposed.context, lam[:, None] * dx, trial)
-            ev_t = system.evaluate(xt, active[trial], near)
+            left = halvings - attempt
+            if attempt > 0 and trial.size * (left + 1) <= batch_rows:
+                ev = _all_halvings(
+                    system, base, proposed, xa, dx, norm, active, trial, lam, left, ev
+                )
+                break
+            step_t = lam[trial, None] * dx[trial]
+            near = Near(base, proposed.context, step_t, trial)
+            ev_t = system.evaluate(xa[trial] + step_t, active[trial], near)
             ev = ev_t if trial.size == active.size else records.scatter(ev, trial, ev_t)
             better = system.norm(ev_t) < norm[trial]
             trial = trial[~better]
@@ -228,6 +245,36 @@ def _line_search(
     )
     status = np.where(np.isnan(residual), Status.NOT_FINITE, status)
     return NewtonResult(x, converged, status, iterations, residual, final)
+
+
+def _all_halvings(
+    system: NewtonSystem[E],
+    base: E,
+    proposed: Step,
+    xa: np.ndarray,
+    dx: np.ndarray,
+    norm: np.ndarray,
+    active: np.ndarray,
+    trial: np.ndarray,
+    lam: np.ndarray,
+    left: int,
+    ev: E,
+) -> E:
+    """The rest of the line search of the points `trial` in one call: step shares lam, lam/2,
+    ... (`left` halvings); each point takes the first share that reduces its residual, else the
+    shortest, as the halvings one at a time would (`lam` is updated). Returns `ev` with the
+    chosen trials' evaluations."""
+    tries = left + 1
+    rows = np.repeat(trial, tries)
+    shares = (lam[trial][:, None] * 0.5 ** np.arange(tries)[None, :]).reshape(-1)
+    step_t = shares[:, None] * dx[rows]
+    near = Near(base, proposed.context, step_t, rows)
+    ev_t = system.evaluate(xa[rows] + step_t, active[rows], near)
+    better = (system.norm(ev_t) < norm[rows]).reshape(trial.size, tries)
+    first = np.where(better.any(axis=1), np.argmax(better, axis=1), tries - 1)
+    pick = np.arange(trial.size) * tries + first
+    lam[trial] = shares[pick]
+    return records.scatter(ev, trial, records.take(ev_t, pick))
 
 
 def _retry(

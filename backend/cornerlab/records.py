@@ -58,7 +58,8 @@ def scatter(target: R, index: Any, part: R) -> R:
     for f in dataclasses.fields(target):  # type: ignore[arg-type]
         old, new = getattr(target, f.name), getattr(part, f.name)
         if dataclasses.is_dataclass(old):
-            values[f.name] = scatter(old, index, new)
+            # A nested record that `part` lacks (an optional one, None there) is dropped.
+            values[f.name] = scatter(old, index, new) if dataclasses.is_dataclass(new) else None
         elif isinstance(old, np.ndarray):
             merged = old.copy()
             merged[index] = new

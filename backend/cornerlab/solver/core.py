@@ -1,12 +1,16 @@
 """Vectorised Newton solve of the steady-state equations, and the per-point reference path.
 
 The fast path runs a damped Newton iteration on every unconverged point at once. Its Jacobian
-(7 x 7 per point) costs four or five evaluations of the equations: the base point, a yaw-rate
-step, a q step (none with a target a_t: u moves only torques), a step of the lateral-force
-moment n and one step of all four slip ratios together — a wheel's forces depend on its own slip
-ratio only (the loads depend on the accelerations and n, not on kappa), so one perturbation
-yields all four kappa columns. The reference path solves the same residuals one point at a time with
-MINPACK's hybrid method (scipy.optimize.root) and must agree with the fast path.
+(7 x 7 per point) costs no tyre call beyond the base evaluation, which returns the tyres'
+analytic partials with their forces: the yaw-rate, q and lateral-force-moment columns step
+their unknown through the loads (chassis equilibrium) and the kinematics, the slip-ratio columns
+through the wheel equations, and take the tyre forces to first order from those partials (the
+chain rule, the non-tyre parts differenced). A wheel's forces depend on its own slip ratio only
+(the loads depend on the accelerations and n, not on kappa), so one step yields all four kappa
+columns; with a target a_t the unknown q is u, which moves only torques.
+
+The reference path solves the same residuals one point at a time with MINPACK's hybrid method
+(scipy.optimize.root) and must agree with the fast path.
 
 Limited-slip differentials follow the paper's two stages: solve with the axle locked; where the
 locked torque difference exceeds the locking limit, solve again with the clutch slipping at the
@@ -32,6 +36,7 @@ from cornerlab.solver.model import (
     N_UNKNOWNS,
     Evaluation,
     PointInputs,
+    TyreLinearisation,
     VehicleModel,
 )
 from cornerlab.suspension import LoadState
@@ -76,6 +81,9 @@ TOLERANCE = 1e-10
 """Convergence: largest scaled residual (forces / m g, torques / (m g R_0 / 4))."""
 MAX_ITER = 60
 STALL_WINDOW = 8
+BATCH_ROWS = 512
+"""Line search: up to this many trial rows left are evaluated in one call (about where a
+call's fixed cost equals its cost per row)."""
 """Iterations over which a point must reduce its residual tenfold, or it is given up as stalled."""
 
 
@@ -120,27 +128,50 @@ WARM_FIELDS = (
 def _jacobian(
     model: VehicleModel, x: np.ndarray, inputs: PointInputs, state: np.ndarray, ev0: Evaluation
 ) -> tuple[np.ndarray, Sensitivity]:
+    """The 7 x 7 Jacobian per point, (M, 7, 7), and the chassis' sensitivities.
+
+    The tyre forces enter through their analytic partials (`ev0.tyre`): each column steps its
+    unknown through the loads, kinematics and wheel equations and takes the tyres to first
+    order, which is the chain rule with the rest differenced; no column calls a tyre.
+    """
     m = x.shape[0]
     jac = np.empty((m, N_UNKNOWNS, N_UNKNOWNS))
     cache = ev0.same_accelerations
+    linear = ev0.tyre
     sensitivity: Sensitivity = []
     # Steps of 1e-7 relative, at least 1e-7 of each unknown's unit (1, and m g L for n).
-    for col, unit in ((0, 1.0), (1, 1.0), (MOMENT, model.moment_scale)):
-        h = 1e-7 * np.maximum(unit, np.abs(x[:, col]))
-        xp = x.copy()
-        xp[:, col] += h
-        # With a target a_t the unknown q is u, which moves only the drive and brake torques.
-        if col == 1 and inputs.target_accel:
-            stepped = model.residual_at_command(ev0, inputs, state, xp[:, 1])
-        else:
-            ev = model.evaluate(xp, inputs, state, warm=ev0.loads)
-            sensitivity.append((col, h, ev.loads))
-            stepped = ev.residual
-        jac[:, :, col] = (stepped - ev0.residual) / h[:, None]
-    hk = 1e-8
+    steps = {
+        col: 1e-7 * np.maximum(unit, np.abs(x[:, col]))
+        for col, unit in ((0, 1.0), (1, 1.0), (MOMENT, model.moment_scale))
+    }
+    # With a target a_t the unknown q is u, which moves only the drive and brake torques.
+    if inputs.target_accel:
+        h = steps[1]
+        stepped = model.residual_at_command(ev0, inputs, state, x[:, 1] + h)
+        jac[:, :, 1] = (stepped - ev0.residual) / h[:, None]
+    # The columns that move the loads, stacked into one evaluation.
+    columns = [0, MOMENT] if inputs.target_accel else [0, 1, MOMENT]
+    rows = np.tile(np.arange(m), len(columns))
+    xp = x[rows]
+    for k, col in enumerate(columns):
+        xp[k * m : (k + 1) * m, col] += steps[col]
+    ev = model.evaluate(
+        xp,
+        records.take(inputs, rows),
+        state[rows],
+        warm=records.take(ev0.loads, rows),
+        linear=None if linear is None else records.take(linear, rows),
+    )
+    for k, col in enumerate(columns):
+        part = slice(k * m, (k + 1) * m)
+        h = steps[col]
+        sensitivity.append((col, h, records.take(ev.loads, part)))
+        jac[:, :, col] = (ev.residual[part] - ev0.residual) / h[:, None]
+    # Linear in the tyre forces, a larger step costs no accuracy and less rounding.
+    hk = 1e-8 if linear is None else 1e-6
     xp = x.copy()
     xp[:, KAPPA] += hk
-    ev = model.evaluate(xp, inputs, state, cached=cache)
+    ev = model.evaluate(xp, inputs, state, cached=cache, linear=linear)
     d_perp = (ev.f_perp - ev0.f_perp) / hk
     d_tan = (ev.f_tan - ev0.f_tan) / hk
     d_fy = (ev.fy - ev0.fy) / hk
@@ -180,8 +211,9 @@ def _jacobian(
 def _predict_loads(
     base: LoadState, sensitivity: Sensitivity, steps: np.ndarray, index: np.ndarray
 ) -> LoadState:
-    """First-order prediction of the chassis state after a Newton step (rows `index`), from the
-    finite-difference sensitivities: a warm start one chassis iteration closer than `base`."""
+    """First-order prediction of the chassis state after Newton steps `steps` of the points
+    `index` (one row each), from the finite-difference sensitivities: a warm start one chassis
+    iteration closer than `base`."""
     start = records.take(base, index)
     if not sensitivity:
         return start
@@ -189,7 +221,7 @@ def _predict_loads(
     for name in WARM_FIELDS:
         value = getattr(start, name).copy()
         for col, h, loads in sensitivity:
-            factor = steps[index, col] / h[index]
+            factor = steps[:, col] / h[index]
             delta = getattr(loads, name)[index] - getattr(start, name)
             value += delta * (factor[:, None] if value.ndim > 1 else factor)
         values[name] = value
@@ -234,21 +266,28 @@ class OperatingPointSystem:
         self.inputs = inputs
         self.state = state
         self.limits = _step_limits(model, inputs)
+        self._all = np.arange(state.shape[0])
 
     def evaluate(
         self, x: np.ndarray, index: np.ndarray, near: Near[Evaluation] | None
     ) -> Evaluation:
-        sub, st = records.take(self.inputs, index), self.state[index]
+        sub, st = self._inputs_at(index)
+        # Every evaluation keeps its tyre partials: an accepted one is the next Jacobian's base.
         if near is None:
-            return self.model.evaluate(x, sub, st)
+            return self.model.evaluate(x, sub, st, partials=True)
         warm = _predict_loads(near.base.loads, near.context, near.step, near.rows)
-        return self.model.evaluate(x, sub, st, warm=warm)
+        return self.model.evaluate(x, sub, st, warm=warm, partials=True)
+
+    def _inputs_at(self, index: np.ndarray) -> tuple[PointInputs, np.ndarray]:
+        if index.size == self.state.shape[0] and np.array_equal(index, self._all):
+            return self.inputs, self.state
+        return records.take(self.inputs, index), self.state[index]
 
     def norm(self, evaluation: Evaluation) -> np.ndarray:
         return _norm(evaluation.residual)
 
     def step(self, x: np.ndarray, evaluation: Evaluation, index: np.ndarray) -> Step:
-        sub, st = records.take(self.inputs, index), self.state[index]
+        sub, st = self._inputs_at(index)
         jac, sensitivity = _jacobian(self.model, x, sub, st, evaluation)
         with np.errstate(invalid="ignore", over="ignore"):
             dx = _solve_linear(jac, -evaluation.residual)
@@ -277,6 +316,7 @@ def newton(
         halvings=6,
         stall_window=STALL_WINDOW,
         stall_reduction=10.0,
+        batch_rows=BATCH_ROWS,
     )
     return RawSolution(
         result.x,
@@ -335,15 +375,16 @@ def scan_yaw_rate(model: VehicleModel, inputs: PointInputs, x: np.ndarray) -> np
     """
     v = np.maximum(inputs.speed, 0.1)
     candidates = np.linspace(-2.5, 2.5, 26)[None, :] * GRAVITY / v[:, None]
-    lateral = np.empty_like(candidates)
+    m, count = candidates.shape
     base = x.copy()
     base[:, KAPPA] = 0.0
-    for k in range(candidates.shape[1]):
-        xk = base.copy()
-        xk[:, 0] = candidates[:, k]
-        lateral[:, k] = model.evaluate(
-            xk, inputs, np.zeros((x.shape[0], 2), dtype=int) + model_states(model)
-        ).residual[:, 0]
+    # All candidates in one evaluation (point-major rows): one call's fixed cost, not 26.
+    xk = np.repeat(base, count, axis=0)
+    xk[:, 0] = candidates.reshape(-1)
+    rows = np.repeat(np.arange(m), count)
+    state = np.zeros((m * count, 2), dtype=int) + model_states(model)
+    lateral = model.evaluate(xk, records.take(inputs, rows), state).residual[:, 0]
+    lateral = lateral.reshape(m, count)
     out = base
     r0 = x[:, 0]
     lo, hi = lateral[:, :-1], lateral[:, 1:]
@@ -402,6 +443,19 @@ def _merge(sol: RawSolution, idx: np.ndarray, part: RawSolution, *, only_converg
         sol.evaluation = None
 
 
+def _falling_torque(model: VehicleModel, ev: Evaluation | None, m: int) -> np.ndarray:
+    """True per point (of m) where a loaded wheel's torque falls as its slip grows (to first
+    order from the tyre partials: dFx/dkappa R_l - dMy/dkappa <= 0); all True without them."""
+    if ev is None or ev.tyre is None:
+        return np.ones(m, dtype=bool)
+    kt = model.vehicle.tyres.vertical_stiffness
+    fz = ev.loads.fz
+    r_loaded = np.maximum(model.radius - fz / kt, 0.5 * model.radius)
+    d_kappa = ev.tyre.partials[:, :, 1, :]
+    slope = d_kappa[..., 0] * r_loaded - d_kappa[..., 2]
+    return np.any((fz > 0.0) & ~(slope > 0.0), axis=1)
+
+
 def _free_rolling(x: np.ndarray) -> np.ndarray:
     start = x.copy()
     start[:, KAPPA] = 0.0
@@ -438,14 +492,27 @@ def solve_flat(
     changed &= sol.converged
     if np.any(changed):
         idx = np.flatnonzero(changed)
-        # Start the slipping stage from free-rolling wheels: a locked inner wheel may sit past
-        # its force peak, where Newton would walk further down the falling branch.
-        _merge(
-            sol,
-            idx,
-            run(model, records.take(inputs, idx), _free_rolling(sol.x[idx]), new_state[idx]),
-            only_converged=False,
-        )
+        sub = records.take(inputs, idx)
+        # The slipping stage starts from the locked solution, a few Newton steps away. But a
+        # locked inner wheel may sit past its force peak, where Newton walks further down the
+        # falling branch: where the slipping solution failed or has a wheel whose torque falls
+        # with its slip, start again from free-rolling wheels.
+        part = run(model, sub, sol.x[idx], new_state[idx])
+        retry = ~part.converged | _falling_torque(model, part.evaluation, idx.size)
+        if np.any(retry):
+            again = np.flatnonzero(retry)
+            _merge(
+                part,
+                again,
+                run(
+                    model,
+                    records.take(sub, again),
+                    _free_rolling(sol.x[idx[again]]),
+                    new_state[idx[again]],
+                ),
+                only_converged=False,
+            )
+        _merge(sol, idx, part, only_converged=False)
     for axle in range(2 if restarts else 0):
         diff = model.diffs[axle]
         if diff is None or diff.type != "lsd" or not model.driven[axle]:
@@ -508,13 +575,16 @@ def _final_checks(
     hk = 1e-6
     cache = ev.same_accelerations
 
-    def torque_slope(x: np.ndarray) -> np.ndarray:
-        base = model.evaluate(x, inputs, sol.diff_state, cached=cache).wheel_torque
+    def torque_slope(x: np.ndarray, linear: TyreLinearisation | None = None) -> np.ndarray:
+        base = model.evaluate(x, inputs, sol.diff_state, cached=cache, linear=linear)
         xp = x.copy()
         xp[:, KAPPA] += hk
-        return (model.evaluate(xp, inputs, sol.diff_state, cached=cache).wheel_torque - base) / hk
+        stepped = model.evaluate(xp, inputs, sol.diff_state, cached=cache, linear=linear)
+        return (stepped.wheel_torque - base.wheel_torque) / hk
 
-    slope = torque_slope(sol.x)
+    # At the solution the last Newton evaluation's tyre partials give the slope (no tyre call).
+    last = sol.evaluation.tyre if sol.evaluation is not None else None
+    slope = torque_slope(sol.x, last)
     loaded = ev.loads.fz > 0.0
     bad_tyre = loaded & (torque_slope(_free_rolling(sol.x)) <= 0.0)
     sol.tyre_warning = ok & np.any(bad_tyre, axis=1)

@@ -31,7 +31,7 @@ from cornerlab import driveline
 from cornerlab.steering import ackermann_angles, toe_angles
 from cornerlab.suspension import LoadState, chassis_loads, roll_centre_forces
 from cornerlab.tables import lookup_many
-from cornerlab.tyre import TyreModel
+from cornerlab.tyre import MagicFormulaTyre, TyreModel
 from cornerlab.vehicle import GRAVITY, Vehicle
 
 N_UNKNOWNS = 7
@@ -61,6 +61,29 @@ class PointInputs:
     """Target a_t [m/s^2] (used when `target_accel` is True)."""
     target_accel: bool
     """True: a_t is given and u is solved; False: u is given and a_t is solved."""
+
+
+@dataclass
+class TyreLinearisation:
+    """The tyre forces of one evaluation in wheel axes and their partials, so that a nearby
+    evaluation (a Jacobian column) can take them to first order instead of calling the tyres.
+    Speed is held: it is a parameter of the tyre model, not a variable."""
+
+    inputs: np.ndarray
+    """(M, 4, 4): Fz [N], kappa [-], alpha [rad], gamma [rad] per wheel (last axis)."""
+    forces: np.ndarray
+    """(M, 4, 3): Fx, Fy, My in wheel axes per wheel (My from the tyre model, zero without)."""
+    partials: np.ndarray
+    """(M, 4, 4, 3): d(Fx, Fy, My) / d(Fz, kappa, alpha, gamma) per wheel."""
+
+    def at(
+        self, fz: np.ndarray, kappa: np.ndarray, alpha: np.ndarray, gamma: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Fx, Fy, My (M, 4) at other inputs, to first order."""
+        f = self.forces.copy()
+        for k, value in enumerate((fz, kappa, alpha, gamma)):
+            f += self.partials[:, :, k] * (value - self.inputs[..., k])[..., None]
+        return f[..., 0], f[..., 1], f[..., 2]
 
 
 @dataclass
@@ -99,6 +122,8 @@ class Evaluation:
     """True where any table (kinematics, springs, anti-roll bar, roll centre, aero map) was read
     outside its range (clamped)."""
     kinematics_clamped: np.ndarray
+    tyre: TyreLinearisation | None = None
+    """The tyres' forces and partials, when the evaluation was asked for them (`partials`)."""
 
     @property
     def same_accelerations(self) -> tuple[Any, ...]:
@@ -132,6 +157,9 @@ class VehicleModel:
         # ISO-W inclination is positive with the wheel top toward -y; chassis camber is
         # negative with the top inboard, so gamma = -camber on the left and +camber on the right.
         self.side_sign = np.array([-1.0, 1.0, -1.0, 1.0])
+        # Both axles in one tyre call when they run the same tyre: a call's cost is mostly its
+        # ~180 array operations, whatever the number of wheels.
+        self.shared_tyre = _same_tyre(vehicle.tyres.front, vehicle.tyres.rear)
         ft = vehicle.front.tables
         self.front_kinematics = ft.kinematics if ft is not None else None
         self.rear_tables = vehicle.rear.tables
@@ -305,8 +333,15 @@ class VehicleModel:
         moments: bool = False,
         cached: tuple[Any, ...] | None = None,
         warm: LoadState | None = None,
+        partials: bool = False,
+        linear: TyreLinearisation | None = None,
     ) -> Evaluation:
-        """Evaluate the equations at unknowns x (M, 7) with differential states (M, 2)."""
+        """Evaluate the equations at unknowns x (M, 7) with differential states (M, 2).
+
+        `partials` keeps the tyres' partial derivatives in `Evaluation.tyre`; with `linear`
+        (those of a nearby evaluation) the tyre forces are taken to first order from it and no
+        tyre is evaluated (no moments then): what the Jacobian's columns need.
+        """
         v = self.vehicle
         r = x[:, 0]
         q = x[:, 1]
@@ -333,7 +368,14 @@ class VehicleModel:
         vsy = -vx * st + vy * ct
         alpha = np.arctan(vsy / np.abs(vsx))
 
-        fxw, fyw, myw, mzw = self._tyres(fz, kappa, alpha, gamma, vsx, moments)
+        tyre = None
+        if linear is not None:
+            fxw, fyw, myw = linear.at(fz, kappa, alpha, gamma)
+            mzw = np.zeros_like(fxw)
+        else:
+            fxw, fyw, myw, mzw, tyre = self._tyres(
+                fz, kappa, alpha, gamma, vsx, moments, partials=partials
+            )
 
         kt = v.tyres.vertical_stiffness
         r_loaded = np.maximum(self.radius - fz / kt, 0.5 * self.radius)
@@ -404,6 +446,7 @@ class VehicleModel:
             drive_rear=torques.drive_rear,
             table_clamped=kin_clamped | loads.table_clamped,
             kinematics_clamped=kin_clamped,
+            tyre=tyre,
         )
 
     def _tyres(
@@ -414,31 +457,52 @@ class VehicleModel:
         gamma: np.ndarray,
         speed: np.ndarray,
         moments: bool,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Tyre forces in wheel axes, (M, 4) each: Fx, Fy, My, Mz.
+        *,
+        partials: bool = False,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, TyreLinearisation | None]:
+        """Tyre forces in wheel axes, (M, 4) each: Fx, Fy, My, Mz, and with `partials` their
+        linearisation.
 
-        Each axle's model is evaluated once for both wheels: the right wheel is the mirror
-        image of the left (SPEC §2), Fy(a, k, g) -> -Fy(-a, k, -g), Mz likewise.
+        The right wheels are the mirror images of the left (SPEC §2): each model is evaluated as
+        a left tyre, Fy(a, k, g) -> -Fy(-a, k, -g), Mz likewise; so d/dalpha and d/dgamma of Fy
+        keep their sign and its d/dFz and d/dkappa change it (Fx and My the other way round).
+        Both axles are one call when they run the same tyre.
         """
-        out = [np.empty_like(fz) for _ in range(4)]
-        mirror = np.array([1.0, -1.0])
-        models: tuple[TyreModel, TyreModel] = (self.vehicle.tyres.front, self.vehicle.tyres.rear)
-        for axle, model in enumerate(models):
-            cols = slice(2 * axle, 2 * axle + 2)
-            f = model.forces(
-                fz[:, cols],
-                kappa[:, cols],
-                alpha[:, cols] * mirror,
-                gamma[:, cols] * mirror,
-                speed=np.abs(speed[:, cols]),
-                side="left",
-                moments=moments,
-            )
-            out[0][:, cols] = f.fx
-            out[1][:, cols] = f.fy * mirror
-            out[2][:, cols] = f.my
-            out[3][:, cols] = f.mz * mirror
-        return out[0], out[1], out[2], out[3]
+        front, rear = self.vehicle.tyres.front, self.vehicle.tyres.rear
+        groups: tuple[tuple[TyreModel, slice], ...] = (
+            ((front, slice(0, 4)),)
+            if self.shared_tyre
+            else ((front, slice(0, 2)), (rear, slice(2, 4)))
+        )
+        m = fz.shape[0]
+        mirror = _MIRROR
+        forces = np.empty((m, 4, 3))
+        mz = np.empty((m, 4))
+        slopes = np.empty((m, 4, 4, 3)) if partials else None
+        for model, cols in groups:
+            sign = mirror[cols]
+            args = (fz[:, cols], kappa[:, cols], alpha[:, cols] * sign, gamma[:, cols] * sign)
+            wheel_speed = np.abs(speed[:, cols])
+            if slopes is None:
+                f = model.forces(*args, speed=wheel_speed, side="left", moments=moments)
+            else:
+                f, d = model.forces_and_derivatives(
+                    *args, speed=wheel_speed, side="left", moments=moments
+                )
+                for k, (p, odd) in enumerate(((d.fx, False), (d.fy, True), (d.my, False))):
+                    # odd (Fy): the value is mirrored; even (Fx, My): the inputs alpha, gamma.
+                    slopes[:, cols, 0, k] = p.fz * sign if odd else p.fz
+                    slopes[:, cols, 1, k] = p.kappa * sign if odd else p.kappa
+                    slopes[:, cols, 2, k] = p.alpha if odd else p.alpha * sign
+                    slopes[:, cols, 3, k] = p.gamma if odd else p.gamma * sign
+            forces[:, cols, 0] = f.fx
+            forces[:, cols, 1] = f.fy * sign
+            forces[:, cols, 2] = f.my
+            mz[:, cols] = f.mz * sign
+        linear = None
+        if slopes is not None:
+            linear = TyreLinearisation(np.stack([fz, kappa, alpha, gamma], axis=-1), forces, slopes)
+        return forces[..., 0], forces[..., 1], forces[..., 2], mz, linear
 
     def residual_at_command(
         self, ev: Evaluation, inputs: PointInputs, diff_state: np.ndarray, throttle: np.ndarray
@@ -552,3 +616,23 @@ class VehicleModel:
                 np.where(state == driveline.OPEN, dt / ts, slip_term),
             )
         return res
+
+
+_MIRROR = np.array([1.0, -1.0, 1.0, -1.0])
+"""Per wheel: +1 evaluated as is (left), -1 as the mirror image (right)."""
+
+
+def _same_tyre(front: TyreModel, rear: TyreModel) -> bool:
+    """True when the two models give the same forces for the same inputs: one object, or
+    Magic Formula tyres of the same coefficients (file and scaling), use mode and pressure."""
+    if front is rear:
+        return True
+    if isinstance(front, MagicFormulaTyre) and isinstance(rear, MagicFormulaTyre):
+        return (
+            front.coefficients == rear.coefficients
+            and front.use_mode == rear.use_mode
+            and front.inflation_pressure == rear.inflation_pressure
+            and front.side == rear.side
+            and front.has_rolling_resistance == rear.has_rolling_resistance
+        )
+    return False
