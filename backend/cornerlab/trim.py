@@ -156,6 +156,10 @@ class _TrimSystem:
     def evaluate(
         self, z: np.ndarray, index: np.ndarray, near: Near[_TrimEvaluation] | None
     ) -> _TrimEvaluation:
+        # A trial at or beyond +-90 deg (the steps add up) has no operating point: it is not
+        # solved (a residual of NaN rejects it, and the step is halved), never an exception.
+        outside = ~np.all(np.isfinite(z) & (np.abs(z) + STEP < 0.5 * np.pi), axis=-1)
+        z = np.where(outside[:, None], 0.0, z)
         # Base and two perturbed copies of the targets in one call: shape (3, k).
         beta = np.stack([z[:, 0], z[:, 0] + STEP, z[:, 0]])
         steer = np.stack([z[:, 1], z[:, 1], z[:, 1] + STEP])
@@ -163,7 +167,7 @@ class _TrimSystem:
         base, by_beta, by_steer = (records.take(pts, k) for k in range(3))
         self.point_status[index] = base.status
         target = self.target[index]
-        res = _residuals(base, target, self.scale_n)
+        res = np.where(outside[:, None], np.nan, _residuals(base, target, self.scale_n))
         n0 = base.yaw_moment
         return _TrimEvaluation(
             residual=res,
