@@ -594,6 +594,7 @@ def optimise_result(
     executor: Executor | None = None,
     progress: Progress | None = None,
     cancelled: Cancelled | None = None,
+    track_text: Callable[[str], str] | None = None,
 ) -> dict[str, Any]:
     """Run an optimisation (SPEC §9) and return its result JSON (NaN inside; see
     `to_jsonable`).
@@ -606,7 +607,8 @@ def optimise_result(
     `{"kind": "optimise", "solver_version", "setup", "spec", "method", "parameters",
     "objective", "constraints", "best": {"index", "values", "outputs", "feasible",
     "constraints", "setup", "note"}, "base", "evaluations": [{"index", "values", "outputs",
-    "feasible", "status", "violation"}], "converged", "stop_reason", "summary", "runner"}`;
+    "feasible", "status", "violation"}], "converged", "stop_reason", "cancelled", "summary",
+    "runner"}`;
     `best.setup` is the setup JSON with the best values written in (null when only analysis
     parameters were optimised), ready to store as a revision with `best.note`.
     """
@@ -630,6 +632,7 @@ def optimise_result(
         setup_name=setup_name,
         setup_sha256=setup_sha256,
         output_field=output_field,
+        track_text=track_text,
     )
     context = prepared.context
     parameters = context.parameters
@@ -710,6 +713,7 @@ def optimise_result(
         "evaluations": [evaluation_json(e) for e in ev.history],
         "converged": converged,
         "stop_reason": stop_reason,
+        "cancelled": stop_reason == "cancelled",
         "summary": {
             "evaluations": len(ev.history),
             "budget": s.budget,
