@@ -19,6 +19,7 @@ from pydantic import (
     model_validator,
 )
 
+from cornerlab.setup.docstrings import describe_fields
 from cornerlab.setup.fields import (
     Bound,
     Fraction,
@@ -31,7 +32,7 @@ from cornerlab.setup.table_schema import AeroMapTable, FrontAxleTables, RearAxle
 
 SCHEMA_VERSION = 1
 
-_STRICT = ConfigDict(strict=True, extra="forbid", use_attribute_docstrings=True)
+_STRICT = ConfigDict(strict=True, extra="forbid", defer_build=True)
 
 # Every number has a physical lower and upper bound, wide enough for any road or race vehicle
 # from a kart to a haul truck (docs/setup-format.md lists them). Where a quantity must be positive,
@@ -345,9 +346,7 @@ def _schema_version_is_1(value: Any) -> Any:
 class Setup(BaseModel):
     """A complete car setup, schema_version 1 (SPEC §3)."""
 
-    model_config = ConfigDict(
-        strict=True, extra="forbid", use_attribute_docstrings=True, title="Setup"
-    )
+    model_config = ConfigDict(strict=True, extra="forbid", defer_build=True, title="Setup")
 
     schema_version: Literal[1]
     name: Annotated[str, StringConstraints(min_length=1, max_length=200)]
@@ -520,3 +519,7 @@ class Setup(BaseModel):
                     )
                 )
         return errors
+
+
+# The attribute docstrings as field descriptions, before any model builds its schema.
+describe_fields(__name__)
