@@ -432,6 +432,16 @@ def ggv_from_envelopes(
             usable.append(env)
     if not usable:
         raise EnvelopeError("no usable g-g envelope (see the warnings): " + "; ".join(notes))
+    beyond = [env.speed / MPS_PER_KPH for env in usable if env.status == "tyre_range"]
+    if beyond:
+        # Kept in the g-g-V (they are the car's envelopes) but said: past the tyre file's range
+        # the wheel equations have several roots, so these speeds' limits, and the lap time that
+        # uses them, are not reliable (the Formula Student file above ~80 km/h).
+        notes.append(
+            f"{len(beyond)} envelopes ({beyond[0]:.1f} .. {beyond[-1]:.1f} km/h) use the tyre "
+            "data beyond their valid range (status tyre_range): their limits, and the lap time "
+            "there, are not reliable"
+        )
     loops = [[_side_loop(env, side) for side in SIDES] for env in usable]
     fractions = np.unique(np.concatenate([[0.0], *[loop.u for pair in loops for loop in pair]]))
     k, m = len(usable), fractions.size

@@ -372,3 +372,21 @@ def test_lap_kind_errors_name_the_field(gt: CarGGV) -> None:
         kind.check(kind.parse({"track_csv": "x_m,y_m\n0,0\n"}), {})
     assert caught.value.field == "track_csv" and "at least 5" in str(caught.value)
     kind.check(kind.parse({"track_csv": (TRACKS / "skidpad.csv").read_text()}), {})
+
+
+def test_envelopes_past_the_tyre_range_are_said_in_the_warnings(gt: CarGGV) -> None:
+    # An envelope flagged tyre_range (the tyre file used beyond its valid range: several roots
+    # of the wheel equations) stays in the g-g-V but the lap must say its figures there are not
+    # reliable; the GT car's own envelopes are all within range.
+    assert not any("tyre_range" in note for note in gt.default.warnings)
+    flagged = [
+        dataclasses.replace(env, status="tyre_range") if i in (2, 3) else env
+        for i, env in enumerate(gt.envelopes)
+    ]
+    ggv = ggv_from_envelopes(flagged, gt.scan)
+    notes = [note for note in ggv.warnings if "tyre_range" in note]
+    speeds = sorted(env.speed * 3.6 for env in gt.envelopes)
+    assert notes == [
+        f"2 envelopes ({speeds[2]:.1f} .. {speeds[3]:.1f} km/h) use the tyre data beyond their "
+        "valid range (status tyre_range): their limits, and the lap time there, are not reliable"
+    ]
