@@ -316,7 +316,7 @@ def lap_states(
     (`converged` false, its state NaN, `status` saying why), never raised.
     """
     from cornerlab.solver.model import VehicleModel
-    from cornerlab.trim import TRIM_STATUS_NAMES, trim
+    from cornerlab.trim import BRANCH_STABLE, TRIM_STATUS_NAMES, trim
 
     model = VehicleModel(vehicle)
     n = lap.speed.size
@@ -332,7 +332,14 @@ def lap_states(
     if ggv is not None:
         guess = ggv.trim_guess(lap.speed, lap.tangential_accel, lap.lateral_accel)
     todo = np.flatnonzero(lap.speed >= MIN_STATE_SPEED)
-    for scale in STATE_SCALES:
+    # With the g-g-V's trims as guesses, Newton from them alone first: a node's trim lies on
+    # the branch of the envelope trim it was interpolated from, and the trim solver's search
+    # of both branches (a beta x steer grid per node) costs ~10x more. Only the nodes that
+    # fail, or land on the unstable branch (where the search prefers a stable trim if one
+    # exists, as everywhere else), get the search.
+    searches = (False, True) if guess is not None else (True,)
+    passes = [(scale, search) for scale in STATE_SCALES for search in searches]
+    for scale, search in passes:
         if not todo.size:
             break
         check_cancelled(cancelled)
@@ -343,8 +350,9 @@ def lap_states(
             tangential_accel=scale * lap.tangential_accel[todo],
             beta0=None if guess is None else guess[0][todo],
             steer0=None if guess is None else guess[1][todo],
+            search=search,
         )
-        ok = res.converged
+        ok = res.converged if search else res.converged & (res.branch == BRANCH_STABLE)
         for i, code in zip(todo, res.status, strict=True):
             status[i] = TRIM_STATUS_NAMES.get(int(code), str(code))
         hit = todo[ok]
