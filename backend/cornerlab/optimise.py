@@ -34,7 +34,6 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-import pydantic
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from cornerlab import SOLVER_VERSION
@@ -49,11 +48,11 @@ from cornerlab.study import (
     ParameterSpec,
     StudyContext,
     check_samples,
+    check_spec,
     evaluate,
     param_error,
     prepare,
     run_samples,
-    spec_error,
 )
 from cornerlab.sweep import set_parameter
 
@@ -204,14 +203,7 @@ class OptimiseSpec(BaseModel):
 
 def check_optimise_spec(spec: Any) -> OptimiseSpec:
     """The validated optimisation spec; ParamError naming the field."""
-    if isinstance(spec, OptimiseSpec):
-        return spec
-    if not isinstance(spec, dict):
-        raise param_error("spec", "must be a JSON object")
-    try:
-        return OptimiseSpec.model_validate(spec)
-    except pydantic.ValidationError as exc:
-        raise spec_error(exc) from exc
+    return check_spec(OptimiseSpec, spec)
 
 
 # --- evaluations ------------------------------------------------------------------------------

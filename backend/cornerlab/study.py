@@ -30,7 +30,7 @@ from collections import OrderedDict
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 import numpy as np
 import pydantic
@@ -367,16 +367,25 @@ def spec_error(exc: pydantic.ValidationError) -> ParamError:
     return param_error(path, line[len(path) :].lstrip())
 
 
-def check_study_spec(spec: Any) -> StudySpec:
-    """The validated study spec; ParamError naming the field."""
-    if isinstance(spec, StudySpec):
+M = TypeVar("M", bound=pydantic.BaseModel)
+
+
+def check_spec(model: type[M], spec: Any) -> M:
+    """`spec` validated as `model` (a study's or an optimisation's spec); ParamError naming
+    the field."""
+    if isinstance(spec, model):
         return spec
     if not isinstance(spec, dict):
         raise param_error("spec", "must be a JSON object")
     try:
-        return StudySpec.model_validate(spec)
+        return model.model_validate(spec)
     except pydantic.ValidationError as exc:
         raise spec_error(exc) from exc
+
+
+def check_study_spec(spec: Any) -> StudySpec:
+    """The validated study spec; ParamError naming the field."""
+    return check_spec(StudySpec, spec)
 
 
 # --- preparation: every check before the first sample -----------------------------------------

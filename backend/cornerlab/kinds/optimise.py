@@ -10,7 +10,7 @@ from pydantic import ConfigDict, Field
 
 from cornerlab.kinds.base import Kind, KindParams, RunContext
 from cornerlab.kinds.schemas import ResultBase
-from cornerlab.kinds.study import analysis_points, executor_for
+from cornerlab.kinds.study import analysis_points, run_batch
 from cornerlab.optimise import OptimiseSpec, optimise_result
 
 EXAMPLE: dict[str, Any] = {
@@ -49,23 +49,7 @@ def points(params: OptimiseParams) -> int:
 
 
 def compute(params: OptimiseParams, context: RunContext) -> dict[str, Any]:
-    assert context.setup is not None
-    executor = executor_for(context)
-    try:
-        return optimise_result(
-            dict(context.setup),
-            params,
-            base_dir=context.base_dir,
-            tyre_text=context.tyre_text,
-            setup_name=context.setup_name,
-            setup_sha256=context.setup_sha256,
-            executor=executor,
-            progress=context.progress,
-            cancelled=context.cancelled,
-            track_text=getattr(context, "track_text", None),
-        )
-    finally:
-        executor.close()
+    return run_batch(optimise_result, params, context)
 
 
 def serialise(

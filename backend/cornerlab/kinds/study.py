@@ -96,11 +96,15 @@ def executor_for(context: RunContext) -> Executor:
     return factory() if factory is not None else make_executor()
 
 
-def compute(params: StudyParams, context: RunContext) -> dict[str, Any]:
+def run_batch(
+    result: Callable[..., dict[str, Any]], params: Any, context: RunContext
+) -> dict[str, Any]:
+    """`study_result` or `optimise_result` of the context's setup on its executor (closed
+    after), with the context's files, progress and cancel."""
     assert context.setup is not None
     executor = executor_for(context)
     try:
-        return study_result(
+        return result(
             dict(context.setup),
             params,
             base_dir=context.base_dir,
@@ -114,6 +118,10 @@ def compute(params: StudyParams, context: RunContext) -> dict[str, Any]:
         )
     finally:
         executor.close()
+
+
+def compute(params: StudyParams, context: RunContext) -> dict[str, Any]:
+    return run_batch(study_result, params, context)
 
 
 def serialise(result: dict[str, Any], params: StudyParams, context: RunContext) -> dict[str, Any]:
