@@ -40,7 +40,7 @@ from cornerlab.tyre.mf.coefficients import (
     formula_version,
 )
 from cornerlab.tyre.mf.combined_slip import CombinedTerms, combined_slip, combined_terms
-from cornerlab.tyre.mf.inputs import PressureFactors, prepare_inputs, pressure_factors
+from cornerlab.tyre.mf.inputs import Inputs, PressureFactors, prepare_inputs, pressure_factors
 from cornerlab.tyre.mf.moments import (
     AligningTerms,
     MomentPartials,
@@ -90,6 +90,10 @@ def precompute(c: MagicFormulaCoefficients, mf52: bool) -> MagicFormulaTerms:
     )
 
 
+Quad = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""Partials of one quantity with respect to (Fz, kappa, alpha, gamma)."""
+
+
 class Evaluation(NamedTuple):
     """Forces and moments of `evaluate`, left as in the file (no mirroring), with partials."""
 
@@ -101,17 +105,23 @@ class Evaluation(NamedTuple):
     """None when the tyre has no rolling resistance."""
     mx: np.ndarray | None
     """None when moments were not asked for or the tyre has no Mx."""
-    partials: tuple[TyrePartials, TyrePartials, TyrePartials | None, TyrePartials | None] | None
+    partials: tuple[Quad, Quad, Quad | None, Quad | None] | None
     """Partials of (Fx, Fy, My, Mz) with respect to the given (Fz, kappa, alpha, gamma)."""
 
 
-def _chain(
-    p: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
-    chains: tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None, np.ndarray | None],
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    fz, kappa, alpha, gamma = (
-        value if chain is None else value * chain for value, chain in zip(p, chains, strict=True)
-    )
+def _chained(
+    fz: np.ndarray, kappa: np.ndarray, alpha: np.ndarray, gamma: np.ndarray, x: Inputs
+) -> Quad:
+    """Partials with respect to the given inputs from those of the equations (`Inputs.chain_*`;
+    None stands for 1 and costs nothing)."""
+    if x.chain_fz is not None:
+        fz = fz * x.chain_fz
+    if x.chain_kappa is not None:
+        kappa = kappa * x.chain_kappa
+    if x.chain_alpha is not None:
+        alpha = alpha * x.chain_alpha
+    if x.chain_gamma is not None:
+        gamma = gamma * x.chain_gamma
     return fz, kappa, alpha, gamma
 
 
@@ -157,17 +167,18 @@ def evaluate(
 
     cp = comb.partials
     assert cp is not None
-    chains = (x.chain_fz, x.chain_kappa, x.chain_alpha, x.chain_gamma)
-    fx_p = TyrePartials(*_chain((cp.fx_fz, cp.fx_kappa, cp.fx_alpha, cp.fx_gamma), chains))
-    fy_p = TyrePartials(*_chain((cp.fy_fz, cp.fy_kappa, cp.fy_alpha, cp.fy_gamma), chains))
+    fx_p = _chained(cp.fx_fz, cp.fx_kappa, cp.fx_alpha, cp.fx_gamma, x)
+    fy_p = _chained(cp.fy_fz, cp.fy_kappa, cp.fy_alpha, cp.fy_gamma, x)
     my_partials = mz_partials = None
     if my_p is not None:
-        my_fz, my_kappa, my_alpha, my_gamma = _chain(my_p[:4], chains)
+        my_fz, my_kappa, my_alpha, my_gamma = _chained(
+            my_p.fz, my_p.kappa, my_p.alpha, my_p.gamma, x
+        )
         if my_p.kappa_given is not None:
             my_kappa = my_kappa + my_p.kappa_given
-        my_partials = TyrePartials(my_fz, my_kappa, my_alpha, my_gamma)
+        my_partials = (my_fz, my_kappa, my_alpha, my_gamma)
     if mz_p is not None:
-        mz_partials = TyrePartials(*_chain(mz_p[:4], chains))
+        mz_partials = _chained(mz_p.fz, mz_p.kappa, mz_p.alpha, mz_p.gamma, x)
     return Evaluation(comb.fx, comb.fy, mz, my, mx, (fx_p, fy_p, my_partials, mz_partials))
 
 
@@ -421,46 +432,59 @@ class MagicFormulaTyre:
             derivatives=derivatives,
         )
 
-        def out(a: np.ndarray) -> np.ndarray:
-            return a if one_d else a.reshape(shape)
-
-        fx, fy = result.fx, result.fy
-        zeros = np.zeros(shape)
-        my = zeros if result.my is None else out(result.my)
-        mz = zeros if result.mz is None else out(result.mz)
-        mx = zeros if result.mx is None else out(result.mx)
+        fx, fy, mz, my, mx = result.fx, result.fy, result.mz, result.my, result.mx
         if mirror:
+            # Q_R(a, k, g) = -Q_L(-a, k, -g) for Fy, Mz and Mx.
             fy = -fy
-            if result.mz is not None:
-                mz = -mz
-            if result.mx is not None:
-                mx = -mx
-        forces = TyreForces(out(fx), out(fy), mz, my, mx)
+            mz = None if mz is None else -mz
+            mx = None if mx is None else -mx
+        forces = TyreForces(
+            _shaped(fx, shape, one_d),
+            _shaped(fy, shape, one_d),
+            np.zeros(shape) if mz is None else _shaped(mz, shape, one_d),
+            np.zeros(shape) if my is None else _shaped(my, shape, one_d),
+            np.zeros(shape) if mx is None else _shaped(mx, shape, one_d),
+        )
         if not all_loaded:
             forces = unloaded_to_zero(loaded.reshape(shape), *_fields(forces))
         if result.partials is None:
             return forces, None
 
-        def shaped(p: TyrePartials | None, odd: bool) -> TyrePartials:
-            """Reshaped partials; mirrored: Q_R(a, k, g) = +-Q_L(-a, k, -g)."""
-            if p is None:
-                return TyrePartials(
-                    np.zeros(shape), np.zeros(shape), np.zeros(shape), np.zeros(shape)
-                )
-            fz_p, kappa_p, alpha_p, gamma_p = p.fz, p.kappa, p.alpha, p.gamma
-            if mirror and odd:
-                fz_p, kappa_p = -fz_p, -kappa_p
-            elif mirror:
-                alpha_p, gamma_p = -alpha_p, -gamma_p
-            return TyrePartials(out(fz_p), out(kappa_p), out(alpha_p), out(gamma_p))
-
         fx_p, fy_p, my_p, mz_p = result.partials
+        # Mirrored: dQ_R/d(a, g) = -dQ_L/d(a, g) for Fx, My; dQ_R/d(Fz, k) = -dQ_L/d(Fz, k)
+        # for Fy, Mz.
         derivatives_out = TyreDerivatives(
-            shaped(fx_p, False), shaped(fy_p, True), shaped(my_p, False), shaped(mz_p, True)
+            _partials(fx_p, shape, one_d, False, mirror),
+            _partials(fy_p, shape, one_d, mirror, False),
+            _partials(my_p, shape, one_d, False, mirror),
+            _partials(mz_p, shape, one_d, mirror, False),
         )
         if not all_loaded:
             derivatives_out = unloaded_derivatives_to_zero(loaded.reshape(shape), derivatives_out)
         return forces, derivatives_out
+
+
+def _shaped(a: np.ndarray, shape: tuple[int, ...], one_d: bool) -> np.ndarray:
+    """A 1-D result in the inputs' broadcast `shape` (`one_d`: it has it already)."""
+    return a if one_d else a.reshape(shape)
+
+
+def _partials(
+    p: Quad | None, shape: tuple[int, ...], one_d: bool, negate_load: bool, negate_angle: bool
+) -> TyrePartials:
+    """TyrePartials in `shape` (zeros for None), with the (Fz, kappa) or (alpha, gamma)
+    partials negated as asked."""
+    if p is None:
+        return TyrePartials(np.zeros(shape), np.zeros(shape), np.zeros(shape), np.zeros(shape))
+    fz, kappa, alpha, gamma = p
+    if negate_load:
+        fz, kappa = -fz, -kappa
+    if negate_angle:
+        alpha, gamma = -alpha, -gamma
+    if not one_d:
+        fz, kappa = fz.reshape(shape), kappa.reshape(shape)
+        alpha, gamma = alpha.reshape(shape), gamma.reshape(shape)
+    return TyrePartials(fz, kappa, alpha, gamma)
 
 
 def _fields(f: TyreForces) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

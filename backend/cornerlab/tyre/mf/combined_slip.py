@@ -13,7 +13,13 @@ import numpy as np
 from cornerlab.tyre.mf.coefficients import MagicFormulaCoefficients
 from cornerlab.tyre.mf.inputs import Inputs
 from cornerlab.tyre.mf.pure_slip import PureLateral, PureLongitudinal
-from cornerlab.tyre.mf.shape import ONE, constant, cosine_shape, cosine_shape_partials
+from cornerlab.tyre.mf.shape import (
+    ONE,
+    constant,
+    cos_atan,
+    cosine_shape,
+    cosine_shape_partials,
+)
 
 
 class CombinedTerms(NamedTuple):
@@ -37,6 +43,8 @@ class CombinedTerms(NamedTuple):
     rby4: np.ndarray
     """RBY4 LYKA."""
     rcy1: np.ndarray
+    rc: np.ndarray
+    """(RCX1, RCY1) in the (2, 1, 1) shape of the stacked weightings."""
     rvy3: np.ndarray
     """RVY3 LVYKA."""
     rvy4: np.ndarray
@@ -69,6 +77,7 @@ def combined_terms(c: MagicFormulaCoefficients) -> CombinedTerms:
         rby3=constant(c.RBY3),
         rby4=constant(c.RBY4 * c.LYKA),
         rcy1=constant(c.RCY1),
+        rc=np.array([c.RCX1, c.RCY1], dtype=float).reshape(2, 1, 1),
         rvy3=constant(c.RVY3 * c.LVYKA),
         rvy4=constant(c.RVY4),
         rvy5=constant(c.RVY5),
@@ -130,28 +139,33 @@ def combined_slip(
     """Fx and Fy under combined slip [N] (4.E50-4.E67)."""
     t, kappa, alpha_s, gs2 = terms, x.kappa, x.alpha_s, x.gamma_s2
     exa_poly, shyk, eyk_poly, dvyk_poly = t.load_constant + t.load_slope * x.dfz
-    exa = np.minimum(exa_poly, ONE)  # (4.E56)
+    # The two weightings' four cosine shapes are one evaluation over arrays of shape (2, 2, n):
+    # axis 0 G_xalpha, G_ykappa; axis 1 the shifted slip, the shift alone. B and E, shared by
+    # the two shapes of a weighting, are written into (2, 1, n) arrays as they are computed.
+    n = kappa.size
+    b = np.empty((2, 1, n))
+    e = np.empty((2, 1, n))
+    slip = np.empty((2, 2, n))
+    np.minimum(exa_poly, ONE, out=e[0, 0])  # E_xalpha (4.E56)
     bxa_camber = t.rbx1 + t.rbx3 * gs2
     bxa_z = t.rbx2 * kappa
-    bxa_cos = np.cos(np.arctan(bxa_z))
-    bxa = bxa_camber * bxa_cos  # (4.E54)
+    bxa_cos = cos_atan(bxa_z)
+    np.multiply(bxa_camber, bxa_cos, out=b[0, 0])  # B_xalpha (4.E54)
     # G_xalpha = G(alpha* + S_Hxalpha) / G(S_Hxalpha) (4.E51, 4.E53, 4.E57).
-    xa = np.empty((2, alpha_s.size))
-    np.add(alpha_s, t.rhx1, out=xa[0])
-    xa[1] = t.rhx1
-    eyk = np.minimum(eyk_poly, ONE)  # (4.E64)
+    np.add(alpha_s, t.rhx1, out=slip[0, 0])
+    slip[0, 1] = t.rhx1
+    np.minimum(eyk_poly, ONE, out=e[1, 0])  # E_ykappa (4.E64)
     byk_camber = t.rby1 + t.rby4 * gs2
     byk_z = t.rby2 * (alpha_s - t.rby3)
-    byk_cos = np.cos(np.arctan(byk_z))
-    byk = byk_camber * byk_cos  # (4.E62)
+    byk_cos = cos_atan(byk_z)
+    np.multiply(byk_camber, byk_cos, out=b[1, 0])  # B_ykappa (4.E62)
     # G_ykappa = G(kappa + S_Hykappa) / G(S_Hykappa) (4.E59, 4.E61, 4.E65).
-    yk = np.empty((2, kappa.size))
-    np.add(kappa, shyk, out=yk[0])
-    yk[1] = shyk
+    np.add(kappa, shyk, out=slip[1, 0])
+    slip[1, 1] = shyk
     dvyk_camber = dvyk_poly + t.rvy3 * x.gamma_s
     dvyk_load = lat.dy * dvyk_camber
     dvyk_z = t.rvy4 * alpha_s
-    dvyk_cos = np.cos(np.arctan(dvyk_z))
+    dvyk_cos = cos_atan(dvyk_z)
     dvyk = dvyk_load * dvyk_cos  # (4.E67)
     svyk_z = t.rvy6 * kappa
     svyk_angle = t.rvy5 * np.arctan(svyk_z)
@@ -160,26 +174,29 @@ def combined_slip(
     if x.smooth is not None:
         svyk = svyk * x.smooth
     if not derivatives:
-        wx = cosine_shape(bxa, t.rcx1, exa, xa)
-        wy = cosine_shape(byk, t.rcy1, eyk, yk)
-        gxa = wx[0] / wx[1]
-        gyk = wy[0] / wy[1]
+        w = cosine_shape(b, t.rc, e, slip)
+        gxa, gyk = w[:, 0] / w[:, 1]
         return Combined(gxa * lon.fx0, gyk * lat.fy0 + svyk, gyk, svyk, None)
 
     lon_p, lat_p = lon.partials, lat.partials
     assert lon_p is not None and lat_p is not None
-    wx_p = cosine_shape_partials(bxa, t.rcx1, exa, xa)
-    gxa = wx_p.value[0] / wx_p.value[1]
-    wx_b = wx_p.d_u * xa
-    gxa_b = (wx_b[0] - gxa * wx_b[1]) / wx_p.value[1]
-    gxa_e = (wx_p.d_e[0] - gxa * wx_p.d_e[1]) / wx_p.value[1]
-    # d cos(atan z)/dz = -z cos³(atan z).
+    w_p = cosine_shape_partials(b, t.rc, e, slip)
+    denominator = w_p.value[:, 1]
+    g = w_p.value[:, 0] / denominator
+    gxa, gyk = g
+    # dG/dB, dG/dE and dG/d(slip) of each weighting (quotient rule over the two shapes).
+    w_b = w_p.d_u * slip
+    gxa_b, gyk_b = (w_b[:, 0] - g * w_b[:, 1]) / denominator
+    gxa_e, gyk_e = (w_p.d_e[:, 0] - g * w_p.d_e[:, 1]) / denominator
+    w_x = w_p.d_u * b
+    gyk_x = (w_x[1, 0] - gyk * w_x[1, 1]) / denominator[1]
+    # Only the numerators see alpha* (G_xalpha) and kappa (G_ykappa).
+    dgxa_dalpha, dgyk_dkappa = w_x[:, 0] / denominator
     dbxa_dkappa = bxa_camber * t.minus_rbx2 * bxa_z * bxa_cos * bxa_cos * bxa_cos
     dbxa_dgamma = t.rbx3 * x.dgamma_s2 * bxa_cos
     dexa_dfz = (exa_poly < ONE) * t.dexa_dfz
     dgxa_dfz = gxa_e * dexa_dfz
     dgxa_dkappa = gxa_b * dbxa_dkappa
-    dgxa_dalpha = wx_p.d_u[0] * bxa / wx_p.value[1]
     dgxa_dgamma = gxa_b * dbxa_dgamma
     fx0 = lon.fx0
     fx_fz = dgxa_dfz * fx0 + gxa * lon_p.fx0_fz
@@ -187,18 +204,10 @@ def combined_slip(
     fx_alpha = dgxa_dalpha * fx0
     fx_gamma = dgxa_dgamma * fx0 + gxa * lon_p.fx0_gamma
 
-    wy_p = cosine_shape_partials(byk, t.rcy1, eyk, yk)
-    gyk = wy_p.value[0] / wy_p.value[1]
-    wy_x = wy_p.d_u * byk
-    wy_b = wy_p.d_u * yk
-    gyk_x = (wy_x[0] - gyk * wy_x[1]) / wy_p.value[1]
-    gyk_e = (wy_p.d_e[0] - gyk * wy_p.d_e[1]) / wy_p.value[1]
-    gyk_b = (wy_b[0] - gyk * wy_b[1]) / wy_p.value[1]
     dbyk_dalpha = byk_camber * t.minus_rby2 * byk_z * byk_cos * byk_cos * byk_cos
     dbyk_dgamma = t.rby4 * x.dgamma_s2 * byk_cos
     deyk_dfz = (eyk_poly < ONE) * t.deyk_dfz
     dgyk_dfz = gyk_x * t.dshyk_dfz + gyk_e * deyk_dfz
-    dgyk_dkappa = wy_x[0] / wy_p.value[1]
     dgyk_dalpha = gyk_b * dbyk_dalpha
     dgyk_dgamma = gyk_b * dbyk_dgamma
 

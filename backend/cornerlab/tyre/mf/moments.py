@@ -21,6 +21,7 @@ from cornerlab.tyre.mf.shape import (
     TWO,
     ZERO,
     constant,
+    cos_atan,
     cosine_shape,
     cosine_shape_partials,
     sign,
@@ -457,7 +458,7 @@ def aligning_moment(
     fy = comb.fy
     s = t.s_scale * (t.ssz1 + t.ssz2 * (fy / t.fz0) + s_camber * gamma)  # (A56)
     mzr_z = br * alpha_r_eq
-    mzr_cos = np.cos(np.arctan(mzr_z))
+    mzr_cos = cos_atan(mzr_z)
     mzr = dr * mzr_cos  # (4.E75), Cr = 1
     # MFeval scales the trail by LFZO to match the TNO solver.
     if derivatives:

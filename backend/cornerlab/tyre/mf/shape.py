@@ -48,6 +48,14 @@ def signed_eps(x: np.ndarray) -> np.ndarray:
     return np.copysign(EPS, x + ZERO)
 
 
+def cos_atan(z: np.ndarray) -> np.ndarray:
+    """cos(atan(z)) = 1 / sqrt(1 + z²) [-], the identity for every real z (atan z lies in
+    (-pi/2, pi/2), where cos > 0): a product, a sum, a square root and a quotient cost about a
+    fifth of the arctangent and cosine; the two forms differ by rounding only (a few 1e-16
+    relative)."""
+    return ONE / np.sqrt(ONE + z * z)
+
+
 def sine_shape(
     b: np.ndarray, c: np.ndarray, d: np.ndarray, e: np.ndarray, x: np.ndarray
 ) -> np.ndarray:
