@@ -8,7 +8,7 @@ the two sizes. Times are the CPU time of the timing thread (`time.thread_time`),
 process spends descheduled on the shared 2-core machine does not count; each figure is the
 minimum over 3 rounds of a loop of calls, and the ratios are taken within the run.
 
-`--baseline REV` also measures the `forces` calls of git revision REV (its `backend/` exported to
+`--baseline REV` also measures the calls of git revision REV (its `backend/` exported to
 a temporary directory and timed in a subprocess), interleaved round by round with this tree's, so
 that both see the same load.
 
@@ -168,11 +168,19 @@ def report(figures: dict[str, dict[str, float]], before: dict[str, dict[str, flo
                 d_fixed, d_slope = fixed_and_slope(row, f"derivatives_{tag}")
                 at_solver = row[f"derivatives_{tag}_{SOLVER_SIZE}"]
                 ratio_solver = at_solver / row[f"forces_{tag}_{SOLVER_SIZE}"]
-                print(
+                line = (
                     f"  + derivatives ({label:9s})  fixed {d_fixed * us:7.1f} us  "
                     f"{d_slope * us:6.3f} us/elem   / forces: x{d_fixed / fixed:.2f} fixed, "
                     f"x{d_slope / slope:.2f} per element, x{ratio_solver:.2f} at {SOLVER_SIZE}"
                 )
+                if name in before:
+                    old_fixed, old_slope = fixed_and_slope(before[name], f"derivatives_{tag}")
+                    line += (
+                        f"   before {old_fixed * us:6.1f} us {old_slope * us:6.3f} us/elem"
+                        f"  (x{old_fixed / d_fixed:.1f} fixed, x{old_slope / d_slope:.2f} per "
+                        "element)"
+                    )
+                print(line)
 
 
 def derivative_table() -> None:

@@ -69,6 +69,10 @@ class RollingTerms(NamedTuple):
     two_over_fzmin: np.ndarray
     qsy2_over_fz0: np.ndarray
     qsy6_over_fz0: np.ndarray
+    # Which terms the file has (Python bools: a comparison of 0-d arrays costs a ufunc call).
+    has_qsy2: bool
+    has_speed: bool
+    """QSY3 or QSY4 non-zero."""
 
 
 def rolling_terms(c: MagicFormulaCoefficients, mf52: bool) -> RollingTerms:
@@ -92,6 +96,8 @@ def rolling_terms(c: MagicFormulaCoefficients, mf52: bool) -> RollingTerms:
         two_over_fzmin=constant(2.0 / c.FZMIN if c.FZMIN > 0.0 else 0.0),
         qsy2_over_fz0=constant(c.QSY2 / c.FNOMIN),
         qsy6_over_fz0=constant(c.QSY6 / c.FNOMIN),
+        has_qsy2=c.QSY2 != 0.0,
+        has_speed=c.QSY3 != 0.0 or c.QSY4 != 0.0,
     )
 
 
@@ -115,11 +121,12 @@ def rolling_resistance(
             dfz_my = np.where(below, t.two_over_fzmin * fz, ONE)
     # Terms with a zero coefficient are skipped (adding the zero they give changes no value).
     base = t.qsy1
-    if t.qsy2 != 0.0:
+    if t.has_qsy2:
         base = base + t.qsy2 * comb.fx / t.fz0
-    if t.qsy3 != 0.0 or t.qsy4 != 0.0:
+    if t.has_speed:
+        # |V / V0| = V / V0: the speed is >= 0 (checked by the caller).
         v_ratio = x.speed / t.longvl
-        base = base + t.qsy3 * np.abs(v_ratio) + t.qsy4 * v_ratio**4
+        base = base + t.qsy3 * v_ratio + t.qsy4 * v_ratio**4
     if t.mf52:
         scaled_load = t.scale * fz_my
         my = scaled_load * base
@@ -135,7 +142,7 @@ def rolling_resistance(
         assert cp is not None
         if t.mf52:
             dmy_dfz = np.broadcast_to(t.scale * dfz_my * base, fz.shape).copy()
-            if t.qsy2 != 0.0:
+            if t.has_qsy2:
                 factor = scaled_load * t.qsy2_over_fz0
                 partials = MomentPartials(
                     dmy_dfz + factor * cp.fx_fz,
@@ -153,7 +160,7 @@ def rolling_resistance(
                 # d (Fz/Fz0)^QSY7 / dFz = QSY7 (Fz/Fz0)^QSY7 / Fz; Fz = 0 is zeroed by the caller.
                 dmy_dfz = (outer * t.qsy6_over_fz0 * gamma * gamma + my * t.qsy7 / fz_my) * dfz_my
             dmy_dgamma = outer * TWO * (t.qsy5 + t.qsy6 * fz_my / t.fz0) * gamma
-            if t.qsy2 != 0.0:
+            if t.has_qsy2:
                 factor = outer * t.qsy2_over_fz0
                 partials = MomentPartials(
                     dmy_dfz + factor * cp.fx_fz,
@@ -219,6 +226,8 @@ class OverturningTerms(NamedTuple):
     qsx12: np.ndarray
     qsx13: np.ndarray
     qsx14: np.ndarray
+    has_camber_terms: bool
+    """QSX12, QSX13 or QSX14 non-zero (a Python bool, tested once per call)."""
 
 
 def overturning_terms(c: MagicFormulaCoefficients) -> OverturningTerms:
@@ -226,7 +235,7 @@ def overturning_terms(c: MagicFormulaCoefficients) -> OverturningTerms:
     q = [constant(getattr(c, f"QSX{i}")) for i in range(2, 15)]
     return OverturningTerms(
         constant(c.FNOMIN), c.FZMIN, constant(c.UNLOADED_RADIUS * c.LMX),
-        constant(c.QSX1 * c.LVMX), *q,
+        constant(c.QSX1 * c.LVMX), *q, c.QSX12 != 0.0 or c.QSX13 != 0.0 or c.QSX14 != 0.0,
     )  # fmt: skip
 
 
@@ -258,7 +267,7 @@ def overturning_moment(
             + t.qsx10 * np.arctan(t.qsx11 * fz_mx / t.fz0) * gamma
         )
     )
-    if t.qsx12 != 0.0 or t.qsx13 != 0.0 or t.qsx14 != 0.0:
+    if t.has_camber_terms:
         abs_gamma = np.abs(gamma)
         mx = mx + t.r0_lmx * (
             fy * (t.qsx13 + t.qsx14 * abs_gamma) - fz_mx * t.qsx12 * gamma * abs_gamma
@@ -416,7 +425,10 @@ def aligning_moment(
         t.load_constant + t.load_slope * dfz
     )
     tan_alpha = alpha_s if x.alpha_star else np.tan(x.alpha)
-    vc = np.hypot(speed, tan_alpha * speed)
+    # Vc = hypot(V, V tan(alpha)) = V sqrt(1 + tan²) for V >= 0; the root is reused by the
+    # partials.
+    tan_root = np.sqrt(ONE + tan_alpha * tan_alpha)
+    vc = speed * tan_root
     # cos(alpha') of (4.E6); V / (Vc + eps) lies in [0, 1) for V >= 0, so MFeval's clip to
     # [-1, 1] never acts.
     cos_alpha_p = speed / (vc + EPS)
@@ -500,9 +512,7 @@ def aligning_moment(
     slope = t.load_slope_fz
     dgs, dfz_mz = x.dgamma_s, x.dfz_mz
     # cos(alpha') = V / (hypot(V, V tan) + eps): d/dtan = -cos(alpha')² tan / sqrt(1 + tan²).
-    dcos_alpha_p = (
-        -cos_alpha_p * cos_alpha_p * tan_alpha / np.sqrt(ONE + tan_alpha * tan_alpha)
-    ) * x.dtan_alpha
+    dcos_alpha_p = (-cos_alpha_p * cos_alpha_p * tan_alpha / tan_root) * x.dtan_alpha
     # alpha_r and alpha_t (both of slope 1 in alpha*).
     ar_fz = lat_p.shy_fz + (lat_p.svy_fz - svy_kya * lat_p.kya_fz) / lat.kya_p
     ar_gamma = lat_p.shy_gamma + (lat_p.svy_gamma - svy_kya * lat_p.kya_gamma) / lat.kya_p
