@@ -207,6 +207,8 @@ def rolling_resistance(
 class OverturningTerms(NamedTuple):
     """Coefficient-only terms of Mx (0-d arrays)."""
 
+    has_camber_terms: bool
+    """QSX12, QSX13 or QSX14 non-zero (a Python bool: tested once per call)."""
     fz0: np.ndarray
     fzmin: float
     r0_lmx: np.ndarray
@@ -226,16 +228,15 @@ class OverturningTerms(NamedTuple):
     qsx12: np.ndarray
     qsx13: np.ndarray
     qsx14: np.ndarray
-    has_camber_terms: bool
-    """QSX12, QSX13 or QSX14 non-zero (a Python bool, tested once per call)."""
 
 
 def overturning_terms(c: MagicFormulaCoefficients) -> OverturningTerms:
     """Mx's coefficient-only terms."""
     q = [constant(getattr(c, f"QSX{i}")) for i in range(2, 15)]
     return OverturningTerms(
+        c.QSX12 != 0.0 or c.QSX13 != 0.0 or c.QSX14 != 0.0,
         constant(c.FNOMIN), c.FZMIN, constant(c.UNLOADED_RADIUS * c.LMX),
-        constant(c.QSX1 * c.LVMX), *q, c.QSX12 != 0.0 or c.QSX13 != 0.0 or c.QSX14 != 0.0,
+        constant(c.QSX1 * c.LVMX), *q,
     )  # fmt: skip
 
 
