@@ -151,7 +151,7 @@ def rolling_resistance(
                     factor * cp.fx_gamma,
                 )
             else:
-                zero = np.zeros_like(fz)
+                zero = np.zeros(fz.shape)
                 partials = MomentPartials(dmy_dfz, zero, zero, zero)
         else:
             # My = s B(Fz, Fx, gamma) (Fz / Fz0)^QSY7 pressure factor.
@@ -169,7 +169,7 @@ def rolling_resistance(
                     dmy_dgamma + factor * cp.fx_gamma,
                 )
             else:
-                zero = np.zeros_like(fz)
+                zero = np.zeros(fz.shape)
                 partials = MomentPartials(dmy_dfz, zero, zero, dmy_dgamma)
 
     # Near-locked or reversed spin (kappa <= VXLOW / Vx - 1, includes Vx = 0): MFeval fades My
