@@ -18,6 +18,7 @@ adding a kind is one entry there.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import itertools
 import json
@@ -44,7 +45,7 @@ from cornerlab.progress import Cancelled, Progress
 from cornerlab.setup import SetupError, format_errors, parse_setup, to_vehicle
 from cornerlab.setup import setup_sha256 as canonical_sha256
 from cornerlab.setup.schema import Setup
-from cornerlab.sweep import _check_numeric, set_parameter
+from cornerlab.sweep import _check_numeric, assign_parameter, set_parameter
 from cornerlab.vehicle import Vehicle
 
 ANALYSIS_PREFIX = "params."
@@ -704,11 +705,16 @@ def sample_setup(
     setup: dict[str, Any], parameters: Sequence[Parameter], values: Sequence[float]
 ) -> dict[str, Any]:
     """A copy of the setup JSON with the sample's setup parameters written in."""
-    out = setup
-    for p, v in zip(parameters, values, strict=True):
-        if p.target == "setup":
-            out = set_parameter(out, p.key, float(v))
-    return out if out is not setup else dict(setup)
+    changes = [
+        (p.key, float(v)) for p, v in zip(parameters, values, strict=True) if p.target == "setup"
+    ]
+    if not changes:
+        return dict(setup)
+    # One deep copy for all of the sample's parameters (a copy each cost as much as validating).
+    out = copy.deepcopy(setup)
+    for key, value in changes:
+        assign_parameter(out, key, value)
+    return out
 
 
 # --- evaluation (runs on the workers) ---------------------------------------------------------

@@ -26,7 +26,7 @@ from cornerlab.vehicle import Vehicle
 _MISSING = object()
 T = TypeVar("T")
 
-__all__ = ["set_parameter", "sweep", "sweep_setups"]
+__all__ = ["assign_parameter", "set_parameter", "sweep", "sweep_setups"]
 
 
 def _lookup(data: Any, parts: list[str]) -> Any:
@@ -64,11 +64,10 @@ def _check_numeric(setup_dict: Mapping[str, Any], parameter: str, base: Setup) -
         )
 
 
-def set_parameter(setup_dict: Mapping[str, Any], parameter: str, value: float) -> dict[str, Any]:
-    """A deep copy of the setup JSON with `value` at the dotted path (missing objects created)."""
-    out = copy.deepcopy(dict(setup_dict))
+def assign_parameter(setup_dict: dict[str, Any], parameter: str, value: float) -> None:
+    """Write `value` at the dotted path of the setup JSON in place (missing objects created)."""
     parts = parameter.split(".")
-    node = out
+    node = setup_dict
     for part in parts[:-1]:
         child = node.get(part)
         if not isinstance(child, dict):
@@ -76,6 +75,12 @@ def set_parameter(setup_dict: Mapping[str, Any], parameter: str, value: float) -
             node[part] = child
         node = child
     node[parts[-1]] = value
+
+
+def set_parameter(setup_dict: Mapping[str, Any], parameter: str, value: float) -> dict[str, Any]:
+    """A deep copy of the setup JSON with `value` at the dotted path (missing objects created)."""
+    out = copy.deepcopy(dict(setup_dict))
+    assign_parameter(out, parameter, value)
     return out
 
 

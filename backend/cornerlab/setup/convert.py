@@ -7,6 +7,7 @@ results.
 
 from __future__ import annotations
 
+import copy
 import functools
 import hashlib
 import json
@@ -148,33 +149,28 @@ def _mf_tyre(
         except (LookupError, SetupError) as exc:
             raise SetupError(field, f"is not in the tyre library ({spec.tir_sha256})") from exc
         source = f"sha256:{spec.tir_sha256}"
-    options: dict[str, Any] = {"source": source}
+    use_mode = DEFAULT_USE_MODE
     if spec.use_mode is not None:
         try:
             UseMode.from_code(spec.use_mode)
         except ValueError as exc:
             raise SetupError(f"{prefix}.use_mode", str(exc).removeprefix("use_mode ")) from exc
-        options["use_mode"] = spec.use_mode
+        use_mode = spec.use_mode
+    scaling = tuple(spec.scaling.items()) if spec.scaling is not None else None
     try:
-        tir, sha256 = _parsed_tir(text, source)
-        model = tyre_models.MagicFormulaTyre(
-            tir,
-            scaling=spec.scaling,
-            use_mode=options.get("use_mode", DEFAULT_USE_MODE),
-            sha256=sha256,
-        )
+        model = _mf_model(text, source, scaling, use_mode, spec.inflation_pressure_Pa)
     except TirError as exc:
         raise SetupError(field, f"is not a usable tyre property file: {exc}") from exc
     except ValueError as exc:
         raise SetupError(f"{prefix}.scaling", str(exc).removeprefix("scaling: ")) from exc
-    if spec.inflation_pressure_Pa is not None:
-        model.inflation_pressure = spec.inflation_pressure_Pa
     if spec.tir_sha256 is not None and model.sha256 != spec.tir_sha256:
         if _latin1_sha256(text) != spec.tir_sha256:
             # Results record the hash as the tyre's identity: a library returning other text
             # would make them irreproducible.
             raise SetupError(field, f"resolved to a text whose sha256 is {model.sha256}")
-        # The service keys a file by the bytes uploaded, and an old file is Latin-1 there.
+        # The service keys a file by the bytes uploaded, and an old file is Latin-1 there. A
+        # copy carries that hash: the cached model is shared by the vehicles of other setups.
+        model = copy.copy(model)
         model.sha256 = spec.tir_sha256
     return model
 
@@ -184,6 +180,38 @@ def _parsed_tir(text: str, source: str) -> tuple[TirFile, str]:
     """A `.tir` text parsed, and its sha256, kept for the last few texts: a sweep or study
     builds a vehicle per setup from the same files (the parsed file is only read)."""
     return parse_tir(text, source=source), sha256_of_text(text)
+
+
+@functools.lru_cache(maxsize=16)
+def _mf_model(
+    text: str,
+    source: str,
+    scaling: tuple[tuple[str, float], ...] | None,
+    use_mode: int,
+    inflation_pressure: float | None,
+) -> tyre_models.MagicFormulaTyre:
+    """The Magic Formula model of a `.tir` text with a setup's scaling, use mode and pressure
+    [Pa], kept for the last few: its coefficients and coefficient-only terms cost ~1 ms per
+    tyre, about what validating and converting the rest of a setup costs, and the setups of a
+    sweep or study share their tyres. The model is only read once built (the vehicles of
+    several setups may share it).
+
+    Raises
+    ------
+    TirError : the file is not a usable Magic Formula file.
+    ValueError : a scaling factor is unknown or out of range.
+    """
+    tir, sha256 = _parsed_tir(text, source)
+    model = tyre_models.MagicFormulaTyre(
+        tir,
+        scaling=dict(scaling) if scaling is not None else None,
+        use_mode=use_mode,
+        sha256=sha256,
+    )
+    if inflation_pressure is not None:
+        # The schema bounds the pressure (>= 10 kPa), so the model's own check cannot fail.
+        model.inflation_pressure = inflation_pressure
+    return model
 
 
 def _latin1_sha256(text: str) -> str | None:
