@@ -7,6 +7,10 @@ balance, CG position):
 - the single-setup time: one 17 x 17 YMD of the base in this process (best of 3), and the mean
   direct cost of a sample (setup validation, `to_vehicle`, the YMD) over a spread subset of the
   design, wall and CPU time, measured before and after the study;
+- the cost of one sample stage by stage, thread CPU time, min of 5 (`breakdown`): writing the
+  parameters into the setup JSON, validation, `to_vehicle`, `VehicleModel`, the grid solve,
+  metrics with their refining solves, the kind's wrapping (parameters, result, scalars) and
+  pickling a chunk and its outcomes;
 - the study end to end on the cluster (cluster start-up excluded), its wall time per sample,
   and the CPU time it took: every worker process's (`getrusage`, Dask's own work included) plus
   this process's (client, scheduler, the base run, the sensitivity analysis);
@@ -84,6 +88,79 @@ def direct_cost(rows: np.ndarray) -> tuple[float, float]:
     return float(np.mean(wall)), float(np.mean(cpu))
 
 
+def _stage(fn: Any, repeats: int = 5) -> float:
+    """Min thread CPU time of `fn()` [s]."""
+    times = []
+    for _ in range(repeats):
+        start = time.thread_time()
+        fn()
+        times.append(time.thread_time() - start)
+    return min(times)
+
+
+def breakdown(context: Any, row: np.ndarray, chunk: int) -> list[tuple[str, float]]:
+    """Thread CPU seconds of each stage of one sample (`study.evaluate`), and of pickling a
+    chunk of `chunk` samples and their outcomes, per sample."""
+    import pickle
+
+    from cornerlab import kinds
+    from cornerlab.kinds import ymd as ymd_kind
+    from cornerlab.solver import solve_points
+    from cornerlab.solver.model import VehicleModel
+    from cornerlab.study import Chunk, evaluate, result_scalars, sample_setup
+    from cornerlab.units import RAD_PER_DEG, kph_to_mps
+    from cornerlab.ymd import yaw_moment_diagram
+
+    values = tuple(float(v) for v in row)
+    body = sample_setup(context.setup, context.parameters, values)
+    checked = parse_setup(body)
+    tyres = context.tyres
+
+    def convert() -> Any:
+        return to_vehicle(checked, tyre_text=lambda sha: tyres[sha.lower()])
+
+    vehicle = convert()
+    speed = float(kph_to_mps(YMD["speed_kph"]))
+    grid = np.linspace(-8.0, 8.0, 17) * RAD_PER_DEG
+    model = VehicleModel(vehicle)
+    params = kinds.parse("ymd", context.params)
+    solved = ymd_kind.diagram(params, kinds.RunContext(vehicle=vehicle))
+    result = kinds.run("ymd", kinds.RunContext(vehicle=vehicle), context.params)
+    grid_solve = _stage(
+        lambda: solve_points(model, speed, grid[:, None], grid[None, :], tangential_accel=0.0), 3
+    )
+    whole = _stage(lambda: yaw_moment_diagram(vehicle, speed, grid, grid, tangential_accel=0.0), 3)
+    outcomes = [evaluate(context, values)] * chunk
+    task = Chunk(context, (values,) * chunk)
+
+    def ship() -> None:
+        # What a process executor or Dask does: the task there, the outcomes back.
+        pickle.loads(pickle.dumps(task))
+        pickle.loads(pickle.dumps(outcomes))
+
+    return [
+        (
+            "parameters into the setup JSON",
+            _stage(lambda: sample_setup(context.setup, context.parameters, values)),
+        ),
+        ("setup validation (parse_setup)", _stage(lambda: parse_setup(body))),
+        ("to_vehicle", _stage(convert)),
+        ("VehicleModel", _stage(lambda: VehicleModel(vehicle))),
+        ("17 x 17 grid solve", grid_solve),
+        ("metrics and their refining solves", whole - grid_solve),
+        (
+            "kind: parameters, result JSON, scalars",
+            _stage(lambda: kinds.parse("ymd", context.params))
+            + _stage(lambda: ymd_kind.serialise(solved, params, kinds.RunContext(vehicle=vehicle)))
+            + _stage(lambda: result_scalars(result)),
+        ),
+        (
+            f"pickling a chunk of {chunk} and its outcomes",
+            _stage(ship) / chunk,
+        ),
+    ]
+
+
 def _worker_cpu() -> float:
     import resource
 
@@ -123,6 +200,10 @@ def main() -> None:
         compute.run("ymd", base_vehicle, YMD)
         single.append(time.perf_counter() - start)
     before = direct_cost(subset)
+    from cornerlab.study import chunk_size
+
+    chunk = chunk_size(min(single), args.samples, args.workers)
+    stages = breakdown(prepared.context, rows[len(rows) // 2], chunk)
     load_before = os.getloadavg()[0]
 
     start = time.perf_counter()
@@ -191,6 +272,10 @@ def main() -> None:
         f"{before[0]:.3f} / {after[0]:.3f} s, CPU {before[1]:.3f} / {after[1]:.3f} s "
         "(before / after the study)"
     )
+    print("  one sample stage by stage (thread CPU, min of 5; the solves min of 3):")
+    for name, seconds in stages:
+        print(f"    {name:<44} {seconds * 1e3:9.3f} ms")
+    print(f"    {'sum':<44} {sum(t for _, t in stages) * 1e3:9.3f} ms")
     print(f"  study end to end (wall)                         {wall:8.1f} s")
     print(f"  wall time per sample                            {wall / n:8.3f} s")
     print(f"  speed-up over one process (direct wall)         {n * direct_wall / wall:8.2f} x")
