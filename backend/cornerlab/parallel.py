@@ -21,6 +21,7 @@ from __future__ import annotations
 import concurrent.futures
 import multiprocessing
 import os
+import queue as _queue
 import signal
 import sys
 from collections.abc import Callable, Iterator, Sequence
@@ -211,11 +212,14 @@ class DaskExecutor:
         *,
         cancelled: Cancelled | None = None,
     ) -> Iterator[tuple[int, R]]:
-        from distributed import wait
-
         pending: dict[Any, int] = {}
         queue = iter(enumerate(tasks))
         window = self.workers * IN_FLIGHT_PER_WORKER
+        # Each future puts itself here when it finishes (from the client's callback thread):
+        # waiting on the queue costs nothing, where `distributed.wait` with a timeout made a
+        # round trip through the client's event loop at every poll (~1 ms of CPU each, 5 a
+        # second for the whole study).
+        finished: _queue.SimpleQueue[Any] = _queue.SimpleQueue()
 
         def fill() -> None:
             while len(pending) < window:
@@ -227,6 +231,7 @@ class DaskExecutor:
                 # across jobs of other users), and a retry never repeats a finished one.
                 future = self._client.submit(function, task, pure=False, retries=0)
                 pending[future] = index
+                future.add_done_callback(finished.put)
 
         try:
             fill()
@@ -234,11 +239,14 @@ class DaskExecutor:
                 if _is_cancelled(cancelled):
                     return
                 try:
-                    done, _ = wait(
-                        list(pending), timeout=POLL_INTERVAL_S, return_when="FIRST_COMPLETED"
-                    )
-                except TimeoutError:
+                    done = [finished.get(timeout=POLL_INTERVAL_S)]
+                except _queue.Empty:
                     continue
+                while True:
+                    try:
+                        done.append(finished.get_nowait())
+                    except _queue.Empty:
+                        break
                 for future in done:
                     index = pending.pop(future)
                     yield index, future.result()
