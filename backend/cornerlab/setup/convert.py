@@ -192,9 +192,9 @@ def _mf_model(
 ) -> tyre_models.MagicFormulaTyre:
     """The Magic Formula model of a `.tir` text with a setup's scaling, use mode and pressure
     [Pa], kept for the last few: its coefficients and coefficient-only terms cost ~1 ms per
-    tyre, about what validating and converting the rest of a setup costs, and the setups of a
-    sweep or study share their tyres. The model is only read once built (the vehicles of
-    several setups may share it).
+    tyre, ten times validating and converting the rest of a setup, and the setups of a sweep
+    or study share their tyres. The model is only read once built (the vehicles of several
+    setups may share it).
 
     Raises
     ------
@@ -403,6 +403,9 @@ def to_vehicle(
     ------
     SetupError : a tyre file is missing, unreadable or unusable, or a sha256 is unknown; the
         field is `tyres.front.tir_file` (or `tir_sha256`, `scaling`, `use_mode`).
+
+    Vehicles whose setups name the same `.tir` text with the same scaling, use mode and
+    pressure share one Magic Formula model: treat a vehicle's tyres as read-only.
     """
     directory = Path(base_dir) if base_dir is not None else None
     m, g, s = setup.mass, setup.geometry, setup.suspension
