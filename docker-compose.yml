@@ -32,6 +32,10 @@ services:
       - scheduler
     # One thread per worker process: the solver is CPU-bound numpy code.
     command: ["dask", "worker", "tcp://scheduler:8786", "--nworkers", "2", "--nthreads", "1"]
+    environment:
+      # Dask's statistical profiler samples every task's stack every 10 ms: about half of a
+      # worker's own overhead per study sample (benchmarks/bench_study.py), and unused here.
+      DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED: "False"
     deploy:
       replicas: 2
 

@@ -169,6 +169,7 @@ def _worker_cpu() -> float:
 
 
 def main() -> None:
+    import dask
     import distributed
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -207,6 +208,8 @@ def main() -> None:
     load_before = os.getloadavg()[0]
 
     start = time.perf_counter()
+    # As the deployed workers run (docker-compose.yml): without the statistical profiler.
+    dask.config.set({"distributed.worker.profile.enabled": False})
     cluster = distributed.LocalCluster(
         n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None
     )

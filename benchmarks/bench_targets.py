@@ -141,6 +141,7 @@ def peak_memory() -> float:
 def dask_study() -> tuple[float, float, int]:
     """A 1,000-setup 17 x 17 YMD study (lhs over two parameters) on a two-worker LocalCluster:
     wall seconds end to end, cluster start-up seconds, samples done."""
+    import dask
     import distributed
 
     from cornerlab.parallel import DaskExecutor
@@ -159,6 +160,8 @@ def dask_study() -> tuple[float, float, int]:
         "tornado": False,
     }
     t0 = time.perf_counter()
+    # As the deployed workers run (docker-compose.yml): without the statistical profiler.
+    dask.config.set({"distributed.worker.profile.enabled": False})
     cluster = distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
     )
