@@ -178,13 +178,15 @@ def _line_search(
     stalled = np.zeros(m, dtype=bool)
     active = np.arange(m)
     ev: E | None = None
+    ev_norm: np.ndarray | None = None
     final: E | None = None
     for it in range(max_iterations + 1):
         if active.size == 0:
             break
         if ev is None:
             ev = system.evaluate(x[active], active, None)
-        norm = system.norm(ev)
+        # The line search measured its trials already (a norm is per point): not again.
+        norm = system.norm(ev) if ev_norm is None else ev_norm
         residual[active] = norm
         iterations[active] = it
         done = norm < tolerance
@@ -226,18 +228,21 @@ def _line_search(
         lam = np.ones(active.size)
         trial = np.arange(active.size)
         ev = base
+        ev_norm = np.empty(active.size)
         for attempt in range(halvings + 1):
             left = halvings - attempt
             if attempt > 0 and trial.size * (left + 1) <= batch_rows:
                 ev = _all_halvings(
-                    system, base, proposed, xa, dx, norm, active, trial, lam, left, ev
+                    system, base, proposed, xa, dx, norm, active, trial, lam, left, ev, ev_norm
                 )
                 break
             step_t = lam[trial, None] * dx[trial]
             near = Near(base, proposed.context, step_t, trial)
             ev_t = system.evaluate(xa[trial] + step_t, active[trial], near)
             ev = ev_t if trial.size == active.size else records.scatter(ev, trial, ev_t)
-            better = system.norm(ev_t) < norm[trial]
+            norm_t = system.norm(ev_t)
+            ev_norm[trial] = norm_t
+            better = norm_t < norm[trial]
             trial = trial[~better]
             if trial.size == 0 or attempt == halvings:
                 break
@@ -263,21 +268,24 @@ def _all_halvings(
     lam: np.ndarray,
     left: int,
     ev: E,
+    ev_norm: np.ndarray,
 ) -> E:
     """The rest of the line search of the points `trial` in one call: step shares lam, lam/2,
     ... (`left` halvings); each point takes the first share that reduces its residual, else the
-    shortest, as the halvings one at a time would (`lam` is updated). Returns `ev` with the
-    chosen trials' evaluations."""
+    shortest, as the halvings one at a time would (`lam` and the chosen trials' norms in
+    `ev_norm` are updated). Returns `ev` with the chosen trials' evaluations."""
     tries = left + 1
     rows = np.repeat(trial, tries)
     shares = (lam[trial][:, None] * 0.5 ** np.arange(tries)[None, :]).reshape(-1)
     step_t = shares[:, None] * dx[rows]
     near = Near(base, proposed.context, step_t, rows)
     ev_t = system.evaluate(xa[rows] + step_t, active[rows], near)
-    better = (system.norm(ev_t) < norm[rows]).reshape(trial.size, tries)
+    norm_t = system.norm(ev_t)
+    better = (norm_t < norm[rows]).reshape(trial.size, tries)
     first = np.where(better.any(axis=1), np.argmax(better, axis=1), tries - 1)
     pick = np.arange(trial.size) * tries + first
     lam[trial] = shares[pick]
+    ev_norm[trial] = norm_t[pick]
     return records.scatter(ev, trial, records.take(ev_t, pick))
 
 

@@ -9,6 +9,7 @@ once. Nested records are handled recursively; a field that is not an array (a fl
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable, Sequence
 from typing import Any, Literal, TypeVar
 
@@ -17,16 +18,23 @@ import numpy as np
 R = TypeVar("R")
 
 
+@functools.cache
+def _names(cls: type) -> tuple[str, ...]:
+    """The field names of a record type (looked up once: the solver takes and scatters records
+    thousands of times per solve)."""
+    return tuple(f.name for f in dataclasses.fields(cls))
+
+
 def _map(record: R, fn: Callable[[np.ndarray], np.ndarray]) -> R:
     values: dict[str, Any] = {}
-    for f in dataclasses.fields(record):  # type: ignore[arg-type]
-        v = getattr(record, f.name)
-        if dataclasses.is_dataclass(v):
-            values[f.name] = _map(v, fn)
-        elif isinstance(v, np.ndarray):
-            values[f.name] = fn(v)
+    for name in _names(type(record)):
+        v = getattr(record, name)
+        if isinstance(v, np.ndarray):
+            values[name] = fn(v)
+        elif dataclasses.is_dataclass(v):
+            values[name] = _map(v, fn)
         else:
-            values[f.name] = v
+            values[name] = v
     return type(record)(**values)
 
 
@@ -55,17 +63,17 @@ def blank(template: R, size: int, *, fill: Literal["zeros", "nan"] = "zeros") ->
 def scatter(target: R, index: Any, part: R) -> R:
     """A copy of `target` with the rows `index` replaced by those of `part`."""
     values: dict[str, Any] = {}
-    for f in dataclasses.fields(target):  # type: ignore[arg-type]
-        old, new = getattr(target, f.name), getattr(part, f.name)
-        if dataclasses.is_dataclass(old):
-            # A nested record that `part` lacks (an optional one, None there) is dropped.
-            values[f.name] = scatter(old, index, new) if dataclasses.is_dataclass(new) else None
-        elif isinstance(old, np.ndarray):
+    for name in _names(type(target)):
+        old, new = getattr(target, name), getattr(part, name)
+        if isinstance(old, np.ndarray):
             merged = old.copy()
             merged[index] = new
-            values[f.name] = merged
+            values[name] = merged
+        elif dataclasses.is_dataclass(old):
+            # A nested record that `part` lacks (an optional one, None there) is dropped.
+            values[name] = scatter(old, index, new) if dataclasses.is_dataclass(new) else None
         else:
-            values[f.name] = old
+            values[name] = old
     return type(target)(**values)
 
 

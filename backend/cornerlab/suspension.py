@@ -171,6 +171,37 @@ class LoadState:
     """Rear ride height [m] (NaN when the setup gives no static ride height)."""
 
 
+@dataclass(frozen=True)
+class ChassisStart:
+    """What a chassis solve starts from (`chassis_loads(warm=...)`): the attitude of a nearby
+    solution, the fields of `LoadState` its unknowns are made of. Taking only these (not the
+    whole LoadState) keeps the outer Newton's warm starts cheap."""
+
+    roll: np.ndarray
+    suspension_roll_front: np.ndarray
+    suspension_roll_rear: np.ndarray
+    wheel_travel: np.ndarray
+    heave_front: np.ndarray
+    heave_rear: np.ndarray
+
+
+START_FIELDS = tuple(f.name for f in dataclasses.fields(ChassisStart))
+"""The LoadState fields a chassis solve starts from."""
+
+
+def chassis_start(loads: LoadState | ChassisStart, index: Any = None) -> ChassisStart:
+    """The starting attitude of `loads` (its rows `index`, all with None)."""
+    if index is None:
+        return ChassisStart(*(getattr(loads, name) for name in START_FIELDS))
+    return ChassisStart(*(getattr(loads, name)[index] for name in START_FIELDS))
+
+
+def chassis_iterates(vehicle: Vehicle) -> bool:
+    """True when the chassis equilibrium is an iteration (tables or an aero map), which a warm
+    start helps; False for the closed form, which ignores one."""
+    return vehicle.aero.map is not None or has_suspension_tables(vehicle)
+
+
 def _distribute(
     fz_front: np.ndarray,
     fz_rear: np.ndarray,
@@ -674,7 +705,7 @@ class ChassisSystem:
         return q * cla * bal, q * cla * (1.0 - bal), q * cda, slopes, out
 
     # -- NewtonSystem -------------------------------------------------------------------------
-    def initial_state(self, warm: LoadState | None) -> np.ndarray:
+    def initial_state(self, warm: LoadState | ChassisStart | None) -> np.ndarray:
         """Unknowns (M, 7) from a nearby solution `warm`, else from the linear solution."""
         n = self.ax.size
         rh_static = self.rh_static
@@ -932,7 +963,7 @@ def chassis_loads(
     cos_beta: np.ndarray,
     *,
     tyre_compliance: bool = True,
-    warm: LoadState | None = None,
+    warm: LoadState | ChassisStart | None = None,
     roll_centre_force: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> LoadState:
     """The solver's chassis equilibrium: wheel loads, attitude and aero loads at steady
@@ -944,7 +975,7 @@ def chassis_loads(
     the linear solution. `roll_centre_force` replaces each axle's share of the sprung inertia
     force m_s,axle ay as the lateral force through its roll centre [N] (see `wheel_loads`).
     """
-    if vehicle.aero.map is None and not has_suspension_tables(vehicle):
+    if not chassis_iterates(vehicle):
         return _linear_chassis(vehicle, ax, ay, speed, cos_beta, tyre_compliance, roll_centre_force)
     system = ChassisSystem(vehicle, ax, ay, speed, cos_beta, tyre_compliance, roll_centre_force)
     result = solve_newton(

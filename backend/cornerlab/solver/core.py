@@ -19,7 +19,6 @@ limit, in the direction of the locked torque difference.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from enum import IntEnum
 from typing import Literal
@@ -39,7 +38,7 @@ from cornerlab.solver.model import (
     TyreLinearisation,
     VehicleModel,
 )
-from cornerlab.suspension import LoadState
+from cornerlab.suspension import START_FIELDS, ChassisStart, LoadState, chassis_start
 from cornerlab.vehicle import GRAVITY
 
 Method = Literal["fast", "reference"]
@@ -111,18 +110,9 @@ def _norm(res: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(n), n, np.inf)
 
 
-Sensitivity = list[tuple[int, np.ndarray, LoadState]]
-"""(column, step, loads at the stepped unknown): how the chassis moves with r (and a_t)."""
-
-WARM_FIELDS = (
-    "roll",
-    "suspension_roll_front",
-    "suspension_roll_rear",
-    "wheel_travel",
-    "heave_front",
-    "heave_rear",
-)
-"""The LoadState fields a chassis solve starts from."""
+Sensitivity = list[tuple[int, np.ndarray, ChassisStart]]
+"""(column, step, chassis attitude at the stepped unknown): how the chassis moves with r, q
+(a_t) and n; empty for a closed-form chassis, which needs no warm start."""
 
 
 def _jacobian(
@@ -155,17 +145,21 @@ def _jacobian(
     xp = x[rows]
     for k, col in enumerate(columns):
         xp[k * m : (k + 1) * m, col] += steps[col]
+    # The tyre linearisation is read block by block (TyreLinearisation.at), not copied per
+    # column; a closed-form chassis needs no warm start, so none is taken.
+    iterates = model.chassis_iterates
     ev = model.evaluate(
         xp,
         records.take(inputs, rows),
         state[rows],
-        warm=records.take(ev0.loads, rows),
-        linear=None if linear is None else records.take(linear, rows),
+        warm=chassis_start(ev0.loads, rows) if iterates else None,
+        linear=linear,
     )
     for k, col in enumerate(columns):
         part = slice(k * m, (k + 1) * m)
         h = steps[col]
-        sensitivity.append((col, h, records.take(ev.loads, part)))
+        if iterates:
+            sensitivity.append((col, h, chassis_start(ev.loads, part)))
         jac[:, :, col] = (ev.residual[part] - ev0.residual) / h[:, None]
     # Linear in the tyre forces, a larger step costs no accuracy and less rounding.
     hk = 1e-8 if linear is None else 1e-6
@@ -210,22 +204,22 @@ def _jacobian(
 
 def _predict_loads(
     base: LoadState, sensitivity: Sensitivity, steps: np.ndarray, index: np.ndarray
-) -> LoadState:
-    """First-order prediction of the chassis state after Newton steps `steps` of the points
+) -> ChassisStart:
+    """First-order prediction of the chassis attitude after Newton steps `steps` of the points
     `index` (one row each), from the finite-difference sensitivities: a warm start one chassis
     iteration closer than `base`."""
-    start = records.take(base, index)
+    start = chassis_start(base, index)
     if not sensitivity:
         return start
-    values = {}
-    for name in WARM_FIELDS:
+    values = []
+    for name in START_FIELDS:
         value = getattr(start, name).copy()
         for col, h, loads in sensitivity:
             factor = steps[:, col] / h[index]
             delta = getattr(loads, name)[index] - getattr(start, name)
             value += delta * (factor[:, None] if value.ndim > 1 else factor)
-        values[name] = value
-    return dataclasses.replace(start, **values)
+        values.append(value)
+    return ChassisStart(*values)
 
 
 def _solve_linear(jac: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -277,7 +271,7 @@ class OperatingPointSystem:
     ) -> Evaluation:
         sub, st = self._inputs_at(index)
         # Every evaluation keeps its tyre partials: an accepted one is the next Jacobian's base.
-        if near is None:
+        if near is None or not self.model.chassis_iterates:
             return self.model.evaluate(x, sub, st, partials=True)
         warm = _predict_loads(near.base.loads, near.context, near.step, near.rows)
         return self.model.evaluate(x, sub, st, warm=warm, partials=True)

@@ -29,7 +29,13 @@ import numpy as np
 
 from cornerlab import driveline
 from cornerlab.steering import ackermann_angles, toe_angles
-from cornerlab.suspension import LoadState, chassis_loads, roll_centre_forces
+from cornerlab.suspension import (
+    ChassisStart,
+    LoadState,
+    chassis_iterates,
+    chassis_loads,
+    roll_centre_forces,
+)
 from cornerlab.tables import lookup_many
 from cornerlab.tyre import MagicFormulaTyre, TyreModel
 from cornerlab.vehicle import GRAVITY, Vehicle
@@ -79,10 +85,19 @@ class TyreLinearisation:
     def at(
         self, fz: np.ndarray, kappa: np.ndarray, alpha: np.ndarray, gamma: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Fx, Fy, My (M, 4) at other inputs, to first order."""
-        f = self.forces.copy()
+        """Fx, Fy, My (k M, 4) at other inputs (k M, 4), to first order: k blocks of M rows,
+        block j's row i about this linearisation's row i (the Jacobian's stacked columns), with
+        no copy of the partials per block."""
+        m = self.forces.shape[0]
+        blocks = fz.shape[0] // m if m else 1
+        f = np.empty((blocks, m, 4, 3))
+        f[...] = self.forces
+        term = np.empty_like(f)
         for k, value in enumerate((fz, kappa, alpha, gamma)):
-            f += self.partials[:, :, k] * (value - self.inputs[..., k])[..., None]
+            delta = value.reshape(blocks, m, 4) - self.inputs[..., k]
+            np.multiply(self.partials[:, :, k], delta[..., None], out=term)
+            f += term
+        f = f.reshape(blocks * m, 4, 3)
         return f[..., 0], f[..., 1], f[..., 2]
 
 
@@ -160,6 +175,9 @@ class VehicleModel:
         # Both axles in one tyre call when they run the same tyre: a call's cost is mostly its
         # ~180 array operations, whatever the number of wheels.
         self.shared_tyre = _same_tyre(vehicle.tyres.front, vehicle.tyres.rear)
+        self.chassis_iterates = chassis_iterates(vehicle)
+        """True when the chassis solve is an iteration that a warm start helps (tables or an
+        aero map); the closed form ignores one, so none is prepared."""
         ft = vehicle.front.tables
         self.front_kinematics = ft.kinematics if ft is not None else None
         self.rear_tables = vehicle.rear.tables
@@ -312,7 +330,7 @@ class VehicleModel:
         yaw_rate: np.ndarray,
         a_t: np.ndarray,
         lateral_moment: np.ndarray,
-        warm: LoadState | None = None,
+        warm: LoadState | ChassisStart | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, LoadState]:
         """CG accelerations in vehicle axes, drag and the chassis equilibrium (wheel loads)."""
         speed, beta = inputs.speed, inputs.beta
@@ -332,7 +350,7 @@ class VehicleModel:
         *,
         moments: bool = False,
         cached: tuple[Any, ...] | None = None,
-        warm: LoadState | None = None,
+        warm: LoadState | ChassisStart | None = None,
         partials: bool = False,
         linear: TyreLinearisation | None = None,
     ) -> Evaluation:
@@ -340,7 +358,8 @@ class VehicleModel:
 
         `partials` keeps the tyres' partial derivatives in `Evaluation.tyre`; with `linear`
         (those of a nearby evaluation) the tyre forces are taken to first order from it and no
-        tyre is evaluated (no moments then): what the Jacobian's columns need.
+        tyre is evaluated (no moments then): what the Jacobian's columns need. x may stack
+        several blocks of the rows of `linear` (`TyreLinearisation.at`).
         """
         v = self.vehicle
         r = x[:, 0]
