@@ -9,7 +9,6 @@ once. Nested records are handled recursively; a field that is not an array (a fl
 from __future__ import annotations
 
 import dataclasses
-import functools
 from collections.abc import Callable, Sequence
 from typing import Any, Literal, TypeVar
 
@@ -18,11 +17,16 @@ import numpy as np
 R = TypeVar("R")
 
 
-@functools.cache
+_NAMES: dict[type, tuple[str, ...]] = {}
+
+
 def _names(cls: type) -> tuple[str, ...]:
     """The field names of a record type (looked up once: the solver takes and scatters records
     thousands of times per solve)."""
-    return tuple(f.name for f in dataclasses.fields(cls))
+    names = _NAMES.get(cls)
+    if names is None:
+        names = _NAMES[cls] = tuple(f.name for f in dataclasses.fields(cls))
+    return names
 
 
 def _map(record: R, fn: Callable[[np.ndarray], np.ndarray]) -> R:
