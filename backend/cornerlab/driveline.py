@@ -102,13 +102,19 @@ def axle_torques(vehicle: Vehicle, throttle: ArrayLike, drive_spin: ArrayLike) -
     overrun = vehicle.powertrain.engine_braking_torque * np.clip(-u / OVERRUN_BLEND, 0.0, 1.0)
     drive = drive - overrun
     share = front_drive_share(vehicle)
+    return AxleTorques(
+        drive_front=drive * share, drive_rear=drive * (1 - share), brake=brake_torques(vehicle, u)
+    )
+
+
+def brake_torques(vehicle: Vehicle, throttle: ArrayLike) -> np.ndarray:
+    """Brake torque per wheel from the command u, negative, last axis FL..RR [N m]."""
+    u = np.asarray(throttle, dtype=float)
     braking = np.maximum(-u, 0.0) * vehicle.brakes.max_torque
     fb = vehicle.brakes.front_share
-    brake = -np.stack(
-        [braking * fb / 2, braking * fb / 2, braking * (1 - fb) / 2, braking * (1 - fb) / 2],
-        axis=-1,
-    )
-    return AxleTorques(drive_front=drive * share, drive_rear=drive * (1 - share), brake=brake)
+    # One product per wheel share: halving is exact, so b fb / 2 = b (fb / 2) to the bit.
+    shares = np.array([fb / 2, fb / 2, (1 - fb) / 2, (1 - fb) / 2])
+    return -(braking[..., None] * shares)
 
 
 def axle_torques_slope(

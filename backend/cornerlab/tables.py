@@ -7,6 +7,7 @@ flag a point instead of extrapolating silently.
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import re
 from dataclasses import dataclass
@@ -42,6 +43,11 @@ class Table1D:
         if not np.all(np.isfinite(self.y)):
             raise ValueError(f"{self.name}.y must be finite")
 
+    @functools.cached_property
+    def _slopes(self) -> np.ndarray:
+        """Each segment's slope, formed once (the same quotient a lookup formed per element)."""
+        return np.diff(self.y) / np.diff(self.x)
+
     def __call__(self, x: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Interpolated values and a boolean mask of elements that were clamped."""
         xa = np.asarray(x, dtype=float)
@@ -51,12 +57,13 @@ class Table1D:
     def value_and_slope(self, x: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Value, segment slope and clamped mask in one pass (one search for all three)."""
         xa = np.asarray(x, dtype=float)
-        xc = np.clip(xa, self.x[0], self.x[-1])
-        i = np.clip(np.searchsorted(self.x, xc) - 1, 0, self.x.size - 2)
+        # minimum(maximum()) is np.clip without its Python-level dispatch (called per chassis
+        # iteration and spring).
+        xc = np.minimum(np.maximum(xa, self.x[0]), self.x[-1])
+        i = np.minimum(np.maximum(np.searchsorted(self.x, xc) - 1, 0), self.x.size - 2)
         x0 = self.x[i]
-        y0 = self.y[i]
-        slope = (self.y[i + 1] - y0) / (self.x[i + 1] - x0)
-        return y0 + slope * (xc - x0), slope, xc != xa
+        slope = self._slopes[i]
+        return self.y[i] + slope * (xc - x0), slope, xc != xa
 
     def slope(self, x: ArrayLike) -> np.ndarray:
         """Derivative dy/dx of the segment containing x (clamped to the end segments)."""
@@ -326,33 +333,36 @@ def locate_many(
             None,
         )
         if cell is None:
-            xc = np.clip(xa, table.x[0], table.x[-1])
-            yc = np.clip(ya, table.y[0], table.y[-1])
+            # minimum(maximum()) is np.clip without its Python-level dispatch.
+            xc = np.minimum(np.maximum(xa, table.x[0]), table.x[-1])
+            yc = np.minimum(np.maximum(ya, table.y[0]), table.y[-1])
             inside_x, inside_y = xc == xa, yc == ya
             clamped |= ~(inside_x & inside_y)
-            i = np.clip(np.searchsorted(table.x, xc) - 1, 0, table.x.size - 2)
-            j = np.clip(np.searchsorted(table.y, yc) - 1, 0, table.y.size - 2)
-            dx = table.x[i + 1] - table.x[i]
-            dy = table.y[j + 1] - table.y[j]
+            i = np.minimum(np.maximum(np.searchsorted(table.x, xc) - 1, 0), table.x.size - 2)
+            j = np.minimum(np.maximum(np.searchsorted(table.y, yc) - 1, 0), table.y.size - 2)
+            x0, y0 = table.x[i], table.y[j]
+            dx = table.x[i + 1] - x0
+            dy = table.y[j + 1] - y0
             cell = (
-                i,
-                j,
-                (xc - table.x[i]) / dx,
-                (yc - table.y[j]) / dy,
+                i * table.y.size + j,
+                (xc - x0) / dx,
+                (yc - y0) / dy,
                 dx,
                 dy,
                 inside_x,
                 inside_y,
             )
             searched.append((table.x, table.y, cell))
-        i, j, tx, ty, dx, dy, inside_x, inside_y = cell
-        z = table.z
+        flat, tx, ty, dx, dy, inside_x, inside_y = cell
+        # The corners by flat index into the (row-major) grid: one gather each.
+        z = table.z.reshape(-1)
+        ny = table.y.size
         located.append(
             Corners(
-                z[i, j],
-                z[i + 1, j],
-                z[i, j + 1],
-                z[i + 1, j + 1],
+                z[flat],
+                z[flat + ny],
+                z[flat + 1],
+                z[flat + ny + 1],
                 tx,
                 ty,
                 dx,

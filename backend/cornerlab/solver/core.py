@@ -171,26 +171,30 @@ def _jacobian(
     d_fy = (ev.fy - ev0.fy) / hk
     d_torque = (ev.wheel_torque - ev0.wheel_torque) / hk
     d_omega = (ev.omega - ev0.omega) / hk
-    zero = np.zeros(m)
-    for wheel in range(4):
-        e = np.zeros(4)
-        e[wheel] = 1.0
-        jac[:, :, 2 + wheel] = model.residuals(
-            d_perp * e,
-            d_tan * e,
-            d_fy * e,
-            d_torque * e,
-            d_omega * e,
-            zero,
-            zero,
-            zero,
-            zero,
-            inputs.speed,
-            zero,
-            zero,
-            state,
-            linear_only=True,
-        )
+    # The four columns in one call: row block (point, wheel) holds that wheel's partials only.
+    eye = np.eye(4)
+    zero = np.zeros(4 * m)
+
+    def per_wheel(d: np.ndarray) -> np.ndarray:
+        return (d[:, None, :] * eye).reshape(4 * m, 4)
+
+    columns_k = model.residuals(
+        per_wheel(d_perp),
+        per_wheel(d_tan),
+        per_wheel(d_fy),
+        per_wheel(d_torque),
+        per_wheel(d_omega),
+        zero,
+        zero,
+        zero,
+        zero,
+        np.repeat(inputs.speed, 4),
+        zero,
+        zero,
+        np.repeat(state, 4, axis=0),
+        linear_only=True,
+    )
+    jac[:, :, KAPPA] = columns_k.reshape(m, 4, N_UNKNOWNS).transpose(0, 2, 1)
     # The power limit couples the wheels through the drive spin: d res / d kappa_i gains
     # d res / d Omega_d * c_i * d Omega_i / d kappa_i.
     coupling = model.drive_coupling(ev0, state)

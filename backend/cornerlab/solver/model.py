@@ -169,6 +169,13 @@ class VehicleModel:
         self.diffs = (vehicle.differential_front, vehicle.differential_rear)
         share = driveline.front_drive_share(vehicle)
         self.driven = (share > 0.0, share < 1.0)
+        self.spin_weights = driveline.drive_spin_weights(vehicle)
+        """Weights c_i of the drive spin (`driveline.drive_spin`), formed once."""
+        tyres = vehicle.tyres
+        self.tyre_rolling_resistance = np.array(
+            [tyres.front.has_rolling_resistance] * 2 + [tyres.rear.has_rolling_resistance] * 2
+        )
+        """Per wheel: True where the tyre model gives My (else the coefficient's)."""
         # ISO-W inclination is positive with the wheel top toward -y; chassis camber is
         # negative with the top inboard, so gamma = -camber on the left and +camber on the right.
         self.side_sign = np.array([-1.0, 1.0, -1.0, 1.0])
@@ -380,8 +387,9 @@ class VehicleModel:
 
         speed = inputs.speed[:, None]
         beta = inputs.beta[:, None]
-        vx = speed * np.cos(beta) - r[:, None] * self.y
-        vy = speed * np.sin(beta) + r[:, None] * self.x
+        cb, sb = np.cos(beta), np.sin(beta)
+        vx = speed * cb - r[:, None] * self.y
+        vy = speed * sb + r[:, None] * self.x
         ct, st = np.cos(theta), np.sin(theta)
         vsx = vx * ct + vy * st
         vsy = -vx * st + vy * ct
@@ -398,19 +406,16 @@ class VehicleModel:
 
         kt = v.tyres.vertical_stiffness
         r_loaded = np.maximum(self.radius - fz / kt, 0.5 * self.radius)
-        if not (v.tyres.front.has_rolling_resistance and v.tyres.rear.has_rolling_resistance):
+        has = self.tyre_rolling_resistance
+        if not np.all(has):
             rr = -v.tyres.rolling_resistance_coefficient * fz * r_loaded * np.sign(vsx)
-            has = np.array(
-                [v.tyres.front.has_rolling_resistance] * 2
-                + [v.tyres.rear.has_rolling_resistance] * 2
-            )
             myw = np.where(has, myw, rr)
         torque_needed = fxw * r_loaded - myw
 
         r_effective = self.radius - (self.radius - r_loaded) / 3.0
         omega = (1.0 + kappa) * vsx / r_effective
         # The power limit acts at the wheels' real spin, so the drive torque depends on kappa.
-        spin = driveline.drive_spin(v, omega)
+        spin = omega @ self.spin_weights
         torques = driveline.axle_torques(v, u, spin)
         wheel_torque = torque_needed - torques.brake
         # A lifted wheel has no ground force; tie its spin to its torque so the wheel equations
@@ -420,7 +425,6 @@ class VehicleModel:
 
         fx = fxw * ct - fyw * st
         fy = fxw * st + fyw * ct
-        cb, sb = np.cos(beta), np.sin(beta)
         f_perp = -fx * sb + fy * cb
         f_tan = fx * cb + fy * sb
 
@@ -532,10 +536,10 @@ class VehicleModel:
         tyre is evaluated: the Jacobian column of u (target a_t) costs no tyre call.
         """
         v = self.vehicle
-        old = driveline.axle_torques(v, ev.throttle, ev.drive_spin)
+        old_brake = driveline.brake_torques(v, ev.throttle)
         new = driveline.axle_torques(v, throttle, ev.drive_spin)
         lifted = ev.loads.fz <= 0.0
-        wheel_torque = np.where(lifted, ev.wheel_torque, ev.wheel_torque + old.brake - new.brake)
+        wheel_torque = np.where(lifted, ev.wheel_torque, ev.wheel_torque + old_brake - new.brake)
         return self.residuals(
             ev.f_perp,
             ev.f_tan,
@@ -621,7 +625,13 @@ class VehicleModel:
             res[:, row] = (total if linear_only else total - drive) / ts
             state = diff_state[:, axle]
             dt = wheel_torque[:, i] - wheel_torque[:, j]
+            # Where every point shares one state, only that state's equation is formed (the
+            # first stage has every LSD locked).
+            locked = state == driveline.LOCKED
             spin = (omega[:, i] - omega[:, j]) * self.radius / np.maximum(speed, 0.1)
+            if np.all(locked):
+                res[:, row + 1] = spin
+                continue
             if linear_only:
                 slip_term = dt / ts
             else:
@@ -630,9 +640,7 @@ class VehicleModel:
                 sign = np.where(state == driveline.SLIP_POSITIVE, 1.0, -1.0)
                 slip_term = (dt - sign * limit) / ts
             res[:, row + 1] = np.where(
-                state == driveline.LOCKED,
-                spin,
-                np.where(state == driveline.OPEN, dt / ts, slip_term),
+                locked, spin, np.where(state == driveline.OPEN, dt / ts, slip_term)
             )
         return res
 
