@@ -148,13 +148,16 @@ def newton(
     )
 
 
-def _store(final: E | None, m: int, index: np.ndarray, ev: E) -> E:
-    """Put the evaluation of the points `index` (of m) into the full-size `final`."""
+def _store(final: E | None, m: int, index: np.ndarray, ev: E, rows: np.ndarray | None = None) -> E:
+    """Put the evaluation of the points `index` (of m; `ev`'s rows `rows`, all with None) into
+    the full-size `final`, in place: `final` is made here (its arrays are its own), so points
+    leaving over many iterations cost their rows, not a copy of `final` each time."""
     if final is None:
-        if index.size == m and np.array_equal(index, np.arange(m)):
+        if rows is None and index.size == m and np.array_equal(index, np.arange(m)):
+            # Every point at once, the last store: the evaluation itself (never written to).
             return ev
         final = records.blank(ev, m)
-    return records.scatter(final, index, ev)
+    return records.fill(final, index, ev, rows)
 
 
 def _line_search(
@@ -212,7 +215,7 @@ def _line_search(
             keep[:] = True
         if not np.all(keep):
             leaving = np.flatnonzero(~keep)
-            final = _store(final, m, active[leaving], records.take(ev, leaving))
+            final = _store(final, m, active[leaving], ev, leaving)
         if np.all(keep):
             base = ev  # every point iterates on: no copy of the evaluation
         else:
@@ -323,7 +326,7 @@ def _retry(
         best[accept] = trial[better]
         best_norm[accept] = norm[better]
         if np.any(better):
-            final = _store(final, m, accept, records.take(ev, np.flatnonzero(better)))
+            final = _store(final, m, accept, ev, np.flatnonzero(better))
         done = better & (norm < tolerance)
         converged[active[done]] = True
         lam[active[~better]] *= 0.5

@@ -81,6 +81,25 @@ def scatter(target: R, index: Any, part: R) -> R:
     return type(target)(**values)
 
 
+def fill(target: R, index: Any, part: R, rows: Any = None) -> R:
+    """Write the rows of `part` (its rows `rows`; all with None) into the rows `index` of
+    `target`, in place: `scatter` without copying `target` (whose arrays must be its own).
+    Returns `target`, or a copy of it without the nested records `part` lacks (None there)."""
+    changes: dict[str, Any] = {}
+    for name in _names(type(target)):
+        old, new = getattr(target, name), getattr(part, name)
+        if isinstance(old, np.ndarray):
+            old[index] = new if rows is None else new[rows]
+        elif dataclasses.is_dataclass(old):
+            if not dataclasses.is_dataclass(new):
+                changes[name] = None
+            else:
+                filled = fill(old, index, new, rows)
+                if filled is not old:
+                    changes[name] = filled
+    return dataclasses.replace(target, **changes) if changes else target  # type: ignore[type-var]
+
+
 def place(part: R, index: np.ndarray, size: int) -> R:
     """`part`'s rows placed at `index` of a record of `size` rows, NaN (floats) or zero
     elsewhere."""
