@@ -35,7 +35,6 @@ from cornerlab.solver.model import (
     N_UNKNOWNS,
     Evaluation,
     PointInputs,
-    TyreLinearisation,
     VehicleModel,
 )
 from cornerlab.suspension import START_FIELDS, ChassisStart, LoadState, chassis_start
@@ -126,7 +125,6 @@ def _jacobian(
     """
     m = x.shape[0]
     jac = np.empty((m, N_UNKNOWNS, N_UNKNOWNS))
-    cache = ev0.same_accelerations
     linear = ev0.tyre
     sensitivity: Sensitivity = []
     # Steps of 1e-7 relative, at least 1e-7 of each unknown's unit (1, and m g L for n).
@@ -163,14 +161,20 @@ def _jacobian(
         jac[:, :, col] = (ev.residual[part] - ev0.residual) / h[:, None]
     # Linear in the tyre forces, a larger step costs no accuracy and less rounding.
     hk = 1e-8 if linear is None else 1e-6
-    xp = x.copy()
-    xp[:, KAPPA] += hk
-    ev = model.evaluate(xp, inputs, state, cached=cache, linear=linear)
-    d_perp = (ev.f_perp - ev0.f_perp) / hk
-    d_tan = (ev.f_tan - ev0.f_tan) / hk
-    d_fy = (ev.fy - ev0.fy) / hk
-    d_torque = (ev.wheel_torque - ev0.wheel_torque) / hk
-    d_omega = (ev.omega - ev0.omega) / hk
+    if linear is None:
+        xp = x.copy()
+        xp[:, KAPPA] += hk
+        ev = model.evaluate(xp, inputs, state, cached=ev0.same_accelerations)
+        moved: tuple[np.ndarray, ...] = (ev.f_perp, ev.f_tan, ev.fy, ev.wheel_torque, ev.omega)
+    else:
+        # Only the wheels' own terms move with kappa: not a whole evaluation.
+        moved = model.slip_response(ev0, inputs, x[:, KAPPA] + hk)
+    d_perp, d_tan, d_fy, d_torque, d_omega = (
+        (new - old) / hk
+        for new, old in zip(
+            moved, (ev0.f_perp, ev0.f_tan, ev0.fy, ev0.wheel_torque, ev0.omega), strict=True
+        )
+    )
     # The four columns in one call: row block (point, wheel) holds that wheel's partials only.
     eye = np.eye(4)
     zero = np.zeros(4 * m)
@@ -577,16 +581,22 @@ def _final_checks(
     hk = 1e-6
     cache = ev.same_accelerations
 
-    def torque_slope(x: np.ndarray, linear: TyreLinearisation | None = None) -> np.ndarray:
-        base = model.evaluate(x, inputs, sol.diff_state, cached=cache, linear=linear)
+    def torque_slope(x: np.ndarray) -> np.ndarray:
+        base = model.evaluate(x, inputs, sol.diff_state, cached=cache)
         xp = x.copy()
         xp[:, KAPPA] += hk
-        stepped = model.evaluate(xp, inputs, sol.diff_state, cached=cache, linear=linear)
+        stepped = model.evaluate(xp, inputs, sol.diff_state, cached=cache)
         return (stepped.wheel_torque - base.wheel_torque) / hk
 
-    # At the solution the last Newton evaluation's tyre partials give the slope (no tyre call).
-    last = sol.evaluation.tyre if sol.evaluation is not None else None
-    slope = torque_slope(sol.x, last)
+    # At the solution the last Newton evaluation's tyre partials give the slope (no tyre call,
+    # and only the wheels' own terms: VehicleModel.slip_response).
+    last = sol.evaluation
+    if last is not None and last.tyre is not None:
+        kappa = sol.x[:, KAPPA]
+        held = model.slip_response(last, inputs, kappa)[3]
+        slope = (model.slip_response(last, inputs, kappa + hk)[3] - held) / hk
+    else:
+        slope = torque_slope(sol.x)
     loaded = ev.loads.fz > 0.0
     bad_tyre = loaded & (torque_slope(_free_rolling(sol.x)) <= 0.0)
     sol.tyre_warning = ok & np.any(bad_tyre, axis=1)

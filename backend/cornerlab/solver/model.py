@@ -385,12 +385,7 @@ class VehicleModel:
             theta, gamma, kin_clamped = self.kinematics(inputs, loads)
         fz = loads.fz
 
-        speed = inputs.speed[:, None]
-        beta = inputs.beta[:, None]
-        cb, sb = np.cos(beta), np.sin(beta)
-        vx = speed * cb - r[:, None] * self.y
-        vy = speed * sb + r[:, None] * self.x
-        ct, st = np.cos(theta), np.sin(theta)
+        cb, sb, ct, st, vx, vy = self._velocity_terms(inputs, r, theta)
         vsx = vx * ct + vy * st
         vsy = -vx * st + vy * ct
         alpha = np.arctan(vsy / np.abs(vsx))
@@ -404,29 +399,12 @@ class VehicleModel:
                 fz, kappa, alpha, gamma, vsx, moments, partials=partials
             )
 
-        kt = v.tyres.vertical_stiffness
-        r_loaded = np.maximum(self.radius - fz / kt, 0.5 * self.radius)
-        has = self.tyre_rolling_resistance
-        if not np.all(has):
-            rr = -v.tyres.rolling_resistance_coefficient * fz * r_loaded * np.sign(vsx)
-            myw = np.where(has, myw, rr)
-        torque_needed = fxw * r_loaded - myw
-
-        r_effective = self.radius - (self.radius - r_loaded) / 3.0
-        omega = (1.0 + kappa) * vsx / r_effective
+        torque_needed, omega = self._wheel_terms(fz, kappa, vsx, fxw, myw)
         # The power limit acts at the wheels' real spin, so the drive torque depends on kappa.
         spin = omega @ self.spin_weights
         torques = driveline.axle_torques(v, u, spin)
-        wheel_torque = torque_needed - torques.brake
-        # A lifted wheel has no ground force; tie its spin to its torque so the wheel equations
-        # stay regular (the point is flagged as wheel-lift).
-        lifted = fz <= 0.0
-        wheel_torque = np.where(lifted, self.torque_scale * kappa, wheel_torque)
-
-        fx = fxw * ct - fyw * st
-        fy = fxw * st + fyw * ct
-        f_perp = -fx * sb + fy * cb
-        f_tan = fx * cb + fy * sb
+        wheel_torque = self._wheel_torque(fz, kappa, torque_needed, torques.brake)
+        fx, fy, f_perp, f_tan = _vehicle_forces(fxw, fyw, ct, st, cb, sb)
 
         res = self.residuals(
             f_perp,
@@ -471,6 +449,67 @@ class VehicleModel:
             kinematics_clamped=kin_clamped,
             tyre=tyre,
         )
+
+    def _velocity_terms(
+        self, inputs: PointInputs, r: np.ndarray, theta: np.ndarray
+    ) -> tuple[np.ndarray, ...]:
+        """cos and sin of beta (M, 1) and of the wheel angles (M, 4), and the wheels' velocity
+        in vehicle axes, vx and vy (M, 4) [m/s]."""
+        speed = inputs.speed[:, None]
+        beta = inputs.beta[:, None]
+        cb, sb = np.cos(beta), np.sin(beta)
+        vx = speed * cb - r[:, None] * self.y
+        vy = speed * sb + r[:, None] * self.x
+        return cb, sb, np.cos(theta), np.sin(theta), vx, vy
+
+    def _wheel_terms(
+        self,
+        fz: np.ndarray,
+        kappa: np.ndarray,
+        vsx: np.ndarray,
+        fxw: np.ndarray,
+        myw: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Torque to hold each wheel's spin, Fx R_l - My [N m], and the wheel spin [rad/s]."""
+        v = self.vehicle
+        kt = v.tyres.vertical_stiffness
+        r_loaded = np.maximum(self.radius - fz / kt, 0.5 * self.radius)
+        has = self.tyre_rolling_resistance
+        if not np.all(has):
+            rr = -v.tyres.rolling_resistance_coefficient * fz * r_loaded * np.sign(vsx)
+            myw = np.where(has, myw, rr)
+        torque_needed = fxw * r_loaded - myw
+        r_effective = self.radius - (self.radius - r_loaded) / 3.0
+        return torque_needed, (1.0 + kappa) * vsx / r_effective
+
+    def _wheel_torque(
+        self, fz: np.ndarray, kappa: np.ndarray, torque_needed: np.ndarray, brake: np.ndarray
+    ) -> np.ndarray:
+        """Torque the differential must supply per wheel [N m]."""
+        # A lifted wheel has no ground force; tie its spin to its torque so the wheel equations
+        # stay regular (the point is flagged as wheel-lift).
+        return np.where(fz <= 0.0, self.torque_scale * kappa, torque_needed - brake)
+
+    def slip_response(
+        self, ev: Evaluation, inputs: PointInputs, kappa: np.ndarray
+    ) -> tuple[np.ndarray, ...]:
+        """f_perp, f_tan, fy, wheel torque and spin (M, 4) of evaluation `ev` (which holds its
+        tyre linearisation) with the slip ratios replaced by `kappa`, the tyres to first order.
+
+        The slip ratios move neither the loads nor the kinematics nor the slip angles, so only
+        the wheels' own terms are formed, as `evaluate(cached=..., linear=...)` forms them; the
+        brake torques depend on the command only. What the Jacobian's slip-ratio columns need.
+        """
+        assert ev.tyre is not None
+        fz = ev.loads.fz
+        cb, sb, ct, st, vx, vy = self._velocity_terms(inputs, ev.yaw_rate, ev.theta)
+        vsx = vx * ct + vy * st
+        fxw, fyw, myw = ev.tyre.at(fz, kappa, ev.alpha, ev.gamma)
+        torque_needed, omega = self._wheel_terms(fz, kappa, vsx, fxw, myw)
+        brake = driveline.brake_torques(self.vehicle, ev.throttle)
+        wheel_torque = self._wheel_torque(fz, kappa, torque_needed, brake)
+        _, fy, f_perp, f_tan = _vehicle_forces(fxw, fyw, ct, st, cb, sb)
+        return f_perp, f_tan, fy, wheel_torque, omega
 
     def _tyres(
         self,
@@ -643,6 +682,21 @@ class VehicleModel:
                 locked, spin, np.where(state == driveline.OPEN, dt / ts, slip_term)
             )
         return res
+
+
+def _vehicle_forces(
+    fxw: np.ndarray,
+    fyw: np.ndarray,
+    ct: np.ndarray,
+    st: np.ndarray,
+    cb: np.ndarray,
+    sb: np.ndarray,
+) -> tuple[np.ndarray, ...]:
+    """Tyre forces in vehicle axes (fx, fy) and across and along the velocity (f_perp, f_tan)
+    from wheel-axis forces, with cos/sin of the wheel angles and of beta [N]."""
+    fx = fxw * ct - fyw * st
+    fy = fxw * st + fyw * ct
+    return fx, fy, -fx * sb + fy * cb, fx * cb + fy * sb
 
 
 _MIRROR = np.array([1.0, -1.0, 1.0, -1.0])
