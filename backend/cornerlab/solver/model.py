@@ -100,6 +100,12 @@ class TyreLinearisation:
         f = f.reshape(blocks * m, 4, 3)
         return f[..., 0], f[..., 1], f[..., 2]
 
+    def at_slip(self, kappa: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Fx, Fy, My (M, 4) at other slip ratios only, to first order: `at` without the terms
+        whose input did not move (each adds p * 0, nothing but the sign of a zero force)."""
+        f = self.forces + self.partials[:, :, 1] * (kappa - self.inputs[..., 1])[..., None]
+        return f[..., 0], f[..., 1], f[..., 2]
+
 
 @dataclass
 class Evaluation:
@@ -504,7 +510,7 @@ class VehicleModel:
         fz = ev.loads.fz
         cb, sb, ct, st, vx, vy = self._velocity_terms(inputs, ev.yaw_rate, ev.theta)
         vsx = vx * ct + vy * st
-        fxw, fyw, myw = ev.tyre.at(fz, kappa, ev.alpha, ev.gamma)
+        fxw, fyw, myw = ev.tyre.at_slip(kappa)
         torque_needed, omega = self._wheel_terms(fz, kappa, vsx, fxw, myw)
         brake = driveline.brake_torques(self.vehicle, ev.throttle)
         wheel_torque = self._wheel_torque(fz, kappa, torque_needed, brake)
