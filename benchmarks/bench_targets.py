@@ -91,6 +91,30 @@ def tyre_evaluation(model: VehicleModel, count: int) -> float:
     return best_of(lambda: model._tyres(fz, kappa, alpha, gamma, speed, False), 7)
 
 
+def evaluation_counts(vehicle: Vehicle, count: int) -> tuple[float, float, float]:
+    """Per converged point of a count^2 grid solve: rows through the tyre models (one row =
+    one car, four wheels), rows of equation evaluations (tyres or their linearisation), and
+    the number of evaluation calls (the fixed cost's multiplier)."""
+    model = VehicleModel(vehicle)
+    tyre_rows = [0]
+    rows = [0, 0]
+    tyres, evaluate = model._tyres, model.evaluate
+
+    def counted_tyres(fz: np.ndarray, *args: Any, **kwargs: Any) -> Any:
+        tyre_rows[0] += fz.shape[0]
+        return tyres(fz, *args, **kwargs)
+
+    def counted_evaluate(x: np.ndarray, *args: Any, **kwargs: Any) -> Any:
+        rows[0] += x.shape[0]
+        rows[1] += 1
+        return evaluate(x, *args, **kwargs)
+
+    model._tyres = counted_tyres  # type: ignore[method-assign]
+    model.evaluate = counted_evaluate  # type: ignore[method-assign]
+    converged = max(int(grid_solve(model, count).converged.sum()), 1)
+    return tyre_rows[0] / converged, rows[0] / converged, float(rows[1])
+
+
 def cli_ymd(one_point: bool, pycache: str) -> float:
     """Wall seconds of `cornerlab ymd`, interpreter start included, with byte code cached as
     an installed package has it (in `pycache`, written by a first run)."""
@@ -202,6 +226,7 @@ def main() -> None:
     ymd41 = best_of(lambda: yaw_moment_diagram(gt, SPEED, g41, g41, tangential_accel=0.0))
     solve_tabled = best_of(lambda: grid_solve(tabled, 41))
     ymd_tabled = best_of(lambda: yaw_moment_diagram(tabled, SPEED, g41, g41, tangential_accel=0.0))
+    tyre_rows, eval_rows, eval_calls = evaluation_counts(gt, 41)
     small = best_of(lambda: grid_solve(gt, 11)) / 121
     large = best_of(lambda: grid_solve(gt, 81)) / 81**2
     speeds = np.array([60.0, 160.0, 250.0]) * MPS_PER_KPH
@@ -232,6 +257,11 @@ def main() -> None:
         "<= 12",
     )
     row("  (grid solve / tyre evaluation, all points)", f"{solve41 / tyre41:.1f}", "")
+    row(
+        "  (41 x 41 per conv. point: tyre rows, eval. rows; calls)",
+        f"{tyre_rows:.1f}, {eval_rows:.1f}; {eval_calls:.0f}",
+        "",
+    )
     row(
         f"41 x 41 grid solve per point ({converged / n:.1%} conv.)",
         f"{solve41 / n * 1e6:.1f} us",

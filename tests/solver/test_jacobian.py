@@ -81,3 +81,26 @@ def test_one_tyre_call_per_car_equals_one_per_axle() -> None:
         (shared[4].forces, shared[4].partials), (apart[4].forces, apart[4].partials), strict=True
     ):
         np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["rwd-gt-car.json", "fwd-touring-car.json"])
+def test_slip_columns_equal_the_residuals_of_one_wheel(name: str) -> None:
+    """The slip-ratio columns formed entry by entry equal `residuals(linear_only=True)` of one
+    wheel's partials at a time, for every differential state (open, locked, both slipping)."""
+    model = VehicleModel(vehicle_from_file(EXAMPLES / name))
+    rng = np.random.default_rng(12)
+    m = 8
+    partials = [rng.normal(scale=1e4, size=(m, 4)) for _ in range(5)]
+    speed = rng.uniform(0.05, 60.0, m)
+    state = np.stack([np.arange(m) % 4, (np.arange(m) + 1) % 4], axis=-1)
+    columns = model.slip_columns(*partials, speed, state)
+    zero = np.zeros(m)
+    for wheel in range(4):
+        e = np.zeros(4)
+        e[wheel] = 1.0
+        one = [d * e for d in partials]
+        expected = model.residuals(
+            *one, zero, zero, zero, zero, speed, zero, zero, state, linear_only=True
+        )
+        # The same operations on the same numbers (each sum holds one term): equal exactly.
+        np.testing.assert_array_equal(columns[:, :, wheel], expected)

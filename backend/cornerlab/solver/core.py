@@ -175,30 +175,36 @@ def _jacobian(
             moved, (ev0.f_perp, ev0.f_tan, ev0.fy, ev0.wheel_torque, ev0.omega), strict=True
         )
     )
-    # The four columns in one call: row block (point, wheel) holds that wheel's partials only.
-    eye = np.eye(4)
-    zero = np.zeros(4 * m)
+    partials = (d_perp, d_tan, d_fy, d_torque, d_omega)
+    if all(np.isfinite(d).all() for d in partials):
+        jac[:, :, KAPPA] = model.slip_columns(*partials, inputs.speed, state)
+    else:
+        # A partial that is not finite spoils every column through the residuals' sums (as it
+        # would the point's step): the four columns in one residuals call, row block (point,
+        # wheel) holding that wheel's partials only.
+        eye = np.eye(4)
+        zero = np.zeros(4 * m)
 
-    def per_wheel(d: np.ndarray) -> np.ndarray:
-        return (d[:, None, :] * eye).reshape(4 * m, 4)
+        def per_wheel(d: np.ndarray) -> np.ndarray:
+            return (d[:, None, :] * eye).reshape(4 * m, 4)
 
-    columns_k = model.residuals(
-        per_wheel(d_perp),
-        per_wheel(d_tan),
-        per_wheel(d_fy),
-        per_wheel(d_torque),
-        per_wheel(d_omega),
-        zero,
-        zero,
-        zero,
-        zero,
-        np.repeat(inputs.speed, 4),
-        zero,
-        zero,
-        np.repeat(state, 4, axis=0),
-        linear_only=True,
-    )
-    jac[:, :, KAPPA] = columns_k.reshape(m, 4, N_UNKNOWNS).transpose(0, 2, 1)
+        columns_k = model.residuals(
+            per_wheel(d_perp),
+            per_wheel(d_tan),
+            per_wheel(d_fy),
+            per_wheel(d_torque),
+            per_wheel(d_omega),
+            zero,
+            zero,
+            zero,
+            zero,
+            np.repeat(inputs.speed, 4),
+            zero,
+            zero,
+            np.repeat(state, 4, axis=0),
+            linear_only=True,
+        )
+        jac[:, :, KAPPA] = columns_k.reshape(m, 4, N_UNKNOWNS).transpose(0, 2, 1)
     # The power limit couples the wheels through the drive spin: d res / d kappa_i gains
     # d res / d Omega_d * c_i * d Omega_i / d kappa_i.
     coupling = model.drive_coupling(ev0, state)

@@ -625,6 +625,49 @@ class VehicleModel:
             out[:, row + 1] = np.where(slipping, -sign * d_limit * slope / ts, 0.0)
         return out
 
+    def slip_columns(
+        self,
+        d_perp: np.ndarray,
+        d_tan: np.ndarray,
+        d_fy: np.ndarray,
+        d_torque: np.ndarray,
+        d_omega: np.ndarray,
+        speed: np.ndarray,
+        diff_state: np.ndarray,
+    ) -> np.ndarray:
+        """The residuals' partials with respect to the four slip ratios, (M, 7, 4), from each
+        wheel's own partials (M, 4) of f_perp, f_tan, fy, wheel torque and spin (a wheel's
+        forces depend on its own slip only).
+
+        Entry by entry what `residuals(..., linear_only=True)` forms from one wheel's partials
+        with the others zero (each sum then holds one term), for finite partials.
+        """
+        m = d_perp.shape[0]
+        out = np.zeros((m, N_UNKNOWNS, 4))
+        out[:, LATERAL] = d_perp / self.weight
+        out[:, TANGENTIAL] = d_tan / self.weight
+        out[:, MOMENT] = -(d_fy * self.x) / self.moment_scale
+        ts = self.torque_scale
+        for axle in range(2):
+            i, j = 2 * axle, 2 * axle + 1
+            row = 2 + 2 * axle
+            diff = self.diffs[axle]
+            if not self.driven[axle] or diff is None:
+                out[:, row, i] = d_torque[:, i] / ts
+                out[:, row + 1, j] = d_torque[:, j] / ts
+                continue
+            out[:, row, i] = d_torque[:, i] / ts
+            out[:, row, j] = d_torque[:, j] / ts
+            locked = diff_state[:, axle] == driveline.LOCKED
+            spin_scale = np.maximum(speed, 0.1)
+            out[:, row + 1, i] = np.where(
+                locked, d_omega[:, i] * self.radius / spin_scale, d_torque[:, i] / ts
+            )
+            out[:, row + 1, j] = np.where(
+                locked, -d_omega[:, j] * self.radius / spin_scale, -d_torque[:, j] / ts
+            )
+        return out
+
     def residuals(
         self,
         f_perp: np.ndarray,
