@@ -222,8 +222,9 @@ def _distribute(
     total_f = total_f - excess_f + excess_r * tr / tf
     total_r = total_r - excess_r + excess_f * tf / tr
     tipped = (np.abs(total_f) > cap_f * (1 + 1e-12)) | (np.abs(total_r) > cap_r * (1 + 1e-12))
-    total_f = np.clip(total_f, -cap_f, cap_f)
-    total_r = np.clip(total_r, -cap_r, cap_r)
+    # minimum(maximum()) is np.clip without its Python-level dispatch (two per evaluation).
+    total_f = np.minimum(np.maximum(total_f, -cap_f), cap_f)
+    total_r = np.minimum(np.maximum(total_r, -cap_r), cap_r)
     fz = np.stack(
         [
             0.5 * fz_front - total_f,
