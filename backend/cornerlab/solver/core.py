@@ -19,7 +19,6 @@ limit, in the direction of the locked torque difference.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from enum import IntEnum
 from typing import Literal
@@ -36,10 +35,9 @@ from cornerlab.solver.model import (
     N_UNKNOWNS,
     Evaluation,
     PointInputs,
-    TyreLinearisation,
     VehicleModel,
 )
-from cornerlab.suspension import LoadState
+from cornerlab.suspension import START_FIELDS, ChassisStart, LoadState, chassis_start
 from cornerlab.vehicle import GRAVITY
 
 Method = Literal["fast", "reference"]
@@ -111,18 +109,9 @@ def _norm(res: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(n), n, np.inf)
 
 
-Sensitivity = list[tuple[int, np.ndarray, LoadState]]
-"""(column, step, loads at the stepped unknown): how the chassis moves with r (and a_t)."""
-
-WARM_FIELDS = (
-    "roll",
-    "suspension_roll_front",
-    "suspension_roll_rear",
-    "wheel_travel",
-    "heave_front",
-    "heave_rear",
-)
-"""The LoadState fields a chassis solve starts from."""
+Sensitivity = list[tuple[int, np.ndarray, ChassisStart]]
+"""(column, step, chassis attitude at the stepped unknown): how the chassis moves with r, q
+(a_t) and n; empty for a closed-form chassis, which needs no warm start."""
 
 
 def _jacobian(
@@ -136,7 +125,6 @@ def _jacobian(
     """
     m = x.shape[0]
     jac = np.empty((m, N_UNKNOWNS, N_UNKNOWNS))
-    cache = ev0.same_accelerations
     linear = ev0.tyre
     sensitivity: Sensitivity = []
     # Steps of 1e-7 relative, at least 1e-7 of each unknown's unit (1, and m g L for n).
@@ -155,48 +143,68 @@ def _jacobian(
     xp = x[rows]
     for k, col in enumerate(columns):
         xp[k * m : (k + 1) * m, col] += steps[col]
+    # The tyre linearisation is read block by block (TyreLinearisation.at), not copied per
+    # column; a closed-form chassis needs no warm start, so none is taken.
+    iterates = model.chassis_iterates
     ev = model.evaluate(
         xp,
         records.take(inputs, rows),
         state[rows],
-        warm=records.take(ev0.loads, rows),
-        linear=None if linear is None else records.take(linear, rows),
+        warm=chassis_start(ev0.loads, rows) if iterates else None,
+        linear=linear,
     )
     for k, col in enumerate(columns):
         part = slice(k * m, (k + 1) * m)
         h = steps[col]
-        sensitivity.append((col, h, records.take(ev.loads, part)))
+        if iterates:
+            sensitivity.append((col, h, chassis_start(ev.loads, part)))
         jac[:, :, col] = (ev.residual[part] - ev0.residual) / h[:, None]
     # Linear in the tyre forces, a larger step costs no accuracy and less rounding.
     hk = 1e-8 if linear is None else 1e-6
-    xp = x.copy()
-    xp[:, KAPPA] += hk
-    ev = model.evaluate(xp, inputs, state, cached=cache, linear=linear)
-    d_perp = (ev.f_perp - ev0.f_perp) / hk
-    d_tan = (ev.f_tan - ev0.f_tan) / hk
-    d_fy = (ev.fy - ev0.fy) / hk
-    d_torque = (ev.wheel_torque - ev0.wheel_torque) / hk
-    d_omega = (ev.omega - ev0.omega) / hk
-    zero = np.zeros(m)
-    for wheel in range(4):
-        e = np.zeros(4)
-        e[wheel] = 1.0
-        jac[:, :, 2 + wheel] = model.residuals(
-            d_perp * e,
-            d_tan * e,
-            d_fy * e,
-            d_torque * e,
-            d_omega * e,
+    if linear is None:
+        xp = x.copy()
+        xp[:, KAPPA] += hk
+        ev = model.evaluate(xp, inputs, state, cached=ev0.same_accelerations)
+        moved: tuple[np.ndarray, ...] = (ev.f_perp, ev.f_tan, ev.fy, ev.wheel_torque, ev.omega)
+    else:
+        # Only the wheels' own terms move with kappa: not a whole evaluation.
+        moved = model.slip_response(ev0, inputs, x[:, KAPPA] + hk)
+    d_perp, d_tan, d_fy, d_torque, d_omega = (
+        (new - old) / hk
+        for new, old in zip(
+            moved, (ev0.f_perp, ev0.f_tan, ev0.fy, ev0.wheel_torque, ev0.omega), strict=True
+        )
+    )
+    partials = (d_perp, d_tan, d_fy, d_torque, d_omega)
+    if all(np.isfinite(d).all() for d in partials):
+        jac[:, :, KAPPA] = model.slip_columns(*partials, inputs.speed, state)
+    else:
+        # A partial that is not finite spoils every column through the residuals' sums (as it
+        # would the point's step): the four columns in one residuals call, row block (point,
+        # wheel) holding that wheel's partials only.
+        eye = np.eye(4)
+        zero = np.zeros(4 * m)
+
+        def per_wheel(d: np.ndarray) -> np.ndarray:
+            return (d[:, None, :] * eye).reshape(4 * m, 4)
+
+        columns_k = model.residuals(
+            per_wheel(d_perp),
+            per_wheel(d_tan),
+            per_wheel(d_fy),
+            per_wheel(d_torque),
+            per_wheel(d_omega),
             zero,
             zero,
             zero,
             zero,
-            inputs.speed,
+            np.repeat(inputs.speed, 4),
             zero,
             zero,
-            state,
+            np.repeat(state, 4, axis=0),
             linear_only=True,
         )
+        jac[:, :, KAPPA] = columns_k.reshape(m, 4, N_UNKNOWNS).transpose(0, 2, 1)
     # The power limit couples the wheels through the drive spin: d res / d kappa_i gains
     # d res / d Omega_d * c_i * d Omega_i / d kappa_i.
     coupling = model.drive_coupling(ev0, state)
@@ -210,22 +218,22 @@ def _jacobian(
 
 def _predict_loads(
     base: LoadState, sensitivity: Sensitivity, steps: np.ndarray, index: np.ndarray
-) -> LoadState:
-    """First-order prediction of the chassis state after Newton steps `steps` of the points
+) -> ChassisStart:
+    """First-order prediction of the chassis attitude after Newton steps `steps` of the points
     `index` (one row each), from the finite-difference sensitivities: a warm start one chassis
     iteration closer than `base`."""
-    start = records.take(base, index)
+    start = chassis_start(base, index)
     if not sensitivity:
         return start
-    values = {}
-    for name in WARM_FIELDS:
+    values = []
+    for name in START_FIELDS:
         value = getattr(start, name).copy()
         for col, h, loads in sensitivity:
             factor = steps[:, col] / h[index]
             delta = getattr(loads, name)[index] - getattr(start, name)
             value += delta * (factor[:, None] if value.ndim > 1 else factor)
-        values[name] = value
-    return dataclasses.replace(start, **values)
+        values.append(value)
+    return ChassisStart(*values)
 
 
 def _solve_linear(jac: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -277,7 +285,7 @@ class OperatingPointSystem:
     ) -> Evaluation:
         sub, st = self._inputs_at(index)
         # Every evaluation keeps its tyre partials: an accepted one is the next Jacobian's base.
-        if near is None:
+        if near is None or not self.model.chassis_iterates:
             return self.model.evaluate(x, sub, st, partials=True)
         warm = _predict_loads(near.base.loads, near.context, near.step, near.rows)
         return self.model.evaluate(x, sub, st, warm=warm, partials=True)
@@ -579,16 +587,22 @@ def _final_checks(
     hk = 1e-6
     cache = ev.same_accelerations
 
-    def torque_slope(x: np.ndarray, linear: TyreLinearisation | None = None) -> np.ndarray:
-        base = model.evaluate(x, inputs, sol.diff_state, cached=cache, linear=linear)
+    def torque_slope(x: np.ndarray) -> np.ndarray:
+        base = model.evaluate(x, inputs, sol.diff_state, cached=cache)
         xp = x.copy()
         xp[:, KAPPA] += hk
-        stepped = model.evaluate(xp, inputs, sol.diff_state, cached=cache, linear=linear)
+        stepped = model.evaluate(xp, inputs, sol.diff_state, cached=cache)
         return (stepped.wheel_torque - base.wheel_torque) / hk
 
-    # At the solution the last Newton evaluation's tyre partials give the slope (no tyre call).
-    last = sol.evaluation.tyre if sol.evaluation is not None else None
-    slope = torque_slope(sol.x, last)
+    # At the solution the last Newton evaluation's tyre partials give the slope (no tyre call,
+    # and only the wheels' own terms: VehicleModel.slip_response).
+    last = sol.evaluation
+    if last is not None and last.tyre is not None:
+        kappa = sol.x[:, KAPPA]
+        held = model.slip_response(last, inputs, kappa)[3]
+        slope = (model.slip_response(last, inputs, kappa + hk)[3] - held) / hk
+    else:
+        slope = torque_slope(sol.x)
     loaded = ev.loads.fz > 0.0
     bad_tyre = loaded & (torque_slope(_free_rolling(sol.x)) <= 0.0)
     sol.tyre_warning = ok & np.any(bad_tyre, axis=1)

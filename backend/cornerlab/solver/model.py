@@ -29,7 +29,13 @@ import numpy as np
 
 from cornerlab import driveline
 from cornerlab.steering import ackermann_angles, toe_angles
-from cornerlab.suspension import LoadState, chassis_loads, roll_centre_forces
+from cornerlab.suspension import (
+    ChassisStart,
+    LoadState,
+    chassis_iterates,
+    chassis_loads,
+    roll_centre_forces,
+)
 from cornerlab.tables import lookup_many
 from cornerlab.tyre import MagicFormulaTyre, TyreModel
 from cornerlab.vehicle import GRAVITY, Vehicle
@@ -79,10 +85,25 @@ class TyreLinearisation:
     def at(
         self, fz: np.ndarray, kappa: np.ndarray, alpha: np.ndarray, gamma: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Fx, Fy, My (M, 4) at other inputs, to first order."""
-        f = self.forces.copy()
+        """Fx, Fy, My (k M, 4) at other inputs (k M, 4), to first order: k blocks of M rows,
+        block j's row i about this linearisation's row i (the Jacobian's stacked columns), with
+        no copy of the partials per block."""
+        m = self.forces.shape[0]
+        blocks = fz.shape[0] // m if m else 1
+        f = np.empty((blocks, m, 4, 3))
+        f[...] = self.forces
+        term = np.empty_like(f)
         for k, value in enumerate((fz, kappa, alpha, gamma)):
-            f += self.partials[:, :, k] * (value - self.inputs[..., k])[..., None]
+            delta = value.reshape(blocks, m, 4) - self.inputs[..., k]
+            np.multiply(self.partials[:, :, k], delta[..., None], out=term)
+            f += term
+        f = f.reshape(blocks * m, 4, 3)
+        return f[..., 0], f[..., 1], f[..., 2]
+
+    def at_slip(self, kappa: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Fx, Fy, My (M, 4) at other slip ratios only, to first order: `at` without the terms
+        whose input did not move (each adds p * 0, nothing but the sign of a zero force)."""
+        f = self.forces + self.partials[:, :, 1] * (kappa - self.inputs[..., 1])[..., None]
         return f[..., 0], f[..., 1], f[..., 2]
 
 
@@ -154,12 +175,22 @@ class VehicleModel:
         self.diffs = (vehicle.differential_front, vehicle.differential_rear)
         share = driveline.front_drive_share(vehicle)
         self.driven = (share > 0.0, share < 1.0)
+        self.spin_weights = driveline.drive_spin_weights(vehicle)
+        """Weights c_i of the drive spin (`driveline.drive_spin`), formed once."""
+        tyres = vehicle.tyres
+        self.tyre_rolling_resistance = np.array(
+            [tyres.front.has_rolling_resistance] * 2 + [tyres.rear.has_rolling_resistance] * 2
+        )
+        """Per wheel: True where the tyre model gives My (else the coefficient's)."""
         # ISO-W inclination is positive with the wheel top toward -y; chassis camber is
         # negative with the top inboard, so gamma = -camber on the left and +camber on the right.
         self.side_sign = np.array([-1.0, 1.0, -1.0, 1.0])
         # Both axles in one tyre call when they run the same tyre: a call's cost is mostly its
         # ~180 array operations, whatever the number of wheels.
         self.shared_tyre = _same_tyre(vehicle.tyres.front, vehicle.tyres.rear)
+        self.chassis_iterates = chassis_iterates(vehicle)
+        """True when the chassis solve is an iteration that a warm start helps (tables or an
+        aero map); the closed form ignores one, so none is prepared."""
         ft = vehicle.front.tables
         self.front_kinematics = ft.kinematics if ft is not None else None
         self.rear_tables = vehicle.rear.tables
@@ -312,7 +343,7 @@ class VehicleModel:
         yaw_rate: np.ndarray,
         a_t: np.ndarray,
         lateral_moment: np.ndarray,
-        warm: LoadState | None = None,
+        warm: LoadState | ChassisStart | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, LoadState]:
         """CG accelerations in vehicle axes, drag and the chassis equilibrium (wheel loads)."""
         speed, beta = inputs.speed, inputs.beta
@@ -332,7 +363,7 @@ class VehicleModel:
         *,
         moments: bool = False,
         cached: tuple[Any, ...] | None = None,
-        warm: LoadState | None = None,
+        warm: LoadState | ChassisStart | None = None,
         partials: bool = False,
         linear: TyreLinearisation | None = None,
     ) -> Evaluation:
@@ -340,7 +371,8 @@ class VehicleModel:
 
         `partials` keeps the tyres' partial derivatives in `Evaluation.tyre`; with `linear`
         (those of a nearby evaluation) the tyre forces are taken to first order from it and no
-        tyre is evaluated (no moments then): what the Jacobian's columns need.
+        tyre is evaluated (no moments then): what the Jacobian's columns need. x may stack
+        several blocks of the rows of `linear` (`TyreLinearisation.at`).
         """
         v = self.vehicle
         r = x[:, 0]
@@ -359,11 +391,7 @@ class VehicleModel:
             theta, gamma, kin_clamped = self.kinematics(inputs, loads)
         fz = loads.fz
 
-        speed = inputs.speed[:, None]
-        beta = inputs.beta[:, None]
-        vx = speed * np.cos(beta) - r[:, None] * self.y
-        vy = speed * np.sin(beta) + r[:, None] * self.x
-        ct, st = np.cos(theta), np.sin(theta)
+        cb, sb, ct, st, vx, vy = self._velocity_terms(inputs, r, theta)
         vsx = vx * ct + vy * st
         vsy = -vx * st + vy * ct
         alpha = np.arctan(vsy / np.abs(vsx))
@@ -377,33 +405,12 @@ class VehicleModel:
                 fz, kappa, alpha, gamma, vsx, moments, partials=partials
             )
 
-        kt = v.tyres.vertical_stiffness
-        r_loaded = np.maximum(self.radius - fz / kt, 0.5 * self.radius)
-        if not (v.tyres.front.has_rolling_resistance and v.tyres.rear.has_rolling_resistance):
-            rr = -v.tyres.rolling_resistance_coefficient * fz * r_loaded * np.sign(vsx)
-            has = np.array(
-                [v.tyres.front.has_rolling_resistance] * 2
-                + [v.tyres.rear.has_rolling_resistance] * 2
-            )
-            myw = np.where(has, myw, rr)
-        torque_needed = fxw * r_loaded - myw
-
-        r_effective = self.radius - (self.radius - r_loaded) / 3.0
-        omega = (1.0 + kappa) * vsx / r_effective
+        torque_needed, omega = self._wheel_terms(fz, kappa, vsx, fxw, myw)
         # The power limit acts at the wheels' real spin, so the drive torque depends on kappa.
-        spin = driveline.drive_spin(v, omega)
+        spin = omega @ self.spin_weights
         torques = driveline.axle_torques(v, u, spin)
-        wheel_torque = torque_needed - torques.brake
-        # A lifted wheel has no ground force; tie its spin to its torque so the wheel equations
-        # stay regular (the point is flagged as wheel-lift).
-        lifted = fz <= 0.0
-        wheel_torque = np.where(lifted, self.torque_scale * kappa, wheel_torque)
-
-        fx = fxw * ct - fyw * st
-        fy = fxw * st + fyw * ct
-        cb, sb = np.cos(beta), np.sin(beta)
-        f_perp = -fx * sb + fy * cb
-        f_tan = fx * cb + fy * sb
+        wheel_torque = self._wheel_torque(fz, kappa, torque_needed, torques.brake)
+        fx, fy, f_perp, f_tan = _vehicle_forces(fxw, fyw, ct, st, cb, sb)
 
         res = self.residuals(
             f_perp,
@@ -448,6 +455,67 @@ class VehicleModel:
             kinematics_clamped=kin_clamped,
             tyre=tyre,
         )
+
+    def _velocity_terms(
+        self, inputs: PointInputs, r: np.ndarray, theta: np.ndarray
+    ) -> tuple[np.ndarray, ...]:
+        """cos and sin of beta (M, 1) and of the wheel angles (M, 4), and the wheels' velocity
+        in vehicle axes, vx and vy (M, 4) [m/s]."""
+        speed = inputs.speed[:, None]
+        beta = inputs.beta[:, None]
+        cb, sb = np.cos(beta), np.sin(beta)
+        vx = speed * cb - r[:, None] * self.y
+        vy = speed * sb + r[:, None] * self.x
+        return cb, sb, np.cos(theta), np.sin(theta), vx, vy
+
+    def _wheel_terms(
+        self,
+        fz: np.ndarray,
+        kappa: np.ndarray,
+        vsx: np.ndarray,
+        fxw: np.ndarray,
+        myw: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Torque to hold each wheel's spin, Fx R_l - My [N m], and the wheel spin [rad/s]."""
+        v = self.vehicle
+        kt = v.tyres.vertical_stiffness
+        r_loaded = np.maximum(self.radius - fz / kt, 0.5 * self.radius)
+        has = self.tyre_rolling_resistance
+        if not np.all(has):
+            rr = -v.tyres.rolling_resistance_coefficient * fz * r_loaded * np.sign(vsx)
+            myw = np.where(has, myw, rr)
+        torque_needed = fxw * r_loaded - myw
+        r_effective = self.radius - (self.radius - r_loaded) / 3.0
+        return torque_needed, (1.0 + kappa) * vsx / r_effective
+
+    def _wheel_torque(
+        self, fz: np.ndarray, kappa: np.ndarray, torque_needed: np.ndarray, brake: np.ndarray
+    ) -> np.ndarray:
+        """Torque the differential must supply per wheel [N m]."""
+        # A lifted wheel has no ground force; tie its spin to its torque so the wheel equations
+        # stay regular (the point is flagged as wheel-lift).
+        return np.where(fz <= 0.0, self.torque_scale * kappa, torque_needed - brake)
+
+    def slip_response(
+        self, ev: Evaluation, inputs: PointInputs, kappa: np.ndarray
+    ) -> tuple[np.ndarray, ...]:
+        """f_perp, f_tan, fy, wheel torque and spin (M, 4) of evaluation `ev` (which holds its
+        tyre linearisation) with the slip ratios replaced by `kappa`, the tyres to first order.
+
+        The slip ratios move neither the loads nor the kinematics nor the slip angles, so only
+        the wheels' own terms are formed, as `evaluate(cached=..., linear=...)` forms them; the
+        brake torques depend on the command only. What the Jacobian's slip-ratio columns need.
+        """
+        assert ev.tyre is not None
+        fz = ev.loads.fz
+        cb, sb, ct, st, vx, vy = self._velocity_terms(inputs, ev.yaw_rate, ev.theta)
+        vsx = vx * ct + vy * st
+        fxw, fyw, myw = ev.tyre.at_slip(kappa)
+        torque_needed, omega = self._wheel_terms(fz, kappa, vsx, fxw, myw)
+        brake = driveline.brake_torques(self.vehicle, ev.throttle)
+        wheel_torque = self._wheel_torque(fz, kappa, torque_needed, brake)
+        _, fy, f_perp, f_tan = _vehicle_forces(fxw, fyw, ct, st, cb, sb)
+        return f_perp, f_tan, fy, wheel_torque, omega
 
     def _tyres(
         self,
@@ -513,10 +581,10 @@ class VehicleModel:
         tyre is evaluated: the Jacobian column of u (target a_t) costs no tyre call.
         """
         v = self.vehicle
-        old = driveline.axle_torques(v, ev.throttle, ev.drive_spin)
+        old_brake = driveline.brake_torques(v, ev.throttle)
         new = driveline.axle_torques(v, throttle, ev.drive_spin)
         lifted = ev.loads.fz <= 0.0
-        wheel_torque = np.where(lifted, ev.wheel_torque, ev.wheel_torque + old.brake - new.brake)
+        wheel_torque = np.where(lifted, ev.wheel_torque, ev.wheel_torque + old_brake - new.brake)
         return self.residuals(
             ev.f_perp,
             ev.f_tan,
@@ -555,6 +623,49 @@ class VehicleModel:
             sign = np.where(state == driveline.SLIP_POSITIVE, 1.0, -1.0)
             d_limit = driveline.locking_limit_slope(diff, drive)
             out[:, row + 1] = np.where(slipping, -sign * d_limit * slope / ts, 0.0)
+        return out
+
+    def slip_columns(
+        self,
+        d_perp: np.ndarray,
+        d_tan: np.ndarray,
+        d_fy: np.ndarray,
+        d_torque: np.ndarray,
+        d_omega: np.ndarray,
+        speed: np.ndarray,
+        diff_state: np.ndarray,
+    ) -> np.ndarray:
+        """The residuals' partials with respect to the four slip ratios, (M, 7, 4), from each
+        wheel's own partials (M, 4) of f_perp, f_tan, fy, wheel torque and spin (a wheel's
+        forces depend on its own slip only).
+
+        Entry by entry what `residuals(..., linear_only=True)` forms from one wheel's partials
+        with the others zero (each sum then holds one term), for finite partials.
+        """
+        m = d_perp.shape[0]
+        out = np.zeros((m, N_UNKNOWNS, 4))
+        out[:, LATERAL] = d_perp / self.weight
+        out[:, TANGENTIAL] = d_tan / self.weight
+        out[:, MOMENT] = -(d_fy * self.x) / self.moment_scale
+        ts = self.torque_scale
+        for axle in range(2):
+            i, j = 2 * axle, 2 * axle + 1
+            row = 2 + 2 * axle
+            diff = self.diffs[axle]
+            if not self.driven[axle] or diff is None:
+                out[:, row, i] = d_torque[:, i] / ts
+                out[:, row + 1, j] = d_torque[:, j] / ts
+                continue
+            out[:, row, i] = d_torque[:, i] / ts
+            out[:, row, j] = d_torque[:, j] / ts
+            locked = diff_state[:, axle] == driveline.LOCKED
+            spin_scale = np.maximum(speed, 0.1)
+            out[:, row + 1, i] = np.where(
+                locked, d_omega[:, i] * self.radius / spin_scale, d_torque[:, i] / ts
+            )
+            out[:, row + 1, j] = np.where(
+                locked, -d_omega[:, j] * self.radius / spin_scale, -d_torque[:, j] / ts
+            )
         return out
 
     def residuals(
@@ -602,7 +713,13 @@ class VehicleModel:
             res[:, row] = (total if linear_only else total - drive) / ts
             state = diff_state[:, axle]
             dt = wheel_torque[:, i] - wheel_torque[:, j]
+            # Where every point shares one state, only that state's equation is formed (the
+            # first stage has every LSD locked).
+            locked = state == driveline.LOCKED
             spin = (omega[:, i] - omega[:, j]) * self.radius / np.maximum(speed, 0.1)
+            if np.all(locked):
+                res[:, row + 1] = spin
+                continue
             if linear_only:
                 slip_term = dt / ts
             else:
@@ -611,11 +728,24 @@ class VehicleModel:
                 sign = np.where(state == driveline.SLIP_POSITIVE, 1.0, -1.0)
                 slip_term = (dt - sign * limit) / ts
             res[:, row + 1] = np.where(
-                state == driveline.LOCKED,
-                spin,
-                np.where(state == driveline.OPEN, dt / ts, slip_term),
+                locked, spin, np.where(state == driveline.OPEN, dt / ts, slip_term)
             )
         return res
+
+
+def _vehicle_forces(
+    fxw: np.ndarray,
+    fyw: np.ndarray,
+    ct: np.ndarray,
+    st: np.ndarray,
+    cb: np.ndarray,
+    sb: np.ndarray,
+) -> tuple[np.ndarray, ...]:
+    """Tyre forces in vehicle axes (fx, fy) and across and along the velocity (f_perp, f_tan)
+    from wheel-axis forces, with cos/sin of the wheel angles and of beta [N]."""
+    fx = fxw * ct - fyw * st
+    fy = fxw * st + fyw * ct
+    return fx, fy, -fx * sb + fy * cb, fx * cb + fy * sb
 
 
 _MIRROR = np.array([1.0, -1.0, 1.0, -1.0])
