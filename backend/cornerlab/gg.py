@@ -30,7 +30,7 @@ from cornerlab import records
 from cornerlab.progress import Cancelled, Progress, check_cancelled
 from cornerlab.solver import STATUS_NAMES, THROTTLE_LIMIT, OperatingPoints, solve_points
 from cornerlab.solver.model import VehicleModel
-from cornerlab.trim import TrimResult, trim
+from cornerlab.trim import TrimResult, trim, trim_tangential
 from cornerlab.vehicle import GRAVITY, Vehicle
 from cornerlab.ymd import TrimPoint, ymd_metrics
 
@@ -982,15 +982,22 @@ FULL_THROTTLE_TRIM_TOLERANCE = 1e-10
 """Secant steps in ay and their a_t tolerance [m/s^2] for a powertrain-limited level's limit,
 and the tolerance of the full-throttle trims they evaluate (tighter than trim.TOLERANCE: the
 left and right limits of a symmetric car then agree to ~1e-11 m/s^2, as the grid's do)."""
+FULL_THROTTLE_RANGE = 0.1
+"""Share of the grid's ay within which a full-throttle limit is searched."""
 
 
 def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) -> None:
     """Powertrain-limited lateral limits where full throttle just holds the level: the ay at
-    which the trim at u = 1 has a_t equal to the level, by secant steps from the grid's value
-    (one batch of trims per step). Along the trim line the throttle a level needs grows with
-    ay (induced drag), so the grid's crossing sits where the points beyond fail with the
-    throttle limit, and its value depends on the grid; the root does not. Points whose trims
-    fail keep the grid's value."""
+    which the trim at u = 1 has a_t equal to the level. Along the trim line the throttle a
+    level needs grows with ay (induced drag), so the grid's crossing sits where the points
+    beyond fail with the throttle limit, and its value depends on the grid; the root does not.
+
+    The root is one Newton iteration in (beta, steer) at u = 1 on N = 0 and a_t = level from
+    the grid's trim (`trim.trim_tangential`, to FULL_THROTTLE_TRIM_TOLERANCE: |a_t - level| <=
+    1e-9 m/s^2, as the secant's), all points in one batch, kept within FULL_THROTTLE_RANGE of
+    the grid's ay. Where that Newton fails, secant steps in ay on trims at u = 1 look for the
+    root; where it finds the root beyond the range there is none within it (a_t at u = 1 falls
+    as ay grows), and the point keeps the grid's value, as do points whose trims fail."""
     if not points:
         return
     speed = np.array([row.rows[m][3].speed for row, m in points])  # type: ignore[union-attr]
@@ -998,6 +1005,55 @@ def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) 
     ay0 = np.array([row.rows[m][2] for row, m in points])
     beta = np.array([row.beta[m] for row, m in points])
     steer = np.array([row.steer[m] for row, m in points])
+    held = trim_tangential(
+        model,
+        speed,
+        level,
+        throttle=1.0,
+        beta0=beta,
+        steer0=steer,
+        tolerance=FULL_THROTTLE_TRIM_TOLERANCE,
+    )
+    ay = held.points.lateral_accel
+    with np.errstate(invalid="ignore"):
+        direct = held.converged & (np.abs(ay - ay0) <= FULL_THROTTLE_RANGE * np.abs(ay0))
+    found: list[tuple[TrimResult, int, float] | None] = [
+        (held, j, float(ay[j])) if direct[j] else None for j in range(speed.size)
+    ]
+    rest = np.flatnonzero(~held.converged)
+    if rest.size:
+        for j, hit in zip(
+            rest.tolist(),
+            _secant_full_throttle(
+                model, speed[rest], level[rest], ay0[rest], beta[rest], steer[rest]
+            ),
+            strict=True,
+        ):
+            found[j] = hit
+    for hit, (row, m) in zip(found, points, strict=True):
+        if hit is None:
+            continue
+        res, j, value = hit
+        side, at, _, lev = row.rows[m]
+        row.rows[m] = (side, at, value, lev)
+        row.states[m] = records.take(res.points, j)
+        row.throttle[m] = 1.0
+        row.beta[m], row.steer[m] = float(res.beta[j]), float(res.steer[j])
+        row.stability[m] = float(res.stability[j])
+        row.tyre_warning[m] = bool(res.points.tyre_warning[j])
+
+
+def _secant_full_throttle(
+    model: VehicleModel,
+    speed: np.ndarray,
+    level: np.ndarray,
+    ay0: np.ndarray,
+    beta: np.ndarray,
+    steer: np.ndarray,
+) -> list[tuple[TrimResult, int, float] | None]:
+    """The full-throttle roots by secant steps in ay from the grid's value `ay0` (one batch of
+    trims at u = 1 per step, within FULL_THROTTLE_RANGE of it): per point (the trims, the
+    point's index in them, the root's ay), or None where no step met FULL_THROTTLE_TOLERANCE."""
 
     def excess(ay: np.ndarray, b0: np.ndarray, d0: np.ndarray) -> tuple[TrimResult, np.ndarray]:
         res = trim(
@@ -1018,13 +1074,14 @@ def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) 
     best = [ra if abs(float(ga[j])) <= abs(float(gb[j])) else rb for j in range(speed.size)]
     best_ay = np.where(np.abs(ga) <= np.abs(gb), ya, yb)
     best_g = np.fmin(np.abs(ga), np.abs(gb))
+    span = FULL_THROTTLE_RANGE * np.abs(ay0)
     for _ in range(FULL_THROTTLE_STEPS):
         active = np.isfinite(ga) & np.isfinite(gb) & (ga != gb) & (best_g > FULL_THROTTLE_TOLERANCE)
         if not np.any(active):
             break
         with np.errstate(divide="ignore", invalid="ignore"):
             yc = yb - gb * (yb - ya) / (gb - ga)
-        yc = np.where(active, np.clip(yc, ay0 - 0.1 * np.abs(ay0), ay0 + 0.1 * np.abs(ay0)), yb)
+        yc = np.where(active, np.clip(yc, ay0 - span, ay0 + span), yb)
         b0 = np.where(np.isfinite(rb.beta), rb.beta, beta)
         d0 = np.where(np.isfinite(rb.steer), rb.steer, steer)
         rc, gc = excess(yc, b0, d0)
@@ -1034,17 +1091,10 @@ def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) 
         best_ay = np.where(better, yc, best_ay)
         best_g = np.where(better, np.abs(gc), best_g)
         ya, ga, yb, gb, rb = yb, gb, np.where(active, yc, yb), np.where(active, gc, gb), rc
-    for j, (row, m) in enumerate(points):
-        if not best_g[j] <= FULL_THROTTLE_TOLERANCE:
-            continue
-        res = best[j]
-        side, at, _, lev = row.rows[m]
-        row.rows[m] = (side, at, float(best_ay[j]), lev)
-        row.states[m] = records.take(res.points, j)
-        row.throttle[m] = 1.0
-        row.beta[m], row.steer[m] = float(res.beta[j]), float(res.steer[j])
-        row.stability[m] = float(res.stability[j])
-        row.tyre_warning[m] = bool(res.points.tyre_warning[j])
+    return [
+        (best[j], j, float(best_ay[j])) if best_g[j] <= FULL_THROTTLE_TOLERANCE else None
+        for j in range(speed.size)
+    ]
 
 
 def _finish_envelope(

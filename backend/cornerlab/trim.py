@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -115,9 +116,16 @@ class TrimResult:
     its side (signed like the target) [m/s^2]; NaN elsewhere or where no trim line exists."""
 
 
-def _residuals(points: OperatingPoints, target: np.ndarray, scale_n: float) -> np.ndarray:
+Held = Literal["lateral_accel", "tangential_accel"]
+"""The acceleration a trim holds at its target besides N = 0: ay (`trim`) or, at a fixed
+command, a_t (`trim_tangential`)."""
+
+
+def _residuals(
+    points: OperatingPoints, target: np.ndarray, scale_n: float, held: Held = "lateral_accel"
+) -> np.ndarray:
     return np.stack(
-        [(points.lateral_accel - target) / GRAVITY, points.yaw_moment / scale_n], axis=-1
+        [(getattr(points, held) - target) / GRAVITY, points.yaw_moment / scale_n], axis=-1
     )
 
 
@@ -139,6 +147,9 @@ class _TrimEvaluation:
     """dN/d(beta) [N m/rad]."""
     control: np.ndarray
     """dN/d(steer) [N m/rad]."""
+    points: OperatingPoints
+    """The targets' operating points at (beta, steer): at the last accepted iterate they are
+    the trims' states, so a converged trim needs no solve of its own."""
 
 
 class _TrimSystem:
@@ -146,10 +157,13 @@ class _TrimSystem:
     target's operating point and two perturbed copies in one batch, which also gives the
     Jacobian; the step is the 2 x 2 Newton step capped at MAX_STEP."""
 
-    def __init__(self, solve: Solver, target: np.ndarray, scale_n: float) -> None:
+    def __init__(
+        self, solve: Solver, target: np.ndarray, scale_n: float, held: Held = "lateral_accel"
+    ) -> None:
         self.solve = solve
         self.target = target
         self.scale_n = scale_n
+        self.held: Held = held
         self.point_status = np.full(target.size, CONVERGED)
         """Status of each target's last evaluated operating point."""
 
@@ -167,14 +181,15 @@ class _TrimSystem:
         base, by_beta, by_steer = (records.take(pts, k) for k in range(3))
         self.point_status[index] = base.status
         target = self.target[index]
-        res = np.where(outside[:, None], np.nan, _residuals(base, target, self.scale_n))
+        res = np.where(outside[:, None], np.nan, _residuals(base, target, self.scale_n, self.held))
         n0 = base.yaw_moment
         return _TrimEvaluation(
             residual=res,
-            d_beta=(_residuals(by_beta, target, self.scale_n) - res) / STEP,
-            d_steer=(_residuals(by_steer, target, self.scale_n) - res) / STEP,
+            d_beta=(_residuals(by_beta, target, self.scale_n, self.held) - res) / STEP,
+            d_steer=(_residuals(by_steer, target, self.scale_n, self.held) - res) / STEP,
             stability=(by_beta.yaw_moment - n0) / STEP,
             control=(by_steer.yaw_moment - n0) / STEP,
+            points=base,
         )
 
     def norm(self, evaluation: _TrimEvaluation) -> np.ndarray:
@@ -213,6 +228,8 @@ class _Newton:
     iterations: np.ndarray
     stability: np.ndarray
     control: np.ndarray
+    points: OperatingPoints | None
+    """Operating points at `z` (None where nothing was evaluated)."""
 
 
 def _newton(
@@ -222,11 +239,13 @@ def _newton(
     scale_n: float,
     tolerance: float,
     max_iterations: int,
+    held: Held = "lateral_accel",
 ) -> _Newton:
-    """Damped Newton iteration in (beta, steer) for the targets ay = `target` (k,), N = 0: a
-    trial that does not reduce the residual is retried at half the step (given up below 1/64),
-    and a target whose residual did not shrink threefold in STALL_WINDOW iterations stops."""
-    system = _TrimSystem(solve, target, scale_n)
+    """Damped Newton iteration in (beta, steer) for the targets ay = `target` (k,), N = 0 (or
+    a_t = `target` with `held`): a trial that does not reduce the residual is retried at half
+    the step (given up below 1/64), and a target whose residual did not shrink threefold in
+    STALL_WINDOW iterations stops."""
+    system = _TrimSystem(solve, target, scale_n, held)
     result = solve_newton(
         system,
         z0,
@@ -252,6 +271,7 @@ def _newton(
         result.iterations,
         stability,
         control,
+        None if final is None else final.points,
     )
 
 
@@ -401,6 +421,8 @@ def trim(
 
     # Converged trims per target: (beta, steer, stability, control, iterations, residual).
     found: list[list[tuple[float, float, float, float, int, float]]] = [[] for _ in range(m)]
+    # ... and their operating points (the Newton's last evaluation at each trim).
+    states: list[list[OperatingPoints]] = [[] for _ in range(m)]
     max_trim = np.full(m, np.nan)
     groups = _groups(model, v, ay, lon) if search and m else []
     _solve_grids(model, groups, use_throttle)
@@ -412,11 +434,9 @@ def trim(
     idx = np.array([k for k, _ in starts], dtype=int)
     result = run(idx, np.stack([s for _, s in starts]) if starts else np.zeros((0, 2)))
     first = _subset(result, np.arange(m))
-    for j, k in enumerate(idx):
-        if result.converged[j]:
-            _add(found[k], _found(result, j))
+    _collect(result, idx, found, states)
     if groups:
-        _refine(model, groups, ay, use_throttle, found, max_trim, run)
+        _refine(model, groups, ay, use_throttle, found, states, max_trim, run)
 
     converged = np.array([bool(f) for f in found], dtype=bool)
     best_z = np.full((m, 2), np.nan)
@@ -425,27 +445,36 @@ def trim(
     control = np.full(m, np.nan)
     iterations = first.iterations.copy()
     residual = first.residual.copy()
+    chosen_states = []
     for k in np.flatnonzero(converged):
         trims = found[k]
         # The stable branch where it holds a trim (the first found: Newton from the guess
         # comes first), else the unstable one; the other branch is reported.
-        stable = [t for t in trims if t[2] > 0]
-        unstable = [t for t in trims if not t[2] > 0]
+        stable = [i for i, t in enumerate(trims) if t[2] > 0]
+        unstable = [i for i, t in enumerate(trims) if not t[2] > 0]
         chosen, rest = (stable, unstable) if stable else (unstable, [])
-        best_z[k] = chosen[0][:2]
-        stability[k], control[k] = chosen[0][2], chosen[0][3]
-        iterations[k], residual[k] = chosen[0][4], chosen[0][5]
+        best = trims[chosen[0]]
+        best_z[k] = best[:2]
+        stability[k], control[k] = best[2], best[3]
+        iterations[k], residual[k] = best[4], best[5]
+        chosen_states.append(states[k][chosen[0]])
         if rest:
-            other_z[k] = rest[0][:2]
+            other_z[k] = trims[rest[0]][:2]
     status = np.where(converged, TRIM_CONVERGED, TRIM_MAX_ITERATIONS)
     status[~converged & (first.point_status != CONVERGED)] = TRIM_NOT_SOLVED
     with np.errstate(invalid="ignore"):
         beyond = ~converged & np.isfinite(max_trim) & (np.abs(ay) > np.abs(max_trim))
     status[beyond] = TRIM_BEYOND_LIMIT
     residual[~np.isfinite(residual)] = np.nan
-    # The solved points at trim, solved again only where a trim was found.
+    # The solved points at trim: the Newton's own evaluation there (the same inputs, so the
+    # same state as a solve of its own).
     solved = np.flatnonzero(converged)
-    final = records.place(solve_at(best_z[solved, 0], best_z[solved, 1], solved), solved, m)
+    at_trim = (
+        records.stack(chosen_states)
+        if chosen_states
+        else solve_at(best_z[solved, 0], best_z[solved, 1], solved)
+    )
+    final = records.place(at_trim, solved, m)
     final.status[~converged] = first.point_status[~converged]
     branch = np.where(converged, _branch(stability), BRANCH_NONE)
     return TrimResult(
@@ -481,12 +510,27 @@ def _found(result: _Newton, k: int) -> tuple[float, float, float, float, int, fl
 def _add(
     trims: list[tuple[float, float, float, float, int, float]],
     new: tuple[float, float, float, float, int, float],
-) -> None:
-    """Add a converged trim unless it is one already found."""
+) -> bool:
+    """Add a converged trim unless it is one already found; True if added."""
     for t in trims:
         if abs(t[0] - new[0]) < SAME_TRIM and abs(t[1] - new[1]) < SAME_TRIM:
-            return
+            return False
     trims.append(new)
+    return True
+
+
+def _collect(
+    result: _Newton,
+    idx: np.ndarray,
+    found: list[list[tuple[float, float, float, float, int, float]]],
+    states: list[list[OperatingPoints]],
+) -> None:
+    """Add the converged starts of a Newton run (start j belongs to target idx[j]) to their
+    targets' trims, with their operating points."""
+    for j, k in enumerate(idx):
+        if result.converged[j] and _add(found[k], _found(result, j)):
+            assert result.points is not None
+            states[k].append(records.take(result.points, j))
 
 
 def _subset(result: _Newton, index: np.ndarray) -> _Newton:
@@ -517,6 +561,7 @@ def _refine(
     ay: np.ndarray,
     use_throttle: bool,
     found: list[list[tuple[float, float, float, float, int, float]]],
+    states: list[list[OperatingPoints]],
     max_trim: np.ndarray,
     run: Callable[[np.ndarray, np.ndarray], _Newton],
 ) -> None:
@@ -547,10 +592,95 @@ def _refine(
     if not starts:
         return
     idx = np.array([k for k, _ in starts])
-    result = run(idx, np.stack([s for _, s in starts]))
-    for j, k in enumerate(idx):
-        if result.converged[j]:
-            _add(found[k], _found(result, j))
+    _collect(run(idx, np.stack([s for _, s in starts])), idx, found, states)
+
+
+def trim_tangential(
+    vehicle: Vehicle | VehicleModel,
+    speed: ArrayLike,
+    tangential_accel: ArrayLike,
+    *,
+    throttle: ArrayLike,
+    beta0: ArrayLike,
+    steer0: ArrayLike,
+    tolerance: float = TOLERANCE,
+    max_iterations: int = MAX_ITERATIONS,
+) -> TrimResult:
+    """Find (beta, steer) with N = 0 and a_t equal to the target at a fixed command u: the
+    lateral acceleration is what results (the trim where that command just holds a_t).
+
+    Newton from the guesses only (as `trim` with search=False), its residuals |a_t - target| /
+    g and |N| / (m g L) below `tolerance`.
+
+    Parameters
+    ----------
+    vehicle : The vehicle (or a prepared VehicleModel).
+    speed : CG speed V [m/s].
+    tangential_accel : Target a_t [m/s^2].
+    throttle : Fixed command u in [-1, 1] [-].
+    beta0, steer0 : Initial guesses [rad].
+    tolerance : Largest scaled residual [-].
+    max_iterations : Newton iterations before a target is given up.
+
+    Returns
+    -------
+    TrimResult with the broadcast shape of the inputs (`points.lateral_accel` holds the ay;
+    no other branch is searched, `max_trim_ay` is NaN).
+    """
+    model = vehicle if isinstance(vehicle, VehicleModel) else VehicleModel(vehicle)
+    arrays = np.broadcast_arrays(
+        *(np.asarray(a, dtype=float) for a in (speed, tangential_accel, throttle, beta0, steer0))
+    )
+    shape = arrays[0].shape
+    v, at, u, b0, d0 = (np.ascontiguousarray(a).reshape(-1) for a in arrays)
+    m = v.size
+
+    def solve(beta: np.ndarray, steer: np.ndarray, idx: np.ndarray) -> OperatingPoints:
+        return solve_points(model, v[idx], beta, steer, throttle=u[idx])
+
+    result = _newton(
+        solve,
+        at,
+        np.stack([b0, d0], axis=-1),
+        model.weight * model.vehicle.wheelbase,
+        tolerance,
+        max_iterations,
+        held="tangential_accel",
+    )
+    converged = result.converged
+    solved = np.flatnonzero(converged)
+    if solved.size and result.points is not None:
+        at_trim = records.take(result.points, solved)
+    else:
+        at_trim = solve(b0[solved], d0[solved], solved)
+    final = records.place(at_trim, solved, m)
+    final.status[~converged] = result.point_status[~converged]
+    status = np.where(converged, TRIM_CONVERGED, TRIM_MAX_ITERATIONS)
+    status[~converged & (result.point_status != CONVERGED)] = TRIM_NOT_SOLVED
+    stability = np.where(converged, result.stability, np.nan)
+    residual = result.residual.copy()
+    residual[~np.isfinite(residual)] = np.nan
+
+    def out(a: np.ndarray) -> np.ndarray:
+        return a.reshape(shape)
+
+    return TrimResult(
+        beta=out(np.where(converged, result.z[:, 0], np.nan)),
+        steer=out(np.where(converged, result.z[:, 1], np.nan)),
+        converged=out(converged),
+        status=out(status),
+        point_status=out(result.point_status),
+        iterations=out(result.iterations),
+        residual=out(residual),
+        points=records.reshape(final, shape),
+        branch=out(np.where(converged, _branch(stability), BRANCH_NONE)),
+        stability=out(stability),
+        control=out(np.where(converged, result.control, np.nan)),
+        other_branch=out(np.zeros(m, dtype=bool)),
+        other_beta=out(np.full(m, np.nan)),
+        other_steer=out(np.full(m, np.nan)),
+        max_trim_ay=out(np.full(m, np.nan)),
+    )
 
 
 def trim_circle(
