@@ -32,7 +32,7 @@ from cornerlab.solver import STATUS_NAMES, THROTTLE_LIMIT, OperatingPoints, solv
 from cornerlab.solver.model import VehicleModel
 from cornerlab.trim import TrimResult, trim, trim_tangential
 from cornerlab.vehicle import GRAVITY, Vehicle
-from cornerlab.ymd import TrimPoint, ymd_metrics
+from cornerlab.ymd import TrimPoint
 
 MAX_LONGITUDINAL_G = 3.5
 """Largest |a_t| searched for the pure longitudinal limits [g]."""
@@ -193,12 +193,17 @@ def longitudinal_limits(
     n = v.size
     sign = np.array([1.0, -1.0])[:, None]
     speeds = np.broadcast_to(v, (2, n))
-    # Straight-line points: no restart has anything to find (solve_points `restarts`).
-    full = solve_points(model, speeds, 0.0, 0.0, throttle=sign, restarts=False)
+    # Straight-line points: no restart has anything to find (solve_points `restarts`). Full
+    # drive, full braking and coasting (u = 0, where the searches start: above its top speed a
+    # car cannot hold a_t = 0, and its feasible a_t lie between full braking and a negative
+    # "drive" limit) in one call.
+    commands = np.array([1.0, -1.0, 0.0])[:, None]
+    straight = solve_points(
+        model, np.broadcast_to(v, (3, n)), 0.0, 0.0, throttle=commands, restarts=False
+    )
+    full = records.take(straight, slice(0, 2))
+    coast = records.take(straight, 2)
     by_command = full.converged
-    # Searches start from coasting (u = 0): above its top speed a car cannot hold a_t = 0, and
-    # its feasible a_t lie between full braking and a negative "drive" limit.
-    coast = solve_points(model, v, 0.0, 0.0, throttle=0.0, restarts=False)
     start = np.broadcast_to(np.where(coast.converged, coast.tangential_accel, 0.0), (2, n))
     lo = np.zeros((2, n))
     hi = np.full((2, n), MAX_LONGITUDINAL_G * GRAVITY) + np.abs(start)
@@ -395,16 +400,68 @@ def kinematic_beta(vehicle: Vehicle, steer: np.ndarray) -> np.ndarray:
     return np.arctan(vehicle.cg_to_rear_axle * np.tan(steer) / vehicle.wheelbase)
 
 
-def _best_trim(
-    grid: LevelLimit, points: OperatingPoints, vehicle: Vehicle, side: str
-) -> TrimPoint | None:
+def _gradient(values: np.ndarray, coords: np.ndarray, axis: int) -> np.ndarray:
+    """Finite-difference derivative along an axis, NaN where a neighbour is missing (as
+    `ymd.trim_line` takes it)."""
+    if values.shape[axis] < 2:
+        return np.full(values.shape, np.nan)
+    return np.gradient(values, coords, axis=axis)
+
+
+def _best_trims(
+    beta: np.ndarray, steer: np.ndarray, points: OperatingPoints
+) -> tuple[TrimPoint | None, TrimPoint | None]:
+    """The trim points of the YMD's maximum trimmed ay, left (largest ay > 0) and right (most
+    negative ay), on the beta x steer axes [rad] solved as `points` (nb, ns).
+
+    The same crossings and the same arithmetic as `ymd.trim_line` and the same choice as
+    `ymd.ymd_metrics` (the first of equal values in steer-major order), with the crossings
+    located on whole arrays and only the two chosen ones built as TrimPoints."""
+    n, ay = points.yaw_moment, points.lateral_accel
+    n0, n1 = n[:-1].T, n[1:].T  # (ns, nb - 1): steer-major order, as the trim line runs
+    with np.errstate(invalid="ignore", divide="ignore"):
+        crossing = (
+            np.isfinite(n0)
+            & np.isfinite(n1)
+            & ((n0 == 0.0) | ((n0 < 0.0) != (n1 < 0.0)))
+            & ~((n1 == 0.0) & (n0 != 0.0))
+        )
+        w = np.where(n0 == n1, 0.0, n0 / (n0 - n1))
+        t_ay = np.where(crossing, (1 - w) * ay[:-1].T + w * ay[1:].T, np.nan)
+    if not np.any(crossing):
+        return None, None
+    dn_db = _gradient(n, beta, axis=0)
+    dn_dd = _gradient(n, steer, axis=1)
+
+    def build(flat: int) -> TrimPoint:
+        j, i = divmod(flat, beta.size - 1)
+        m0, m1 = n[i, j], n[i + 1, j]
+        wt = 0.0 if m0 == m1 else m0 / (m0 - m1)
+        lerp = lambda a: (1 - wt) * a[i] + wt * a[i + 1]  # noqa: E731
+        stab = lerp(dn_db[:, j])
+        if not np.isfinite(stab):
+            stab = (m1 - m0) / (beta[i + 1] - beta[i])
+        return TrimPoint(
+            steer=float(steer[j]),
+            beta=float(lerp(beta)),
+            lateral_accel=float(lerp(ay[:, j])),
+            stability=float(stab),
+            control=float(lerp(dn_dd[:, j])),
+        )
+
+    flat_ay = t_ay.reshape(-1)
+    with np.errstate(invalid="ignore"):
+        left, right = flat_ay > 0, flat_ay < 0
+    best_left = build(int(np.argmax(np.where(left, flat_ay, -np.inf)))) if np.any(left) else None
+    best_right = build(int(np.argmin(np.where(right, flat_ay, np.inf)))) if np.any(right) else None
+    return best_left, best_right
+
+
+def _best_trim(grid: LevelLimit, points: OperatingPoints, side: str) -> TrimPoint | None:
     """The trim point of the YMD's maximum trimmed ay on one side (as `ymd_metrics` finds it),
     on the axes of `grid` solved as `points`."""
-    metrics = ymd_metrics(grid.beta_axis, grid.steer_axis, points, vehicle, grid.speed)
-    value = metrics.max_trim_ay if side == "left" else metrics.max_trim_ay_right
-    if not np.isfinite(value):
-        return None
-    return next(t for t in metrics.trim_line if t.lateral_accel == value)
+    left, right = _best_trims(grid.beta_axis, grid.steer_axis, points)
+    return left if side == "left" else right
 
 
 def steer_lock(model: VehicleModel) -> float:
@@ -559,9 +616,10 @@ def lateral_limits(
         assert grid.points is not None
         k, _ = grid.slot
         sides = [grid.other(side, grid.beta_axis, grid.steer_axis) for side in ("left", "right")]
-        for lim in sides:
+        trims = _best_trims(grid.beta_axis, grid.steer_axis, grid.points)
+        for lim, best in zip(sides, trims, strict=True):
             lim.points = grid.points
-            lim.trim = _best_trim(lim, grid.points, vehicle, lim.side)
+            lim.trim = best
         out[k].append((sides[0], sides[1]))
     if progress is not None:
         progress(0.4)
@@ -584,7 +642,7 @@ def lateral_limits(
             assert z.points is not None
             for lim in pair:
                 if lim.trim is None:
-                    trim_point = _best_trim(z, z.points, vehicle, lim.side)
+                    trim_point = _best_trim(z, z.points, lim.side)
                     if trim_point is not None:
                         lim.beta_axis, lim.steer_axis, lim.points = (
                             z.beta_axis,
@@ -704,7 +762,7 @@ def _improve(
         moved: list[LevelLimit] = []
         for w in pending:
             assert w.points is not None
-            w.trim = _best_trim(w, w.points, model.vehicle, w.side)
+            w.trim = _best_trim(w, w.points, w.side)
             k, n = w.slot
             pair = out[k][n]
             current = pair[0] if w.side == "left" else pair[1]
@@ -837,7 +895,7 @@ def command_limited(
         _solve_windows(relaxed, grids)
         for m, grid in zip(picked, grids, strict=True):
             assert grid.points is not None
-            t = _best_trim(grid, grid.points, relaxed.vehicle, grid.side)
+            t = _best_trim(grid, grid.points, grid.side)
             if t is not None and abs(t.lateral_accel) > (1 + RELAX_GAIN) * abs(
                 limits[m].lateral_accel
             ):
