@@ -627,13 +627,22 @@ def lateral_limits(
     # Zoom: where the coarse grid holds no trim on a side, the feasible region is a thin band
     # around beta = steer = 0 (one axle nearly saturated longitudinally); look again on grids
     # ZOOM times smaller.
+    # A level zooms from its left side's grid; where that side found no trim in the last zoom,
+    # its grid is unchanged and zooming again would solve the same grid to the same result.
+    zoomed_from: dict[tuple[int, int], np.ndarray] = {}
     for _ in range(ZOOM_PASSES):
         check_cancelled(cancelled)
         missing = [
-            pair for row in out for pair in row if pair[0].trim is None or pair[1].trim is None
+            pair
+            for row in out
+            for pair in row
+            if (pair[0].trim is None or pair[1].trim is None)
+            and zoomed_from.get(pair[0].slot) is not pair[0].beta_axis
         ]
         if not missing:
             break
+        for pair in missing:
+            zoomed_from[pair[0].slot] = pair[0].beta_axis
         zoomed = [
             p[0].other("left", p[0].beta_axis / ZOOM, p[0].steer_axis / ZOOM) for p in missing
         ]
