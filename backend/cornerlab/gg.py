@@ -1051,6 +1051,11 @@ and the tolerance of the full-throttle trims they evaluate (tighter than trim.TO
 left and right limits of a symmetric car then agree to ~1e-11 m/s^2, as the grid's do)."""
 FULL_THROTTLE_RANGE = 0.1
 """Share of the grid's ay within which a full-throttle limit is searched."""
+FULL_THROTTLE_NEWTON_TOLERANCE = 1e-12
+"""Tolerance of the Newton in (beta, steer) on N = 0 and a_t = level at u = 1 (|a_t - level| <=
+1e-11 m/s^2): its ay is the solved point's, off the root by the a_t residual over da_t/day (~0.1),
+so the left and right limits of a symmetric car agree to ~1e-12 m/s^2, as the secant's do; the
+Newton reaches it in one more iteration at most (the residuals fall to 1e-13..1e-16)."""
 
 
 def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) -> None:
@@ -1060,11 +1065,11 @@ def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) 
     beyond fail with the throttle limit, and its value depends on the grid; the root does not.
 
     The root is one Newton iteration in (beta, steer) at u = 1 on N = 0 and a_t = level from
-    the grid's trim (`trim.trim_tangential`, to FULL_THROTTLE_TRIM_TOLERANCE: |a_t - level| <=
-    1e-9 m/s^2, as the secant's), all points in one batch, kept within FULL_THROTTLE_RANGE of
-    the grid's ay. Where that Newton fails, secant steps in ay on trims at u = 1 look for the
-    root; where it finds the root beyond the range there is none within it (a_t at u = 1 falls
-    as ay grows), and the point keeps the grid's value, as do points whose trims fail."""
+    the grid's trim (`trim.trim_tangential`, to FULL_THROTTLE_NEWTON_TOLERANCE), all points in
+    one batch, kept within FULL_THROTTLE_RANGE of the grid's ay. Where that Newton fails,
+    secant steps in ay on trims at u = 1 look for the root; where it finds the root beyond the
+    range there is none within it (a_t at u = 1 falls as ay grows), and the point keeps the
+    grid's value, as do points whose trims fail."""
     if not points:
         return
     speed = np.array([row.rows[m][3].speed for row, m in points])  # type: ignore[union-attr]
@@ -1079,7 +1084,7 @@ def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) 
         throttle=1.0,
         beta0=beta,
         steer0=steer,
-        tolerance=FULL_THROTTLE_TRIM_TOLERANCE,
+        tolerance=FULL_THROTTLE_NEWTON_TOLERANCE,
     )
     ay = held.points.lateral_accel
     with np.errstate(invalid="ignore"):
