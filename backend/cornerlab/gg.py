@@ -30,9 +30,9 @@ from cornerlab import records
 from cornerlab.progress import Cancelled, Progress, check_cancelled
 from cornerlab.solver import STATUS_NAMES, THROTTLE_LIMIT, OperatingPoints, solve_points
 from cornerlab.solver.model import VehicleModel
-from cornerlab.trim import TrimResult, trim
+from cornerlab.trim import TrimResult, trim, trim_tangential
 from cornerlab.vehicle import GRAVITY, Vehicle
-from cornerlab.ymd import TrimPoint, ymd_metrics
+from cornerlab.ymd import TrimPoint
 
 MAX_LONGITUDINAL_G = 3.5
 """Largest |a_t| searched for the pure longitudinal limits [g]."""
@@ -193,12 +193,17 @@ def longitudinal_limits(
     n = v.size
     sign = np.array([1.0, -1.0])[:, None]
     speeds = np.broadcast_to(v, (2, n))
-    # Straight-line points: no restart has anything to find (solve_points `restarts`).
-    full = solve_points(model, speeds, 0.0, 0.0, throttle=sign, restarts=False)
+    # Straight-line points: no restart has anything to find (solve_points `restarts`). Full
+    # drive, full braking and coasting (u = 0, where the searches start: above its top speed a
+    # car cannot hold a_t = 0, and its feasible a_t lie between full braking and a negative
+    # "drive" limit) in one call.
+    commands = np.array([1.0, -1.0, 0.0])[:, None]
+    straight = solve_points(
+        model, np.broadcast_to(v, (3, n)), 0.0, 0.0, throttle=commands, restarts=False
+    )
+    full = records.take(straight, slice(0, 2))
+    coast = records.take(straight, 2)
     by_command = full.converged
-    # Searches start from coasting (u = 0): above its top speed a car cannot hold a_t = 0, and
-    # its feasible a_t lie between full braking and a negative "drive" limit.
-    coast = solve_points(model, v, 0.0, 0.0, throttle=0.0, restarts=False)
     start = np.broadcast_to(np.where(coast.converged, coast.tangential_accel, 0.0), (2, n))
     lo = np.zeros((2, n))
     hi = np.full((2, n), MAX_LONGITUDINAL_G * GRAVITY) + np.abs(start)
@@ -395,16 +400,68 @@ def kinematic_beta(vehicle: Vehicle, steer: np.ndarray) -> np.ndarray:
     return np.arctan(vehicle.cg_to_rear_axle * np.tan(steer) / vehicle.wheelbase)
 
 
-def _best_trim(
-    grid: LevelLimit, points: OperatingPoints, vehicle: Vehicle, side: str
-) -> TrimPoint | None:
+def _gradient(values: np.ndarray, coords: np.ndarray, axis: int) -> np.ndarray:
+    """Finite-difference derivative along an axis, NaN where a neighbour is missing (as
+    `ymd.trim_line` takes it)."""
+    if values.shape[axis] < 2:
+        return np.full(values.shape, np.nan)
+    return np.gradient(values, coords, axis=axis)
+
+
+def _best_trims(
+    beta: np.ndarray, steer: np.ndarray, points: OperatingPoints
+) -> tuple[TrimPoint | None, TrimPoint | None]:
+    """The trim points of the YMD's maximum trimmed ay, left (largest ay > 0) and right (most
+    negative ay), on the beta x steer axes [rad] solved as `points` (nb, ns).
+
+    The same crossings and the same arithmetic as `ymd.trim_line` and the same choice as
+    `ymd.ymd_metrics` (the first of equal values in steer-major order), with the crossings
+    located on whole arrays and only the two chosen ones built as TrimPoints."""
+    n, ay = points.yaw_moment, points.lateral_accel
+    n0, n1 = n[:-1].T, n[1:].T  # (ns, nb - 1): steer-major order, as the trim line runs
+    with np.errstate(invalid="ignore", divide="ignore"):
+        crossing = (
+            np.isfinite(n0)
+            & np.isfinite(n1)
+            & ((n0 == 0.0) | ((n0 < 0.0) != (n1 < 0.0)))
+            & ~((n1 == 0.0) & (n0 != 0.0))
+        )
+        w = np.where(n0 == n1, 0.0, n0 / (n0 - n1))
+        t_ay = np.where(crossing, (1 - w) * ay[:-1].T + w * ay[1:].T, np.nan)
+    if not np.any(crossing):
+        return None, None
+    dn_db = _gradient(n, beta, axis=0)
+    dn_dd = _gradient(n, steer, axis=1)
+
+    def build(flat: int) -> TrimPoint:
+        j, i = divmod(flat, beta.size - 1)
+        m0, m1 = n[i, j], n[i + 1, j]
+        wt = 0.0 if m0 == m1 else m0 / (m0 - m1)
+        lerp = lambda a: (1 - wt) * a[i] + wt * a[i + 1]  # noqa: E731
+        stab = lerp(dn_db[:, j])
+        if not np.isfinite(stab):
+            stab = (m1 - m0) / (beta[i + 1] - beta[i])
+        return TrimPoint(
+            steer=float(steer[j]),
+            beta=float(lerp(beta)),
+            lateral_accel=float(lerp(ay[:, j])),
+            stability=float(stab),
+            control=float(lerp(dn_dd[:, j])),
+        )
+
+    flat_ay = t_ay.reshape(-1)
+    with np.errstate(invalid="ignore"):
+        left, right = flat_ay > 0, flat_ay < 0
+    best_left = build(int(np.argmax(np.where(left, flat_ay, -np.inf)))) if np.any(left) else None
+    best_right = build(int(np.argmin(np.where(right, flat_ay, np.inf)))) if np.any(right) else None
+    return best_left, best_right
+
+
+def _best_trim(grid: LevelLimit, points: OperatingPoints, side: str) -> TrimPoint | None:
     """The trim point of the YMD's maximum trimmed ay on one side (as `ymd_metrics` finds it),
     on the axes of `grid` solved as `points`."""
-    metrics = ymd_metrics(grid.beta_axis, grid.steer_axis, points, vehicle, grid.speed)
-    value = metrics.max_trim_ay if side == "left" else metrics.max_trim_ay_right
-    if not np.isfinite(value):
-        return None
-    return next(t for t in metrics.trim_line if t.lateral_accel == value)
+    left, right = _best_trims(grid.beta_axis, grid.steer_axis, points)
+    return left if side == "left" else right
 
 
 def steer_lock(model: VehicleModel) -> float:
@@ -559,9 +616,10 @@ def lateral_limits(
         assert grid.points is not None
         k, _ = grid.slot
         sides = [grid.other(side, grid.beta_axis, grid.steer_axis) for side in ("left", "right")]
-        for lim in sides:
+        trims = _best_trims(grid.beta_axis, grid.steer_axis, grid.points)
+        for lim, best in zip(sides, trims, strict=True):
             lim.points = grid.points
-            lim.trim = _best_trim(lim, grid.points, vehicle, lim.side)
+            lim.trim = best
         out[k].append((sides[0], sides[1]))
     if progress is not None:
         progress(0.4)
@@ -569,13 +627,22 @@ def lateral_limits(
     # Zoom: where the coarse grid holds no trim on a side, the feasible region is a thin band
     # around beta = steer = 0 (one axle nearly saturated longitudinally); look again on grids
     # ZOOM times smaller.
+    # A level zooms from its left side's grid; where that side found no trim in the last zoom,
+    # its grid is unchanged and zooming again would solve the same grid to the same result.
+    zoomed_from: dict[tuple[int, int], np.ndarray] = {}
     for _ in range(ZOOM_PASSES):
         check_cancelled(cancelled)
         missing = [
-            pair for row in out for pair in row if pair[0].trim is None or pair[1].trim is None
+            pair
+            for row in out
+            for pair in row
+            if (pair[0].trim is None or pair[1].trim is None)
+            and zoomed_from.get(pair[0].slot) is not pair[0].beta_axis
         ]
         if not missing:
             break
+        for pair in missing:
+            zoomed_from[pair[0].slot] = pair[0].beta_axis
         zoomed = [
             p[0].other("left", p[0].beta_axis / ZOOM, p[0].steer_axis / ZOOM) for p in missing
         ]
@@ -584,7 +651,7 @@ def lateral_limits(
             assert z.points is not None
             for lim in pair:
                 if lim.trim is None:
-                    trim_point = _best_trim(z, z.points, vehicle, lim.side)
+                    trim_point = _best_trim(z, z.points, lim.side)
                     if trim_point is not None:
                         lim.beta_axis, lim.steer_axis, lim.points = (
                             z.beta_axis,
@@ -704,7 +771,7 @@ def _improve(
         moved: list[LevelLimit] = []
         for w in pending:
             assert w.points is not None
-            w.trim = _best_trim(w, w.points, model.vehicle, w.side)
+            w.trim = _best_trim(w, w.points, w.side)
             k, n = w.slot
             pair = out[k][n]
             current = pair[0] if w.side == "left" else pair[1]
@@ -837,7 +904,7 @@ def command_limited(
         _solve_windows(relaxed, grids)
         for m, grid in zip(picked, grids, strict=True):
             assert grid.points is not None
-            t = _best_trim(grid, grid.points, relaxed.vehicle, grid.side)
+            t = _best_trim(grid, grid.points, grid.side)
             if t is not None and abs(t.lateral_accel) > (1 + RELAX_GAIN) * abs(
                 limits[m].lateral_accel
             ):
@@ -982,15 +1049,27 @@ FULL_THROTTLE_TRIM_TOLERANCE = 1e-10
 """Secant steps in ay and their a_t tolerance [m/s^2] for a powertrain-limited level's limit,
 and the tolerance of the full-throttle trims they evaluate (tighter than trim.TOLERANCE: the
 left and right limits of a symmetric car then agree to ~1e-11 m/s^2, as the grid's do)."""
+FULL_THROTTLE_RANGE = 0.1
+"""Share of the grid's ay within which a full-throttle limit is searched."""
+FULL_THROTTLE_NEWTON_TOLERANCE = 1e-12
+"""Tolerance of the Newton in (beta, steer) on N = 0 and a_t = level at u = 1 (|a_t - level| <=
+1e-11 m/s^2): its ay is the solved point's, off the root by the a_t residual over da_t/day (~0.1),
+so the left and right limits of a symmetric car agree to ~1e-12 m/s^2, as the secant's do; the
+Newton reaches it in one more iteration at most (the residuals fall to 1e-13..1e-16)."""
 
 
 def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) -> None:
     """Powertrain-limited lateral limits where full throttle just holds the level: the ay at
-    which the trim at u = 1 has a_t equal to the level, by secant steps from the grid's value
-    (one batch of trims per step). Along the trim line the throttle a level needs grows with
-    ay (induced drag), so the grid's crossing sits where the points beyond fail with the
-    throttle limit, and its value depends on the grid; the root does not. Points whose trims
-    fail keep the grid's value."""
+    which the trim at u = 1 has a_t equal to the level. Along the trim line the throttle a
+    level needs grows with ay (induced drag), so the grid's crossing sits where the points
+    beyond fail with the throttle limit, and its value depends on the grid; the root does not.
+
+    The root is one Newton iteration in (beta, steer) at u = 1 on N = 0 and a_t = level from
+    the grid's trim (`trim.trim_tangential`, to FULL_THROTTLE_NEWTON_TOLERANCE), all points in
+    one batch, kept within FULL_THROTTLE_RANGE of the grid's ay. Where that Newton fails,
+    secant steps in ay on trims at u = 1 look for the root; where it finds the root beyond the
+    range there is none within it (a_t at u = 1 falls as ay grows), and the point keeps the
+    grid's value, as do points whose trims fail."""
     if not points:
         return
     speed = np.array([row.rows[m][3].speed for row, m in points])  # type: ignore[union-attr]
@@ -998,6 +1077,55 @@ def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) 
     ay0 = np.array([row.rows[m][2] for row, m in points])
     beta = np.array([row.beta[m] for row, m in points])
     steer = np.array([row.steer[m] for row, m in points])
+    held = trim_tangential(
+        model,
+        speed,
+        level,
+        throttle=1.0,
+        beta0=beta,
+        steer0=steer,
+        tolerance=FULL_THROTTLE_NEWTON_TOLERANCE,
+    )
+    ay = held.points.lateral_accel
+    with np.errstate(invalid="ignore"):
+        direct = held.converged & (np.abs(ay - ay0) <= FULL_THROTTLE_RANGE * np.abs(ay0))
+    found: list[tuple[TrimResult, int, float] | None] = [
+        (held, j, float(ay[j])) if direct[j] else None for j in range(speed.size)
+    ]
+    rest = np.flatnonzero(~held.converged)
+    if rest.size:
+        for j, hit in zip(
+            rest.tolist(),
+            _secant_full_throttle(
+                model, speed[rest], level[rest], ay0[rest], beta[rest], steer[rest]
+            ),
+            strict=True,
+        ):
+            found[j] = hit
+    for hit, (row, m) in zip(found, points, strict=True):
+        if hit is None:
+            continue
+        res, j, value = hit
+        side, at, _, lev = row.rows[m]
+        row.rows[m] = (side, at, value, lev)
+        row.states[m] = records.take(res.points, j)
+        row.throttle[m] = 1.0
+        row.beta[m], row.steer[m] = float(res.beta[j]), float(res.steer[j])
+        row.stability[m] = float(res.stability[j])
+        row.tyre_warning[m] = bool(res.points.tyre_warning[j])
+
+
+def _secant_full_throttle(
+    model: VehicleModel,
+    speed: np.ndarray,
+    level: np.ndarray,
+    ay0: np.ndarray,
+    beta: np.ndarray,
+    steer: np.ndarray,
+) -> list[tuple[TrimResult, int, float] | None]:
+    """The full-throttle roots by secant steps in ay from the grid's value `ay0` (one batch of
+    trims at u = 1 per step, within FULL_THROTTLE_RANGE of it): per point (the trims, the
+    point's index in them, the root's ay), or None where no step met FULL_THROTTLE_TOLERANCE."""
 
     def excess(ay: np.ndarray, b0: np.ndarray, d0: np.ndarray) -> tuple[TrimResult, np.ndarray]:
         res = trim(
@@ -1018,13 +1146,14 @@ def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) 
     best = [ra if abs(float(ga[j])) <= abs(float(gb[j])) else rb for j in range(speed.size)]
     best_ay = np.where(np.abs(ga) <= np.abs(gb), ya, yb)
     best_g = np.fmin(np.abs(ga), np.abs(gb))
+    span = FULL_THROTTLE_RANGE * np.abs(ay0)
     for _ in range(FULL_THROTTLE_STEPS):
         active = np.isfinite(ga) & np.isfinite(gb) & (ga != gb) & (best_g > FULL_THROTTLE_TOLERANCE)
         if not np.any(active):
             break
         with np.errstate(divide="ignore", invalid="ignore"):
             yc = yb - gb * (yb - ya) / (gb - ga)
-        yc = np.where(active, np.clip(yc, ay0 - 0.1 * np.abs(ay0), ay0 + 0.1 * np.abs(ay0)), yb)
+        yc = np.where(active, np.clip(yc, ay0 - span, ay0 + span), yb)
         b0 = np.where(np.isfinite(rb.beta), rb.beta, beta)
         d0 = np.where(np.isfinite(rb.steer), rb.steer, steer)
         rc, gc = excess(yc, b0, d0)
@@ -1034,17 +1163,10 @@ def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) 
         best_ay = np.where(better, yc, best_ay)
         best_g = np.where(better, np.abs(gc), best_g)
         ya, ga, yb, gb, rb = yb, gb, np.where(active, yc, yb), np.where(active, gc, gb), rc
-    for j, (row, m) in enumerate(points):
-        if not best_g[j] <= FULL_THROTTLE_TOLERANCE:
-            continue
-        res = best[j]
-        side, at, _, lev = row.rows[m]
-        row.rows[m] = (side, at, float(best_ay[j]), lev)
-        row.states[m] = records.take(res.points, j)
-        row.throttle[m] = 1.0
-        row.beta[m], row.steer[m] = float(res.beta[j]), float(res.steer[j])
-        row.stability[m] = float(res.stability[j])
-        row.tyre_warning[m] = bool(res.points.tyre_warning[j])
+    return [
+        (best[j], j, float(best_ay[j])) if best_g[j] <= FULL_THROTTLE_TOLERANCE else None
+        for j in range(speed.size)
+    ]
 
 
 def _finish_envelope(
