@@ -57,12 +57,18 @@ SWEEP_YMD = {
 SWEEP_PARAMETER = "suspension.front.arb_roll_stiffness_Nm_per_deg"
 
 
-def best_of(fn: Any, repeats: int = REPEATS) -> float:
+CLOCK = time.perf_counter
+"""The in-process figures' clock: wall time, or with `--cpu` this thread's CPU time (on a shared
+or noisy virtual machine the time the process is descheduled does not count)."""
+
+
+def best_of(fn: Any, repeats: int | None = None, clock: Any = None) -> float:
+    clock = clock or CLOCK
     times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
+    for _ in range(repeats or REPEATS):
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return min(times)
 
 
@@ -129,7 +135,7 @@ def cli_ymd(one_point: bool, pycache: str) -> float:
         subprocess.run(args, check=True, stdout=subprocess.DEVNULL, env=env)
 
     run()
-    return best_of(run)
+    return best_of(run, clock=time.perf_counter)  # a subprocess: wall time always
 
 
 def sweep_per_setup() -> float:
@@ -212,10 +218,18 @@ def row(what: str, figure: str, target: str) -> None:
 
 
 def main() -> None:
+    global CLOCK, REPEATS
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--service", action="store_true", help="also time the service")
     parser.add_argument("--dask", action="store_true", help="also run the 1,000-setup study")
+    parser.add_argument(
+        "--cpu", action="store_true", help="in-process figures in thread CPU time, not wall"
+    )
+    parser.add_argument("--repeats", type=int, default=REPEATS, help="runs per figure (min)")
     args = parser.parse_args()
+    if args.cpu:
+        CLOCK = time.thread_time
+    REPEATS = args.repeats
     load_before = os.getloadavg()
     gt = vehicle_from_file(SETUP)
     tabled = vehicle_from_file(EXAMPLES / "gt-car-tabled.json")
@@ -250,7 +264,8 @@ def main() -> None:
 
     n = 41**2
     print(
-        f"issue 12 targets, GT car at 100 km/h, min of {REPEATS}; load average "
+        f"issue 12 targets, GT car at 100 km/h, min of {REPEATS}"
+        f"{' (in-process figures in thread CPU time)' if args.cpu else ''}; load average "
         f"{load_before[0]:.1f} before, {load_after[0]:.1f} after ({os.cpu_count()} cores)"
     )
     row("whole-car tyre evaluation, 41 x 41 points", f"{tyre41 * 1e3:.2f} ms", "")
