@@ -32,7 +32,7 @@ from cornerlab.solver import STATUS_NAMES, THROTTLE_LIMIT, OperatingPoints, solv
 from cornerlab.solver.model import VehicleModel
 from cornerlab.trim import TrimResult, trim, trim_tangential
 from cornerlab.vehicle import GRAVITY, Vehicle
-from cornerlab.ymd import TrimPoint
+from cornerlab.ymd import TrimPoint, trim_points, trim_segments, trim_weights
 
 MAX_LONGITUDINAL_G = 3.5
 """Largest |a_t| searched for the pure longitudinal limits [g]."""
@@ -400,60 +400,26 @@ def kinematic_beta(vehicle: Vehicle, steer: np.ndarray) -> np.ndarray:
     return np.arctan(vehicle.cg_to_rear_axle * np.tan(steer) / vehicle.wheelbase)
 
 
-def _gradient(values: np.ndarray, coords: np.ndarray, axis: int) -> np.ndarray:
-    """Finite-difference derivative along an axis, NaN where a neighbour is missing (as
-    `ymd.trim_line` takes it)."""
-    if values.shape[axis] < 2:
-        return np.full(values.shape, np.nan)
-    return np.gradient(values, coords, axis=axis)
-
-
 def _best_trims(
     beta: np.ndarray, steer: np.ndarray, points: OperatingPoints
 ) -> tuple[TrimPoint | None, TrimPoint | None]:
     """The trim points of the YMD's maximum trimmed ay, left (largest ay > 0) and right (most
     negative ay), on the beta x steer axes [rad] solved as `points` (nb, ns).
 
-    The same crossings and the same arithmetic as `ymd.trim_line` and the same choice as
-    `ymd.ymd_metrics` (the first of equal values in steer-major order), with the crossings
-    located on whole arrays and only the two chosen ones built as TrimPoints."""
+    The same crossings, arithmetic and choice as `ymd.ymd_metrics` (the first of equal values
+    in the trim line's order), with only the two chosen trims built as TrimPoints."""
     n, ay = points.yaw_moment, points.lateral_accel
-    n0, n1 = n[:-1].T, n[1:].T  # (ns, nb - 1): steer-major order, as the trim line runs
-    with np.errstate(invalid="ignore", divide="ignore"):
-        crossing = (
-            np.isfinite(n0)
-            & np.isfinite(n1)
-            & ((n0 == 0.0) | ((n0 < 0.0) != (n1 < 0.0)))
-            & ~((n1 == 0.0) & (n0 != 0.0))
-        )
-        w = np.where(n0 == n1, 0.0, n0 / (n0 - n1))
-        t_ay = np.where(crossing, (1 - w) * ay[:-1].T + w * ay[1:].T, np.nan)
-    if not np.any(crossing):
-        return None, None
-    dn_db = _gradient(n, beta, axis=0)
-    dn_dd = _gradient(n, steer, axis=1)
-
-    def build(flat: int) -> TrimPoint:
-        j, i = divmod(flat, beta.size - 1)
-        m0, m1 = n[i, j], n[i + 1, j]
-        wt = 0.0 if m0 == m1 else m0 / (m0 - m1)
-        lerp = lambda a: (1 - wt) * a[i] + wt * a[i + 1]  # noqa: E731
-        stab = lerp(dn_db[:, j])
-        if not np.isfinite(stab):
-            stab = (m1 - m0) / (beta[i + 1] - beta[i])
-        return TrimPoint(
-            steer=float(steer[j]),
-            beta=float(lerp(beta)),
-            lateral_accel=float(lerp(ay[:, j])),
-            stability=float(stab),
-            control=float(lerp(dn_dd[:, j])),
-        )
-
-    flat_ay = t_ay.reshape(-1)
-    with np.errstate(invalid="ignore"):
-        left, right = flat_ay > 0, flat_ay < 0
-    best_left = build(int(np.argmax(np.where(left, flat_ay, -np.inf)))) if np.any(left) else None
-    best_right = build(int(np.argmin(np.where(right, flat_ay, np.inf)))) if np.any(right) else None
+    segments = trim_segments(n)
+    i, j, w = trim_weights(n, segments)
+    t_ay = (1 - w) * ay[i, j] + w * ay[i + 1, j]
+    left, right = t_ay > 0, t_ay < 0
+    chosen = [
+        int(np.argmax(np.where(left, t_ay, -np.inf))) if np.any(left) else None,
+        int(np.argmin(np.where(right, t_ay, np.inf))) if np.any(right) else None,
+    ]
+    picked = [k for k in chosen if k is not None]
+    built = iter(trim_points(beta, steer, ay, n, segments[picked]))
+    best_left, best_right = (None if k is None else next(built) for k in chosen)
     return best_left, best_right
 
 

@@ -649,10 +649,11 @@ def trim_tangential(
     )
     converged = result.converged
     solved = np.flatnonzero(converged)
-    if solved.size and result.points is not None:
+    # The Newton's last evaluation holds the trims' states; without one nothing converged.
+    if result.points is not None:
         at_trim = records.take(result.points, solved)
     else:
-        at_trim = solve(b0[solved], d0[solved], solved)
+        at_trim = solve(result.z[solved, 0], result.z[solved, 1], solved)
     final = records.place(at_trim, solved, m)
     final.status[~converged] = result.point_status[~converged]
     status = np.where(converged, TRIM_CONVERGED, TRIM_MAX_ITERATIONS)

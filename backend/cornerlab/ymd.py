@@ -80,32 +80,67 @@ def trim_line(
     steer : Steer grid axis (ns,) [rad].
     ay, yaw_moment : Grids (nb, ns) [m/s^2], [N m]; NaN where not converged.
     """
+    return trim_points(beta, steer, ay, yaw_moment, trim_segments(yaw_moment))
+
+
+def trim_segments(yaw_moment: np.ndarray) -> np.ndarray:
+    """The segments [i, i + 1] of the iso-steer lines j of a (nb, ns) yaw-moment grid [N m]
+    where N crosses zero, as flat indices j (nb - 1) + i: steer-major, the trim line's order.
+    A segment counts when both ends are finite and N is zero at its start or changes sign; a
+    zero at its end belongs to the next segment."""
+    n0, n1 = yaw_moment[:-1].T, yaw_moment[1:].T
+    with np.errstate(invalid="ignore"):
+        crossing = (
+            np.isfinite(n0)
+            & np.isfinite(n1)
+            & ((n0 == 0.0) | ((n0 < 0.0) != (n1 < 0.0)))
+            & ~((n1 == 0.0) & (n0 != 0.0))
+        )
+    return np.flatnonzero(crossing)
+
+
+def trim_weights(yaw_moment: np.ndarray, segments: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Rows i, columns j and interpolation weights w of the N = 0 crossings on `segments`
+    (`trim_segments`): the trim sits at (1 - w) a[i, j] + w a[i + 1, j] of any grid a."""
+    j, i = np.divmod(segments, max(yaw_moment.shape[0] - 1, 1))
+    n0, n1 = yaw_moment[i, j], yaw_moment[i + 1, j]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = np.where(n0 == n1, 0.0, n0 / (n0 - n1))
+    return i, j, w
+
+
+def trim_points(
+    beta: np.ndarray,
+    steer: np.ndarray,
+    ay: np.ndarray,
+    yaw_moment: np.ndarray,
+    segments: np.ndarray,
+) -> list[TrimPoint]:
+    """The trim points of the crossing `segments` (`trim_segments`) of the grids (nb, ns) of ay
+    [m/s^2] and N [N m] on the beta x steer axes [rad], in the order given."""
+    if segments.size == 0:
+        return []
     dn_db = _gradient(yaw_moment, beta, axis=0)
     dn_dd = _gradient(yaw_moment, steer, axis=1)
+    rows, cols, weights = trim_weights(yaw_moment, segments)
+
+    def lerp(a: np.ndarray, i: int, w: float) -> float:
+        return float((1 - w) * a[i] + w * a[i + 1])
+
     points: list[TrimPoint] = []
-    for j in range(steer.size):
-        n = yaw_moment[:, j]
-        for i in range(beta.size - 1):
-            n0, n1 = n[i], n[i + 1]
-            if not (np.isfinite(n0) and np.isfinite(n1)):
-                continue
-            if n0 == 0.0 or (n0 < 0.0) != (n1 < 0.0):
-                if n1 == 0.0 and n0 != 0.0:
-                    continue  # counted as the next segment's start
-                w = 0.0 if n0 == n1 else n0 / (n0 - n1)
-                lerp = lambda a, i=i, w=w: (1 - w) * a[i] + w * a[i + 1]  # noqa: E731
-                stab = lerp(dn_db[:, j])
-                if not np.isfinite(stab):
-                    stab = (n1 - n0) / (beta[i + 1] - beta[i])
-                points.append(
-                    TrimPoint(
-                        steer=float(steer[j]),
-                        beta=float(lerp(beta)),
-                        lateral_accel=float(lerp(ay[:, j])),
-                        stability=float(stab),
-                        control=float(lerp(dn_dd[:, j])),
-                    )
-                )
+    for i, j, w in zip(rows.tolist(), cols.tolist(), weights.tolist(), strict=True):
+        stab = lerp(dn_db[:, j], i, w)
+        if not np.isfinite(stab):
+            stab = float((yaw_moment[i + 1, j] - yaw_moment[i, j]) / (beta[i + 1] - beta[i]))
+        points.append(
+            TrimPoint(
+                steer=float(steer[j]),
+                beta=lerp(beta, i, w),
+                lateral_accel=lerp(ay[:, j], i, w),
+                stability=stab,
+                control=lerp(dn_dd[:, j], i, w),
+            )
+        )
     return points
 
 
