@@ -595,12 +595,11 @@ def _final_checks(
         return (stepped.wheel_torque - base.wheel_torque) / hk
 
     # At the solution the last Newton evaluation's tyre partials give the slope (no tyre call,
-    # and only the wheels' own terms: VehicleModel.slip_response).
+    # and only the wheels' own terms: VehicleModel.slip_response), from its own torques.
     last = sol.evaluation
     if last is not None and last.tyre is not None:
-        kappa = sol.x[:, KAPPA]
-        held = model.slip_response(last, inputs, kappa)[3]
-        slope = (model.slip_response(last, inputs, kappa + hk)[3] - held) / hk
+        stepped = model.slip_response(last, inputs, sol.x[:, KAPPA] + hk)[3]
+        slope = (stepped - last.wheel_torque) / hk
     else:
         slope = torque_slope(sol.x)
     loaded = ev.loads.fz > 0.0
