@@ -1,7 +1,9 @@
 """The `cornerlab` console script (SPEC §7).
 
 Each sub-command lives in its own module with a `register(subparsers)` function; a command
-reports bad input as one line naming the field and exits with status 2.
+reports bad input as one line naming the field and exits with status 2. `main` registers only
+the module of the command it is given (`COMMANDS`), so `cornerlab ymd` does not import and
+build the other eight; help and bad command names get the whole parser.
 """
 
 from __future__ import annotations
@@ -26,19 +28,42 @@ COMMAND_MODULES = (
     "lap",
 )
 
+COMMANDS = {
+    "validate": "validate",
+    "tyre": "tyre",
+    "ymd": "solve",
+    "solve": "solve",
+    "serve": "serve",
+    "token": "token",
+    "gg": "analysis",
+    "wt": "analysis",
+    "handling": "analysis",
+    "telemetry": "analysis",
+    "sweep": "sweep",
+    "study": "study",
+    "optimise": "study",
+    "track": "lap",
+    "lap": "lap",
+}
+"""The module under cornerlab.cli that registers each command."""
 
-def build_parser() -> argparse.ArgumentParser:
+
+def build_parser(modules: Sequence[str] = COMMAND_MODULES) -> argparse.ArgumentParser:
+    """The command-line parser with the commands of `modules` (default: every command)."""
     parser = argparse.ArgumentParser(
         prog="cornerlab", description="Steady-state cornering solver and setup-tuning dashboard."
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name in COMMAND_MODULES:
+    for name in modules:
         importlib.import_module(f"cornerlab.cli.{name}").register(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    # The top-level parser takes no option but -h, so a known first word is the command.
+    module = COMMANDS.get(argv[0]) if argv else None
+    parser = build_parser(COMMAND_MODULES if module is None else (module,))
     args = parser.parse_args(argv)
     try:
         return int(args.handler(args) or 0)
