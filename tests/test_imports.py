@@ -1,11 +1,13 @@
 """What the command line imports: `cornerlab ymd`, `solve` and `gg` load none of the heavy
-packages the service, the studies or `--method reference` use, and `main` builds only the
-command it runs while keeping every command's parser as the full one has it."""
+packages the service, the studies or `--method reference` use; `main` builds only the command
+it runs (each command's parser as the whole one has it) and, for a command computing in this
+process, starts numpy without OpenBLAS's thread pool."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -94,3 +96,43 @@ def test_help_and_an_unknown_command_get_the_whole_parser(
         cli.main(["ymdd"])
     assert done.value.code == 2
     assert "invalid choice: 'ymdd'" in capsys.readouterr().err
+
+
+def _threads_after(code: str, blas_threads: str | None) -> tuple[str | None, int]:
+    """OPENBLAS_NUM_THREADS and the count of OS threads after `code`, in a fresh interpreter
+    whose environment has OPENBLAS_NUM_THREADS = `blas_threads` (None: unset)."""
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    if blas_threads is not None:
+        env["OPENBLAS_NUM_THREADS"] = blas_threads
+    probe = (
+        f"import os, contextlib, io\n{code}\n"
+        "print(os.environ.get('OPENBLAS_NUM_THREADS'), len(os.listdir('/proc/self/task')))"
+    )
+    run = [sys.executable, "-c", probe]
+    done = subprocess.run(run, capture_output=True, text=True, timeout=300, env=env)
+    assert done.returncode == 0, done.stderr
+    value, threads = done.stdout.split()[-2:]
+    return (None if value == "None" else value), int(threads)
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="counts threads in /proc")
+def test_an_in_process_command_runs_numpy_on_one_thread(tmp_path: Path) -> None:
+    # Importing the command line loads no numpy: `main` chooses its threads first.
+    assert "numpy" not in loaded_after("import cornerlab.cli")
+    out = tmp_path / "ymd.json"
+    ymd = (
+        "from cornerlab.cli import main\n"
+        f"assert main(['ymd', {str(GT)!r}, '--speed-kph', '100', '--beta-deg', '1', "
+        f"'--steer-deg', '2', '--out', {str(out)!r}]) == 0"
+    )
+    # OpenBLAS starts no pool: the process has its main thread only.
+    assert _threads_after(ymd, None) == ("1", 1)
+    # A user's own setting is kept.
+    assert _threads_after(ymd, "2")[0] == "2"
+    # A command that starts a server or workers keeps numpy's default.
+    token = (
+        "from cornerlab.cli import main\n"
+        "with contextlib.suppress(SystemExit), contextlib.redirect_stdout(io.StringIO()):\n"
+        "    main(['token', '--help'])"
+    )
+    assert _threads_after(token, None)[0] is None

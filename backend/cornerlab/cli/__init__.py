@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
@@ -47,6 +48,9 @@ COMMANDS = {
 }
 """The module under cornerlab.cli that registers each command."""
 
+IN_PROCESS_MODULES = frozenset({"validate", "tyre", "solve", "analysis", "sweep", "lap"})
+"""Command modules whose work runs in this process alone (no server, no worker pool)."""
+
 
 def build_parser(modules: Sequence[str] = COMMAND_MODULES) -> argparse.ArgumentParser:
     """The command-line parser with the commands of `modules` (default: every command)."""
@@ -63,6 +67,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     # The top-level parser takes no option but -h, so a known first word is the command.
     module = COMMANDS.get(argv[0]) if argv else None
+    if module in IN_PROCESS_MODULES and "numpy" not in sys.modules:
+        # OpenBLAS starts a thread per core as numpy loads, and they spin for about 0.1 s of
+        # CPU: on a busy machine that delays the start. These commands' batched solves of
+        # small systems never use them (their results are bit-identical); a user's own
+        # setting is kept.
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     parser = build_parser(COMMAND_MODULES if module is None else (module,))
     args = parser.parse_args(argv)
     try:

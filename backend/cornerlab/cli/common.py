@@ -5,9 +5,10 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
+if TYPE_CHECKING:
+    import numpy as np
 
 
 class CliError(Exception):
@@ -16,6 +17,9 @@ class CliError(Exception):
 
 def parse_range(text: str, field: str) -> np.ndarray:
     """A value `V` or an inclusive range `start:stop:count` (`-8:8:17`) as a 1-D array."""
+    # numpy is imported by the commands, after `main` has chosen its threads.
+    import numpy as np
+
     parts = text.split(":")
     try:
         if len(parts) == 1:
@@ -37,6 +41,8 @@ def parse_range(text: str, field: str) -> np.ndarray:
 
 def parse_list(text: str, field: str) -> np.ndarray:
     """A comma-separated list of numbers (`60,100,160`)."""
+    import numpy as np
+
     try:
         values = np.array([float(v) for v in text.split(",") if v.strip()])
     except ValueError as exc:
