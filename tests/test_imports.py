@@ -13,8 +13,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from pydantic import BaseModel
 
 from cornerlab import cli
+from cornerlab.setup import schema, table_schema
 
 ROOT = Path(__file__).resolve().parents[1]
 GT = ROOT / "examples" / "setups" / "rwd-gt-car.json"
@@ -136,3 +138,60 @@ def test_an_in_process_command_runs_numpy_on_one_thread(tmp_path: Path) -> None:
         "    main(['token', '--help'])"
     )
     assert _threads_after(token, None)[0] is None
+
+
+DESCRIPTIONS = """
+import json
+from pydantic import BaseModel
+from cornerlab.setup import schema, table_schema
+print(json.dumps({
+    f"{model.__name__}.{name}": info.description
+    for module in (schema, table_schema)
+    for model in vars(module).values()
+    if isinstance(model, type) and issubclass(model, BaseModel)
+    and model.__module__ == module.__name__
+    for name, info in model.model_fields.items()
+}))
+"""
+
+
+def _descriptions(cache: Path, *, parse: bool) -> dict[str, str | None]:
+    """The setup models' field descriptions in a fresh interpreter caching byte code in
+    `cache`; `parse` False makes parsing source fail (the docstrings must come cached)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = str(cache)
+    code = DESCRIPTIONS if parse else "import ast\nast.parse = None\n" + DESCRIPTIONS
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=300, env=env
+    )
+    assert done.returncode == 0, done.stderr
+    out: dict[str, str | None] = json.loads(done.stdout.strip().splitlines()[-1])
+    return out
+
+
+def test_the_setup_docstrings_cache_gives_the_parsed_descriptions(tmp_path: Path) -> None:
+    parsed = _descriptions(tmp_path, parse=True)
+    # As this process has them (pytest writes no byte code: parsed here too).
+    here = {
+        f"{model.__name__}.{name}": info.description
+        for module in (schema, table_schema)
+        for model in vars(module).values()
+        if isinstance(model, type)
+        and issubclass(model, BaseModel)
+        and model.__module__ == module.__name__
+        for name, info in model.model_fields.items()
+    }
+    assert parsed == here and parsed["Mass.cg_to_front_axle_m"]
+    files = sorted(tmp_path.rglob("*.docstrings.json"))
+    assert [f.name.split(".")[0] for f in files] == ["schema", "table_schema"]
+    # From the cache alone: the same descriptions.
+    assert _descriptions(tmp_path, parse=False) == parsed
+    # A cache of another source or unreadable is not used, and is written anew.
+    body = json.loads(files[0].read_text())
+    body["source_sha256"] = "0" * 64
+    files[0].write_text(json.dumps(body))
+    files[1].write_text("{not json")
+    with pytest.raises(AssertionError, match="NoneType"):
+        _descriptions(tmp_path, parse=False)
+    assert _descriptions(tmp_path, parse=True) == parsed
+    assert _descriptions(tmp_path, parse=False) == parsed

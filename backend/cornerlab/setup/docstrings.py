@@ -6,20 +6,33 @@ and parsing the class's source block on every class creation; for the setup sche
 a quarter of its build, paid by every command line start. Here a module's source is parsed
 once, and each model of it gets the same descriptions before its schema is first built (the
 models are declared with `defer_build=True`).
+
+Parsing a module still costs ~7 ms, so what it yields is kept beside the module's byte code
+(where Python caches it, `importlib.util.cache_from_source`), keyed by the source's hash:
+a changed source is parsed again, and where the cache cannot be written it is parsed each time.
 """
 
 from __future__ import annotations
 
 import ast
+import hashlib
+import importlib.util
 import inspect
+import json
+import os
 import sys
+from pathlib import Path
+from typing import Any
 
 from pydantic import BaseModel
 
+ClassDocs = dict[str, tuple[set[str], dict[str, str]]]
+"""Per top-level class: its annotated attribute names and their docstrings."""
 
-def _class_docstrings(tree: ast.Module) -> dict[str, tuple[set[str], dict[str, str]]]:
+
+def _class_docstrings(tree: ast.Module) -> ClassDocs:
     """Per top-level class: its annotated attribute names and their docstrings."""
-    out: dict[str, tuple[set[str], dict[str, str]]] = {}
+    out: ClassDocs = {}
     for node in tree.body:
         if not isinstance(node, ast.ClassDef):
             continue
@@ -43,13 +56,61 @@ def _class_docstrings(tree: ast.Module) -> dict[str, tuple[set[str], dict[str, s
     return out
 
 
+def _cache_path(source_file: str) -> Path | None:
+    try:
+        return Path(importlib.util.cache_from_source(source_file)).with_suffix(".docstrings.json")
+    except (NotImplementedError, ValueError):
+        return None
+
+
+def _read_cache(path: Path, key: str) -> ClassDocs | None:
+    try:
+        cached: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
+        if cached.get("source_sha256") != key:
+            return None
+        return {name: (set(names), dict(docs)) for name, (names, docs) in cached["classes"].items()}
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _write_cache(path: Path, key: str, classes: ClassDocs) -> None:
+    if sys.dont_write_bytecode:
+        return
+    body = {
+        "source_sha256": key,
+        "classes": {name: [sorted(names), docs] for name, (names, docs) in classes.items()},
+    }
+    # Written aside and renamed: a concurrent import reads the old file or the new one whole.
+    part = path.with_name(f"{path.name}.{os.getpid()}.part")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        part.write_text(json.dumps(body), encoding="utf-8")
+        os.replace(part, path)
+    except OSError:
+        part.unlink(missing_ok=True)
+
+
+def module_docstrings(module_name: str) -> ClassDocs:
+    """The attribute docstrings of the module's top-level classes, from the cache beside its
+    byte code when it was made from the same source, else parsed (and cached)."""
+    module = sys.modules[module_name]
+    source = inspect.getsource(module)
+    key = hashlib.sha256(source.encode("utf-8")).hexdigest()
+    path = _cache_path(module.__file__) if module.__file__ else None
+    classes = None if path is None else _read_cache(path, key)
+    if classes is None:
+        classes = _class_docstrings(ast.parse(source))
+        if path is not None:
+            _write_cache(path, key, classes)
+    return classes
+
+
 def describe_fields(module_name: str) -> None:
     """Give every field of the module's models without a description its attribute docstring:
     the docstring in the class that declares the field, else in the nearest base class of the
     module that declares it (an inherited field keeps its base's description)."""
     module = sys.modules[module_name]
-    tree = ast.parse(inspect.getsource(module))
-    classes = _class_docstrings(tree)
+    classes = module_docstrings(module_name)
     for value in vars(module).values():
         if not (
             isinstance(value, type)
