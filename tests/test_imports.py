@@ -1,7 +1,8 @@
 """What the command line imports: `cornerlab ymd`, `solve` and `gg` load none of the heavy
 packages the service, the studies or `--method reference` use; `main` builds only the command
 it runs (each command's parser as the whole one has it) and, for a command computing in this
-process, starts numpy without OpenBLAS's thread pool."""
+process, starts numpy without OpenBLAS's thread pool and pydantic without its plugin scan; the
+setup schema's field descriptions come from a cache of its parsed docstrings."""
 
 from __future__ import annotations
 
@@ -100,44 +101,55 @@ def test_help_and_an_unknown_command_get_the_whole_parser(
     assert "invalid choice: 'ymdd'" in capsys.readouterr().err
 
 
-def _threads_after(code: str, blas_threads: str | None) -> tuple[str | None, int]:
-    """OPENBLAS_NUM_THREADS and the count of OS threads after `code`, in a fresh interpreter
-    whose environment has OPENBLAS_NUM_THREADS = `blas_threads` (None: unset)."""
-    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
-    if blas_threads is not None:
-        env["OPENBLAS_NUM_THREADS"] = blas_threads
+START = ("OPENBLAS_NUM_THREADS", "PYDANTIC_DISABLE_PLUGINS")
+
+
+def _start_after(code: str, **given: str) -> tuple[dict[str, str], int, bool]:
+    """After `code` in a fresh interpreter whose environment has the START variables `given`
+    only: their values, the count of OS threads and whether pydantic looked for plugins."""
+    env = {k: v for k, v in os.environ.items() if k not in START}
+    env.update(given)
     probe = (
-        f"import os, contextlib, io\n{code}\n"
-        "print(os.environ.get('OPENBLAS_NUM_THREADS'), len(os.listdir('/proc/self/task')))"
+        f"import os, sys, contextlib, io, json\n{code}\n"
+        "loader = sys.modules.get('pydantic.plugin._loader')\n"
+        f"print(json.dumps([{{k: os.environ[k] for k in {START!r} if k in os.environ}}, "
+        "len(os.listdir('/proc/self/task')), getattr(loader, '_plugins', None) is not None]))"
     )
     run = [sys.executable, "-c", probe]
     done = subprocess.run(run, capture_output=True, text=True, timeout=300, env=env)
     assert done.returncode == 0, done.stderr
-    value, threads = done.stdout.split()[-2:]
-    return (None if value == "None" else value), int(threads)
+    values, threads, looked = json.loads(done.stdout.strip().splitlines()[-1])
+    return values, threads, looked
 
 
 @pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="counts threads in /proc")
-def test_an_in_process_command_runs_numpy_on_one_thread(tmp_path: Path) -> None:
-    # Importing the command line loads no numpy: `main` chooses its threads first.
-    assert "numpy" not in loaded_after("import cornerlab.cli")
+def test_an_in_process_command_starts_numpy_on_one_thread_and_no_plugin_scan(
+    tmp_path: Path,
+) -> None:
+    # Importing the command line loads neither numpy nor pydantic: `main` chooses first.
+    assert {"numpy", "pydantic"} & loaded_after("import cornerlab.cli") == set()
     out = tmp_path / "ymd.json"
     ymd = (
         "from cornerlab.cli import main\n"
         f"assert main(['ymd', {str(GT)!r}, '--speed-kph', '100', '--beta-deg', '1', "
         f"'--steer-deg', '2', '--out', {str(out)!r}]) == 0"
     )
-    # OpenBLAS starts no pool: the process has its main thread only.
-    assert _threads_after(ymd, None) == ("1", 1)
-    # A user's own setting is kept.
-    assert _threads_after(ymd, "2")[0] == "2"
-    # A command that starts a server or workers keeps numpy's default.
+    # OpenBLAS starts no pool (the process has its main thread only) and pydantic does not
+    # scan the installed distributions for plugins.
+    values, threads, looked = _start_after(ymd)
+    assert values == {"OPENBLAS_NUM_THREADS": "1", "PYDANTIC_DISABLE_PLUGINS": "__all__"}
+    assert threads == 1 and not looked
+    # A user's own settings are kept.
+    mine = {"OPENBLAS_NUM_THREADS": "2", "PYDANTIC_DISABLE_PLUGINS": "none"}
+    values, _, looked = _start_after(ymd, **mine)
+    assert values == mine and looked
+    # A command that starts a server or workers keeps numpy's and pydantic's defaults.
     token = (
         "from cornerlab.cli import main\n"
         "with contextlib.suppress(SystemExit), contextlib.redirect_stdout(io.StringIO()):\n"
         "    main(['token', '--help'])"
     )
-    assert _threads_after(token, None)[0] is None
+    assert _start_after(token)[0] == {}
 
 
 DESCRIPTIONS = """

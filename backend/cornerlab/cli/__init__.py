@@ -52,6 +52,21 @@ IN_PROCESS_MODULES = frozenset({"validate", "tyre", "solve", "analysis", "sweep"
 """Command modules whose work runs in this process alone (no server, no worker pool)."""
 
 
+def _start_light() -> None:
+    """Settings for a command that computes in this process alone, made before numpy and
+    pydantic load (a user's own setting is kept)."""
+    if "numpy" not in sys.modules:
+        # OpenBLAS starts a thread per core as numpy loads, and they spin for about 0.1 s of
+        # CPU: on a busy machine that delays the start. These commands' batched solves of
+        # small systems never use them (their results are bit-identical).
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    if "pydantic" not in sys.modules:
+        # Pydantic's first model scans the entry points of every installed distribution for
+        # its plugins (~8 ms); cornerlab uses none. A plugin installed beside it (tracing
+        # validations) is then loaded only if PYDANTIC_DISABLE_PLUGINS is set otherwise.
+        os.environ.setdefault("PYDANTIC_DISABLE_PLUGINS", "__all__")
+
+
 def build_parser(modules: Sequence[str] = COMMAND_MODULES) -> argparse.ArgumentParser:
     """The command-line parser with the commands of `modules` (default: every command)."""
     parser = argparse.ArgumentParser(
@@ -67,12 +82,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     # The top-level parser takes no option but -h, so a known first word is the command.
     module = COMMANDS.get(argv[0]) if argv else None
-    if module in IN_PROCESS_MODULES and "numpy" not in sys.modules:
-        # OpenBLAS starts a thread per core as numpy loads, and they spin for about 0.1 s of
-        # CPU: on a busy machine that delays the start. These commands' batched solves of
-        # small systems never use them (their results are bit-identical); a user's own
-        # setting is kept.
-        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    if module in IN_PROCESS_MODULES:
+        _start_light()
     parser = build_parser(COMMAND_MODULES if module is None else (module,))
     args = parser.parse_args(argv)
     try:
