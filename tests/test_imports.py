@@ -183,7 +183,7 @@ def _descriptions(cache: Path, *, parse: bool) -> dict[str, str | None]:
 
 def test_the_setup_docstrings_cache_gives_the_parsed_descriptions(tmp_path: Path) -> None:
     parsed = _descriptions(tmp_path, parse=True)
-    # As this process has them (pytest writes no byte code: parsed here too).
+    # As this process has them (tests/setup/test_docstrings.py checks them against pydantic).
     here = {
         f"{model.__name__}.{name}": info.description
         for module in (schema, table_schema)
