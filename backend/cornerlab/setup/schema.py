@@ -6,9 +6,10 @@ roll centres below the sprung CG, a differential on every driven axle, ...) name
 reject. `extra="forbid"` everywhere, so a misspelt field is reported by name.
 """
 
-from __future__ import annotations
-
-from typing import Annotated, Any, Literal
+# No `from __future__ import annotations` here: pydantic would evaluate every field's
+# annotation from its string (a compile each) as the models are created, ~5 ms of every
+# command-line start for the two schema modules.
+from typing import Annotated, Any, Literal, Self
 
 from pydantic import (
     BaseModel,
@@ -196,7 +197,7 @@ class MagicFormulaTyreSetup(BaseModel):
     (else NOMPRES) [Pa]."""
 
     @model_validator(mode="after")
-    def _positive_scaling(self) -> MagicFormulaTyreSetup:
+    def _positive_scaling(self) -> Self:
         raise_errors(
             "MagicFormulaTyreSetup",
             [
@@ -208,7 +209,7 @@ class MagicFormulaTyreSetup(BaseModel):
         return self
 
     @model_validator(mode="after")
-    def _one_source(self) -> MagicFormulaTyreSetup:
+    def _one_source(self) -> Self:
         if (self.tir_file is None) == (self.tir_sha256 is None):
             given = "both were given" if self.tir_file is not None else "neither was given"
             raise_errors(
@@ -279,7 +280,7 @@ class PowertrainSetup(BaseModel):
     the differentials whenever u < 0; it lets the LSD's coast ramp act [N m]."""
 
     @model_validator(mode="after")
-    def _share_matches_layout(self) -> PowertrainSetup:
+    def _share_matches_layout(self) -> Self:
         fixed = {"RWD": 0.0, "FWD": 1.0}.get(self.layout)
         share = self.awd_front_share
         if fixed is None and share is None:
@@ -367,7 +368,7 @@ class Setup(BaseModel):
         return _schema_version_is_1(value)
 
     @model_validator(mode="after")
-    def _cross_checks(self) -> Setup:
+    def _cross_checks(self) -> Self:
         errors = [
             *self._mass_errors(),
             *self._roll_centre_errors(),

@@ -7,11 +7,12 @@ and roll-centre tables describe the change from the static position: they read 0
 static values stay in the scalar fields. The aero map holds absolute coefficients.
 """
 
-from __future__ import annotations
-
+# No `from __future__ import annotations` here: pydantic would evaluate every field's
+# annotation from its string (a compile each) as the models are created, ~5 ms of every
+# command-line start for the two schema modules.
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, ClassVar, Literal, TypeVar
+from typing import Annotated, Any, ClassVar, Literal, Self, TypeVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, model_validator
@@ -121,7 +122,7 @@ class TableModel(BaseModel):
         }
 
     @model_validator(mode="after")
-    def _check_structure(self) -> TableModel:
+    def _check_structure(self) -> Self:
         errors: list[Problem] = []
         axes = []
         for name in self.axis_names:
@@ -259,7 +260,7 @@ class TableModel(BaseModel):
         return table_to_csv(self.table_data())
 
     @classmethod
-    def from_csv(cls, text: str, *, source: str = "table") -> TableModel:
+    def from_csv(cls, text: str, *, source: str = "table") -> Self:
         """A validated table from CSV text (the inverse of `to_csv`)."""
         return cls.model_validate(cls.csv_to_dict(table_from_csv(text, source=source), source))
 
@@ -429,7 +430,7 @@ class FrontAxleTables(AxleTablesBase):
     toe_right: FrontToeTable | None = None
 
     @model_validator(mode="after")
-    def _right_needs_left(self) -> FrontAxleTables:
+    def _right_needs_left(self) -> Self:
         raise_errors(
             "FrontAxleTables",
             [
