@@ -14,11 +14,17 @@ smaller arrays. Two ways of damping a step:
   points (so a system whose evaluation also yields its Jacobian pays nothing for it). A point
   whose step falls below `min_fraction`, or whose step is not finite, is given up.
 
+A line search may also be given a `restart`: when points leave, it may start some of them again
+(other unknowns, another system state) in the same iteration; each start is a run of its own
+(iterations, stall window and status counted afresh), but the points iterate with the others, so
+a second run costs no fixed cost of its own.
+
 Every point reports a `Status`; a failed point never raises.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
 from typing import Any, Generic, Literal, Protocol, TypeVar
@@ -66,6 +72,14 @@ class Step:
     context: Any = None
 
 
+Restart = Callable[
+    [np.ndarray, np.ndarray, np.ndarray, E, np.ndarray], tuple[np.ndarray, np.ndarray, E]
+]
+"""restart(index, x, converged, evaluation, rows) of the points `index` that leave (their
+unknowns x, whether they converged, their rows `rows` of the evaluation) -> (positions among
+them that start again, their new unknowns, the system's evaluation there)."""
+
+
 class NewtonSystem(Protocol[E]):
     """A nonlinear system of many independent points."""
 
@@ -111,6 +125,7 @@ def newton(
     min_fraction: float = 1.0 / 64.0,
     active_set: bool = True,
     batch_rows: int = 0,
+    restart: Restart[E] | None = None,
 ) -> NewtonResult[E]:
     """Solve the system for every point of x0 (m, n) at once.
 
@@ -130,7 +145,11 @@ def newton(
         should keep refining with the others).
     batch_rows : Line search: when the points still halving times the trials they have left
         are at most this many rows, those trials are one evaluation (0: one per halving).
+    restart : Line search (with `active_set`): points to start again as they leave (see
+        `Restart`); a point's result is that of its last run.
     """
+    if restart is not None and not (damping == "line_search" and active_set):
+        raise ValueError("restart needs the line search on an active set")
     if damping == "line_search":
         return _line_search(
             system,
@@ -142,6 +161,7 @@ def newton(
             stall_reduction,
             active_set,
             batch_rows,
+            restart,
         )
     return _retry(
         system, x0, tolerance, max_iterations, stall_window, stall_reduction, min_fraction
@@ -170,6 +190,7 @@ def _line_search(
     stall_reduction: float,
     active_set: bool,
     batch_rows: int,
+    restart: Restart[E] | None,
 ) -> NewtonResult[E]:
     m = x0.shape[0]
     x = x0.copy()
@@ -179,36 +200,64 @@ def _line_search(
     window = stall_window or 1
     history = np.full((m, window), np.inf)
     stalled = np.zeros(m, dtype=bool)
+    start = np.zeros(m, dtype=int)
+    """The iteration at which each point's current run began (later than 0 once restarted)."""
     active = np.arange(m)
     ev: E | None = None
     ev_norm: np.ndarray | None = None
     final: E | None = None
-    for it in range(max_iterations + 1):
-        if active.size == 0:
-            break
+    it = -1
+    while active.size:
+        it += 1
         if ev is None:
             ev = system.evaluate(x[active], active, None)
         # The line search measured its trials already (a norm is per point): not again.
         norm = system.norm(ev) if ev_norm is None else ev_norm
-        residual[active] = norm
-        iterations[active] = it
-        done = norm < tolerance
-        if active_set:
-            converged[active[done]] = True
-        else:
-            converged[active] = done
-        keep = ~done
-        if stall_window is not None:
-            oldest = history[active, it % window]
-            # A residual that is not finite did not shrink either (NaN compares false): such a
-            # point would otherwise run all its iterations and halvings to end NaN anyway.
-            stuck = (
-                ~done & (it >= window) & ((norm > oldest / stall_reduction) | ~np.isfinite(norm))
+        while True:
+            local = it - start[active] if restart is not None else it
+            residual[active] = norm
+            iterations[active] = local
+            done = norm < tolerance
+            if active_set:
+                converged[active[done]] = True
+            else:
+                converged[active] = done
+            keep = ~done & (local < max_iterations)
+            if stall_window is not None:
+                slot = local % window
+                oldest = history[active, slot]
+                # A residual that is not finite did not shrink either (NaN compares false): such
+                # a point would otherwise run all its iterations and halvings to end NaN anyway.
+                stuck = (
+                    ~done
+                    & (local >= window)
+                    & ((norm > oldest / stall_reduction) | ~np.isfinite(norm))
+                )
+                stalled[active[stuck]] = True
+                keep &= ~stuck
+            if restart is None or np.all(keep):
+                break
+            out = np.flatnonzero(~keep)
+            again, x_again, ev_again = restart(
+                active[out], x[active[out]], converged[active[out]], ev, out
             )
-            stalled[active[stuck]] = True
-            history[active, it % window] = norm
-            keep &= ~stuck
-        if it == max_iterations or not np.any(keep):
+            if again.size == 0:
+                break
+            # A new run from the restarted points' own evaluation, checked as its iteration 0.
+            rows = out[again]
+            points = active[rows]
+            converged[points] = False
+            stalled[points] = False
+            history[points] = np.inf
+            start[points] = it
+            x[points] = x_again
+            ev = records.scatter(ev, rows, ev_again)
+            norm = norm.copy()
+            norm[rows] = system.norm(ev_again)
+        if stall_window is not None:
+            # Once the restarts are settled: a restarted point's window starts with this norm.
+            history[active, slot] = norm
+        if not np.any(keep):
             final = _store(final, m, active, ev)
             break
         if not active_set:

@@ -14,14 +14,17 @@ The reference path solves the same residuals one point at a time with MINPACK's 
 
 Limited-slip differentials follow the paper's two stages: solve with the axle locked; where the
 locked torque difference exceeds the locking limit, solve again with the clutch slipping at the
-limit, in the direction of the locked torque difference.
+limit, in the direction of the locked torque difference. The fast path runs the second stage
+inside the first stage's Newton call (`OperatingPointSystem.restart`): a point switches state as
+it converges and iterates on with the others.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -101,6 +104,9 @@ class RawSolution:
     evaluation: Evaluation | None = None
     """The equations evaluated at `x` for every point (without moments), when the method
     produced one; saves re-solving the chassis afterwards."""
+    second_stage: np.ndarray | None = None
+    """True where a converged locked point went on to the LSD second stage within the same run
+    (`newton(lsd_stages=True)`): its result is that stage's."""
 
 
 def _norm(res: np.ndarray) -> np.ndarray:
@@ -276,9 +282,77 @@ class OperatingPointSystem:
     def __init__(self, model: VehicleModel, inputs: PointInputs, state: np.ndarray) -> None:
         self.model = model
         self.inputs = inputs
-        self.state = state
+        self.state = state.copy()
+        """Differential states (M, 2); the LSD second stage switches them (`restart`)."""
         self.limits = _step_limits(model, inputs)
         self._all = np.arange(state.shape[0])
+        self.stage = np.zeros(state.shape[0], dtype=int)
+        """Per point: 0 locked, 1 slipping from the locked solution, 2 slipping from free
+        rolling wheels (`restart`)."""
+        self.locked_x = np.empty((state.shape[0], N_UNKNOWNS))
+        """The locked solution of the points in the second stage."""
+
+    def restart(
+        self,
+        index: np.ndarray,
+        x: np.ndarray,
+        converged: np.ndarray,
+        evaluation: Evaluation,
+        rows: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, Evaluation]:
+        """The LSD second stage of the points `index` leaving the Newton iteration (a
+        `cornerlab.newton.Restart`), as `solve_flat` runs it after the first stage.
+
+        A converged locked point whose torque difference exceeds the locking limit starts again
+        from its solution with the clutch slipping; its evaluation there is the locked one with
+        the residuals of the new state (the state moves no force). A slipping solution that
+        failed or has a wheel whose torque falls with its slip starts again from the locked
+        solution with free-rolling wheels.
+        """
+        model = self.model
+        stage = self.stage[index]
+        # Only the rows that the checks read are taken (most leaving points are done).
+        switch = np.zeros(index.size, dtype=bool)
+        first = np.flatnonzero(converged & (stage == 0))
+        if first.size:
+            at = rows[first]
+            drive = _TorqueRows(
+                evaluation.wheel_torque[at], evaluation.drive_front[at], evaluation.drive_rear[at]
+            )
+            new_state, over = _lsd_violations(model, drive, self.state[index[first]])
+            switch[first[over]] = True
+            self.state[index[first[over]]] = new_state[over]
+        retry = np.zeros(index.size, dtype=bool)
+        second = np.flatnonzero(stage == 1)
+        if second.size:
+            at = rows[second]
+            tyre = evaluation.tyre
+            falling = (
+                np.ones(second.size, dtype=bool)
+                if tyre is None
+                else _falling(model, evaluation.loads.fz[at], tyre.partials[at])
+            )
+            retry[second] = ~converged[second] | falling
+        parts: list[Evaluation] = []
+        if np.any(switch):
+            points = index[switch]
+            self.stage[points] = 1
+            self.locked_x[points] = x[switch]
+            start_ev = records.take(evaluation, rows[switch])
+            parts.append(
+                _with_state(model, start_ev, self.inputs.speed[points], self.state[points])
+            )
+        if np.any(retry):
+            points = index[retry]
+            self.stage[points] = 2
+            start = _free_rolling(self.locked_x[points])
+            parts.append(self.evaluate(start, points, None))
+        again = np.concatenate([np.flatnonzero(switch), np.flatnonzero(retry)])
+        if again.size == 0:
+            return again, x[again], evaluation
+        x_again = np.concatenate([x[switch], _free_rolling(self.locked_x[index[retry]])])
+        ev_again = parts[0] if len(parts) == 1 else records.concat(parts)
+        return again, x_again, ev_again
 
     def evaluate(
         self, x: np.ndarray, index: np.ndarray, near: Near[Evaluation] | None
@@ -316,11 +390,16 @@ def newton(
     *,
     tol: float = TOLERANCE,
     max_iter: int = MAX_ITER,
+    lsd_stages: bool = False,
 ) -> RawSolution:
     """Damped Newton iteration on all points at once (flat inputs): line search of up to six
-    halvings, stalled where the residual did not shrink tenfold in STALL_WINDOW iterations."""
+    halvings, stalled where the residual did not shrink tenfold in STALL_WINDOW iterations.
+    `lsd_stages` runs the LSD second stage in the same iteration
+    (`OperatingPointSystem.restart`)."""
+    system = OperatingPointSystem(model, inputs, state)
+    lsd = lsd_stages and any(_is_lsd(model, axle) for axle in range(2))
     result = solve_newton(
-        OperatingPointSystem(model, inputs, state),
+        system,
         x0,
         tolerance=tol,
         max_iterations=max_iter,
@@ -329,15 +408,17 @@ def newton(
         stall_window=STALL_WINDOW,
         stall_reduction=10.0,
         batch_rows=BATCH_ROWS,
+        restart=system.restart if lsd else None,
     )
     return RawSolution(
         result.x,
-        state.copy(),
+        system.state,
         result.converged,
         result.status,
         result.iterations,
         result.residual,
         evaluation=result.evaluation,
+        second_stage=system.stage > 0 if lsd else None,
     )
 
 
@@ -417,15 +498,53 @@ def model_states(model: VehicleModel) -> np.ndarray:
     )
 
 
+def _is_lsd(model: VehicleModel, axle: int) -> bool:
+    diff = model.diffs[axle]
+    return diff is not None and diff.type == "lsd" and bool(model.driven[axle])
+
+
+@dataclass
+class _TorqueRows:
+    """What the LSD check reads of an evaluation (so only these rows are taken)."""
+
+    wheel_torque: np.ndarray
+    drive_front: np.ndarray
+    drive_rear: np.ndarray
+
+
+def _with_state(
+    model: VehicleModel, ev: Evaluation, speed: np.ndarray, state: np.ndarray
+) -> Evaluation:
+    """Evaluation `ev` (at CG speeds `speed` [m/s]) under other differential states (M, 2):
+    only the residuals change (the state enters the wheel equations alone), as
+    `VehicleModel.evaluate` forms them."""
+    residual = model.residuals(
+        ev.f_perp,
+        ev.f_tan,
+        ev.fy,
+        ev.wheel_torque,
+        ev.omega,
+        ev.yaw_rate,
+        ev.tangential_accel,
+        ev.lateral_moment,
+        ev.drag,
+        speed,
+        ev.drive_front,
+        ev.drive_rear,
+        state,
+    )
+    return dataclasses.replace(ev, residual=residual)
+
+
 def _lsd_violations(
-    model: VehicleModel, ev: Evaluation, state: np.ndarray
+    model: VehicleModel, ev: Evaluation | _TorqueRows, state: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """New differential states for locked LSD axles whose torque difference exceeds the limit."""
     new_state = state.copy()
     changed = np.zeros(state.shape[0], dtype=bool)
     for axle, drive in enumerate((ev.drive_front, ev.drive_rear)):
         diff = model.diffs[axle]
-        if diff is None or diff.type != "lsd" or not model.driven[axle]:
+        if diff is None or not _is_lsd(model, axle):
             continue
         i, j = 2 * axle, 2 * axle + 1
         dt = ev.wheel_torque[:, i] - ev.wheel_torque[:, j]
@@ -442,8 +561,12 @@ _FIELDS = ("x", "diff_state", "converged", "status", "iterations", "residual")
 
 
 def _merge(sol: RawSolution, idx: np.ndarray, part: RawSolution, *, only_converged: bool) -> None:
-    """Copy the points of `part` (solved at indices `idx`) into `sol`."""
+    """Copy the points of `part` (solved at indices `idx`) into `sol`: all, or only those that
+    converged, a point whose locked solution went on to the LSD second stage counting as
+    converged (that stage's result replaces the locked one whatever its outcome)."""
     keep = part.converged if only_converged else np.ones(idx.size, dtype=bool)
+    if only_converged and part.second_stage is not None:
+        keep = keep | part.second_stage
     for name in _FIELDS:
         getattr(sol, name)[idx[keep]] = getattr(part, name)[keep]
     if sol.evaluation is not None and part.evaluation is not None:
@@ -460,10 +583,15 @@ def _falling_torque(model: VehicleModel, ev: Evaluation | None, m: int) -> np.nd
     order from the tyre partials: dFx/dkappa R_l - dMy/dkappa <= 0); all True without them."""
     if ev is None or ev.tyre is None:
         return np.ones(m, dtype=bool)
+    return _falling(model, ev.loads.fz, ev.tyre.partials)
+
+
+def _falling(model: VehicleModel, fz: np.ndarray, partials: np.ndarray) -> np.ndarray:
+    """`_falling_torque` from the wheel loads (M, 4) [N] and the tyre partials (M, 4, 4, 3)
+    (`TyreLinearisation.partials`)."""
     kt = model.vehicle.tyres.vertical_stiffness
-    fz = ev.loads.fz
     r_loaded = np.maximum(model.radius - fz / kt, 0.5 * model.radius)
-    d_kappa = ev.tyre.partials[:, :, 1, :]
+    d_kappa = partials[:, :, 1, :]
     slope = d_kappa[..., 0] * r_loaded - d_kappa[..., 2]
     return np.any((fz > 0.0) & ~(slope > 0.0), axis=1)
 
@@ -481,7 +609,9 @@ def solve_flat(
 
     Stages: (1) every point from the kinematic guess with LSDs locked; (2) unconverged points
     again from a yaw-rate scan; (3) LSD second stage where the locked torque difference exceeds
-    the locking limit; (4) for LSD points that found no locked equilibrium at all, the two
+    the locking limit (the fast path within the Newton calls of (1) and (2), as each point
+    converges: the same steps without a call's fixed cost of its own); (4) for LSD points that
+    found no locked equilibrium at all, the two
     slipping states. `restarts=False` skips (2) and (4), which have nothing to find on the
     straight line (beta = steer = 0: r = 0 is the kinematic guess, no torque difference).
     """
@@ -489,14 +619,26 @@ def solve_flat(
     x0 = model.initial_guess(inputs)
     state = np.zeros((m, 2), dtype=int) + model_states(model)
     run = newton if method == "fast" else reference
-    sol = run(model, inputs, x0, state)
-    if restarts and not np.all(sol.converged):
-        idx = np.flatnonzero(~sol.converged)
+
+    def first_stage(sub: PointInputs, start: np.ndarray, st: np.ndarray) -> RawSolution:
+        # The fast path takes its LSD second stage in the same Newton call (stage (3) below
+        # then finds no locked point over its limit); a point that went on to it is not
+        # restarted in (2).
+        if method == "fast":
+            return newton(model, sub, start, st, lsd_stages=True)
+        return reference(model, sub, start, st)
+
+    sol = first_stage(inputs, x0, state)
+    unsolved = ~sol.converged
+    if sol.second_stage is not None:
+        unsolved &= ~sol.second_stage
+    if restarts and np.any(unsolved):
+        idx = np.flatnonzero(unsolved)
         sub = records.take(inputs, idx)
         _merge(
             sol,
             idx,
-            run(model, sub, scan_yaw_rate(model, sub, x0[idx]), state[idx]),
+            first_stage(sub, scan_yaw_rate(model, sub, x0[idx]), state[idx]),
             only_converged=True,
         )
     ev = sol.evaluation or model.evaluate(sol.x, inputs, sol.diff_state)
@@ -568,6 +710,13 @@ def _explain_failures(sol: RawSolution, ev: Evaluation) -> None:
     sol.status[failed & wheel_rows] = WHEEL_SPIN
 
 
+def _cache_rows(cache: tuple[Any, ...], rows: np.ndarray) -> tuple[Any, ...]:
+    """The rows `rows` of `Evaluation.same_accelerations` (arrays and the loads record)."""
+    return tuple(
+        item[rows] if isinstance(item, np.ndarray) else records.take(item, rows) for item in cache
+    )
+
+
 def _final_checks(
     model: VehicleModel, inputs: PointInputs, sol: RawSolution, ev: Evaluation
 ) -> None:
@@ -588,11 +737,19 @@ def _final_checks(
     cache = ev.same_accelerations
 
     def torque_slope(x: np.ndarray) -> np.ndarray:
-        base = model.evaluate(x, inputs, sol.diff_state, cached=cache)
+        # The base and the stepped slip ratios as two blocks of rows of one call (one call's
+        # fixed cost), both at the solution's loads and kinematics.
+        m = x.shape[0]
         xp = x.copy()
         xp[:, KAPPA] += hk
-        stepped = model.evaluate(xp, inputs, sol.diff_state, cached=cache)
-        return (stepped.wheel_torque - base.wheel_torque) / hk
+        rows = np.tile(np.arange(m), 2)
+        both = model.evaluate(
+            np.concatenate([x, xp]),
+            records.take(inputs, rows),
+            sol.diff_state[rows],
+            cached=_cache_rows(cache, rows),
+        )
+        return (both.wheel_torque[m:] - both.wheel_torque[:m]) / hk
 
     # At the solution the last Newton evaluation's tyre partials give the slope (no tyre call,
     # and only the wheels' own terms: VehicleModel.slip_response), from its own torques.
