@@ -76,8 +76,9 @@ Restart = Callable[
     [np.ndarray, np.ndarray, np.ndarray, E, np.ndarray], tuple[np.ndarray, np.ndarray, E]
 ]
 """restart(index, x, converged, evaluation, rows) of the points `index` that leave (their
-unknowns x, whether they converged, their rows `rows` of the evaluation) -> (positions among
-them that start again, their new unknowns, the system's evaluation there)."""
+unknowns x, whether they converged, their rows `rows` of the evaluation of the active points)
+-> (positions among them that start again, their new unknowns, and the evaluation with those
+rows replaced by the system's evaluation at the new unknowns; never written to in place)."""
 
 
 class NewtonSystem(Protocol[E]):
@@ -251,9 +252,8 @@ def _line_search(
             history[points] = np.inf
             start[points] = it
             x[points] = x_again
-            ev = records.scatter(ev, rows, ev_again)
-            norm = norm.copy()
-            norm[rows] = system.norm(ev_again)
+            ev = ev_again
+            norm = system.norm(ev)
         if stall_window is not None:
             # Once the restarts are settled: a restarted point's window starts with this norm.
             history[active, slot] = norm

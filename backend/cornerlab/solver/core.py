@@ -333,26 +333,29 @@ class OperatingPointSystem:
                 else _falling(model, evaluation.loads.fz[at], tyre.partials[at])
             )
             retry[second] = ~converged[second] | falling
-        parts: list[Evaluation] = []
+        again = np.concatenate([np.flatnonzero(switch), np.flatnonzero(retry)])
+        if again.size == 0:
+            return again, x[again], evaluation
         if np.any(switch):
             points = index[switch]
             self.stage[points] = 1
             self.locked_x[points] = x[switch]
-            start_ev = records.take(evaluation, rows[switch])
-            parts.append(
-                _with_state(model, start_ev, self.inputs.speed[points], self.state[points])
+            # Only the residuals of the switched rows change: the other arrays are shared.
+            at = rows[switch]
+            residual = evaluation.residual.copy()
+            residual[at] = _state_residuals(
+                model, evaluation, at, self.inputs.speed[points], self.state[points]
             )
+            evaluation = dataclasses.replace(evaluation, residual=residual)
+        x_again = np.concatenate([x[switch], _free_rolling(self.locked_x[index[retry]])])
         if np.any(retry):
             points = index[retry]
             self.stage[points] = 2
-            start = _free_rolling(self.locked_x[points])
-            parts.append(self.evaluate(start, points, None))
-        again = np.concatenate([np.flatnonzero(switch), np.flatnonzero(retry)])
-        if again.size == 0:
-            return again, x[again], evaluation
-        x_again = np.concatenate([x[switch], _free_rolling(self.locked_x[index[retry]])])
-        ev_again = parts[0] if len(parts) == 1 else records.concat(parts)
-        return again, x_again, ev_again
+            start = x_again[np.count_nonzero(switch) :]
+            evaluation = records.scatter(
+                evaluation, rows[retry], self.evaluate(start, points, None)
+            )
+        return again, x_again, evaluation
 
     def evaluate(
         self, x: np.ndarray, index: np.ndarray, near: Near[Evaluation] | None
@@ -512,28 +515,27 @@ class _TorqueRows:
     drive_rear: np.ndarray
 
 
-def _with_state(
-    model: VehicleModel, ev: Evaluation, speed: np.ndarray, state: np.ndarray
-) -> Evaluation:
-    """Evaluation `ev` (at CG speeds `speed` [m/s]) under other differential states (M, 2):
-    only the residuals change (the state enters the wheel equations alone), as
-    `VehicleModel.evaluate` forms them."""
-    residual = model.residuals(
-        ev.f_perp,
-        ev.f_tan,
-        ev.fy,
-        ev.wheel_torque,
-        ev.omega,
-        ev.yaw_rate,
-        ev.tangential_accel,
-        ev.lateral_moment,
-        ev.drag,
+def _state_residuals(
+    model: VehicleModel, ev: Evaluation, rows: np.ndarray, speed: np.ndarray, state: np.ndarray
+) -> np.ndarray:
+    """The residuals of the rows `rows` of evaluation `ev` (at CG speeds `speed` [m/s]) under
+    other differential states (k, 2), as `VehicleModel.evaluate` forms them: the state enters
+    the wheel equations alone (it moves no force)."""
+    return model.residuals(
+        ev.f_perp[rows],
+        ev.f_tan[rows],
+        ev.fy[rows],
+        ev.wheel_torque[rows],
+        ev.omega[rows],
+        ev.yaw_rate[rows],
+        ev.tangential_accel[rows],
+        ev.lateral_moment[rows],
+        ev.drag[rows],
         speed,
-        ev.drive_front,
-        ev.drive_rear,
+        ev.drive_front[rows],
+        ev.drive_rear[rows],
         state,
     )
-    return dataclasses.replace(ev, residual=residual)
 
 
 def _lsd_violations(
@@ -737,11 +739,16 @@ def _final_checks(
     cache = ev.same_accelerations
 
     def torque_slope(x: np.ndarray) -> np.ndarray:
-        # The base and the stepped slip ratios as two blocks of rows of one call (one call's
-        # fixed cost), both at the solution's loads and kinematics.
         m = x.shape[0]
         xp = x.copy()
         xp[:, KAPPA] += hk
+        if 2 * m > BATCH_ROWS:
+            base = model.evaluate(x, inputs, sol.diff_state, cached=cache)
+            stepped = model.evaluate(xp, inputs, sol.diff_state, cached=cache)
+            return (stepped.wheel_torque - base.wheel_torque) / hk
+        # Few points: the base and the stepped slip ratios as two blocks of rows of one call
+        # (one call's fixed cost), both at the solution's loads and kinematics. Not for many:
+        # a call's cost per row grows once its arrays outgrow the processor's caches.
         rows = np.tile(np.arange(m), 2)
         both = model.evaluate(
             np.concatenate([x, xp]),
