@@ -24,7 +24,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 
@@ -692,12 +692,46 @@ def solve_flat(
             sub = records.take(inputs, idx)
             part = run(model, sub, _free_rolling(scan_yaw_rate(model, sub, x0[idx])), st)
             _merge(sol, idx, part, only_converged=True)
-    # The Newton evaluations sit at the solution already: only the moments are still needed.
-    reuse = None if sol.evaluation is None else sol.evaluation.same_accelerations
-    final = model.evaluate(sol.x, inputs, sol.diff_state, moments=True, cached=reuse)
+    final, free_slope = _final_evaluation(model, inputs, sol)
     _explain_failures(sol, final)
-    _final_checks(model, inputs, sol, final)
+    _final_checks(model, inputs, sol, final, free_slope)
     return sol, final
+
+
+SLIP_STEP = 1e-6
+"""Slip-ratio step of the final checks' torque slopes [-]."""
+
+
+def _final_evaluation(
+    model: VehicleModel, inputs: PointInputs, sol: RawSolution
+) -> tuple[Evaluation, np.ndarray]:
+    """The evaluation at the solution with the aligning moments, and each wheel torque's slope
+    with its slip at free rolling (kappa = 0 and SLIP_STEP at the solution's loads, kinematics
+    and slip angles) [N m].
+
+    The Newton's last evaluation sits at the solution already: only the tyres are evaluated
+    again (`VehicleModel.tyre_response`), with moments at the solution and without at the two
+    free-rolling slips, these in one call for few points (two blocks of rows) and one each for
+    many (a call's cost per row grows once its arrays outgrow the processor's caches).
+    """
+    m = sol.x.shape[0]
+    last = sol.evaluation
+    if last is None:
+        # The reference path: nothing evaluated at the solution yet.
+        final = model.evaluate(sol.x, inputs, sol.diff_state, moments=True)
+    else:
+        # The Newton's forces, loads and residuals (a tyre's partials leave its forces as they
+        # are) with the moments; the partials are not needed any more.
+        mz = model.tyre_response(last, inputs, last.kappa, moments=True)[1]
+        final = dataclasses.replace(last, mz=mz, tyre=None)
+    free = np.zeros((m, 4))
+    if 2 * m <= BATCH_ROWS:
+        torque = model.tyre_response(final, inputs, np.concatenate([free, free + SLIP_STEP]))[0]
+        base, stepped = torque[:m], torque[m:]
+    else:
+        base = model.tyre_response(final, inputs, free)[0]
+        stepped = model.tyre_response(final, inputs, free + SLIP_STEP)[0]
+    return final, (stepped - base) / SLIP_STEP
 
 
 def _explain_failures(sol: RawSolution, ev: Evaluation) -> None:
@@ -712,17 +746,15 @@ def _explain_failures(sol: RawSolution, ev: Evaluation) -> None:
     sol.status[failed & wheel_rows] = WHEEL_SPIN
 
 
-def _cache_rows(cache: tuple[Any, ...], rows: np.ndarray) -> tuple[Any, ...]:
-    """The rows `rows` of `Evaluation.same_accelerations` (arrays and the loads record)."""
-    return tuple(
-        item[rows] if isinstance(item, np.ndarray) else records.take(item, rows) for item in cache
-    )
-
-
 def _final_checks(
-    model: VehicleModel, inputs: PointInputs, sol: RawSolution, ev: Evaluation
+    model: VehicleModel,
+    inputs: PointInputs,
+    sol: RawSolution,
+    ev: Evaluation,
+    free_slope: np.ndarray,
 ) -> None:
-    """Flag converged points that are not physical equilibria."""
+    """Flag converged points that are not physical equilibria (`free_slope`: each wheel
+    torque's slope with its slip at free rolling [N m], `_final_evaluation`)."""
     ok = sol.converged
     if inputs.target_accel:
         over = ok & (np.abs(ev.throttle) > 1.0 + 1e-9)
@@ -735,29 +767,7 @@ def _final_checks(
     # Past the peak means a falling torque on a tyre whose slip stiffness is positive at free
     # rolling; a tyre file whose stiffness is already negative there (e.g. PKX2 pulling Kx
     # below zero at high load) is outside its valid range: flagged, not wheel spin.
-    hk = 1e-6
-    cache = ev.same_accelerations
-
-    def torque_slope(x: np.ndarray) -> np.ndarray:
-        m = x.shape[0]
-        xp = x.copy()
-        xp[:, KAPPA] += hk
-        if 2 * m > BATCH_ROWS:
-            base = model.evaluate(x, inputs, sol.diff_state, cached=cache)
-            stepped = model.evaluate(xp, inputs, sol.diff_state, cached=cache)
-            return (stepped.wheel_torque - base.wheel_torque) / hk
-        # Few points: the base and the stepped slip ratios as two blocks of rows of one call
-        # (one call's fixed cost), both at the solution's loads and kinematics. Not for many:
-        # a call's cost per row grows once its arrays outgrow the processor's caches.
-        rows = np.tile(np.arange(m), 2)
-        both = model.evaluate(
-            np.concatenate([x, xp]),
-            records.take(inputs, rows),
-            sol.diff_state[rows],
-            cached=_cache_rows(cache, rows),
-        )
-        return (both.wheel_torque[m:] - both.wheel_torque[:m]) / hk
-
+    hk = SLIP_STEP
     # At the solution the last Newton evaluation's tyre partials give the slope (no tyre call,
     # and only the wheels' own terms: VehicleModel.slip_response), from its own torques.
     last = sol.evaluation
@@ -765,9 +775,10 @@ def _final_checks(
         stepped = model.slip_response(last, inputs, sol.x[:, KAPPA] + hk)[3]
         slope = (stepped - last.wheel_torque) / hk
     else:
-        slope = torque_slope(sol.x)
+        stepped = model.tyre_response(ev, inputs, ev.kappa + hk)[0]
+        slope = (stepped - ev.wheel_torque) / hk
     loaded = ev.loads.fz > 0.0
-    bad_tyre = loaded & (torque_slope(_free_rolling(sol.x)) <= 0.0)
+    bad_tyre = loaded & (free_slope <= 0.0)
     sol.tyre_warning = ok & np.any(bad_tyre, axis=1)
     unstable = loaded & (slope <= 0.0) & ~bad_tyre
     # A locked axle spins as one: only the pair's combined slope decides its stability.

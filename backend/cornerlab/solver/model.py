@@ -517,6 +517,30 @@ class VehicleModel:
         _, fy, f_perp, f_tan = _vehicle_forces(fxw, fyw, ct, st, cb, sb)
         return f_perp, f_tan, fy, wheel_torque, omega
 
+    def tyre_response(
+        self, ev: Evaluation, inputs: PointInputs, kappa: np.ndarray, *, moments: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Wheel torques and aligning moments Mz (k M, 4) [N m] of evaluation `ev` (M rows) with
+        the slip ratios replaced by `kappa` (k M, 4: k blocks of ev's rows), the tyres
+        evaluated; Mz zero without `moments`.
+
+        As `evaluate(cached=...)` forms them: the slip ratios move neither the loads nor the
+        kinematics nor the slip angles, so only the tyres and the wheels' own terms are formed.
+        """
+        m = ev.residual.shape[0]
+        blocks = kappa.shape[0] // m if m else 1
+
+        def tile(a: np.ndarray) -> np.ndarray:
+            return a if blocks == 1 else np.tile(a, (blocks, 1))
+
+        fz = tile(ev.loads.fz)
+        _, _, ct, st, vx, vy = self._velocity_terms(inputs, ev.yaw_rate, ev.theta)
+        vsx = tile(vx * ct + vy * st)
+        fxw, _, myw, mzw, _ = self._tyres(fz, kappa, tile(ev.alpha), tile(ev.gamma), vsx, moments)
+        torque_needed, _ = self._wheel_terms(fz, kappa, vsx, fxw, myw)
+        brake = tile(driveline.brake_torques(self.vehicle, ev.throttle))
+        return self._wheel_torque(fz, kappa, torque_needed, brake), mzw
+
     def _tyres(
         self,
         fz: np.ndarray,
