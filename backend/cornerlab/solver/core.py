@@ -311,8 +311,9 @@ class OperatingPointSystem:
         """
         model = self.model
         stage = self.stage[index]
-        # Only the rows that the checks read are taken (most leaving points are done).
-        switch = np.zeros(index.size, dtype=bool)
+        # Positions among the leaving points; only the rows the checks read are taken (most
+        # leaving points are done).
+        switch = retry = np.empty(0, dtype=int)
         first = np.flatnonzero(converged & (stage == 0))
         if first.size:
             at = rows[first]
@@ -320,9 +321,9 @@ class OperatingPointSystem:
                 evaluation.wheel_torque[at], evaluation.drive_front[at], evaluation.drive_rear[at]
             )
             new_state, over = _lsd_violations(model, drive, self.state[index[first]])
-            switch[first[over]] = True
-            self.state[index[first[over]]] = new_state[over]
-        retry = np.zeros(index.size, dtype=bool)
+            if np.any(over):
+                switch = first[over]
+                self.state[index[switch]] = new_state[over]
         second = np.flatnonzero(stage == 1)
         if second.size:
             at = rows[second]
@@ -332,11 +333,11 @@ class OperatingPointSystem:
                 if tyre is None
                 else _falling(model, evaluation.loads.fz[at], tyre.partials[at])
             )
-            retry[second] = ~converged[second] | falling
-        again = np.concatenate([np.flatnonzero(switch), np.flatnonzero(retry)])
+            retry = second[~converged[second] | falling]
+        again = np.concatenate([switch, retry])
         if again.size == 0:
             return again, x[again], evaluation
-        if np.any(switch):
+        if switch.size:
             points = index[switch]
             self.stage[points] = 1
             self.locked_x[points] = x[switch]
@@ -348,10 +349,10 @@ class OperatingPointSystem:
             )
             evaluation = dataclasses.replace(evaluation, residual=residual)
         x_again = np.concatenate([x[switch], _free_rolling(self.locked_x[index[retry]])])
-        if np.any(retry):
+        if retry.size:
             points = index[retry]
             self.stage[points] = 2
-            start = x_again[np.count_nonzero(switch) :]
+            start = x_again[switch.size :]
             evaluation = records.scatter(
                 evaluation, rows[retry], self.evaluate(start, points, None)
             )
