@@ -14,11 +14,14 @@ The reference path solves the same residuals one point at a time with MINPACK's 
 
 Limited-slip differentials follow the paper's two stages: solve with the axle locked; where the
 locked torque difference exceeds the locking limit, solve again with the clutch slipping at the
-limit, in the direction of the locked torque difference.
+limit, in the direction of the locked torque difference. The fast path runs the second stage
+inside the first stage's Newton call (`OperatingPointSystem.restart`): a point switches state as
+it converges and iterates on with the others.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from enum import IntEnum
 from typing import Literal
@@ -101,6 +104,9 @@ class RawSolution:
     evaluation: Evaluation | None = None
     """The equations evaluated at `x` for every point (without moments), when the method
     produced one; saves re-solving the chassis afterwards."""
+    second_stage: np.ndarray | None = None
+    """True where a converged locked point went on to the LSD second stage within the same run
+    (`newton(lsd_stages=True)`): its result is that stage's."""
 
 
 def _norm(res: np.ndarray) -> np.ndarray:
@@ -276,9 +282,81 @@ class OperatingPointSystem:
     def __init__(self, model: VehicleModel, inputs: PointInputs, state: np.ndarray) -> None:
         self.model = model
         self.inputs = inputs
-        self.state = state
+        self.state = state.copy()
+        """Differential states (M, 2); the LSD second stage switches them (`restart`)."""
         self.limits = _step_limits(model, inputs)
         self._all = np.arange(state.shape[0])
+        self.stage = np.zeros(state.shape[0], dtype=int)
+        """Per point: 0 locked, 1 slipping from the locked solution, 2 slipping from free
+        rolling wheels (`restart`)."""
+        self.locked_x = np.empty((state.shape[0], N_UNKNOWNS))
+        """The locked solution of the points in the second stage."""
+
+    def restart(
+        self,
+        index: np.ndarray,
+        x: np.ndarray,
+        converged: np.ndarray,
+        evaluation: Evaluation,
+        rows: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, Evaluation]:
+        """The LSD second stage of the points `index` leaving the Newton iteration (a
+        `cornerlab.newton.Restart`), as `solve_flat` runs it after the first stage.
+
+        A converged locked point whose torque difference exceeds the locking limit starts again
+        from its solution with the clutch slipping; its evaluation there is the locked one with
+        the residuals of the new state (the state moves no force). A slipping solution that
+        failed or has a wheel whose torque falls with its slip starts again from the locked
+        solution with free-rolling wheels.
+        """
+        model = self.model
+        stage = self.stage[index]
+        # Positions among the leaving points; only the rows the checks read are taken (most
+        # leaving points are done).
+        switch = retry = np.empty(0, dtype=int)
+        first = np.flatnonzero(converged & (stage == 0))
+        if first.size:
+            at = rows[first]
+            drive = _TorqueRows(
+                evaluation.wheel_torque[at], evaluation.drive_front[at], evaluation.drive_rear[at]
+            )
+            new_state, over = _lsd_violations(model, drive, self.state[index[first]])
+            if np.any(over):
+                switch = first[over]
+                self.state[index[switch]] = new_state[over]
+        second = np.flatnonzero(stage == 1)
+        if second.size:
+            at = rows[second]
+            tyre = evaluation.tyre
+            falling = (
+                np.ones(second.size, dtype=bool)
+                if tyre is None
+                else _falling(model, evaluation.loads.fz[at], tyre.partials[at])
+            )
+            retry = second[~converged[second] | falling]
+        again = np.concatenate([switch, retry])
+        if again.size == 0:
+            return again, x[again], evaluation
+        if switch.size:
+            points = index[switch]
+            self.stage[points] = 1
+            self.locked_x[points] = x[switch]
+            # Only the residuals of the switched rows change: the other arrays are shared.
+            at = rows[switch]
+            residual = evaluation.residual.copy()
+            residual[at] = _state_residuals(
+                model, evaluation, at, self.inputs.speed[points], self.state[points]
+            )
+            evaluation = dataclasses.replace(evaluation, residual=residual)
+        x_again = np.concatenate([x[switch], _free_rolling(self.locked_x[index[retry]])])
+        if retry.size:
+            points = index[retry]
+            self.stage[points] = 2
+            start = x_again[switch.size :]
+            evaluation = records.scatter(
+                evaluation, rows[retry], self.evaluate(start, points, None)
+            )
+        return again, x_again, evaluation
 
     def evaluate(
         self, x: np.ndarray, index: np.ndarray, near: Near[Evaluation] | None
@@ -316,11 +394,16 @@ def newton(
     *,
     tol: float = TOLERANCE,
     max_iter: int = MAX_ITER,
+    lsd_stages: bool = False,
 ) -> RawSolution:
     """Damped Newton iteration on all points at once (flat inputs): line search of up to six
-    halvings, stalled where the residual did not shrink tenfold in STALL_WINDOW iterations."""
+    halvings, stalled where the residual did not shrink tenfold in STALL_WINDOW iterations.
+    `lsd_stages` runs the LSD second stage in the same iteration
+    (`OperatingPointSystem.restart`)."""
+    system = OperatingPointSystem(model, inputs, state)
+    lsd = lsd_stages and any(_is_lsd(model, axle) for axle in range(2))
     result = solve_newton(
-        OperatingPointSystem(model, inputs, state),
+        system,
         x0,
         tolerance=tol,
         max_iterations=max_iter,
@@ -329,15 +412,17 @@ def newton(
         stall_window=STALL_WINDOW,
         stall_reduction=10.0,
         batch_rows=BATCH_ROWS,
+        restart=system.restart if lsd else None,
     )
     return RawSolution(
         result.x,
-        state.copy(),
+        system.state,
         result.converged,
         result.status,
         result.iterations,
         result.residual,
         evaluation=result.evaluation,
+        second_stage=system.stage > 0 if lsd else None,
     )
 
 
@@ -417,15 +502,52 @@ def model_states(model: VehicleModel) -> np.ndarray:
     )
 
 
+def _is_lsd(model: VehicleModel, axle: int) -> bool:
+    diff = model.diffs[axle]
+    return diff is not None and diff.type == "lsd" and bool(model.driven[axle])
+
+
+@dataclass
+class _TorqueRows:
+    """What the LSD check reads of an evaluation (so only these rows are taken)."""
+
+    wheel_torque: np.ndarray
+    drive_front: np.ndarray
+    drive_rear: np.ndarray
+
+
+def _state_residuals(
+    model: VehicleModel, ev: Evaluation, rows: np.ndarray, speed: np.ndarray, state: np.ndarray
+) -> np.ndarray:
+    """The residuals of the rows `rows` of evaluation `ev` (at CG speeds `speed` [m/s]) under
+    other differential states (k, 2), as `VehicleModel.evaluate` forms them: the state enters
+    the wheel equations alone (it moves no force)."""
+    return model.residuals(
+        ev.f_perp[rows],
+        ev.f_tan[rows],
+        ev.fy[rows],
+        ev.wheel_torque[rows],
+        ev.omega[rows],
+        ev.yaw_rate[rows],
+        ev.tangential_accel[rows],
+        ev.lateral_moment[rows],
+        ev.drag[rows],
+        speed,
+        ev.drive_front[rows],
+        ev.drive_rear[rows],
+        state,
+    )
+
+
 def _lsd_violations(
-    model: VehicleModel, ev: Evaluation, state: np.ndarray
+    model: VehicleModel, ev: Evaluation | _TorqueRows, state: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """New differential states for locked LSD axles whose torque difference exceeds the limit."""
     new_state = state.copy()
     changed = np.zeros(state.shape[0], dtype=bool)
     for axle, drive in enumerate((ev.drive_front, ev.drive_rear)):
         diff = model.diffs[axle]
-        if diff is None or diff.type != "lsd" or not model.driven[axle]:
+        if diff is None or not _is_lsd(model, axle):
             continue
         i, j = 2 * axle, 2 * axle + 1
         dt = ev.wheel_torque[:, i] - ev.wheel_torque[:, j]
@@ -442,8 +564,12 @@ _FIELDS = ("x", "diff_state", "converged", "status", "iterations", "residual")
 
 
 def _merge(sol: RawSolution, idx: np.ndarray, part: RawSolution, *, only_converged: bool) -> None:
-    """Copy the points of `part` (solved at indices `idx`) into `sol`."""
+    """Copy the points of `part` (solved at indices `idx`) into `sol`: all, or only those that
+    converged, a point whose locked solution went on to the LSD second stage counting as
+    converged (that stage's result replaces the locked one whatever its outcome)."""
     keep = part.converged if only_converged else np.ones(idx.size, dtype=bool)
+    if only_converged and part.second_stage is not None:
+        keep = keep | part.second_stage
     for name in _FIELDS:
         getattr(sol, name)[idx[keep]] = getattr(part, name)[keep]
     if sol.evaluation is not None and part.evaluation is not None:
@@ -460,10 +586,15 @@ def _falling_torque(model: VehicleModel, ev: Evaluation | None, m: int) -> np.nd
     order from the tyre partials: dFx/dkappa R_l - dMy/dkappa <= 0); all True without them."""
     if ev is None or ev.tyre is None:
         return np.ones(m, dtype=bool)
+    return _falling(model, ev.loads.fz, ev.tyre.partials)
+
+
+def _falling(model: VehicleModel, fz: np.ndarray, partials: np.ndarray) -> np.ndarray:
+    """`_falling_torque` from the wheel loads (M, 4) [N] and the tyre partials (M, 4, 4, 3)
+    (`TyreLinearisation.partials`)."""
     kt = model.vehicle.tyres.vertical_stiffness
-    fz = ev.loads.fz
     r_loaded = np.maximum(model.radius - fz / kt, 0.5 * model.radius)
-    d_kappa = ev.tyre.partials[:, :, 1, :]
+    d_kappa = partials[:, :, 1, :]
     slope = d_kappa[..., 0] * r_loaded - d_kappa[..., 2]
     return np.any((fz > 0.0) & ~(slope > 0.0), axis=1)
 
@@ -481,7 +612,9 @@ def solve_flat(
 
     Stages: (1) every point from the kinematic guess with LSDs locked; (2) unconverged points
     again from a yaw-rate scan; (3) LSD second stage where the locked torque difference exceeds
-    the locking limit; (4) for LSD points that found no locked equilibrium at all, the two
+    the locking limit (the fast path within the Newton calls of (1) and (2), as each point
+    converges: the same steps without a call's fixed cost of its own); (4) for LSD points that
+    found no locked equilibrium at all, the two
     slipping states. `restarts=False` skips (2) and (4), which have nothing to find on the
     straight line (beta = steer = 0: r = 0 is the kinematic guess, no torque difference).
     """
@@ -489,14 +622,26 @@ def solve_flat(
     x0 = model.initial_guess(inputs)
     state = np.zeros((m, 2), dtype=int) + model_states(model)
     run = newton if method == "fast" else reference
-    sol = run(model, inputs, x0, state)
-    if restarts and not np.all(sol.converged):
-        idx = np.flatnonzero(~sol.converged)
+
+    def first_stage(sub: PointInputs, start: np.ndarray, st: np.ndarray) -> RawSolution:
+        # The fast path takes its LSD second stage in the same Newton call (stage (3) below
+        # then finds no locked point over its limit); a point that went on to it is not
+        # restarted in (2).
+        if method == "fast":
+            return newton(model, sub, start, st, lsd_stages=True)
+        return reference(model, sub, start, st)
+
+    sol = first_stage(inputs, x0, state)
+    unsolved = ~sol.converged
+    if sol.second_stage is not None:
+        unsolved &= ~sol.second_stage
+    if restarts and np.any(unsolved):
+        idx = np.flatnonzero(unsolved)
         sub = records.take(inputs, idx)
         _merge(
             sol,
             idx,
-            run(model, sub, scan_yaw_rate(model, sub, x0[idx]), state[idx]),
+            first_stage(sub, scan_yaw_rate(model, sub, x0[idx]), state[idx]),
             only_converged=True,
         )
     ev = sol.evaluation or model.evaluate(sol.x, inputs, sol.diff_state)
@@ -548,12 +693,46 @@ def solve_flat(
             sub = records.take(inputs, idx)
             part = run(model, sub, _free_rolling(scan_yaw_rate(model, sub, x0[idx])), st)
             _merge(sol, idx, part, only_converged=True)
-    # The Newton evaluations sit at the solution already: only the moments are still needed.
-    reuse = None if sol.evaluation is None else sol.evaluation.same_accelerations
-    final = model.evaluate(sol.x, inputs, sol.diff_state, moments=True, cached=reuse)
+    final, free_slope = _final_evaluation(model, inputs, sol)
     _explain_failures(sol, final)
-    _final_checks(model, inputs, sol, final)
+    _final_checks(model, inputs, sol, final, free_slope)
     return sol, final
+
+
+SLIP_STEP = 1e-6
+"""Slip-ratio step of the final checks' torque slopes [-]."""
+
+
+def _final_evaluation(
+    model: VehicleModel, inputs: PointInputs, sol: RawSolution
+) -> tuple[Evaluation, np.ndarray]:
+    """The evaluation at the solution with the aligning moments, and each wheel torque's slope
+    with its slip at free rolling (kappa = 0 and SLIP_STEP at the solution's loads, kinematics
+    and slip angles) [N m].
+
+    The Newton's last evaluation sits at the solution already: only the tyres are evaluated
+    again (`VehicleModel.tyre_response`), with moments at the solution and without at the two
+    free-rolling slips, these in one call for few points (two blocks of rows) and one each for
+    many (a call's cost per row grows once its arrays outgrow the processor's caches).
+    """
+    m = sol.x.shape[0]
+    last = sol.evaluation
+    if last is None:
+        # The reference path: nothing evaluated at the solution yet.
+        final = model.evaluate(sol.x, inputs, sol.diff_state, moments=True)
+    else:
+        # The Newton's forces, loads and residuals (a tyre's partials leave its forces as they
+        # are) with the moments; the partials are not needed any more.
+        mz = model.tyre_response(last, inputs, last.kappa, moments=True)[1]
+        final = dataclasses.replace(last, mz=mz, tyre=None)
+    free = np.zeros((m, 4))
+    if 2 * m <= BATCH_ROWS:
+        torque = model.tyre_response(final, inputs, np.concatenate([free, free + SLIP_STEP]))[0]
+        base, stepped = torque[:m], torque[m:]
+    else:
+        base = model.tyre_response(final, inputs, free)[0]
+        stepped = model.tyre_response(final, inputs, free + SLIP_STEP)[0]
+    return final, (stepped - base) / SLIP_STEP
 
 
 def _explain_failures(sol: RawSolution, ev: Evaluation) -> None:
@@ -569,9 +748,14 @@ def _explain_failures(sol: RawSolution, ev: Evaluation) -> None:
 
 
 def _final_checks(
-    model: VehicleModel, inputs: PointInputs, sol: RawSolution, ev: Evaluation
+    model: VehicleModel,
+    inputs: PointInputs,
+    sol: RawSolution,
+    ev: Evaluation,
+    free_slope: np.ndarray,
 ) -> None:
-    """Flag converged points that are not physical equilibria."""
+    """Flag converged points that are not physical equilibria (`free_slope`: each wheel
+    torque's slope with its slip at free rolling [N m], `_final_evaluation`)."""
     ok = sol.converged
     if inputs.target_accel:
         over = ok & (np.abs(ev.throttle) > 1.0 + 1e-9)
@@ -584,16 +768,7 @@ def _final_checks(
     # Past the peak means a falling torque on a tyre whose slip stiffness is positive at free
     # rolling; a tyre file whose stiffness is already negative there (e.g. PKX2 pulling Kx
     # below zero at high load) is outside its valid range: flagged, not wheel spin.
-    hk = 1e-6
-    cache = ev.same_accelerations
-
-    def torque_slope(x: np.ndarray) -> np.ndarray:
-        base = model.evaluate(x, inputs, sol.diff_state, cached=cache)
-        xp = x.copy()
-        xp[:, KAPPA] += hk
-        stepped = model.evaluate(xp, inputs, sol.diff_state, cached=cache)
-        return (stepped.wheel_torque - base.wheel_torque) / hk
-
+    hk = SLIP_STEP
     # At the solution the last Newton evaluation's tyre partials give the slope (no tyre call,
     # and only the wheels' own terms: VehicleModel.slip_response), from its own torques.
     last = sol.evaluation
@@ -601,9 +776,10 @@ def _final_checks(
         stepped = model.slip_response(last, inputs, sol.x[:, KAPPA] + hk)[3]
         slope = (stepped - last.wheel_torque) / hk
     else:
-        slope = torque_slope(sol.x)
+        stepped = model.tyre_response(ev, inputs, ev.kappa + hk)[0]
+        slope = (stepped - ev.wheel_torque) / hk
     loaded = ev.loads.fz > 0.0
-    bad_tyre = loaded & (torque_slope(_free_rolling(sol.x)) <= 0.0)
+    bad_tyre = loaded & (free_slope <= 0.0)
     sol.tyre_warning = ok & np.any(bad_tyre, axis=1)
     unstable = loaded & (slope <= 0.0) & ~bad_tyre
     # A locked axle spins as one: only the pair's combined slope decides its stability.
