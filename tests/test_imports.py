@@ -2,7 +2,8 @@
 packages the service, the studies or `--method reference` use; `main` builds only the command
 it runs (each command's parser as the whole one has it) and, for a command computing in this
 process, starts numpy without OpenBLAS's thread pool and pydantic without its plugin scan; the
-setup schema's field descriptions come from a cache of its parsed docstrings."""
+setup schema's field descriptions come from a cache of its parsed docstrings. Building the
+whole parser loads no physics, schema or web package; only `--method reference` imports scipy."""
 
 from __future__ import annotations
 
@@ -207,3 +208,27 @@ def test_the_setup_docstrings_cache_gives_the_parsed_descriptions(tmp_path: Path
         _descriptions(tmp_path, parse=False)
     assert _descriptions(tmp_path, parse=True) == parsed
     assert _descriptions(tmp_path, parse=False) == parsed
+
+
+def test_building_the_parser_loads_no_physics_schema_or_web_package() -> None:
+    names = loaded_after("from cornerlab.cli import build_parser; build_parser()")
+    assert "cornerlab.cli.solve" in names  # the walk saw the command modules
+    heavy = {"scipy", "fastapi", "sqlalchemy", "uvicorn", "pydantic", "cornerlab.setup"}
+    assert names & heavy == set()
+    assert not any(n.startswith(("cornerlab.solver", "cornerlab.kinds")) for n in names)
+
+
+def test_a_fast_ymd_does_not_import_scipy(tmp_path: Path) -> None:
+    out = tmp_path / "ymd.json"
+    run = (
+        "from cornerlab.cli import main\n"
+        f"assert main(['ymd', {str(GT)!r}, '--speed-kph', '100', '--beta-deg', '1', "
+        f"'--steer-deg', '2', '--out', {str(out)!r}]) == 0"
+    )
+    names = loaded_after(run)
+    assert out.exists() and "cornerlab.kinds.ymd" in names
+    assert "scipy" not in names
+    # Neither the other kinds nor the service come along.
+    assert not {"cornerlab.kinds.gg", "cornerlab.gg", "cornerlab.service", "fastapi"} & names
+    reference = run.replace("'--out'", "'--method', 'reference', '--out'")
+    assert "scipy" in loaded_after(reference)
