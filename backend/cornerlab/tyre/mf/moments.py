@@ -73,6 +73,8 @@ class RollingTerms(NamedTuple):
     has_qsy2: bool
     has_speed: bool
     """QSY3 or QSY4 non-zero."""
+    has_camber: bool
+    """QSY5 or QSY6 non-zero (MF 6's camber term of My)."""
 
 
 def rolling_terms(c: MagicFormulaCoefficients, mf52: bool) -> RollingTerms:
@@ -98,6 +100,7 @@ def rolling_terms(c: MagicFormulaCoefficients, mf52: bool) -> RollingTerms:
         qsy6_over_fz0=constant(c.QSY6 / c.FNOMIN),
         has_qsy2=c.QSY2 != 0.0,
         has_speed=c.QSY3 != 0.0 or c.QSY4 != 0.0,
+        has_camber=c.QSY5 != 0.0 or c.QSY6 != 0.0,
     )
 
 
@@ -126,13 +129,16 @@ def rolling_resistance(
     if t.has_speed:
         # |V / V0| = V / V0: the speed is >= 0 (checked by the caller).
         v_ratio = x.speed / t.longvl
-        base = base + t.qsy3 * v_ratio + t.qsy4 * v_ratio**4
+        v_ratio2 = v_ratio * v_ratio
+        base = base + t.qsy3 * v_ratio + t.qsy4 * (v_ratio2 * v_ratio2)
     if t.mf52:
         scaled_load = t.scale * fz_my
         my = scaled_load * base
     else:
         load_n = fz_my / t.fz0
-        camber_base = base + (t.qsy5 + t.qsy6 * fz_my / t.fz0) * gamma * gamma
+        camber_base = base
+        if t.has_camber:
+            camber_base = base + (t.qsy5 + t.qsy6 * fz_my / t.fz0) * gamma * gamma
         load_power = load_n**t.qsy7
         my = t.scale * camber_base * load_power * pf.rolling
 
@@ -158,8 +164,15 @@ def rolling_resistance(
             outer = t.scale * load_power * pf.rolling
             with np.errstate(divide="ignore", invalid="ignore"):
                 # d (Fz/Fz0)^QSY7 / dFz = QSY7 (Fz/Fz0)^QSY7 / Fz; Fz = 0 is zeroed by the caller.
-                dmy_dfz = (outer * t.qsy6_over_fz0 * gamma * gamma + my * t.qsy7 / fz_my) * dfz_my
-            dmy_dgamma = outer * TWO * (t.qsy5 + t.qsy6 * fz_my / t.fz0) * gamma
+                dmy_dfz = my * t.qsy7 / fz_my
+            if t.has_camber:
+                dmy_dfz = dmy_dfz + outer * t.qsy6_over_fz0 * gamma * gamma
+                dmy_dgamma = outer * TWO * (t.qsy5 + t.qsy6 * fz_my / t.fz0) * gamma
+            else:
+                # Without QSY5 and QSY6 the camber terms are exactly zero.
+                dmy_dgamma = np.zeros(fz.shape)
+            if dfz_my is not ONE:
+                dmy_dfz = dmy_dfz * dfz_my
             if t.has_qsy2:
                 factor = outer * t.qsy2_over_fz0
                 partials = MomentPartials(
