@@ -58,8 +58,8 @@ from cornerlab.tyre.mf.pure_slip import (
     LongitudinalTerms,
     lateral_terms,
     longitudinal_terms,
-    pure_slip,
-    shape_factors,
+    pure_lateral,
+    pure_longitudinal,
 )
 from cornerlab.tyre.mf.shape import ZERO
 from cornerlab.tyre.tir import TirError, TirFile, parse_tir, read_tir_text, sha256_of_text
@@ -75,22 +75,18 @@ class MagicFormulaTerms(NamedTuple):
     rolling: RollingTerms
     overturning: OverturningTerms
     aligning: AligningTerms
-    shape_factors: np.ndarray
-    """(C_x, C_y) as a (2, 1) column: the stacked pure-slip sine shapes' C."""
 
 
 def precompute(c: MagicFormulaCoefficients, mf52: bool) -> MagicFormulaTerms:
     """The coefficient-only terms of `c` (`mf52`: the MF 5.2 variant of Fy0, My and Mz)."""
-    lon, lat = longitudinal_terms(c), lateral_terms(c, mf52)
     return MagicFormulaTerms(
         c,
-        lon,
-        lat,
+        longitudinal_terms(c),
+        lateral_terms(c, mf52),
         combined_terms(c),
         rolling_terms(c, mf52),
         overturning_terms(c),
         aligning_terms(c, mf52),
-        shape_factors(lon, lat),
     )
 
 
@@ -153,7 +149,8 @@ def evaluate(
     """
     c = terms.coefficients
     x = prepare_inputs(c, mode, fz, kappa, alpha, gamma, speed, derivatives)
-    lon, lat = pure_slip(terms.longitudinal, terms.lateral, terms.shape_factors, pf, x, derivatives)
+    lon = pure_longitudinal(terms.longitudinal, pf, x, derivatives)
+    lat = pure_lateral(terms.lateral, pf, x, derivatives)
     comb = combined_slip(terms.combined, x, lon, lat, derivatives)
     my: np.ndarray | None = None
     my_p: MomentPartials | None = None

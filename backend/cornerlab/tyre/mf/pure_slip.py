@@ -1,19 +1,17 @@
 """Pure-slip forces Fx0 (4.E9-4.E18) and Fy0 (4.E19-4.E30; MF 5.2 shifts from its manual).
 
 Each section has its coefficient-only terms (`*_terms`, computed once per tyre, as 0-d arrays:
-see `shape.constant`) and an evaluation over 1-D arrays in two steps: `*_shape` computes the
-sine shape's B, D, E and shifted slip, `pure_slip` evaluates both forces' shapes in one pass, and
-the function `*_shape` returned completes the force, the intermediate quantities later sections
-read and, when asked, the partial derivatives with respect to the load Fz [N], the slip kappa
-[-], alpha* [rad] and the inclination gamma [rad] (see `cornerlab.tyre.mf.inputs`). The terms
-linear in dfz are evaluated together as the rows of one array. Scaling factors are folded into
-the coefficients they multiply (the sample files' factors are 1, so this changes no figure).
+see `shape.constant`) and an evaluation over 1-D arrays that returns the force, the
+intermediate quantities later sections read and, when asked, the partial derivatives with
+respect to the load Fz [N], the slip kappa [-], alpha* [rad] and the inclination gamma [rad]
+(see `cornerlab.tyre.mf.inputs`). The terms linear in dfz are evaluated together as the rows of
+one array. Scaling factors are folded into the coefficients they multiply (the sample files'
+factors are 1, so this changes no figure).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import NamedTuple, TypeVar
+from typing import NamedTuple
 
 import numpy as np
 
@@ -22,7 +20,6 @@ from cornerlab.tyre.mf.inputs import Inputs, PressureFactors
 from cornerlab.tyre.mf.shape import (
     ONE,
     ZERO,
-    SineShape,
     constant,
     sign,
     signed_eps,
@@ -34,22 +31,6 @@ from cornerlab.tyre.mf.shape import (
 def rows(*values: float) -> np.ndarray:
     """A column of constants, one per row of a stacked evaluation."""
     return np.array(values, dtype=float)[:, None]
-
-
-class ShapeInputs(NamedTuple):
-    """B, D, E and the shifted slip of the two pure-slip sine shapes, (2, n) each: row 0 is
-    Fx0's (written by `longitudinal_shape`), row 1 Fy0's (`lateral_shape`)."""
-
-    b: np.ndarray
-    d: np.ndarray
-    e: np.ndarray
-    x: np.ndarray
-
-
-T = TypeVar("T")
-Finish = Callable[[np.ndarray, SineShape | None], T]
-"""Completes a pure-slip force from its sine shape: the value D sin(phi) and the shape's
-partials (None when the partials were not asked for)."""
 
 
 class LongitudinalTerms(NamedTuple):
@@ -125,54 +106,49 @@ class PureLongitudinal(NamedTuple):
     partials: LongitudinalPartials | None
 
 
-def longitudinal_shape(
-    terms: LongitudinalTerms, pf: PressureFactors, x: Inputs, rows: ShapeInputs
-) -> Finish[PureLongitudinal]:
-    """Fx0's shape inputs B_x, D_x, E_x and kappa_x (4.E10-4.E16), written into row 0 of
-    `rows`; returns the function that completes Fx0 [N] (4.E9, 4.E18) from the shape."""
+def pure_longitudinal(
+    terms: LongitudinalTerms, pf: PressureFactors, x: Inputs, derivatives: bool
+) -> PureLongitudinal:
+    """Fx0 [N] (4.E9-4.E18)."""
     t, fz, dfz, gamma = terms, x.fz, x.dfz, x.gamma
     mu_poly, kx_poly, shx, svx_poly, ex_poly = t.load_constant + t.load_slope * dfz
     camber = ONE - t.pdx3 * gamma * gamma
     mux_pressure = mu_poly * pf.mux
     mux = mux_pressure * camber  # (4.E13)
-    dx = np.multiply(mux, fz, out=rows.d[0])  # (4.E12)
+    dx = mux * fz  # (4.E12)
     growth = np.exp(t.pkx3 * dfz)
     kxk_pressure = fz * kx_poly * growth
     kxk = kxk_pressure * pf.kxk  # (4.E15)
     denominator = t.cx * dx + signed_eps(dx)
-    bx = np.divide(kxk, denominator, out=rows.b[0])  # (4.E16)
+    bx = kxk / denominator  # (4.E16)
     svx = fz * svx_poly  # (4.E18)
     if x.smooth is not None:
         shx = shx * x.smooth
         svx = svx * x.smooth
-    kappa_x = np.add(x.kappa, shx, out=rows.x[0])  # (4.E10)
+    kappa_x = x.kappa + shx  # (4.E10)
     ex_sign = np.where(kappa_x >= ZERO, t.ex_positive, t.ex_negative)
     ex_free = (ex_poly + t.pex3 * dfz * dfz) * ex_sign
-    np.minimum(ex_free, ONE, out=rows.e[0])  # (4.E14)
+    ex = np.minimum(ex_free, ONE)  # (4.E14)
+    if not derivatives:
+        return PureLongitudinal(sine_shape(bx, t.cx, dx, ex, kappa_x) + svx, kxk, None)
 
-    def finish(value: np.ndarray, shape: SineShape | None) -> PureLongitudinal:
-        if shape is None:
-            return PureLongitudinal(value + svx, kxk, None)
-        ddx_dfz = camber * t.dmux_dfz * pf.mux * fz + mux
-        ddx_dgamma = mux_pressure * gamma * t.minus_2pdx3 * fz
-        dkxk_dfz = (kx_poly + fz * t.dkxk_dfz) * growth * pf.kxk + kxk * t.dgrowth_dfz
-        minus_bx_cx = bx * t.minus_cx
-        dbx_dfz = (dkxk_dfz + minus_bx_cx * ddx_dfz) / denominator
-        dbx_dgamma = minus_bx_cx * ddx_dgamma / denominator
-        dsvx_dfz = svx_poly + fz * t.dsvx_dfz
-        fx0_shift = shape.d_x * t.dshx_dfz
-        if x.smooth is not None:
-            fx0_shift = fx0_shift * x.smooth
-            dsvx_dfz = dsvx_dfz * x.smooth
-        dex_dfz = (t.dex_dfz + t.dex2_dfz * dfz) * ex_sign * (ex_free < ONE)
-        fx0_fz = (
-            shape.d_d * ddx_dfz + shape.d_b * dbx_dfz + shape.d_e * dex_dfz + fx0_shift + dsvx_dfz
-        )
-        fx0_gamma = shape.d_d * ddx_dgamma + shape.d_b * dbx_dgamma
-        partials = LongitudinalPartials(fx0_fz, shape.d_x, fx0_gamma, dkxk_dfz)
-        return PureLongitudinal(value + svx, kxk, partials)
-
-    return finish
+    shape = sine_shape_partials(bx, t.cx, dx, ex, kappa_x)
+    ddx_dfz = camber * t.dmux_dfz * pf.mux * fz + mux
+    ddx_dgamma = mux_pressure * gamma * t.minus_2pdx3 * fz
+    dkxk_dfz = (kx_poly + fz * t.dkxk_dfz) * growth * pf.kxk + kxk * t.dgrowth_dfz
+    minus_bx_cx = bx * t.minus_cx
+    dbx_dfz = (dkxk_dfz + minus_bx_cx * ddx_dfz) / denominator
+    dbx_dgamma = minus_bx_cx * ddx_dgamma / denominator
+    dsvx_dfz = svx_poly + fz * t.dsvx_dfz
+    fx0_shift = shape.d_x * t.dshx_dfz
+    if x.smooth is not None:
+        fx0_shift = fx0_shift * x.smooth
+        dsvx_dfz = dsvx_dfz * x.smooth
+    dex_dfz = (t.dex_dfz + t.dex2_dfz * dfz) * ex_sign * (ex_free < ONE)
+    fx0_fz = shape.d_d * ddx_dfz + shape.d_b * dbx_dfz + shape.d_e * dex_dfz + fx0_shift + dsvx_dfz
+    fx0_gamma = shape.d_d * ddx_dgamma + shape.d_b * dbx_dgamma
+    partials = LongitudinalPartials(fx0_fz, shape.d_x, fx0_gamma, dkxk_dfz)
+    return PureLongitudinal(shape.value + svx, kxk, partials)
 
 
 class LateralTerms(NamedTuple):
@@ -296,11 +272,10 @@ class PureLateral(NamedTuple):
     partials: LateralPartials | None
 
 
-def lateral_shape(
-    terms: LateralTerms, pf: PressureFactors, x: Inputs, rows: ShapeInputs
-) -> Finish[PureLateral]:
-    """Fy0's shape inputs B_y, D_y, E_y and alpha_y (4.E20-4.E28), written into row 1 of
-    `rows`; returns the function that completes Fy0 [N] (4.E19, 4.E29) from the shape."""
+def pure_lateral(
+    terms: LateralTerms, pf: PressureFactors, x: Inputs, derivatives: bool
+) -> PureLateral:
+    """Fy0 [N] (4.E19-4.E30)."""
     t, fz, dfz, gs, gs2 = terms, x.fz, x.dfz, x.gamma_s, x.gamma_s2
     muy_poly, shy_pure, svy_poly, svyg_poly, kyg0_poly, ey_poly = (
         t.load_constant + t.load_slope * dfz
@@ -326,110 +301,77 @@ def lateral_shape(
     if x.smooth is not None:
         shy = shy * x.smooth
         svy = svy * x.smooth
-    alpha_y = np.add(x.alpha_s, shy, out=rows.x[1])  # (4.E20)
+    alpha_y = x.alpha_s + shy  # (4.E20)
     muy_g0 = muy_poly * pf.muy
     muy_camber = ONE - t.pdy3 * gs2
     muy = muy_g0 * muy_camber  # (4.E23)
-    dy = np.multiply(muy, fz, out=rows.d[1])  # (4.E22)
+    dy = muy * fz  # (4.E22)
     sign_y = sign(alpha_y)
     ey_camber = ONE + t.pey5 * gs2 - (t.pey3 + t.pey4 * gs) * sign_y
     ey_free = ey_poly * ey_camber
-    np.minimum(ey_free, ONE, out=rows.e[1])  # (4.E24)
+    ey = np.minimum(ey_free, ONE)  # (4.E24)
     denominator = t.cy * dy + signed_eps(dy)
-    by = np.divide(kya, denominator, out=rows.b[1])  # (4.E26)
-
-    def finish(value: np.ndarray, shape: SineShape | None) -> PureLateral:
-        fy0 = value + svy
-        if shape is None:
-            return PureLateral(
-                fy0, kya_p, shy, shy_pure, svy, svy_pure, by, muy_g0, dy, load_ratio, None
-            )
-        dgs, dgs2 = x.dgamma_s, x.dgamma_s2
-        # K_ya = pf.kya (1 - PKY3 |g|) sin(PKY4 atan(q)), q = (Fz / Fz0') / ((PKY2 + PKY5 g²) p).
-        dkya_dq = kya_camber * t.pky4 * np.cos(kya_angle) / (ONE + kya_r * kya_r)
-        dkya_dfz = dkya_dq * t.inverse_fz0p / kya_q
-        dkya_dgamma = pf.kya * t.minus_pky3 * np.sign(gs) * kya_sin * dgs - (
-            dkya_dq * kya_r / kya_q * t.pky5 * pf.kya_pky2 * dgs2
-        )
-        dsvyg_dfz = (svyg_poly + fz * t.dsvyg_dfz) * gs
-        dsvyg_dgamma = fz_svyg * dgs
-        if t.mf52:
-            dshy_dfz = np.broadcast_to(t.dshy_dfz, fz.shape)
-            dshy_dgamma = t.phy3 * dgs
-        else:
-            dkyg0_dfz = (kyg0_poly + fz * t.dkyg0_dfz) * pf.kyg0
-            dshy_dfz = (dkyg0_dfz * gs - dsvyg_dfz - shy_camber * dkya_dfz) / kya_p + t.dshy_dfz
-            dshy_dgamma = (kyg0 * dgs - dsvyg_dgamma - shy_camber * dkya_dgamma) / kya_p
-        dsvy_pure_dfz = svy_poly + fz * t.dsvy_dfz
-        dsvy_dfz = dsvy_pure_dfz + dsvyg_dfz
-        dsvy_dgamma = dsvyg_dgamma
-        if x.smooth is not None:
-            dshy_dfz = dshy_dfz * x.smooth
-            dshy_dgamma = dshy_dgamma * x.smooth
-            dsvy_dfz = dsvy_dfz * x.smooth
-            dsvy_dgamma = dsvy_dgamma * x.smooth
-        dmuy_g0_dfz = t.dmuy_dfz * pf.muy
-        ddy_dfz = muy_camber * dmuy_g0_dfz * fz + muy
-        ddy_dgamma = muy_g0 * t.minus_pdy3 * fz * dgs2
-        ey_free_mask = ey_free < ONE
-        dey_dfz = ey_camber * t.dey_dfz * ey_free_mask
-        dey_dgamma = ey_poly * (t.pey5 * dgs2 - t.pey4 * sign_y * dgs) * ey_free_mask
-        minus_by_cy = by * t.minus_cy
-        dby_dfz = (dkya_dfz + minus_by_cy * ddy_dfz) / denominator
-        dby_dgamma = (dkya_dgamma + minus_by_cy * ddy_dgamma) / denominator
-        fy0_fz = (
-            shape.d_d * ddy_dfz
-            + shape.d_b * dby_dfz
-            + shape.d_e * dey_dfz
-            + shape.d_x * dshy_dfz
-            + dsvy_dfz
-        )
-        fy0_gamma = (
-            shape.d_d * ddy_dgamma
-            + shape.d_b * dby_dgamma
-            + shape.d_e * dey_dgamma
-            + shape.d_x * dshy_dgamma
-            + dsvy_dgamma
-        )
-        partials = LateralPartials(
-            fy0_fz, shape.d_x, fy0_gamma, dkya_dfz, dkya_dgamma, dshy_dfz, dshy_dgamma,
-            dsvy_dfz, dsvy_dgamma, dby_dfz, dby_dgamma, ddy_dfz, ddy_dgamma, t.dshy_dfz,
-            dsvy_pure_dfz, dmuy_g0_dfz,
-        )  # fmt: skip
-        return PureLateral(
-            fy0, kya_p, shy, shy_pure, svy, svy_pure, by, muy_g0, dy, load_ratio, partials
-        )
-
-    return finish
-
-
-def shape_factors(lon: LongitudinalTerms, lat: LateralTerms) -> np.ndarray:
-    """The column (C_x, C_y) [-] of the stacked sine shapes of `pure_slip`."""
-    return np.array([[float(lon.cx)], [float(lat.cy)]])
-
-
-def pure_slip(
-    lon_terms: LongitudinalTerms,
-    lat_terms: LateralTerms,
-    c: np.ndarray,
-    pf: PressureFactors,
-    x: Inputs,
-    derivatives: bool,
-) -> tuple[PureLongitudinal, PureLateral]:
-    """Fx0 and Fy0 [N] (4.E9-4.E30); `c` is the column (C_x, C_y) of `shape_factors`.
-
-    The two sine shapes are one evaluation over (2, n) arrays, so that each numpy call of the
-    shape and its partials is made once, not twice (on the solver's short arrays a call's fixed
-    cost is most of its time); the values are those of two separate evaluations, bit for bit.
-    """
-    n = x.fz.shape[0]
-    rows = ShapeInputs(np.empty((2, n)), np.empty((2, n)), np.empty((2, n)), np.empty((2, n)))
-    finish_lon = longitudinal_shape(lon_terms, pf, x, rows)
-    finish_lat = lateral_shape(lat_terms, pf, x, rows)
+    by = kya / denominator  # (4.E26)
     if not derivatives:
-        value = sine_shape(rows.b, c, rows.d, rows.e, rows.x)
-        return finish_lon(value[0], None), finish_lat(value[1], None)
-    shape = sine_shape_partials(rows.b, c, rows.d, rows.e, rows.x)
-    lon = SineShape(shape.value[0], shape.d_x[0], shape.d_b[0], shape.d_d[0], shape.d_e[0])
-    lat = SineShape(shape.value[1], shape.d_x[1], shape.d_b[1], shape.d_d[1], shape.d_e[1])
-    return finish_lon(lon.value, lon), finish_lat(lat.value, lat)
+        fy0 = sine_shape(by, t.cy, dy, ey, alpha_y) + svy
+        return PureLateral(
+            fy0, kya_p, shy, shy_pure, svy, svy_pure, by, muy_g0, dy, load_ratio, None
+        )
+
+    shape = sine_shape_partials(by, t.cy, dy, ey, alpha_y)
+    dgs, dgs2 = x.dgamma_s, x.dgamma_s2
+    # K_ya = pf.kya (1 - PKY3 |g|) sin(PKY4 atan(q)), q = (Fz / Fz0') / ((PKY2 + PKY5 g²) p).
+    dkya_dq = kya_camber * t.pky4 * np.cos(kya_angle) / (ONE + kya_r * kya_r)
+    dkya_dfz = dkya_dq * t.inverse_fz0p / kya_q
+    dkya_dgamma = pf.kya * t.minus_pky3 * np.sign(gs) * kya_sin * dgs - (
+        dkya_dq * kya_r / kya_q * t.pky5 * pf.kya_pky2 * dgs2
+    )
+    dsvyg_dfz = (svyg_poly + fz * t.dsvyg_dfz) * gs
+    dsvyg_dgamma = fz_svyg * dgs
+    if t.mf52:
+        dshy_dfz = np.broadcast_to(t.dshy_dfz, fz.shape)
+        dshy_dgamma = t.phy3 * dgs
+    else:
+        dkyg0_dfz = (kyg0_poly + fz * t.dkyg0_dfz) * pf.kyg0
+        dshy_dfz = (dkyg0_dfz * gs - dsvyg_dfz - shy_camber * dkya_dfz) / kya_p + t.dshy_dfz
+        dshy_dgamma = (kyg0 * dgs - dsvyg_dgamma - shy_camber * dkya_dgamma) / kya_p
+    dsvy_pure_dfz = svy_poly + fz * t.dsvy_dfz
+    dsvy_dfz = dsvy_pure_dfz + dsvyg_dfz
+    dsvy_dgamma = dsvyg_dgamma
+    if x.smooth is not None:
+        dshy_dfz = dshy_dfz * x.smooth
+        dshy_dgamma = dshy_dgamma * x.smooth
+        dsvy_dfz = dsvy_dfz * x.smooth
+        dsvy_dgamma = dsvy_dgamma * x.smooth
+    dmuy_g0_dfz = t.dmuy_dfz * pf.muy
+    ddy_dfz = muy_camber * dmuy_g0_dfz * fz + muy
+    ddy_dgamma = muy_g0 * t.minus_pdy3 * fz * dgs2
+    ey_free_mask = ey_free < ONE
+    dey_dfz = ey_camber * t.dey_dfz * ey_free_mask
+    dey_dgamma = ey_poly * (t.pey5 * dgs2 - t.pey4 * sign_y * dgs) * ey_free_mask
+    minus_by_cy = by * t.minus_cy
+    dby_dfz = (dkya_dfz + minus_by_cy * ddy_dfz) / denominator
+    dby_dgamma = (dkya_dgamma + minus_by_cy * ddy_dgamma) / denominator
+    fy0_fz = (
+        shape.d_d * ddy_dfz
+        + shape.d_b * dby_dfz
+        + shape.d_e * dey_dfz
+        + shape.d_x * dshy_dfz
+        + dsvy_dfz
+    )
+    fy0_gamma = (
+        shape.d_d * ddy_dgamma
+        + shape.d_b * dby_dgamma
+        + shape.d_e * dey_dgamma
+        + shape.d_x * dshy_dgamma
+        + dsvy_dgamma
+    )
+    partials = LateralPartials(
+        fy0_fz, shape.d_x, fy0_gamma, dkya_dfz, dkya_dgamma, dshy_dfz, dshy_dgamma,
+        dsvy_dfz, dsvy_dgamma, dby_dfz, dby_dgamma, ddy_dfz, ddy_dgamma, t.dshy_dfz,
+        dsvy_pure_dfz, dmuy_g0_dfz,
+    )  # fmt: skip
+    fy0 = shape.value + svy
+    return PureLateral(
+        fy0, kya_p, shy, shy_pure, svy, svy_pure, by, muy_g0, dy, load_ratio, partials
+    )
