@@ -375,9 +375,10 @@ class MagicFormulaTyre:
         gamma_a = np.asarray(gamma, dtype=float)
         p_a = None if pressure is None else np.asarray(pressure, dtype=float)
         v_a = None if speed is None else np.asarray(speed, dtype=float)
-        if p_a is not None and (p_a <= ZERO).any():
+        # count_nonzero: a C call, where ndarray.any() and .all() go through Python wrappers.
+        if p_a is not None and np.count_nonzero(p_a <= ZERO):
             raise ValueError(f"pressure must be > 0 Pa (got min {np.min(p_a):g})")
-        if v_a is not None and (v_a < ZERO).any():
+        if v_a is not None and np.count_nonzero(v_a < ZERO):
             raise ValueError(f"speed must be >= 0 m/s (got min {np.min(v_a):g}); no reversing")
         shape = fz_a.shape
         if not (
@@ -416,7 +417,7 @@ class MagicFormulaTyre:
             alpha_f = -alpha_f
             gamma_f = -gamma_f
         loaded = fz_f > ZERO
-        all_loaded = bool(loaded.all())
+        all_loaded = np.count_nonzero(loaded) == loaded.size
         result = evaluate(
             self._terms,
             self.use_mode,

@@ -16,7 +16,7 @@ from cornerlab.tyre.mf.pure_slip import PureLateral, PureLongitudinal
 from cornerlab.tyre.mf.shape import (
     ONE,
     constant,
-    cos_atan,
+    cos_atan_and_base,
     cosine_shape,
     cosine_shape_partials,
 )
@@ -149,7 +149,7 @@ def combined_slip(
     np.minimum(exa_poly, ONE, out=e[0, 0])  # E_xalpha (4.E56)
     bxa_camber = t.rbx1 + t.rbx3 * gs2
     bxa_z = t.rbx2 * kappa
-    bxa_cos = cos_atan(bxa_z)
+    bxa_cos, bxa_base = cos_atan_and_base(bxa_z)
     np.multiply(bxa_camber, bxa_cos, out=b[0, 0])  # B_xalpha (4.E54)
     # G_xalpha = G(alpha* + S_Hxalpha) / G(S_Hxalpha) (4.E51, 4.E53, 4.E57).
     np.add(alpha_s, t.rhx1, out=slip[0, 0])
@@ -157,7 +157,7 @@ def combined_slip(
     np.minimum(eyk_poly, ONE, out=e[1, 0])  # E_ykappa (4.E64)
     byk_camber = t.rby1 + t.rby4 * gs2
     byk_z = t.rby2 * (alpha_s - t.rby3)
-    byk_cos = cos_atan(byk_z)
+    byk_cos, byk_base = cos_atan_and_base(byk_z)
     np.multiply(byk_camber, byk_cos, out=b[1, 0])  # B_ykappa (4.E62)
     # G_ykappa = G(kappa + S_Hykappa) / G(S_Hykappa) (4.E59, 4.E61, 4.E65).
     np.add(kappa, shyk, out=slip[1, 0])
@@ -165,7 +165,7 @@ def combined_slip(
     dvyk_camber = dvyk_poly + t.rvy3 * x.gamma_s
     dvyk_load = lat.dy * dvyk_camber
     dvyk_z = t.rvy4 * alpha_s
-    dvyk_cos = cos_atan(dvyk_z)
+    dvyk_cos, dvyk_base = cos_atan_and_base(dvyk_z)
     dvyk = dvyk_load * dvyk_cos  # (4.E67)
     svyk_z = t.rvy6 * kappa
     svyk_angle = t.rvy5 * np.arctan(svyk_z)
@@ -192,7 +192,8 @@ def combined_slip(
     gyk_x = (w_x[1, 0] - gyk * w_x[1, 1]) / denominator[1]
     # Only the numerators see alpha* (G_xalpha) and kappa (G_ykappa).
     dgxa_dalpha, dgyk_dkappa = w_x[:, 0] / denominator
-    dbxa_dkappa = bxa_camber * t.minus_rbx2 * bxa_z * bxa_cos * bxa_cos * bxa_cos
+    # d cos(atan z)/dz = -z cos / (1 + z²), times the camber factor: B (-z) / (1 + z²) dz.
+    dbxa_dkappa = b[0, 0] * t.minus_rbx2 * bxa_z / bxa_base
     dbxa_dgamma = t.rbx3 * x.dgamma_s2 * bxa_cos
     dexa_dfz = (exa_poly < ONE) * t.dexa_dfz
     dgxa_dfz = gxa_e * dexa_dfz
@@ -204,7 +205,7 @@ def combined_slip(
     fx_alpha = dgxa_dalpha * fx0
     fx_gamma = dgxa_dgamma * fx0 + gxa * lon_p.fx0_gamma
 
-    dbyk_dalpha = byk_camber * t.minus_rby2 * byk_z * byk_cos * byk_cos * byk_cos
+    dbyk_dalpha = b[1, 0] * t.minus_rby2 * byk_z / byk_base
     dbyk_dgamma = t.rby4 * x.dgamma_s2 * byk_cos
     deyk_dfz = (eyk_poly < ONE) * t.deyk_dfz
     dgyk_dfz = gyk_x * t.dshyk_dfz + gyk_e * deyk_dfz
@@ -213,7 +214,7 @@ def combined_slip(
 
     ddvyk_dfz = (lat_p.dy_fz * dvyk_camber + lat.dy * t.ddvyk_dfz) * dvyk_cos
     ddvyk_dgamma = (lat_p.dy_gamma * dvyk_camber + lat.dy * t.rvy3 * x.dgamma_s) * dvyk_cos
-    ddvyk_dalpha = dvyk_load * t.minus_rvy4 * dvyk_z * dvyk_cos * dvyk_cos * dvyk_cos
+    ddvyk_dalpha = dvyk * t.minus_rvy4 * dvyk_z / dvyk_base
     dsvyk_dkappa = dvyk * np.cos(svyk_angle) * t.rvy5_rvy6 / (ONE + svyk_z * svyk_z)
     dsvyk_dfz = ddvyk_dfz * svyk_sin
     dsvyk_dalpha = ddvyk_dalpha * svyk_sin

@@ -143,55 +143,56 @@ def rolling_resistance(
         my = t.scale * camber_base * load_power * pf.rolling
 
     partials: MomentPartials | None = None
-    if derivatives:
-        cp = comb.partials
-        assert cp is not None
-        if t.mf52:
-            dmy_dfz = np.broadcast_to(t.scale * dfz_my * base, fz.shape).copy()
-            if t.has_qsy2:
-                factor = scaled_load * t.qsy2_over_fz0
-                partials = MomentPartials(
-                    dmy_dfz + factor * cp.fx_fz,
-                    factor * cp.fx_kappa,
-                    factor * cp.fx_alpha,
-                    factor * cp.fx_gamma,
-                )
+    # One errstate for the partials' 1 / Fz and the fade's VXLOW / V (Fz = 0 and V = 0 give
+    # inf there, handled after): entering it costs as much as a few numpy calls.
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        if derivatives:
+            cp = comb.partials
+            assert cp is not None
+            if t.mf52:
+                dmy_dfz = np.broadcast_to(t.scale * dfz_my * base, fz.shape).copy()
+                if t.has_qsy2:
+                    factor = scaled_load * t.qsy2_over_fz0
+                    partials = MomentPartials(
+                        dmy_dfz + factor * cp.fx_fz,
+                        factor * cp.fx_kappa,
+                        factor * cp.fx_alpha,
+                        factor * cp.fx_gamma,
+                    )
+                else:
+                    zero = np.zeros(fz.shape)
+                    partials = MomentPartials(dmy_dfz, zero, zero, zero)
             else:
-                zero = np.zeros(fz.shape)
-                partials = MomentPartials(dmy_dfz, zero, zero, zero)
-        else:
-            # My = s B(Fz, Fx, gamma) (Fz / Fz0)^QSY7 pressure factor.
-            outer = t.scale * load_power * pf.rolling
-            with np.errstate(divide="ignore", invalid="ignore"):
+                # My = s B(Fz, Fx, gamma) (Fz / Fz0)^QSY7 pressure factor.
+                outer = t.scale * load_power * pf.rolling
                 # d (Fz/Fz0)^QSY7 / dFz = QSY7 (Fz/Fz0)^QSY7 / Fz; Fz = 0 is zeroed by the caller.
                 dmy_dfz = my * t.qsy7 / fz_my
-            if t.has_camber:
-                dmy_dfz = dmy_dfz + outer * t.qsy6_over_fz0 * gamma * gamma
-                dmy_dgamma = outer * TWO * (t.qsy5 + t.qsy6 * fz_my / t.fz0) * gamma
-            else:
-                # Without QSY5 and QSY6 the camber terms are exactly zero.
-                dmy_dgamma = np.zeros(fz.shape)
-            if dfz_my is not ONE:
-                dmy_dfz = dmy_dfz * dfz_my
-            if t.has_qsy2:
-                factor = outer * t.qsy2_over_fz0
-                partials = MomentPartials(
-                    dmy_dfz + factor * cp.fx_fz,
-                    factor * cp.fx_kappa,
-                    factor * cp.fx_alpha,
-                    dmy_dgamma + factor * cp.fx_gamma,
-                )
-            else:
-                zero = np.zeros(fz.shape)
-                partials = MomentPartials(dmy_dfz, zero, zero, dmy_dgamma)
+                if t.has_camber:
+                    dmy_dfz = dmy_dfz + outer * t.qsy6_over_fz0 * gamma * gamma
+                    dmy_dgamma = outer * TWO * (t.qsy5 + t.qsy6 * fz_my / t.fz0) * gamma
+                else:
+                    # Without QSY5 and QSY6 the camber terms are exactly zero.
+                    dmy_dgamma = np.zeros(fz.shape)
+                if dfz_my is not ONE:
+                    dmy_dfz = dmy_dfz * dfz_my
+                if t.has_qsy2:
+                    factor = outer * t.qsy2_over_fz0
+                    partials = MomentPartials(
+                        dmy_dfz + factor * cp.fx_fz,
+                        factor * cp.fx_kappa,
+                        factor * cp.fx_alpha,
+                        dmy_dgamma + factor * cp.fx_gamma,
+                    )
+                else:
+                    zero = np.zeros(fz.shape)
+                    partials = MomentPartials(dmy_dfz, zero, zero, dmy_dgamma)
 
-    # Near-locked or reversed spin (kappa <= VXLOW / Vx - 1, includes Vx = 0): MFeval fades My
-    # to zero at kappa = -1 and reverses it beyond; skipped when no element is there.
-    kappa = x.raw_kappa
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        # Near-locked or reversed spin (kappa <= VXLOW / Vx - 1, includes Vx = 0): MFeval fades My
+        # to zero at kappa = -1 and reverses it beyond; skipped when no element is there.
+        kappa = x.raw_kappa
         high = t.vxlow / x.speed - ONE
         special = kappa <= high
-        if special.any():
+        if np.count_nonzero(special):
             low_limit = t.minus_one_minus_vxlow - high
             in_band = special & (kappa >= low_limit)
             reversed_ = kappa < low_limit

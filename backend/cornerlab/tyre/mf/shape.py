@@ -56,6 +56,13 @@ def cos_atan(z: np.ndarray) -> np.ndarray:
     return ONE / np.sqrt(ONE + z * z)
 
 
+def cos_atan_and_base(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`cos_atan(z)` [-] and the 1 + z² [-] it is computed from (the same operations, so the
+    same value): d cos(atan z)/dz = -z cos³(atan z) = -z cos(atan z) / (1 + z²)."""
+    base = ONE + z * z
+    return ONE / np.sqrt(base), base
+
+
 def sine_shape(
     b: np.ndarray, c: np.ndarray, d: np.ndarray, e: np.ndarray, x: np.ndarray
 ) -> np.ndarray:
