@@ -150,7 +150,9 @@ def rolling_resistance(
             cp = comb.partials
             assert cp is not None
             if t.mf52:
-                dmy_dfz = np.broadcast_to(t.scale * dfz_my * base, fz.shape).copy()
+                dmy_dfz = t.scale * dfz_my * base
+                if dmy_dfz.shape != fz.shape:  # all three 0-d (np.full: a third of broadcast_to)
+                    dmy_dfz = np.full(fz.shape, dmy_dfz)
                 if t.has_qsy2:
                     factor = scaled_load * t.qsy2_over_fz0
                     partials = MomentPartials(

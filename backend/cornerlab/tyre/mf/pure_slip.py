@@ -329,7 +329,7 @@ def pure_lateral(
     dsvyg_dfz = (svyg_poly + fz * t.dsvyg_dfz) * gs
     dsvyg_dgamma = fz_svyg * dgs
     if t.mf52:
-        dshy_dfz = np.broadcast_to(t.dshy_dfz, fz.shape)
+        dshy_dfz = np.full(fz.shape, t.dshy_dfz)  # a third of np.broadcast_to's cost
         dshy_dgamma = t.phy3 * dgs
     else:
         dkyg0_dfz = (kyg0_poly + fz * t.dkyg0_dfz) * pf.kyg0
