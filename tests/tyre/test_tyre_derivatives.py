@@ -313,3 +313,30 @@ def test_lifted_wheel_partials_are_zero_and_shapes_broadcast(name: str) -> None:
     _, scalar = tyre.forces_and_derivatives(3000.0, 0.1, 0.05, 0.02)
     assert scalar.fy.alpha.shape == ()
     assert float(scalar.fy.alpha) == float(d.fy.alpha[2, 0])
+
+
+def test_rolling_resistance_camber_terms_and_their_partials() -> None:
+    # No sample file has My's camber coefficients (QSY5, QSY6 are 0 in all; the evaluation then
+    # skips those terms): the MF 6.1 reference file with them set checks the branch that keeps
+    # them. A48: My = -R0 Fz0 (B + (QSY5 + QSY6 Fz/Fz0) gamma²) (Fz/Fz0)^QSY7 (p/p0)^QSY8, with
+    # B = QSY1 + QSY3 V/V0 + QSY4 (V/V0)^4 here (QSY2 = 0), so the camber terms scale My by
+    # exactly 1 + (QSY5 + QSY6 Fz/Fz0) gamma² / B; 1e-12 relative is a few roundings of
+    # products of order one.
+    text = MF61_REFERENCE_TIR.read_text()
+    text = text.replace("QSY5 = 0e0", "QSY5 = 1.5e0").replace("QSY6 = 0e0", "QSY6 = 8e-1")
+    tyre = MagicFormulaTyre.from_text(text, source="mf61-with-my-camber")
+    c = tyre.coefficients
+    assert (c.QSY5, c.QSY6, c.QSY2) == (1.5, 0.8, 0.0)
+    assert_agree(worst_relative_errors(tyre, grid(tyre.nominal_load), speed=20.0))
+
+    fz = np.array([0.5, 1.0, 1.7]) * c.FNOMIN
+    gamma = np.array([0.03, -0.06, 0.1])
+    kappa, alpha = np.full(3, 0.05), np.full(3, 0.02)
+    speed = 20.0
+    with_camber = tyre.forces(fz, kappa, alpha, gamma, speed=speed, moments=False).my
+    # My's Fx term is off (QSY2 = 0), so at gamma = 0 only the camber terms change.
+    upright = tyre.forces(fz, kappa, alpha, np.zeros(3), speed=speed, moments=False).my
+    v = speed / c.LONGVL
+    base = c.QSY1 + c.QSY3 * v + c.QSY4 * v**4
+    expected = 1.0 + (c.QSY5 + c.QSY6 * fz / c.FNOMIN) * gamma**2 / base
+    np.testing.assert_allclose(with_camber / upright, expected, rtol=1e-12)
