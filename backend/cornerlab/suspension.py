@@ -169,6 +169,9 @@ class LoadState:
     """Front ride height [m] (NaN when the setup gives no static ride height)."""
     ride_height_rear: np.ndarray
     """Rear ride height [m] (NaN when the setup gives no static ride height)."""
+    linearisation: ChassisLinearisation | None = None
+    """The chassis solve these loads come from, for a first-order response about them
+    (`chassis_loads(first_order=True)`); None for the closed form and first-order loads."""
 
 
 @dataclass(frozen=True)
@@ -183,17 +186,26 @@ class ChassisStart:
     wheel_travel: np.ndarray
     heave_front: np.ndarray
     heave_rear: np.ndarray
+    linearisation: ChassisLinearisation | None = None
+    """The nearby solution's chassis solve, when it had one (see `LoadState.linearisation`)."""
 
 
-START_FIELDS = tuple(f.name for f in dataclasses.fields(ChassisStart))
+START_FIELDS = tuple(f.name for f in dataclasses.fields(ChassisStart) if f.name != "linearisation")
 """The LoadState fields a chassis solve starts from."""
 
 
 def chassis_start(loads: LoadState | ChassisStart, index: Any = None) -> ChassisStart:
-    """The starting attitude of `loads` (its rows `index`, all with None)."""
+    """The starting attitude of `loads` (its rows `index`, all with None), with its chassis
+    linearisation where it has one."""
+    lin = loads.linearisation
     if index is None:
-        return ChassisStart(*(getattr(loads, name) for name in START_FIELDS))
-    return ChassisStart(*(getattr(loads, name)[index] for name in START_FIELDS))
+        return ChassisStart(
+            **{name: getattr(loads, name) for name in START_FIELDS}, linearisation=lin
+        )
+    return ChassisStart(
+        **{name: getattr(loads, name)[index] for name in START_FIELDS},
+        linearisation=None if lin is None else records.take(lin, index),
+    )
 
 
 def chassis_iterates(vehicle: Vehicle) -> bool:
@@ -600,6 +612,23 @@ class ChassisEvaluation:
     clamped: np.ndarray
 
 
+@dataclass(frozen=True)
+class ChassisLinearisation:
+    """A chassis solve of M points at its last state, what its first-order response to other
+    accelerations and roll-centre forces needs (`chassis_loads(first_order=True)`)."""
+
+    state: np.ndarray
+    """(M, 7) unknowns of `ChassisSystem` at the solution."""
+    evaluation: ChassisEvaluation
+    """The chassis equations there (their slopes give the Jacobian)."""
+    ax: np.ndarray
+    """CG accelerations in vehicle axes the solve was at [m/s^2]."""
+    ay: np.ndarray
+    roll_centre_force_front: np.ndarray
+    """Lateral forces through the roll centres the solve was at [N]."""
+    roll_centre_force_rear: np.ndarray
+
+
 class ChassisSystem:
     """The chassis equilibrium with tables (nonlinear springs, anti-roll bars, roll-centre
     migration, aero map at the solved ride heights) of M points as a `NewtonSystem`
@@ -966,6 +995,7 @@ def chassis_loads(
     tyre_compliance: bool = True,
     warm: LoadState | ChassisStart | None = None,
     roll_centre_force: tuple[np.ndarray, np.ndarray] | None = None,
+    first_order: bool = False,
 ) -> LoadState:
     """The solver's chassis equilibrium: wheel loads, attitude and aero loads at steady
     accelerations (flat arrays of M points).
@@ -975,9 +1005,24 @@ def chassis_loads(
     converged), from `warm` (a nearby solution, as in the outer Newton's perturbations) or from
     the linear solution. `roll_centre_force` replaces each axle's share of the sprung inertia
     force m_s,axle ay as the lateral force through its roll centre [N] (see `wheel_loads`).
+
+    With `first_order`, where `warm` carries its solve's linearisation, the equilibrium is
+    taken to first order about it instead (`first_order_loads`, no table lookup): what a
+    Jacobian column, a perturbation of 1e-7 of the warm start's inputs, needs.
     """
     if not chassis_iterates(vehicle):
         return _linear_chassis(vehicle, ax, ay, speed, cos_beta, tyre_compliance, roll_centre_force)
+    if first_order and warm is not None and warm.linearisation is not None:
+        return first_order_loads(
+            vehicle,
+            warm.linearisation,
+            ax,
+            ay,
+            speed,
+            cos_beta,
+            tyre_compliance=tyre_compliance,
+            roll_centre_force=roll_centre_force,
+        )
     system = ChassisSystem(vehicle, ax, ay, speed, cos_beta, tyre_compliance, roll_centre_force)
     result = solve_newton(
         system,
@@ -991,7 +1036,16 @@ def chassis_loads(
     final = result.evaluation
     if final is None:  # no points
         final = system.evaluate(result.x, np.arange(0), None)
-    state = system.load_state(result.x, final)
+    state = dataclasses.replace(
+        system.load_state(result.x, final),
+        linearisation=ChassisLinearisation(
+            result.x,
+            final,
+            ax,
+            ay,
+            *(np.broadcast_to(np.asarray(f, dtype=float), ax.shape) for f in system.rc_force),
+        ),
+    )
     # A warm start can land where a clamped table is flat (no stiffness) and the iteration
     # does not recover: those points start again from the linear solution.
     if warm is not None and not np.all(result.converged):
@@ -1008,6 +1062,107 @@ def chassis_loads(
             else (roll_centre_force[0][idx], roll_centre_force[1][idx]),
         )
         state = records.scatter(state, idx, again)
+    return state
+
+
+def first_order_loads(
+    vehicle: Vehicle,
+    linearisation: ChassisLinearisation,
+    ax: np.ndarray,
+    ay: np.ndarray,
+    speed: np.ndarray,
+    cos_beta: np.ndarray,
+    *,
+    tyre_compliance: bool = True,
+    roll_centre_force: tuple[np.ndarray, np.ndarray] | None = None,
+) -> LoadState:
+    """The chassis equilibrium at accelerations and roll-centre forces near those of a solve,
+    to first order about it (implicit function theorem), at the same speed and beta.
+
+    The inputs enter the residuals R of `ChassisSystem` linearly at a fixed state, so their
+    change dR is exact; the state moves by du = -J^-1 dR with J the Jacobian at the solution,
+    and the loads follow from the table slopes there. Rows where J is singular (a flat clamped
+    table) are solved instead, from the linearisation's state.
+
+    Parameters
+    ----------
+    vehicle : The vehicle of the solve.
+    linearisation : The solve's `LoadState.linearisation` (one row per point here).
+    ax, ay : CG accelerations in vehicle axes [m/s^2].
+    speed, cos_beta : CG speed [m/s] and cos(beta) [-], those of the solve.
+    tyre_compliance, roll_centre_force : As in `chassis_loads`.
+    """
+    lin = linearisation
+    base = ChassisSystem(
+        vehicle,
+        lin.ax,
+        lin.ay,
+        speed,
+        cos_beta,
+        tyre_compliance,
+        (lin.roll_centre_force_front, lin.roll_centre_force_rear),
+    )
+    new = ChassisSystem(vehicle, ax, ay, speed, cos_beta, tyre_compliance, roll_centre_force)
+    u, ev = lin.state, lin.evaluation
+    n = u.shape[0]
+    tracks, kt = base.tracks, base.kt
+    d_transfer = new.inertia_transfer - base.inertia_transfer
+    d_change = (-d_transfer, d_transfer)
+    d_res = np.empty((n, 7))
+    d_res[:, 0] = -base.sprung.mass * (ay - lin.ay) * ev.roll_arm
+    for i in range(2):
+        d_direct = (new.unsprung[i] - base.unsprung[i]) + (
+            new.rc_force[i] - base.rc_force[i]
+        ) * ev.roll_centre[:, i] / tracks[i]
+        d_res[:, 1 + 2 * i] = -d_change[i]
+        d_res[:, 2 + 2 * i] = base.tyre_roll_per_transfer[i] * d_direct
+        d_res[:, 5 + i] = d_change[i] / (2.0 * kt)
+    du = chassis_newton_step(base.jacobian(u, ev, np.arange(n)), -d_res)
+    x = u + du
+    moment = ev.moment.copy()
+    roll_centre = ev.roll_centre.copy()
+    for i in range(2):
+        t = tracks[i]
+        dsl, dsr = ev.spring_slope_left[:, i], ev.spring_slope_right[:, i]
+        d_ps, d_z = du[:, 1 + 2 * i], du[:, 2 + 2 * i]
+        moment[:, i] += ((dsr + dsl) * t * t / 4.0 + ev.arb_slope[:, i]) * d_ps
+        moment[:, i] += (dsr - dsl) * t / 2.0 * d_z
+        roll_centre[:, i] += ev.roll_centre_slope[:, i] * d_z
+    slope = ev.aero_slope
+    d_rh_f, d_rh_r = du[:, 5], du[:, 6]
+    dff = ev.downforce_front + slope[:, 0] * d_rh_f + slope[:, 1] * d_rh_r
+    dfr = ev.downforce_rear + slope[:, 2] * d_rh_f + slope[:, 3] * d_rh_r
+    drag = ev.drag + slope[:, 4] * d_rh_f + slope[:, 5] * d_rh_r
+    long_transfer = new.inertia_transfer + drag * cos_beta * new.hp / new.length
+    # The slopes stay the solve's, and so does the residual: R + dR + J du = R to first order.
+    moved = dataclasses.replace(
+        ev,
+        downforce_front=dff,
+        downforce_rear=dfr,
+        drag=drag,
+        longitudinal_transfer=long_transfer,
+        load_change=np.stack([dff - long_transfer, dfr + long_transfer], axis=-1),
+        moment=moment,
+        roll_centre=roll_centre,
+    )
+    state = new.load_state(x, moved)
+    singular = ~np.all(np.isfinite(du), axis=1)
+    if np.any(singular):
+        idx = np.flatnonzero(singular)
+        start = ChassisStart(*(getattr(base.load_state(u, ev), f)[idx] for f in START_FIELDS))
+        solved = chassis_loads(
+            vehicle,
+            ax[idx],
+            ay[idx],
+            speed[idx],
+            cos_beta[idx],
+            tyre_compliance=tyre_compliance,
+            warm=start,
+            roll_centre_force=None
+            if roll_centre_force is None
+            else (roll_centre_force[0][idx], roll_centre_force[1][idx]),
+        )
+        state = records.scatter(state, idx, dataclasses.replace(solved, linearisation=None))
     return state
 
 

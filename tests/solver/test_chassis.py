@@ -135,3 +135,50 @@ def test_roll_centres_carry_each_axles_own_lateral_force(gt: Vehicle) -> None:
     excess = pts.fy.reshape(-1, 4).sum(axis=1) - gt.mass.total * ay
     direct = pts.fy.reshape(-1, 4)[:, :2].sum(axis=1) - gt.mass.unsprung_front * ay
     np.testing.assert_allclose(front, direct - excess * gt.cg_to_rear_axle / gt.wheelbase)
+
+
+def test_first_order_loads_follow_the_solved_chassis() -> None:
+    """The first-order response of a tabled chassis (springs, bars, roll centres and aero map
+    read at the solution) to small changes of ax, ay and the roll-centre forces equals the
+    change of a full solve, as the Jacobian's columns need it."""
+    from cornerlab.setup import vehicle_from_file
+    from cornerlab.suspension import chassis_start, first_order_loads, roll_centre_forces
+
+    car = vehicle_from_file(EXAMPLES / "gt-car-tabled.json")
+    cos_beta = np.cos(np.radians([-5.0, 2.0, 0.0, 3.0, -1.0]))
+    n = np.array([800.0, -1500.0, 0.0, 2500.0, -300.0])
+    base = chassis_loads(
+        car, AX, AY, SPEED, cos_beta, roll_centre_force=roll_centre_forces(car, AY, n)
+    )
+    assert base.linearisation is not None
+    # Steps of 1e-5 relative: the loads move by ~1e-2 N, the attitude by ~1e-7, far above the
+    # chassis tolerance (1e-6 N, 1e-12 rad), while the second-order error stays ~1e-5 of the
+    # change and no table breakpoint lies in between.
+    ax, ay, n2 = AX * (1 + 1e-5) + 1e-5, AY * (1 - 1e-5), n + 0.05
+    forces = roll_centre_forces(car, ay, n2)
+    solved = chassis_loads(
+        car, ax, ay, SPEED, cos_beta, warm=chassis_start(base), roll_centre_force=forces
+    )
+    linear = first_order_loads(
+        car, base.linearisation, ax, ay, SPEED, cos_beta, roll_centre_force=forces
+    )
+    assert linear.linearisation is None
+    for name in ("fz", "roll", "wheel_travel", "heave_front", "heave_rear", "drag"):
+        change = getattr(solved, name) - getattr(base, name)
+        error = getattr(linear, name) - getattr(solved, name)
+        # 1e-3 of the largest change: far above the second-order error and the chassis
+        # tolerance, far below the change itself (a missing input path errs by all of it).
+        assert np.max(np.abs(change)) > 0.0, name
+        assert np.max(np.abs(error)) <= 1e-3 * np.max(np.abs(change)), name
+    # Through the solve's own entry point (a warm start carrying its linearisation).
+    via = chassis_loads(
+        car,
+        ax,
+        ay,
+        SPEED,
+        cos_beta,
+        warm=chassis_start(base),
+        roll_centre_force=forces,
+        first_order=True,
+    )
+    np.testing.assert_array_equal(via.fz, linear.fz)

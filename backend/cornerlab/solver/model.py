@@ -344,15 +344,28 @@ class VehicleModel:
         a_t: np.ndarray,
         lateral_moment: np.ndarray,
         warm: LoadState | ChassisStart | None = None,
+        *,
+        first_order: bool = False,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, LoadState]:
-        """CG accelerations in vehicle axes, drag and the chassis equilibrium (wheel loads)."""
+        """CG accelerations in vehicle axes, drag and the chassis equilibrium (wheel loads);
+        with `first_order` the chassis to first order about `warm`'s solve where it has one
+        (`suspension.chassis_loads`)."""
         speed, beta = inputs.speed, inputs.beta
         cb, sb = np.cos(beta), np.sin(beta)
         ay_perp = speed * yaw_rate
         ax = a_t * cb - ay_perp * sb
         ay = a_t * sb + ay_perp * cb
         forces = roll_centre_forces(self.vehicle, ay, lateral_moment)
-        loads = chassis_loads(self.vehicle, ax, ay, speed, cb, warm=warm, roll_centre_force=forces)
+        loads = chassis_loads(
+            self.vehicle,
+            ax,
+            ay,
+            speed,
+            cb,
+            warm=warm,
+            roll_centre_force=forces,
+            first_order=first_order,
+        )
         return ax, ay, loads.drag, loads
 
     def evaluate(
@@ -371,7 +384,8 @@ class VehicleModel:
 
         `partials` keeps the tyres' partial derivatives in `Evaluation.tyre`; with `linear`
         (those of a nearby evaluation) the tyre forces are taken to first order from it and no
-        tyre is evaluated (no moments then): what the Jacobian's columns need. x may stack
+        tyre is evaluated (no moments then), and so is the chassis about `warm` where that
+        carries its solve's linearisation: what the Jacobian's columns need. x may stack
         several blocks of the rows of `linear` (`TyreLinearisation.at`).
         """
         v = self.vehicle
@@ -387,7 +401,9 @@ class VehicleModel:
             # Same accelerations, so the same loads and the same kinematics.
             ax, ay, drag, loads, theta, gamma, kin_clamped = cached
         else:
-            ax, ay, drag, loads = self.loads(inputs, r, a_t, n, warm)
+            ax, ay, drag, loads = self.loads(
+                inputs, r, a_t, n, warm, first_order=linear is not None
+            )
             theta, gamma, kin_clamped = self.kinematics(inputs, loads)
         fz = loads.fz
 
