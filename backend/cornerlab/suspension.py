@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike
 from cornerlab import records
 from cornerlab.newton import Near, Step
 from cornerlab.newton import newton as solve_newton
-from cornerlab.tables import Table1D, locate_many
+from cornerlab.tables import Table1D, Table2D, locate_many, locate_stack
 from cornerlab.vehicle import GRAVITY, AxleSuspension, Vehicle
 
 
@@ -612,21 +612,79 @@ class ChassisEvaluation:
     clamped: np.ndarray
 
 
+_WIDTHS = {
+    "residual": 7,
+    "load_change": 2,
+    "moment": 2,
+    "roll_centre": 2,
+    "roll_centre_slope": 2,
+    "spring_slope_left": 2,
+    "spring_slope_right": 2,
+    "arb_slope": 2,
+    "aero_slope": 6,
+}
+"""Columns of the ChassisEvaluation fields that are not one per point."""
+
+
+def _layout() -> tuple[dict[str, slice], slice]:
+    """Columns of each ChassisEvaluation field in `ChassisLinearisation.data`, after the
+    state's 7, and those of the inputs after them."""
+    layout: dict[str, slice] = {}
+    column = 7
+    for field in dataclasses.fields(ChassisEvaluation):
+        width = _WIDTHS.get(field.name, 1)
+        layout[field.name] = slice(column, column + width)
+        column += width
+    return layout, slice(column, column + 4)
+
+
+_LAYOUT, _INPUTS = _layout()
+"""Columns of the evaluation fields, and of the inputs: ax, ay, roll-centre forces F, R."""
+
+
 @dataclass(frozen=True)
 class ChassisLinearisation:
     """A chassis solve of M points at its last state, what its first-order response to other
-    accelerations and roll-centre forces needs (`chassis_loads(first_order=True)`)."""
+    accelerations and roll-centre forces needs (`chassis_loads(first_order=True)`), packed in
+    one array: the outer Newton takes and scatters it with its evaluations, one row per point.
+    """
 
-    state: np.ndarray
-    """(M, 7) unknowns of `ChassisSystem` at the solution."""
-    evaluation: ChassisEvaluation
-    """The chassis equations there (their slopes give the Jacobian)."""
-    ax: np.ndarray
-    """CG accelerations in vehicle axes the solve was at [m/s^2]."""
-    ay: np.ndarray
-    roll_centre_force_front: np.ndarray
-    """Lateral forces through the roll centres the solve was at [N]."""
-    roll_centre_force_rear: np.ndarray
+    data: np.ndarray
+    """(M, k): the state u of `ChassisSystem` (7), the fields of its `ChassisEvaluation`
+    there, and the inputs ax, ay [m/s^2] and roll-centre forces front, rear [N]."""
+
+    @classmethod
+    def pack(
+        cls,
+        state: np.ndarray,
+        ev: ChassisEvaluation,
+        inputs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    ) -> ChassisLinearisation:
+        m = state.shape[0]
+        parts = [state]
+        parts += [np.reshape(getattr(ev, name), (m, -1)) for name in _LAYOUT]
+        parts += [np.broadcast_to(np.asarray(v, dtype=float), (m,))[:, None] for v in inputs]
+        return cls(np.concatenate(parts, axis=1, dtype=float))
+
+    @property
+    def state(self) -> np.ndarray:
+        """(M, 7) unknowns at the solution."""
+        return self.data[:, :7]
+
+    def evaluation(self) -> ChassisEvaluation:
+        """The chassis equations at the solution (their slopes give the Jacobian)."""
+        d = self.data
+        values = {
+            name: d[:, cut] if name in _WIDTHS else d[:, cut.start] for name, cut in _LAYOUT.items()
+        }
+        values["clamped"] = values["clamped"] != 0.0
+        return ChassisEvaluation(**values)
+
+    @property
+    def inputs(self) -> tuple[np.ndarray, ...]:
+        """ax, ay [m/s^2] and the roll-centre forces front, rear [N] of the solve."""
+        d = self.data
+        return tuple(d[:, k] for k in range(_INPUTS.start, _INPUTS.stop))
 
 
 class ChassisSystem:
@@ -706,6 +764,12 @@ class ChassisSystem:
         self.rc_force = (
             (ms_axle[0] * ay, ms_axle[1] * ay) if roll_centre_force is None else roll_centre_force
         )
+        amap = vehicle.aero.map
+        self.aero_stacked = amap is not None and _same_axes(
+            [amap.downforce_area, amap.balance_front]
+            + ([amap.drag_area] if amap.drag_area is not None else [])
+        )
+        """True when the aero maps share their breakpoints (one cell search for all)."""
 
     # -- aero ---------------------------------------------------------------------------------
     def _aero(self, rh_f: np.ndarray, rh_r: np.ndarray, index: np.ndarray) -> tuple[Any, ...]:
@@ -721,17 +785,31 @@ class ChassisSystem:
         tables = [amap.downforce_area, amap.balance_front]
         if amap.drag_area is not None:
             tables.append(amap.drag_area)
-        located, out = locate_many(tables, rh_f, rh_r)
-        cla, bal = located[0].value(), located[1].value()
-        cda = located[2].value() if amap.drag_area is not None else np.full(n, aero.drag_area)
-        dcla, dbal = located[0].gradient(), located[1].gradient()
-        dcda = located[2].gradient() if amap.drag_area is not None else (0.0 * cla,) * 2
-        slopes = np.stack(
-            [q * (dcla[k] * bal + cla * dbal[k]) for k in range(2)]
-            + [q * (dcla[k] * (1.0 - bal) - cla * dbal[k]) for k in range(2)]
-            + [q * dcda[k] for k in range(2)],
-            axis=-1,
-        )
+        # One cell search and gather for the maps on shared breakpoints (as the examples'),
+        # else one per map; both give the same numbers.
+        if self.aero_stacked:
+            corners, out = locate_stack(tables, rh_f, rh_r)
+            value, (gx, gy) = corners.value(), corners.gradient()
+        else:
+            located, out = locate_many(tables, rh_f, rh_r)
+            value = np.stack([c.value() for c in located], axis=-1)
+            grads = [c.gradient() for c in located]
+            gx = np.stack([g[0] for g in grads], axis=-1)
+            gy = np.stack([g[1] for g in grads], axis=-1)
+        cla, bal = value[:, 0], value[:, 1]
+        cda = value[:, 2] if amap.drag_area is not None else np.full(n, aero.drag_area)
+        # (k, 2) slopes against (rh_F, rh_R) of C_L A, balance and C_D A.
+        dcla = np.stack([gx[:, 0], gy[:, 0]], axis=-1)
+        dbal = np.stack([gx[:, 1], gy[:, 1]], axis=-1)
+        qc, cl, bl = q[:, None], cla[:, None], bal[:, None]
+        slopes = np.empty((n, 6))
+        slopes[:, 0:2] = qc * (dcla * bl + cl * dbal)
+        slopes[:, 2:4] = qc * (dcla * (1.0 - bl) - cl * dbal)
+        if amap.drag_area is not None:
+            slopes[:, 4] = q * gx[:, 2]
+            slopes[:, 5] = q * gy[:, 2]
+        else:
+            slopes[:, 4:] = 0.0 * qc * cl
         return q * cla * bal, q * cla * (1.0 - bal), q * cda, slopes, out
 
     # -- NewtonSystem -------------------------------------------------------------------------
@@ -947,6 +1025,12 @@ class ChassisSystem:
         )
 
 
+def _same_axes(tables: list[Table2D]) -> bool:
+    """True when the tables share their breakpoints."""
+    first = tables[0]
+    return all(np.array_equal(t.x, first.x) and np.array_equal(t.y, first.y) for t in tables[1:])
+
+
 def _linear_chassis(
     vehicle: Vehicle,
     ax: np.ndarray,
@@ -1038,12 +1122,8 @@ def chassis_loads(
         final = system.evaluate(result.x, np.arange(0), None)
     state = dataclasses.replace(
         system.load_state(result.x, final),
-        linearisation=ChassisLinearisation(
-            result.x,
-            final,
-            ax,
-            ay,
-            *(np.broadcast_to(np.asarray(f, dtype=float), ax.shape) for f in system.rc_force),
+        linearisation=ChassisLinearisation.pack(
+            result.x, final, (ax, ay, system.rc_force[0], system.rc_force[1])
         ),
     )
     # A warm start can land where a clamped table is flat (no stiffness) and the iteration
@@ -1092,24 +1172,16 @@ def first_order_loads(
     speed, cos_beta : CG speed [m/s] and cos(beta) [-], those of the solve.
     tyre_compliance, roll_centre_force : As in `chassis_loads`.
     """
-    lin = linearisation
-    base = ChassisSystem(
-        vehicle,
-        lin.ax,
-        lin.ay,
-        speed,
-        cos_beta,
-        tyre_compliance,
-        (lin.roll_centre_force_front, lin.roll_centre_force_rear),
-    )
+    ax0, ay0, rc_front, rc_rear = linearisation.inputs
+    base = ChassisSystem(vehicle, ax0, ay0, speed, cos_beta, tyre_compliance, (rc_front, rc_rear))
     new = ChassisSystem(vehicle, ax, ay, speed, cos_beta, tyre_compliance, roll_centre_force)
-    u, ev = lin.state, lin.evaluation
+    u, ev = linearisation.state, linearisation.evaluation()
     n = u.shape[0]
     tracks, kt = base.tracks, base.kt
     d_transfer = new.inertia_transfer - base.inertia_transfer
     d_change = (-d_transfer, d_transfer)
     d_res = np.empty((n, 7))
-    d_res[:, 0] = -base.sprung.mass * (ay - lin.ay) * ev.roll_arm
+    d_res[:, 0] = -base.sprung.mass * (ay - ay0) * ev.roll_arm
     for i in range(2):
         d_direct = (new.unsprung[i] - base.unsprung[i]) + (
             new.rc_force[i] - base.rc_force[i]

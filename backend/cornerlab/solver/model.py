@@ -36,7 +36,7 @@ from cornerlab.suspension import (
     chassis_loads,
     roll_centre_forces,
 )
-from cornerlab.tables import lookup_many
+from cornerlab.tables import Table2D, locate_stack, lookup_many
 from cornerlab.tyre import MagicFormulaTyre, TyreModel
 from cornerlab.vehicle import GRAVITY, Vehicle
 
@@ -195,6 +195,13 @@ class VehicleModel:
         self.front_kinematics = ft.kinematics if ft is not None else None
         self.rear_tables = vehicle.rear.tables
         kin = self.front_kinematics
+        self.front_lookups = _front_lookups(kin) if kin is not None else []
+        """The front kinematic tables' lookups, planned once (`kinematics`)."""
+        self.static_toe = np.repeat([vehicle.front.static_toe, vehicle.rear.static_toe], 2)
+        self.static_camber = np.repeat([vehicle.front.static_camber, vehicle.rear.static_camber], 2)
+        self.camber_gain = np.repeat(
+            [vehicle.front.camber_per_roll, vehicle.rear.camber_per_roll], 2
+        )
         self.steer_table = kin.steer_left if kin is not None else None
         if self.steer_table is not None:
             # Mean road-wheel angle against rack travel at zero wheel travel, for converting a
@@ -264,36 +271,36 @@ class VehicleModel:
         toe = np.empty((n, 4))
         camber = np.empty((n, 4))
         gain = np.empty((n, 4))
-        for axle, setup in ((0, v.front), (1, v.rear)):
-            toe[:, 2 * axle : 2 * axle + 2] = setup.static_toe
-            camber[:, 2 * axle : 2 * axle + 2] = setup.static_camber
-            gain[:, 2 * axle : 2 * axle + 2] = setup.camber_per_roll
-        kin = self.front_kinematics
+        toe[:] = self.static_toe
+        camber[:] = self.static_camber
+        gain[:] = self.camber_gain
         steer = None
-        if kin is not None:
+        if self.front_kinematics is not None:
             steer = np.full((n, 2), np.nan)
             targets = {"steer": steer, "camber": camber, "toe": toe}
-            for side, name in enumerate(("left", "right")):
-                # A right-wheel table where given, else the left one mirrored: read at -rack,
-                # with the steer angle negated (camber and toe-in keep their sign).
-                lookups = []
-                for quantity in targets:
-                    own = getattr(kin, f"{quantity}_{name}")
-                    if own is not None:
-                        lookups.append((quantity, own, False))
-                    elif side == 1 and getattr(kin, f"{quantity}_left") is not None:
-                        lookups.append((quantity, getattr(kin, f"{quantity}_left"), True))
-                for mirrored in (False, True):
-                    group = [(q, t) for q, t, m_ in lookups if m_ is mirrored]
-                    if not group:
-                        continue
-                    values, out = lookup_many(
-                        [t for _, t in group], travel[:, side], -rack if mirrored else rack
-                    )
-                    clamped |= out
-                    for (quantity, _), value in zip(group, values, strict=True):
-                        sign = -1.0 if mirrored and quantity == "steer" else 1.0
-                        targets[quantity][:, side] = sign * value
+            for lookup in self.front_lookups:
+                # Every placement (side, mirrored) of one set of tables in one lookup.
+                places = lookup.placements
+                xs = [travel[:, side] for side, _ in places]
+                ys = [-rack if mirrored else rack for _, mirrored in places]
+                x = xs[0] if len(places) == 1 else np.concatenate(xs)
+                y = ys[0] if len(places) == 1 else np.concatenate(ys)
+                if lookup.stacked:
+                    corners, out = locate_stack(lookup.tables, x, y)
+                    values = corners.value()
+                else:
+                    columns, out = lookup_many(list(lookup.tables), x, y)
+                    values = np.stack(columns, axis=-1)
+                for p, (side, mirrored) in enumerate(places):
+                    rows = slice(p * n, (p + 1) * n)
+                    clamped |= out[rows]
+                    for k, quantity in enumerate(lookup.quantities):
+                        value = values[rows, k]
+                        # A mirrored right wheel: read at -rack, the steer angle negated
+                        # (camber and toe-in keep their sign).
+                        if mirrored and quantity == "steer":
+                            value = -value
+                        targets[quantity][:, side] = value
                         if quantity == "camber":
                             gain[:, side] = 1.0
             if self.steer_table is None:
@@ -782,3 +789,47 @@ def _same_tyre(front: TyreModel, rear: TyreModel) -> bool:
             and front.has_rolling_resistance == rear.has_rolling_resistance
         )
     return False
+
+
+@dataclass(frozen=True)
+class _FrontLookup:
+    """Front kinematic tables read together: the quantities they give, and where (which wheel,
+    and whether as the left table mirrored for the right wheel)."""
+
+    quantities: tuple[str, ...]
+    tables: tuple[Table2D, ...]
+    stacked: bool
+    """True when the tables share their breakpoints (`tables.locate_stack`)."""
+    placements: list[tuple[int, bool]]
+    """(side 0 left / 1 right, mirrored) per read."""
+
+
+def _front_lookups(kin: Any) -> list[_FrontLookup]:
+    """The lookups of the front kinematic tables: per wheel its own tables where given, else
+    the left ones mirrored (read at -rack); the same tables at both wheels (a left table
+    mirrored for the right) become one lookup of both wheels' points."""
+    plan: dict[tuple[tuple[str, ...], tuple[int, ...]], _FrontLookup] = {}
+    for side, name in enumerate(("left", "right")):
+        entries: list[tuple[str, Table2D, bool]] = []
+        for quantity in ("steer", "camber", "toe"):
+            own = getattr(kin, f"{quantity}_{name}")
+            if own is not None:
+                entries.append((quantity, own, False))
+            elif side == 1 and getattr(kin, f"{quantity}_left") is not None:
+                entries.append((quantity, getattr(kin, f"{quantity}_left"), True))
+        for mirrored in (False, True):
+            group = [(q, t) for q, t, m_ in entries if m_ is mirrored]
+            if not group:
+                continue
+            quantities = tuple(q for q, _ in group)
+            tables = tuple(t for _, t in group)
+            key = (quantities, tuple(id(t) for t in tables))
+            if key not in plan:
+                first = tables[0]
+                stacked = all(
+                    np.array_equal(t.x, first.x) and np.array_equal(t.y, first.y)
+                    for t in tables[1:]
+                )
+                plan[key] = _FrontLookup(quantities, tables, stacked, [])
+            plan[key].placements.append((side, mirrored))
+    return list(plan.values())
