@@ -204,7 +204,7 @@ def chassis_start(loads: LoadState | ChassisStart, index: Any = None) -> Chassis
         )
     return ChassisStart(
         **{name: getattr(loads, name)[index] for name in START_FIELDS},
-        linearisation=None if lin is None else records.take(lin, index),
+        linearisation=None if lin is None else lin.rows(index),
     )
 
 
@@ -642,6 +642,39 @@ _LAYOUT, _INPUTS = _layout()
 """Columns of the evaluation fields, and of the inputs: ax, ay, roll-centre forces F, R."""
 
 
+_WHEEL_OF_SETTING = np.array([0, 1, 0, 1, 2, 3, 0, 1, 2, 3])
+"""The wheel whose travel moves each wheel setting (front steer left, right; toe and camber
+FL, FR, RL, RR)."""
+
+
+@dataclass(frozen=True)
+class KinematicLinearisation:
+    """An evaluation's wheel settings from the kinematic tables (front steer angles, toe-in
+    and camber per wheel), their slopes against their own wheel's travel and the travels they
+    were read at, packed in one array: the Jacobian's columns take the wheel angles to first
+    order from them (`solver.model`)."""
+
+    data: np.ndarray
+    """(M, 25): settings (10) [rad], slopes (10) [rad/m], wheel travel (4) [m], clamped (1)."""
+
+    @classmethod
+    def pack(
+        cls, values: np.ndarray, slopes: np.ndarray, travel: np.ndarray, clamped: np.ndarray
+    ) -> KinematicLinearisation:
+        return cls(np.concatenate([values, slopes, travel, clamped[:, None]], axis=1))
+
+    def at(self, travel: np.ndarray) -> np.ndarray:
+        """The settings (M, 10) at other wheel travels (M, 4) [m], to first order."""
+        d = self.data
+        change = (travel - d[:, 20:24])[:, _WHEEL_OF_SETTING]
+        return d[:, :10] + d[:, 10:20] * change
+
+    @property
+    def clamped(self) -> np.ndarray:
+        """(M,) True where a table was read outside its range."""
+        return self.data[:, 24] != 0.0
+
+
 @dataclass(frozen=True)
 class ChassisLinearisation:
     """A chassis solve of M points at its last state, what its first-order response to other
@@ -652,6 +685,20 @@ class ChassisLinearisation:
     data: np.ndarray
     """(M, k): the state u of `ChassisSystem` (7), the fields of its `ChassisEvaluation`
     there, and the inputs ax, ay [m/s^2] and roll-centre forces front, rear [N]."""
+    kinematics: KinematicLinearisation | None = None
+    """The wheel settings of the evaluation these loads entered, where the model added them
+    (kinematic tables)."""
+
+    def rows(self, index: Any) -> ChassisLinearisation:
+        """The linearisation of the points `index` (np.take: a row gather several times faster
+        than indexing)."""
+        if np.asarray(index).dtype.kind not in "iu":  # a mask or a slice
+            return records.take(self, index)
+        kin = self.kinematics
+        return ChassisLinearisation(
+            np.take(self.data, index, axis=0),
+            None if kin is None else KinematicLinearisation(np.take(kin.data, index, axis=0)),
+        )
 
     @classmethod
     def pack(
@@ -864,11 +911,14 @@ class ChassisSystem:
         for i in range(2):
             t = self.tracks[i]
             ps, z = u[:, 1 + 2 * i], u[:, 2 + 2 * i]
-            sl, dsl, o1 = self.chars[i].spring(z - 0.5 * t * ps)
-            sr, dsr, o2 = self.chars[i].spring(z + 0.5 * t * ps)
+            # Both springs of the axle in one lookup: left and right travel side by side.
+            half = 0.5 * t * ps
+            spring, spring_slope, o12 = self.chars[i].spring(np.stack([z - half, z + half], 1))
+            sl, sr = spring[:, 0], spring[:, 1]
+            dsl, dsr = spring_slope[:, 0], spring_slope[:, 1]
             ab, dab, o3 = self.chars[i].arb(ps)
             h_rc, dh_rc, o4 = self.chars[i].roll_centre(z)
-            clamped |= o1 | o2 | o3 | o4
+            clamped |= o12[:, 0] | o12[:, 1] | o3 | o4
             moment = (sr - sl) * t / 2.0 + ab
             row = 1 + 2 * i
             res[:, row] = sl + sr - change[i]

@@ -226,3 +226,45 @@ def test_lifted_wheel_is_flagged_and_the_equilibrium_continues(gt: Vehicle) -> N
     assert np.all(pts.fz[lifted, 0] == 0.0)
     # The rest of the weight stands on three wheels.
     np.testing.assert_allclose(pts.fz[lifted].sum(axis=-1), car.mass.total * 9.80665, rtol=1e-12)
+
+
+def test_first_order_wheel_angles_follow_the_kinematic_tables(tabled: Vehicle) -> None:
+    """The Jacobian's columns take the wheel angles to first order from the tables' slopes at
+    the base evaluation: at travels and a roll 1e-6 m and 1e-7 rad away they equal the
+    tables' own lookup (bilinear cells: linear in the travel at a fixed rack)."""
+    from cornerlab.solver.core import model_states
+    from cornerlab.solver.model import PointInputs
+
+    model = VehicleModel(tabled)
+    beta = np.array([-4.0, 0.0, 3.0, 6.0]) * DEG
+    steer = np.array([2.0, -3.0, 5.0, 1.0]) * DEG
+    m = beta.size
+    inputs = PointInputs(
+        np.full(m, 30.0),
+        beta,
+        steer,
+        model.rack_from_steer(steer),
+        np.zeros(m),
+        np.zeros(m),
+        True,
+    )
+    x = model.initial_guess(inputs)
+    x[:, 0] *= 1.5  # a yaw rate that rolls the car: travel on every wheel
+    state = np.zeros((m, 2), dtype=int) + model_states(model)
+    ev = model.evaluate(x, inputs, state, partials=True)
+    lin = ev.loads.linearisation
+    assert lin is not None and lin.kinematics is not None
+    moved = dataclasses.replace(
+        ev.loads,
+        wheel_travel=ev.loads.wheel_travel + np.array([1e-6, -2e-6, 1.5e-6, -1e-6]),
+        roll=ev.loads.roll + 1e-7,
+    )
+    theta, gamma, clamped = model.kinematics(inputs, moved)
+    first = model._first_order_kinematics(lin.kinematics, moved)
+    # Within a cell the lookup is linear in the travel: equal to rounding (1e-15 rad); a
+    # missing slope would err by ~1e-7 rad.
+    np.testing.assert_allclose(first[0], theta, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(first[1], gamma, rtol=0, atol=1e-13)
+    np.testing.assert_array_equal(first[2], clamped)
+    # And the travel moved the angles (the comparison is not trivially equal).
+    assert np.max(np.abs(theta - ev.theta)) > 1e-9

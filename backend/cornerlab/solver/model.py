@@ -22,6 +22,7 @@ the accelerations and n, never on kappa directly.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,12 +32,13 @@ from cornerlab import driveline
 from cornerlab.steering import ackermann_angles, toe_angles
 from cornerlab.suspension import (
     ChassisStart,
+    KinematicLinearisation,
     LoadState,
     chassis_iterates,
     chassis_loads,
     roll_centre_forces,
 )
-from cornerlab.tables import Table2D, locate_stack, lookup_many
+from cornerlab.tables import Table2D, locate_many, locate_stack
 from cornerlab.tyre import MagicFormulaTyre, TyreModel
 from cornerlab.vehicle import GRAVITY, Vehicle
 
@@ -199,9 +201,21 @@ class VehicleModel:
         """The front kinematic tables' lookups, planned once (`kinematics`)."""
         self.static_toe = np.repeat([vehicle.front.static_toe, vehicle.rear.static_toe], 2)
         self.static_camber = np.repeat([vehicle.front.static_camber, vehicle.rear.static_camber], 2)
-        self.camber_gain = np.repeat(
-            [vehicle.front.camber_per_roll, vehicle.rear.camber_per_roll], 2
+        # Camber gain per body roll: a table's camber is relative to the body (gain 1).
+        gain = np.repeat([vehicle.front.camber_per_roll, vehicle.rear.camber_per_roll], 2)
+        for lookup in self.front_lookups:
+            if "camber" in lookup.quantities:
+                for side, _ in lookup.placements:
+                    gain[side] = 1.0
+        if self.rear_tables is not None and self.rear_tables.camber is not None:
+            gain[2:] = 1.0
+        self.kinematic_gain = gain
+        """Camber gain per body roll per wheel [-]."""
+        self.kinematic_tables = bool(self.front_lookups) or (
+            self.rear_tables is not None
+            and (self.rear_tables.toe is not None or self.rear_tables.camber is not None)
         )
+        """True when a kinematic table (front or rear) is given."""
         self.steer_table = kin.steer_left if kin is not None else None
         if self.steer_table is not None:
             # Mean road-wheel angle against rack travel at zero wheel travel, for converting a
@@ -263,21 +277,28 @@ class VehicleModel:
         (wheel travel, rack travel), the rear camber and toe at wheel travel. Table cambers are
         relative to the body, which adds its roll; the linear camber gain is per body roll.
         """
+        parts = self._wheel_settings(inputs, loads.wheel_travel, slopes=False)
+        theta, gamma = self._wheel_angles(parts.values, loads.roll)
+        return theta, gamma, parts.clamped
+
+    def _wheel_settings(
+        self, inputs: PointInputs, travel: np.ndarray, *, slopes: bool
+    ) -> _WheelSettings:
+        """Front road-wheel steer angles, toe-in and chassis camber per wheel at the wheel
+        travels (M, 4) [m], and with `slopes` their derivatives with respect to each wheel's
+        own travel (zero where a table is read outside its range, which clamps)."""
         v = self.vehicle
-        travel = loads.wheel_travel
         rack = inputs.rack
         n = rack.size
         clamped = np.zeros(n, dtype=bool)
-        toe = np.empty((n, 4))
-        camber = np.empty((n, 4))
-        gain = np.empty((n, 4))
-        toe[:] = self.static_toe
-        camber[:] = self.static_camber
-        gain[:] = self.camber_gain
-        steer = None
+        # Columns: steer left, right; toe FL, FR, RL, RR; camber FL, FR, RL, RR.
+        values = np.empty((n, 10))
+        values[:, 2:6] = self.static_toe
+        values[:, 6:] = self.static_camber
+        d_values = np.zeros((n, 10)) if slopes else None
         if self.front_kinematics is not None:
-            steer = np.full((n, 2), np.nan)
-            targets = {"steer": steer, "camber": camber, "toe": toe}
+            values[:, :2] = np.nan
+            columns = {"steer": 0, "toe": 2, "camber": 6}
             for lookup in self.front_lookups:
                 # Every placement (side, mirrored) of one set of tables in one lookup.
                 places = lookup.placements
@@ -285,48 +306,83 @@ class VehicleModel:
                 ys = [-rack if mirrored else rack for _, mirrored in places]
                 x = xs[0] if len(places) == 1 else np.concatenate(xs)
                 y = ys[0] if len(places) == 1 else np.concatenate(ys)
+                gx: np.ndarray | None = None
                 if lookup.stacked:
                     corners, out = locate_stack(lookup.tables, x, y)
-                    values = corners.value()
+                    looked = corners.value()
+                    if slopes:
+                        gx = corners.gradient()[0]
                 else:
-                    columns, out = lookup_many(list(lookup.tables), x, y)
-                    values = np.stack(columns, axis=-1)
+                    located, out = locate_many(list(lookup.tables), x, y)
+                    looked = np.stack([c.value() for c in located], axis=-1)
+                    if slopes:
+                        gx = np.stack([c.gradient()[0] for c in located], axis=-1)
                 for p, (side, mirrored) in enumerate(places):
                     rows = slice(p * n, (p + 1) * n)
                     clamped |= out[rows]
                     for k, quantity in enumerate(lookup.quantities):
-                        value = values[rows, k]
+                        col = columns[quantity] + side
+                        value = looked[rows, k]
                         # A mirrored right wheel: read at -rack, the steer angle negated
                         # (camber and toe-in keep their sign).
-                        if mirrored and quantity == "steer":
-                            value = -value
-                        targets[quantity][:, side] = value
-                        if quantity == "camber":
-                            gain[:, side] = 1.0
-            if self.steer_table is None:
-                steer = None
-        if steer is not None:
-            left, right = steer[:, 0], steer[:, 1]
-        else:
-            left, right = ackermann_angles(
+                        negate = mirrored and quantity == "steer"
+                        values[:, col] = -value if negate else value
+                        if d_values is not None and gx is not None:
+                            slope = gx[rows, k]
+                            d_values[:, col] = -slope if negate else slope
+        if self.steer_table is None:
+            values[:, 0], values[:, 1] = ackermann_angles(
                 inputs.steer, v.wheelbase, v.front.track, v.steering.ackermann_percent
             )
         rt = self.rear_tables
         if rt is not None:
-            for col, table in ((toe, rt.toe), (camber, rt.camber)):
+            for col, table in ((4, rt.toe), (8, rt.camber)):
                 if table is None:
                     continue
-                col[:, 2:], out = table(travel[:, 2:])
+                if d_values is None:
+                    values[:, col : col + 2], out = table(travel[:, 2:])
+                else:
+                    value, slope, out = table.value_and_slope(travel[:, 2:])
+                    values[:, col : col + 2] = value
+                    d_values[:, col : col + 2] = np.where(out, 0.0, slope)
                 clamped |= np.any(out, axis=1)
-                if table is rt.camber:
-                    gain[:, 2:] = 1.0
+        return _WheelSettings(values, d_values, clamped)
+
+    def _wheel_angles(self, values: np.ndarray, roll: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Wheel angles theta and ISO inclinations gamma (M, 4) [rad] from the steer, toe and
+        camber columns of `_WheelSettings.values` and the body roll [rad]."""
+        left, right = values[:, 0], values[:, 1]
+        toe = values[:, 2:6]
         toe_l, toe_r = toe_angles(toe[:, 0::2].T)
         zero = np.zeros_like(left)
         theta = np.stack(
             [left + toe_l[0], right + toe_r[0], zero + toe_l[1], zero + toe_r[1]], axis=-1
         )
-        gamma = self.side_sign * camber + gain * loads.roll[:, None]
-        return theta, gamma, clamped
+        gamma = self.side_sign * values[:, 6:] + self.kinematic_gain * roll[:, None]
+        return theta, gamma
+
+    def _kinematics_and_linearisation(
+        self, inputs: PointInputs, loads: LoadState
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, LoadState]:
+        """`kinematics`, and the loads with the kinematic tables' linearisation added to their
+        chassis linearisation (what the Jacobian's columns take the wheel angles from)."""
+        lin = loads.linearisation
+        parts = self._wheel_settings(inputs, loads.wheel_travel, slopes=True)
+        theta, gamma = self._wheel_angles(parts.values, loads.roll)
+        assert lin is not None and parts.slopes is not None
+        kinematics = KinematicLinearisation.pack(
+            parts.values, parts.slopes, loads.wheel_travel, parts.clamped
+        )
+        lin = dataclasses.replace(lin, kinematics=kinematics)
+        return theta, gamma, parts.clamped, dataclasses.replace(loads, linearisation=lin)
+
+    def _first_order_kinematics(
+        self, kinematics: KinematicLinearisation, loads: LoadState
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`kinematics` to first order about a linearisation at nearby wheel travels (the
+        tables' slopes there, and their clamping)."""
+        theta, gamma = self._wheel_angles(kinematics.at(loads.wheel_travel), loads.roll)
+        return theta, gamma, kinematics.clamped
 
     def initial_guess(self, inputs: PointInputs) -> np.ndarray:
         """Kinematic (neutral-steer) yaw rate, free rolling, and a_t = 0 or a light throttle."""
@@ -411,7 +467,15 @@ class VehicleModel:
             ax, ay, drag, loads = self.loads(
                 inputs, r, a_t, n, warm, first_order=linear is not None
             )
-            theta, gamma, kin_clamped = self.kinematics(inputs, loads)
+            lin = loads.linearisation
+            near = None if linear is None or warm is None else warm.linearisation
+            if near is not None and near.kinematics is not None:
+                # A Jacobian column: the wheel angles to first order too.
+                theta, gamma, kin_clamped = self._first_order_kinematics(near.kinematics, loads)
+            elif partials and lin is not None and self.kinematic_tables:
+                theta, gamma, kin_clamped, loads = self._kinematics_and_linearisation(inputs, loads)
+            else:
+                theta, gamma, kin_clamped = self.kinematics(inputs, loads)
         fz = loads.fz
 
         cb, sb, ct, st, vx, vy = self._velocity_terms(inputs, r, theta)
@@ -789,6 +853,18 @@ def _same_tyre(front: TyreModel, rear: TyreModel) -> bool:
             and front.has_rolling_resistance == rear.has_rolling_resistance
         )
     return False
+
+
+@dataclass(frozen=True)
+class _WheelSettings:
+    """Front steer angles, toe-in and chassis camber per wheel (`_wheel_settings`)."""
+
+    values: np.ndarray
+    """(M, 10): steer left, right; toe-in FL, FR, RL, RR; camber FL, FR, RL, RR [rad]."""
+    slopes: np.ndarray | None
+    """(M, 10): their derivatives with respect to their own wheel's travel [rad/m]."""
+    clamped: np.ndarray
+    """(M,) True where a table was read outside its range."""
 
 
 @dataclass(frozen=True)
