@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike
 from cornerlab import records
 from cornerlab.newton import Near, Step
 from cornerlab.newton import newton as solve_newton
-from cornerlab.tables import Table1D, Table2D, locate_many, locate_stack
+from cornerlab.tables import Table1D, Table2D, locate_many, locate_stack, table_set
 from cornerlab.vehicle import GRAVITY, AxleSuspension, Vehicle
 
 
@@ -436,42 +436,6 @@ def has_suspension_tables(vehicle: Vehicle) -> bool:
     return False
 
 
-def _table_or_linear(
-    table: Table1D | None, x: np.ndarray, slope: float, offset: float = 0.0
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A characteristic from its table, else the linear coefficient: value, slope, clamped."""
-    if table is not None:
-        return table.value_and_slope(x)
-    return offset + slope * x, np.full(x.shape, slope), np.zeros(x.shape, dtype=bool)
-
-
-@dataclass(frozen=True)
-class _AxleCharacteristic:
-    """Spring force, anti-roll-bar moment and roll-centre height of one axle, linear or from
-    tables; each returns value, slope and the clamped mask."""
-
-    axle: AxleSuspension
-
-    def spring(self, travel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Wheel force relative to static [N] against travel, slope [N/m]."""
-        t = self.axle.tables
-        return _table_or_linear(None if t is None else t.spring_force, travel, self.axle.wheel_rate)
-
-    def arb(self, roll: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Anti-roll-bar moment [N m] against axle roll, slope [N m/rad]."""
-        t = self.axle.tables
-        return _table_or_linear(
-            None if t is None else t.arb_moment, roll, self.axle.arb_roll_stiffness
-        )
-
-    def roll_centre(self, heave: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Roll-centre height [m] against heave, slope [-]."""
-        t = self.axle.tables
-        return _table_or_linear(
-            None if t is None else t.roll_centre_height, heave, 0.0, self.axle.roll_centre_height
-        )
-
-
 TABLE_ITERATIONS = 40
 CHASSIS_TOLERANCE = np.array([1e-6, 1e-6, 1e-12, 1e-6, 1e-12, 1e-12, 1e-12])
 """Chassis equilibrium with tables: converged when the moment and heave residuals are within a
@@ -787,7 +751,6 @@ class ChassisSystem:
             s.mass * (length - s.cg_to_front_axle) / length,
             s.mass * s.cg_to_front_axle / length,
         )
-        self.chars = (_AxleCharacteristic(vehicle.front), _AxleCharacteristic(vehicle.rear))
         compliance = [0.0, 0.0]
         kc = vehicle.chassis_torsional_stiffness
         for i, axle in enumerate((vehicle.front, vehicle.rear)):
@@ -811,6 +774,22 @@ class ChassisSystem:
         self.rc_force = (
             (ms_axle[0] * ay, ms_axle[1] * ay) if roll_centre_force is None else roll_centre_force
         )
+        # The columns of `_characteristics`: each a table, or a linear coefficient.
+        reads: list[tuple[Table1D | None, float, float]] = []
+        for axle in (vehicle.front, vehicle.rear):
+            t = axle.tables
+            spring = None if t is None else t.spring_force
+            reads += [(spring, axle.wheel_rate, 0.0)] * 2
+            reads.append((None if t is None else t.arb_moment, axle.arb_roll_stiffness, 0.0))
+            reads.append(
+                (None if t is None else t.roll_centre_height, 0.0, axle.roll_centre_height)
+            )
+        tables = [table for table, _, _ in reads if table is not None]
+        self.table_set = table_set(tables) if tables else None
+        self.tabled_columns = np.array([k for k, r in enumerate(reads) if r[0] is not None], int)
+        self.linear_columns = np.array([k for k, r in enumerate(reads) if r[0] is None], int)
+        self.linear_slope = np.array([r[1] for r in reads if r[0] is None])
+        self.linear_offset = np.array([r[2] for r in reads if r[0] is None])
         amap = vehicle.aero.map
         self.aero_stacked = amap is not None and _same_axes(
             [amap.downforce_area, amap.balance_front]
@@ -859,6 +838,36 @@ class ChassisSystem:
             slopes[:, 4:] = 0.0 * qc * cl
         return q * cla * bal, q * cla * (1.0 - bal), q * cda, slopes, out
 
+    def _characteristics(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The axles' characteristics at the state u, value, slope and clamped (k, 8): per
+        axle (front, then rear) the left and right springs at their travels z -+ t phi_s / 2,
+        the anti-roll bar at phi_s and the roll centre at z. The tables among them are read in
+        one lookup (`TableSet1D`), the linear coefficients formed."""
+        n = u.shape[0]
+        x = np.empty((n, 8))
+        for i in range(2):
+            ps, z = u[:, 1 + 2 * i], u[:, 2 + 2 * i]
+            half = 0.5 * self.tracks[i] * ps
+            x[:, 4 * i] = z - half
+            x[:, 4 * i + 1] = z + half
+            x[:, 4 * i + 2] = ps
+            x[:, 4 * i + 3] = z
+        tabled, linear = self.tabled_columns, self.linear_columns
+        if linear.size == 0:
+            assert self.table_set is not None
+            return self.table_set.value_and_slope(x)
+        value = np.empty((n, 8))
+        slope = np.empty((n, 8))
+        out = np.zeros((n, 8), dtype=bool)
+        lx = x[:, linear]
+        value[:, linear] = self.linear_offset + self.linear_slope * lx
+        slope[:, linear] = self.linear_slope
+        if self.table_set is not None:
+            value[:, tabled], slope[:, tabled], out[:, tabled] = self.table_set.value_and_slope(
+                x[:, tabled]
+            )
+        return value, slope, out
+
     # -- NewtonSystem -------------------------------------------------------------------------
     def initial_state(self, warm: LoadState | ChassisStart | None) -> np.ndarray:
         """Unknowns (M, 7) from a nearby solution `warm`, else from the linear solution."""
@@ -906,19 +915,15 @@ class ChassisSystem:
         long_transfer = self.inertia_transfer[index] + drag * cos_beta * self.hp / length
         change = (dff - long_transfer, dfr + long_transfer)
         res = np.empty((n, 7))
-        clamped = aero_out.copy()
+        value, slope, out = self._characteristics(u)
+        clamped = aero_out | np.any(out, axis=1)
         per_axle: list[tuple[np.ndarray, ...]] = []
         for i in range(2):
             t = self.tracks[i]
             ps, z = u[:, 1 + 2 * i], u[:, 2 + 2 * i]
-            # Both springs of the axle in one lookup: left and right travel side by side.
-            half = 0.5 * t * ps
-            spring, spring_slope, o12 = self.chars[i].spring(np.stack([z - half, z + half], 1))
-            sl, sr = spring[:, 0], spring[:, 1]
-            dsl, dsr = spring_slope[:, 0], spring_slope[:, 1]
-            ab, dab, o3 = self.chars[i].arb(ps)
-            h_rc, dh_rc, o4 = self.chars[i].roll_centre(z)
-            clamped |= o12[:, 0] | o12[:, 1] | o3 | o4
+            c = 4 * i
+            sl, sr, ab, h_rc = (value[:, c + k] for k in range(4))
+            dsl, dsr, dab, dh_rc = (slope[:, c + k] for k in range(4))
             moment = (sr - sl) * t / 2.0 + ab
             row = 1 + 2 * i
             res[:, row] = sl + sr - change[i]

@@ -73,6 +73,65 @@ class Table1D:
         return (self.y[i + 1] - self.y[i]) / (self.x[i + 1] - self.x[i])
 
 
+class TableSet1D:
+    """Several Table1D read at once, column k of the input by table k: one search over all
+    their breakpoints (each table's shifted by its own offset, so their ranges do not
+    overlap), then `Table1D.value_and_slope`'s arithmetic in the tables' own coordinates."""
+
+    def __init__(self, tables: Sequence[Table1D]) -> None:
+        self.tables = tuple(tables)
+        lows = np.array([t.x[0] for t in self.tables])
+        highs = np.array([t.x[-1] for t in self.tables])
+        # Offsets a whole number of spans apart (at least 1 between tables): the search keys
+        # stay within a few units, so shifting costs a few bits of the key, never an order.
+        span = float(np.max(highs - lows)) + 1.0
+        offsets = np.arange(len(self.tables)) * span - lows
+        self.low, self.high = lows, highs
+        self.offsets = offsets
+        self.keys = np.concatenate([t.x + o for t, o in zip(self.tables, offsets, strict=True)])
+        self.x = np.concatenate([t.x for t in self.tables])
+        self.y = np.concatenate([t.y for t in self.tables])
+        starts = np.cumsum([0] + [t.x.size for t in self.tables])[:-1]
+        sizes = np.array([t.x.size for t in self.tables])
+        self.first_segment = starts
+        """Index in `x` of each table's first breakpoint."""
+        self.last_segment = starts + sizes - 2
+        """Index in `x` of each table's last segment's start."""
+        # Each segment's slope; a segment bridging two tables is never selected.
+        self.slopes = np.diff(self.y) / np.where(np.diff(self.x) != 0.0, np.diff(self.x), 1.0)
+
+    def value_and_slope(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Values, segment slopes and clamped masks (M, k) at x (M, k), column k read from
+        table k."""
+        xc = np.minimum(np.maximum(x, self.low), self.high)
+        i = np.searchsorted(self.keys, xc + self.offsets) - 1
+        i = np.minimum(np.maximum(i, self.first_segment), self.last_segment)
+        # The shifted key rounds to a few ulps of the offset: within them of a breakpoint the
+        # search may pick the neighbouring segment. Table1D's own rule, x[i] < xc <= x[i + 1]
+        # inside the ends, puts it back (breakpoints are far more than one ulp apart).
+        i += (xc > self.x[i + 1]) & (i < self.last_segment)
+        i -= (xc <= self.x[i]) & (i > self.first_segment)
+        slope = self.slopes[i]
+        return self.y[i] + slope * (xc - self.x[i]), slope, xc != x
+
+
+_SETS: dict[tuple[int, ...], tuple[tuple[Table1D, ...], TableSet1D]] = {}
+"""`table_set`'s sets by the tables' ids (the tables are kept with them)."""
+
+
+def table_set(tables: Sequence[Table1D]) -> TableSet1D:
+    """The TableSet1D of these tables, formed once."""
+    key = tuple(id(t) for t in tables)
+    hit = _SETS.get(key)
+    if hit is not None:
+        return hit[1]
+    if len(_SETS) >= 256:  # many setups in one process (a sweep): start again
+        _SETS.clear()
+    made = TableSet1D(tables)
+    _SETS[key] = (tuple(tables), made)
+    return made
+
+
 @dataclass(frozen=True)
 class Table2D:
     """Bilinear z(x, y) on a rectilinear grid; z has shape (len(x), len(y))."""

@@ -268,3 +268,35 @@ def test_first_order_wheel_angles_follow_the_kinematic_tables(tabled: Vehicle) -
     np.testing.assert_array_equal(first[2], clamped)
     # And the travel moved the angles (the comparison is not trivially equal).
     assert np.max(np.abs(theta - ev.theta)) > 1e-9
+
+
+def test_table_set_reads_as_each_table(tabled: Vehicle) -> None:
+    """One lookup of the chassis' 1-D tables gives each table's own value, segment slope and
+    clamping, bit for bit: at random points in and beyond their ranges, and within a few ulps
+    of every breakpoint (where the shifted search key alone could pick the neighbour)."""
+    from cornerlab.tables import TableSet1D
+
+    tables = []
+    for axle in (tabled.front, tabled.rear):
+        t = axle.tables
+        assert t is not None
+        tables += [t.spring_force, t.arb_moment, t.roll_centre_height]
+    assert all(t is not None for t in tables)
+    table_set = TableSet1D(tables)  # type: ignore[arg-type]
+    rng = np.random.default_rng(3)
+    near = np.array([-3e-15, -1e-15, -1e-17, 0.0, 1e-17, 1e-15, 3e-15])
+    columns = []
+    for t in tables:
+        assert t is not None
+        span = t.x[-1] - t.x[0]
+        inside = rng.uniform(t.x[0] - 0.2 * span, t.x[-1] + 0.2 * span, 500)
+        columns.append(np.concatenate([(t.x[:, None] + near).ravel(), inside]))
+    size = min(c.size for c in columns)
+    x = np.stack([c[:size] for c in columns], axis=1)
+    value, slope, out = table_set.value_and_slope(x)
+    for k, t in enumerate(tables):
+        assert t is not None
+        own = t.value_and_slope(x[:, k])
+        np.testing.assert_array_equal(value[:, k], own[0])
+        np.testing.assert_array_equal(slope[:, k], own[1])
+        np.testing.assert_array_equal(out[:, k], own[2])
