@@ -21,7 +21,14 @@ from numpy.typing import ArrayLike
 from cornerlab import records
 from cornerlab.newton import Near, Step
 from cornerlab.newton import newton as solve_newton
-from cornerlab.tables import Table1D, Table2D, locate_many, locate_stack, table_set
+from cornerlab.tables import (
+    Table1D,
+    Table2D,
+    TableSet1D,
+    locate_many,
+    locate_stack,
+    table_set,
+)
 from cornerlab.vehicle import GRAVITY, AxleSuspension, Vehicle
 
 
@@ -712,6 +719,25 @@ class ChassisSystem:
     (`ChassisJacobian`), the step a structured elimination (`chassis_newton_step`).
     """
 
+    # The vehicle's constants (`_chassis_constants`).
+    length: float
+    tracks: tuple[float, float]
+    hp: float
+    static: tuple[float, float]
+    kt: float
+    rh_static: tuple[float, float]
+    ride_height_known: bool
+    sprung: SprungMass
+    sprung_per_axle: tuple[float, float]
+    compliance: list[float]
+    tyre_roll_per_transfer: tuple[float, float]
+    table_set: TableSet1D | None
+    tabled_columns: np.ndarray
+    linear_columns: np.ndarray
+    linear_slope: np.ndarray
+    linear_offset: np.ndarray
+    aero_stacked: bool
+
     def __init__(
         self,
         vehicle: Vehicle,
@@ -726,76 +752,21 @@ class ChassisSystem:
         self.ax, self.ay, self.cos_beta = ax, ay, cos_beta
         self.tyre_compliance = tyre_compliance
         self.roll_centre_force_given = roll_centre_force
-        m = vehicle.mass
-        length = vehicle.wheelbase
-        a = m.cg_to_front_axle
-        b = length - a
-        self.length = length
-        self.tracks = (vehicle.front.track, vehicle.rear.track)
-        tf, tr = self.tracks
+        # The vehicle's own constants, formed once per vehicle (a solve builds a system per
+        # chassis call, hundreds per YMD).
+        vars(self).update(_chassis_constants(vehicle, tyre_compliance))
         self.q = 0.5 * vehicle.aero.air_density * speed * speed
-        self.hp = vehicle.aero.centre_of_pressure_height
-        self.static = (m.total * GRAVITY * b / length, m.total * GRAVITY * a / length)
-        self.kt = vehicle.tyres.vertical_stiffness if tyre_compliance else np.inf
-        g = vehicle.geometry
-        self.rh_static = (
-            g.static_ride_height_front if g.static_ride_height_front is not None else 0.0,
-            g.static_ride_height_rear if g.static_ride_height_rear is not None else 0.0,
-        )
-        self.ride_height_known = (
-            g.static_ride_height_front is not None and g.static_ride_height_rear is not None
-        )
-        s = sprung_mass(vehicle)
-        self.sprung = s
-        ms_axle = (
-            s.mass * (length - s.cg_to_front_axle) / length,
-            s.mass * s.cg_to_front_axle / length,
-        )
-        compliance = [0.0, 0.0]
-        kc = vehicle.chassis_torsional_stiffness
-        for i, axle in enumerate((vehicle.front, vehicle.rear)):
-            if tyre_compliance:
-                compliance[i] += 1.0 / tyre_roll_stiffness(
-                    vehicle.tyres.vertical_stiffness, axle.track
-                )
-            if kc is not None:
-                arm = s.cg_to_front_axle if i == 0 else length - s.cg_to_front_axle
-                compliance[i] += arm / (kc * length)
-        self.compliance = compliance
-        self.inertia_transfer = m.total * ax * m.cg_height / length
+        m = vehicle.mass
+        tf, tr = self.tracks
+        self.inertia_transfer = m.total * ax * m.cg_height / self.length
         self.unsprung = (
             m.unsprung_front * ay * m.unsprung_cg_height_front / tf,
             m.unsprung_rear * ay * m.unsprung_cg_height_rear / tr,
         )
-        # Axle roll on the tyres per newton of transfer to the right wheel, 2 / (k_t t)
-        # [rad/N]: the tyres deflect by the whole load change, unsprung and geometric transfer
-        # included.
-        self.tyre_roll_per_transfer = (2.0 / (self.kt * tf), 2.0 / (self.kt * tr))
+        ms_axle = self.sprung_per_axle
         self.rc_force = (
             (ms_axle[0] * ay, ms_axle[1] * ay) if roll_centre_force is None else roll_centre_force
         )
-        # The columns of `_characteristics`: each a table, or a linear coefficient.
-        reads: list[tuple[Table1D | None, float, float]] = []
-        for axle in (vehicle.front, vehicle.rear):
-            t = axle.tables
-            spring = None if t is None else t.spring_force
-            reads += [(spring, axle.wheel_rate, 0.0)] * 2
-            reads.append((None if t is None else t.arb_moment, axle.arb_roll_stiffness, 0.0))
-            reads.append(
-                (None if t is None else t.roll_centre_height, 0.0, axle.roll_centre_height)
-            )
-        tables = [table for table, _, _ in reads if table is not None]
-        self.table_set = table_set(tables) if tables else None
-        self.tabled_columns = np.array([k for k, r in enumerate(reads) if r[0] is not None], int)
-        self.linear_columns = np.array([k for k, r in enumerate(reads) if r[0] is None], int)
-        self.linear_slope = np.array([r[1] for r in reads if r[0] is None])
-        self.linear_offset = np.array([r[2] for r in reads if r[0] is None])
-        amap = vehicle.aero.map
-        self.aero_stacked = amap is not None and _same_axes(
-            [amap.downforce_area, amap.balance_front]
-            + ([amap.drag_area] if amap.drag_area is not None else [])
-        )
-        """True when the aero maps share their breakpoints (one cell search for all)."""
 
     # -- aero ---------------------------------------------------------------------------------
     def _aero(self, rh_f: np.ndarray, rh_r: np.ndarray, index: np.ndarray) -> tuple[Any, ...]:
@@ -917,13 +888,12 @@ class ChassisSystem:
         res = np.empty((n, 7))
         value, slope, out = self._characteristics(u)
         clamped = aero_out | np.any(out, axis=1)
-        per_axle: list[tuple[np.ndarray, ...]] = []
+        moments = []
         for i in range(2):
             t = self.tracks[i]
             ps, z = u[:, 1 + 2 * i], u[:, 2 + 2 * i]
             c = 4 * i
             sl, sr, ab, h_rc = (value[:, c + k] for k in range(4))
-            dsl, dsr, dab, dh_rc = (slope[:, c + k] for k in range(4))
             moment = (sr - sl) * t / 2.0 + ab
             row = 1 + 2 * i
             res[:, row] = sl + sr - change[i]
@@ -933,15 +903,11 @@ class ChassisSystem:
             )
             # Ride height: static less suspension bump less tyre deflection.
             res[:, 5 + i] = u[:, 5 + i] - (self.rh_static[i] - z - change[i] / (2.0 * self.kt))
-            per_axle.append((moment, h_rc, dh_rc, dsl, dsr, dab))
-        rc = (per_axle[0][1], per_axle[1][1])
+            moments.append(moment)
+        rc = (value[:, 3], value[:, 7])
         h_ra = rc[0] + (rc[1] - rc[0]) * s.cg_to_front_axle / length
         d = s.cg_height - h_ra
-        moments = (per_axle[0][0], per_axle[1][0])
         res[:, 0] = moments[0] + moments[1] - s.mass * GRAVITY * d * phi - s.mass * ay * d
-
-        def axles(k: int) -> np.ndarray:
-            return np.stack([per_axle[0][k], per_axle[1][k]], axis=-1)
 
         return ChassisEvaluation(
             residual=res,
@@ -950,12 +916,13 @@ class ChassisSystem:
             drag=drag,
             longitudinal_transfer=long_transfer,
             load_change=np.stack(change, axis=-1),
-            moment=axles(0),
-            roll_centre=axles(1),
-            roll_centre_slope=axles(2),
-            spring_slope_left=axles(3),
-            spring_slope_right=axles(4),
-            arb_slope=axles(5),
+            moment=np.stack(moments, axis=-1),
+            # Per axle (front, rear): the characteristics' columns 4 apart (views, no copy).
+            roll_centre=value[:, 3::4],
+            roll_centre_slope=slope[:, 3::4],
+            spring_slope_left=slope[:, 0::4],
+            spring_slope_right=slope[:, 1::4],
+            arb_slope=slope[:, 2::4],
             aero_slope=aero_slope,
             roll_arm=d,
             clamped=clamped,
@@ -1078,6 +1045,83 @@ class ChassisSystem:
             ride_height_front=u[:, 5] if known else np.full(n, np.nan),
             ride_height_rear=u[:, 6] if known else np.full(n, np.nan),
         )
+
+
+_CONSTANTS: dict[tuple[int, bool], tuple[Vehicle, dict[str, Any]]] = {}
+"""`_chassis_constants` by vehicle id and tyre compliance (the vehicle kept with them)."""
+
+
+def _chassis_constants(vehicle: Vehicle, tyre_compliance: bool) -> dict[str, Any]:
+    """The attributes of a `ChassisSystem` that depend on the vehicle only, formed once."""
+    key = (id(vehicle), tyre_compliance)
+    hit = _CONSTANTS.get(key)
+    if hit is not None:
+        return hit[1]
+    m = vehicle.mass
+    length = vehicle.wheelbase
+    a = m.cg_to_front_axle
+    b = length - a
+    tf, tr = vehicle.front.track, vehicle.rear.track
+    kt = vehicle.tyres.vertical_stiffness if tyre_compliance else np.inf
+    g = vehicle.geometry
+    s = sprung_mass(vehicle)
+    compliance = [0.0, 0.0]
+    kc = vehicle.chassis_torsional_stiffness
+    for i, axle in enumerate((vehicle.front, vehicle.rear)):
+        if tyre_compliance:
+            compliance[i] += 1.0 / tyre_roll_stiffness(vehicle.tyres.vertical_stiffness, axle.track)
+        if kc is not None:
+            arm = s.cg_to_front_axle if i == 0 else length - s.cg_to_front_axle
+            compliance[i] += arm / (kc * length)
+    # The columns of `_characteristics`: each a table, or a linear coefficient.
+    reads: list[tuple[Table1D | None, float, float]] = []
+    for axle in (vehicle.front, vehicle.rear):
+        t = axle.tables
+        spring = None if t is None else t.spring_force
+        reads += [(spring, axle.wheel_rate, 0.0)] * 2
+        reads.append((None if t is None else t.arb_moment, axle.arb_roll_stiffness, 0.0))
+        reads.append((None if t is None else t.roll_centre_height, 0.0, axle.roll_centre_height))
+    tables = [table for table, _, _ in reads if table is not None]
+    amap = vehicle.aero.map
+    constants: dict[str, Any] = {
+        "length": length,
+        "tracks": (tf, tr),
+        "hp": vehicle.aero.centre_of_pressure_height,
+        "static": (m.total * GRAVITY * b / length, m.total * GRAVITY * a / length),
+        "kt": kt,
+        "rh_static": (
+            g.static_ride_height_front if g.static_ride_height_front is not None else 0.0,
+            g.static_ride_height_rear if g.static_ride_height_rear is not None else 0.0,
+        ),
+        "ride_height_known": (
+            g.static_ride_height_front is not None and g.static_ride_height_rear is not None
+        ),
+        "sprung": s,
+        "sprung_per_axle": (
+            s.mass * (length - s.cg_to_front_axle) / length,
+            s.mass * s.cg_to_front_axle / length,
+        ),
+        "compliance": compliance,
+        # Axle roll on the tyres per newton of transfer to the right wheel, 2 / (k_t t)
+        # [rad/N]: the tyres deflect by the whole load change, unsprung and geometric transfer
+        # included.
+        "tyre_roll_per_transfer": (2.0 / (kt * tf), 2.0 / (kt * tr)),
+        "table_set": table_set(tables) if tables else None,
+        "tabled_columns": np.array([k for k, r in enumerate(reads) if r[0] is not None], int),
+        "linear_columns": np.array([k for k, r in enumerate(reads) if r[0] is None], int),
+        "linear_slope": np.array([r[1] for r in reads if r[0] is None]),
+        "linear_offset": np.array([r[2] for r in reads if r[0] is None]),
+        # True when the aero maps share their breakpoints (one cell search for all).
+        "aero_stacked": amap is not None
+        and _same_axes(
+            [amap.downforce_area, amap.balance_front]
+            + ([amap.drag_area] if amap.drag_area is not None else [])
+        ),
+    }
+    if len(_CONSTANTS) >= 256:  # many setups in one process (a sweep): start again
+        _CONSTANTS.clear()
+    _CONSTANTS[key] = (vehicle, constants)
+    return constants
 
 
 def _same_axes(tables: list[Table2D]) -> bool:
