@@ -38,7 +38,7 @@ from cornerlab.suspension import (
     chassis_loads,
     roll_centre_forces,
 )
-from cornerlab.tables import Table2D, locate_many, locate_stack
+from cornerlab.tables import Table1D, Table2D, TableSet1D, locate_many, locate_stack
 from cornerlab.tyre import MagicFormulaTyre, TyreModel
 from cornerlab.vehicle import GRAVITY, Vehicle
 
@@ -199,6 +199,19 @@ class VehicleModel:
         kin = self.front_kinematics
         self.front_lookups = _front_lookups(kin) if kin is not None else []
         """The front kinematic tables' lookups, planned once (`kinematics`)."""
+        self.front_destinations = [lookup.destinations() for lookup in self.front_lookups]
+        rear: list[tuple[int, Table1D]] = []
+        rt = self.rear_tables
+        for first, table in (
+            (4, None if rt is None else rt.toe),
+            (8, None if rt is None else rt.camber),
+        ):
+            if table is not None:
+                rear += [(first, table), (first + 1, table)]
+        self.rear_columns = np.array([col for col, _ in rear], int)
+        """Columns of `_WheelSettings.values` the rear tables fill (RL, RR; even = left)."""
+        self.rear_set = TableSet1D([t for _, t in rear]) if rear else None
+        """The rear toe and camber tables, one lookup for both wheels."""
         self.static_toe = np.repeat([vehicle.front.static_toe, vehicle.rear.static_toe], 2)
         self.static_camber = np.repeat([vehicle.front.static_camber, vehicle.rear.static_camber], 2)
         # Camber gain per body roll: a table's camber is relative to the body (gain 1).
@@ -298,8 +311,9 @@ class VehicleModel:
         d_values = np.zeros((n, 10)) if slopes else None
         if self.front_kinematics is not None:
             values[:, :2] = np.nan
-            columns = {"steer": 0, "toe": 2, "camber": 6}
-            for lookup in self.front_lookups:
+            for lookup, (columns, signs) in zip(
+                self.front_lookups, self.front_destinations, strict=True
+            ):
                 # Every placement (side, mirrored) of one set of tables in one lookup.
                 places = lookup.placements
                 xs = [travel[:, side] for side, _ in places]
@@ -317,35 +331,29 @@ class VehicleModel:
                     looked = np.stack([c.value() for c in located], axis=-1)
                     if slopes:
                         gx = np.stack([c.gradient()[0] for c in located], axis=-1)
-                for p, (side, mirrored) in enumerate(places):
-                    rows = slice(p * n, (p + 1) * n)
-                    clamped |= out[rows]
-                    for k, quantity in enumerate(lookup.quantities):
-                        col = columns[quantity] + side
-                        value = looked[rows, k]
-                        # A mirrored right wheel: read at -rack, the steer angle negated
-                        # (camber and toe-in keep their sign).
-                        negate = mirrored and quantity == "steer"
-                        values[:, col] = -value if negate else value
-                        if d_values is not None and gx is not None:
-                            slope = gx[rows, k]
-                            d_values[:, col] = -slope if negate else slope
+                clamped |= np.any(out.reshape(len(places), n), axis=0)
+                # (placement n, quantity) rows to (n, placement quantity) columns.
+                k = len(lookup.quantities)
+                values[:, columns] = _by_point(looked, len(places), n, k) * signs
+                if d_values is not None and gx is not None:
+                    d_values[:, columns] = _by_point(gx, len(places), n, k) * signs
         if self.steer_table is None:
             values[:, 0], values[:, 1] = ackermann_angles(
                 inputs.steer, v.wheelbase, v.front.track, v.steering.ackermann_percent
             )
         rt = self.rear_tables
-        if rt is not None:
+        if d_values is not None and self.rear_set is not None:
+            # With slopes, the rear toe and camber tables at both rear wheels in one lookup.
+            cols = self.rear_columns
+            value, slope, out = self.rear_set.value_and_slope(travel[:, 2 + cols % 2])
+            values[:, cols] = value
+            d_values[:, cols] = np.where(out, 0.0, slope)
+            clamped |= np.any(out, axis=1)
+        elif rt is not None:
             for col, table in ((4, rt.toe), (8, rt.camber)):
-                if table is None:
-                    continue
-                if d_values is None:
+                if table is not None:
                     values[:, col : col + 2], out = table(travel[:, 2:])
-                else:
-                    value, slope, out = table.value_and_slope(travel[:, 2:])
-                    values[:, col : col + 2] = value
-                    d_values[:, col : col + 2] = np.where(out, 0.0, slope)
-                clamped |= np.any(out, axis=1)
+                    clamped |= np.any(out, axis=1)
         return _WheelSettings(values, d_values, clamped)
 
     def _wheel_angles(self, values: np.ndarray, roll: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -879,6 +887,18 @@ class _FrontLookup:
     placements: list[tuple[int, bool]]
     """(side 0 left / 1 right, mirrored) per read."""
 
+    def destinations(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per (placement, quantity), placement-major: the column of `_WheelSettings.values`
+        it fills, and its sign (a mirrored right wheel's steer angle is negated; camber and
+        toe-in keep theirs)."""
+        first = {"steer": 0, "toe": 2, "camber": 6}
+        columns, signs = [], []
+        for side, mirrored in self.placements:
+            for quantity in self.quantities:
+                columns.append(first[quantity] + side)
+                signs.append(-1.0 if mirrored and quantity == "steer" else 1.0)
+        return np.array(columns), np.array(signs)
+
 
 def _front_lookups(kin: Any) -> list[_FrontLookup]:
     """The lookups of the front kinematic tables: per wheel its own tables where given, else
@@ -909,3 +929,10 @@ def _front_lookups(kin: Any) -> list[_FrontLookup]:
                 plan[key] = _FrontLookup(quantities, tables, stacked, [])
             plan[key].placements.append((side, mirrored))
     return list(plan.values())
+
+
+def _by_point(looked: np.ndarray, places: int, n: int, k: int) -> np.ndarray:
+    """A lookup's (places n, k) results, placement by placement, as (n, places k)."""
+    if places == 1:
+        return looked
+    return looked.reshape(places, n, k).transpose(1, 0, 2).reshape(n, places * k)
