@@ -680,7 +680,10 @@ class ChassisLinearisation:
     ) -> ChassisLinearisation:
         m = state.shape[0]
         parts = [state]
-        parts += [np.reshape(getattr(ev, name), (m, -1)) for name in _LAYOUT]
+        parts += [
+            np.reshape(getattr(ev, name), (m, cut.stop - cut.start))
+            for name, cut in _LAYOUT.items()
+        ]
         parts += [np.broadcast_to(np.asarray(v, dtype=float), (m,))[:, None] for v in inputs]
         return cls(np.concatenate(parts, axis=1, dtype=float))
 

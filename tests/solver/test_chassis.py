@@ -182,3 +182,16 @@ def test_first_order_loads_follow_the_solved_chassis() -> None:
         first_order=True,
     )
     np.testing.assert_array_equal(via.fz, linear.fz)
+
+
+def test_tabled_chassis_of_no_points() -> None:
+    """No points: empty loads, and an empty linearisation and first-order response."""
+    from cornerlab.setup import vehicle_from_file
+    from cornerlab.suspension import first_order_loads
+
+    car = vehicle_from_file(EXAMPLES / "gt-car-tabled.json")
+    none = np.zeros(0)
+    state = chassis_loads(car, none, none, none, none)
+    assert state.fz.shape == (0, 4)
+    assert state.linearisation is not None
+    assert first_order_loads(car, state.linearisation, none, none, none, none).fz.shape == (0, 4)
