@@ -290,9 +290,28 @@ class VehicleModel:
         (wheel travel, rack travel), the rear camber and toe at wheel travel. Table cambers are
         relative to the body, which adds its roll; the linear camber gain is per body roll.
         """
+        if not self.kinematic_tables:
+            return self._linear_kinematics(inputs, loads)
         parts = self._wheel_settings(inputs, loads.wheel_travel, slopes=False)
         theta, gamma = self._wheel_angles(parts.values, loads.roll)
         return theta, gamma, parts.clamped
+
+    def _linear_kinematics(
+        self, inputs: PointInputs, loads: LoadState
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`kinematics` without kinematic tables: Ackermann steer, static toe and camber, the
+        camber gain per body roll (per-wheel constants broadcast, contiguous arrays)."""
+        v = self.vehicle
+        left, right = ackermann_angles(
+            inputs.steer, v.wheelbase, v.front.track, v.steering.ackermann_percent
+        )
+        toe_l, toe_r = toe_angles(self.static_toe[0::2])
+        zero = np.zeros_like(left)
+        theta = np.stack(
+            [left + toe_l[0], right + toe_r[0], zero + toe_l[1], zero + toe_r[1]], axis=-1
+        )
+        gamma = self.side_sign * self.static_camber + self.kinematic_gain * loads.roll[:, None]
+        return theta, gamma, np.zeros(left.shape, dtype=bool)
 
     def _wheel_settings(
         self, inputs: PointInputs, travel: np.ndarray, *, slopes: bool
