@@ -21,7 +21,14 @@ from numpy.typing import ArrayLike
 from cornerlab import records
 from cornerlab.newton import Near, Step
 from cornerlab.newton import newton as solve_newton
-from cornerlab.tables import Table1D, locate_many
+from cornerlab.tables import (
+    Table1D,
+    Table2D,
+    TableSet1D,
+    locate_many,
+    locate_stack,
+    table_set,
+)
 from cornerlab.vehicle import GRAVITY, AxleSuspension, Vehicle
 
 
@@ -169,6 +176,9 @@ class LoadState:
     """Front ride height [m] (NaN when the setup gives no static ride height)."""
     ride_height_rear: np.ndarray
     """Rear ride height [m] (NaN when the setup gives no static ride height)."""
+    linearisation: ChassisLinearisation | None = None
+    """The chassis solve these loads come from, for a first-order response about them
+    (`chassis_loads(first_order=True)`); None for the closed form and first-order loads."""
 
 
 @dataclass(frozen=True)
@@ -183,17 +193,26 @@ class ChassisStart:
     wheel_travel: np.ndarray
     heave_front: np.ndarray
     heave_rear: np.ndarray
+    linearisation: ChassisLinearisation | None = None
+    """The nearby solution's chassis solve, when it had one (see `LoadState.linearisation`)."""
 
 
-START_FIELDS = tuple(f.name for f in dataclasses.fields(ChassisStart))
+START_FIELDS = tuple(f.name for f in dataclasses.fields(ChassisStart) if f.name != "linearisation")
 """The LoadState fields a chassis solve starts from."""
 
 
 def chassis_start(loads: LoadState | ChassisStart, index: Any = None) -> ChassisStart:
-    """The starting attitude of `loads` (its rows `index`, all with None)."""
+    """The starting attitude of `loads` (its rows `index`, all with None), with its chassis
+    linearisation where it has one."""
+    lin = loads.linearisation
     if index is None:
-        return ChassisStart(*(getattr(loads, name) for name in START_FIELDS))
-    return ChassisStart(*(getattr(loads, name)[index] for name in START_FIELDS))
+        return ChassisStart(
+            **{name: getattr(loads, name) for name in START_FIELDS}, linearisation=lin
+        )
+    return ChassisStart(
+        **{name: getattr(loads, name)[index] for name in START_FIELDS},
+        linearisation=None if lin is None else lin.rows(index),
+    )
 
 
 def chassis_iterates(vehicle: Vehicle) -> bool:
@@ -424,42 +443,6 @@ def has_suspension_tables(vehicle: Vehicle) -> bool:
     return False
 
 
-def _table_or_linear(
-    table: Table1D | None, x: np.ndarray, slope: float, offset: float = 0.0
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A characteristic from its table, else the linear coefficient: value, slope, clamped."""
-    if table is not None:
-        return table.value_and_slope(x)
-    return offset + slope * x, np.full(x.shape, slope), np.zeros(x.shape, dtype=bool)
-
-
-@dataclass(frozen=True)
-class _AxleCharacteristic:
-    """Spring force, anti-roll-bar moment and roll-centre height of one axle, linear or from
-    tables; each returns value, slope and the clamped mask."""
-
-    axle: AxleSuspension
-
-    def spring(self, travel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Wheel force relative to static [N] against travel, slope [N/m]."""
-        t = self.axle.tables
-        return _table_or_linear(None if t is None else t.spring_force, travel, self.axle.wheel_rate)
-
-    def arb(self, roll: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Anti-roll-bar moment [N m] against axle roll, slope [N m/rad]."""
-        t = self.axle.tables
-        return _table_or_linear(
-            None if t is None else t.arb_moment, roll, self.axle.arb_roll_stiffness
-        )
-
-    def roll_centre(self, heave: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Roll-centre height [m] against heave, slope [-]."""
-        t = self.axle.tables
-        return _table_or_linear(
-            None if t is None else t.roll_centre_height, heave, 0.0, self.axle.roll_centre_height
-        )
-
-
 TABLE_ITERATIONS = 40
 CHASSIS_TOLERANCE = np.array([1e-6, 1e-6, 1e-12, 1e-6, 1e-12, 1e-12, 1e-12])
 """Chassis equilibrium with tables: converged when the moment and heave residuals are within a
@@ -600,6 +583,131 @@ class ChassisEvaluation:
     clamped: np.ndarray
 
 
+_WIDTHS = {
+    "residual": 7,
+    "load_change": 2,
+    "moment": 2,
+    "roll_centre": 2,
+    "roll_centre_slope": 2,
+    "spring_slope_left": 2,
+    "spring_slope_right": 2,
+    "arb_slope": 2,
+    "aero_slope": 6,
+}
+"""Columns of the ChassisEvaluation fields that are not one per point."""
+
+
+def _layout() -> tuple[dict[str, slice], slice]:
+    """Columns of each ChassisEvaluation field in `ChassisLinearisation.data`, after the
+    state's 7, and those of the inputs after them."""
+    layout: dict[str, slice] = {}
+    column = 7
+    for field in dataclasses.fields(ChassisEvaluation):
+        width = _WIDTHS.get(field.name, 1)
+        layout[field.name] = slice(column, column + width)
+        column += width
+    return layout, slice(column, column + 4)
+
+
+_LAYOUT, _INPUTS = _layout()
+"""Columns of the evaluation fields, and of the inputs: ax, ay, roll-centre forces F, R."""
+
+
+_WHEEL_OF_SETTING = np.array([0, 1, 0, 1, 2, 3, 0, 1, 2, 3])
+"""The wheel whose travel moves each wheel setting (front steer left, right; toe and camber
+FL, FR, RL, RR)."""
+
+
+@dataclass(frozen=True)
+class KinematicLinearisation:
+    """An evaluation's wheel settings from the kinematic tables (front steer angles, toe-in
+    and camber per wheel), their slopes against their own wheel's travel and the travels they
+    were read at, packed in one array: the Jacobian's columns take the wheel angles to first
+    order from them (`solver.model`)."""
+
+    data: np.ndarray
+    """(M, 25): settings (10) [rad], slopes (10) [rad/m], wheel travel (4) [m], clamped (1)."""
+
+    @classmethod
+    def pack(
+        cls, values: np.ndarray, slopes: np.ndarray, travel: np.ndarray, clamped: np.ndarray
+    ) -> KinematicLinearisation:
+        return cls(np.concatenate([values, slopes, travel, clamped[:, None]], axis=1))
+
+    def at(self, travel: np.ndarray) -> np.ndarray:
+        """The settings (M, 10) at other wheel travels (M, 4) [m], to first order."""
+        d = self.data
+        change = (travel - d[:, 20:24])[:, _WHEEL_OF_SETTING]
+        return d[:, :10] + d[:, 10:20] * change
+
+    @property
+    def clamped(self) -> np.ndarray:
+        """(M,) True where a table was read outside its range."""
+        return self.data[:, 24] != 0.0
+
+
+@dataclass(frozen=True)
+class ChassisLinearisation:
+    """A chassis solve of M points at its last state, what its first-order response to other
+    accelerations and roll-centre forces needs (`chassis_loads(first_order=True)`), packed in
+    one array: the outer Newton takes and scatters it with its evaluations, one row per point.
+    """
+
+    data: np.ndarray
+    """(M, k): the state u of `ChassisSystem` (7), the fields of its `ChassisEvaluation`
+    there, and the inputs ax, ay [m/s^2] and roll-centre forces front, rear [N]."""
+    kinematics: KinematicLinearisation | None = None
+    """The wheel settings of the evaluation these loads entered, where the model added them
+    (kinematic tables)."""
+
+    def rows(self, index: Any) -> ChassisLinearisation:
+        """The linearisation of the points `index` (np.take: a row gather several times faster
+        than indexing)."""
+        if np.asarray(index).dtype.kind not in "iu":  # a mask or a slice
+            return records.take(self, index)
+        kin = self.kinematics
+        return ChassisLinearisation(
+            np.take(self.data, index, axis=0),
+            None if kin is None else KinematicLinearisation(np.take(kin.data, index, axis=0)),
+        )
+
+    @classmethod
+    def pack(
+        cls,
+        state: np.ndarray,
+        ev: ChassisEvaluation,
+        inputs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    ) -> ChassisLinearisation:
+        m = state.shape[0]
+        parts = [state]
+        parts += [
+            np.reshape(getattr(ev, name), (m, cut.stop - cut.start))
+            for name, cut in _LAYOUT.items()
+        ]
+        parts += [np.broadcast_to(np.asarray(v, dtype=float), (m,))[:, None] for v in inputs]
+        return cls(np.concatenate(parts, axis=1, dtype=float))
+
+    @property
+    def state(self) -> np.ndarray:
+        """(M, 7) unknowns at the solution."""
+        return self.data[:, :7]
+
+    def evaluation(self) -> ChassisEvaluation:
+        """The chassis equations at the solution (their slopes give the Jacobian)."""
+        d = self.data
+        values = {
+            name: d[:, cut] if name in _WIDTHS else d[:, cut.start] for name, cut in _LAYOUT.items()
+        }
+        values["clamped"] = values["clamped"] != 0.0
+        return ChassisEvaluation(**values)
+
+    @property
+    def inputs(self) -> tuple[np.ndarray, ...]:
+        """ax, ay [m/s^2] and the roll-centre forces front, rear [N] of the solve."""
+        d = self.data
+        return tuple(d[:, k] for k in range(_INPUTS.start, _INPUTS.stop))
+
+
 class ChassisSystem:
     """The chassis equilibrium with tables (nonlinear springs, anti-roll bars, roll-centre
     migration, aero map at the solved ride heights) of M points as a `NewtonSystem`
@@ -613,6 +721,25 @@ class ChassisSystem:
     (rh = rh_static - z - dF/(2 k_t), the aero map read at rh). The Jacobian is analytic
     (`ChassisJacobian`), the step a structured elimination (`chassis_newton_step`).
     """
+
+    # The vehicle's constants (`_chassis_constants`).
+    length: float
+    tracks: tuple[float, float]
+    hp: float
+    static: tuple[float, float]
+    kt: float
+    rh_static: tuple[float, float]
+    ride_height_known: bool
+    sprung: SprungMass
+    sprung_per_axle: tuple[float, float]
+    compliance: list[float]
+    tyre_roll_per_transfer: tuple[float, float]
+    table_set: TableSet1D | None
+    tabled_columns: np.ndarray
+    linear_columns: np.ndarray
+    linear_slope: np.ndarray
+    linear_offset: np.ndarray
+    aero_stacked: bool
 
     def __init__(
         self,
@@ -628,52 +755,18 @@ class ChassisSystem:
         self.ax, self.ay, self.cos_beta = ax, ay, cos_beta
         self.tyre_compliance = tyre_compliance
         self.roll_centre_force_given = roll_centre_force
-        m = vehicle.mass
-        length = vehicle.wheelbase
-        a = m.cg_to_front_axle
-        b = length - a
-        self.length = length
-        self.tracks = (vehicle.front.track, vehicle.rear.track)
-        tf, tr = self.tracks
+        # The vehicle's own constants, formed once per vehicle (a solve builds a system per
+        # chassis call, hundreds per YMD).
+        vars(self).update(_chassis_constants(vehicle, tyre_compliance))
         self.q = 0.5 * vehicle.aero.air_density * speed * speed
-        self.hp = vehicle.aero.centre_of_pressure_height
-        self.static = (m.total * GRAVITY * b / length, m.total * GRAVITY * a / length)
-        self.kt = vehicle.tyres.vertical_stiffness if tyre_compliance else np.inf
-        g = vehicle.geometry
-        self.rh_static = (
-            g.static_ride_height_front if g.static_ride_height_front is not None else 0.0,
-            g.static_ride_height_rear if g.static_ride_height_rear is not None else 0.0,
-        )
-        self.ride_height_known = (
-            g.static_ride_height_front is not None and g.static_ride_height_rear is not None
-        )
-        s = sprung_mass(vehicle)
-        self.sprung = s
-        ms_axle = (
-            s.mass * (length - s.cg_to_front_axle) / length,
-            s.mass * s.cg_to_front_axle / length,
-        )
-        self.chars = (_AxleCharacteristic(vehicle.front), _AxleCharacteristic(vehicle.rear))
-        compliance = [0.0, 0.0]
-        kc = vehicle.chassis_torsional_stiffness
-        for i, axle in enumerate((vehicle.front, vehicle.rear)):
-            if tyre_compliance:
-                compliance[i] += 1.0 / tyre_roll_stiffness(
-                    vehicle.tyres.vertical_stiffness, axle.track
-                )
-            if kc is not None:
-                arm = s.cg_to_front_axle if i == 0 else length - s.cg_to_front_axle
-                compliance[i] += arm / (kc * length)
-        self.compliance = compliance
-        self.inertia_transfer = m.total * ax * m.cg_height / length
+        m = vehicle.mass
+        tf, tr = self.tracks
+        self.inertia_transfer = m.total * ax * m.cg_height / self.length
         self.unsprung = (
             m.unsprung_front * ay * m.unsprung_cg_height_front / tf,
             m.unsprung_rear * ay * m.unsprung_cg_height_rear / tr,
         )
-        # Axle roll on the tyres per newton of transfer to the right wheel, 2 / (k_t t)
-        # [rad/N]: the tyres deflect by the whole load change, unsprung and geometric transfer
-        # included.
-        self.tyre_roll_per_transfer = (2.0 / (self.kt * tf), 2.0 / (self.kt * tr))
+        ms_axle = self.sprung_per_axle
         self.rc_force = (
             (ms_axle[0] * ay, ms_axle[1] * ay) if roll_centre_force is None else roll_centre_force
         )
@@ -692,18 +785,62 @@ class ChassisSystem:
         tables = [amap.downforce_area, amap.balance_front]
         if amap.drag_area is not None:
             tables.append(amap.drag_area)
-        located, out = locate_many(tables, rh_f, rh_r)
-        cla, bal = located[0].value(), located[1].value()
-        cda = located[2].value() if amap.drag_area is not None else np.full(n, aero.drag_area)
-        dcla, dbal = located[0].gradient(), located[1].gradient()
-        dcda = located[2].gradient() if amap.drag_area is not None else (0.0 * cla,) * 2
-        slopes = np.stack(
-            [q * (dcla[k] * bal + cla * dbal[k]) for k in range(2)]
-            + [q * (dcla[k] * (1.0 - bal) - cla * dbal[k]) for k in range(2)]
-            + [q * dcda[k] for k in range(2)],
-            axis=-1,
-        )
+        # One cell search and gather for the maps on shared breakpoints (as the examples'),
+        # else one per map; both give the same numbers.
+        if self.aero_stacked:
+            corners, out = locate_stack(tables, rh_f, rh_r)
+            value, (gx, gy) = corners.value(), corners.gradient()
+        else:
+            located, out = locate_many(tables, rh_f, rh_r)
+            value = np.stack([c.value() for c in located], axis=-1)
+            grads = [c.gradient() for c in located]
+            gx = np.stack([g[0] for g in grads], axis=-1)
+            gy = np.stack([g[1] for g in grads], axis=-1)
+        cla, bal = value[:, 0], value[:, 1]
+        cda = value[:, 2] if amap.drag_area is not None else np.full(n, aero.drag_area)
+        # (k, 2) slopes against (rh_F, rh_R) of C_L A, balance and C_D A.
+        dcla = np.stack([gx[:, 0], gy[:, 0]], axis=-1)
+        dbal = np.stack([gx[:, 1], gy[:, 1]], axis=-1)
+        qc, cl, bl = q[:, None], cla[:, None], bal[:, None]
+        slopes = np.empty((n, 6))
+        slopes[:, 0:2] = qc * (dcla * bl + cl * dbal)
+        slopes[:, 2:4] = qc * (dcla * (1.0 - bl) - cl * dbal)
+        if amap.drag_area is not None:
+            slopes[:, 4] = q * gx[:, 2]
+            slopes[:, 5] = q * gy[:, 2]
+        else:
+            slopes[:, 4:] = 0.0 * qc * cl
         return q * cla * bal, q * cla * (1.0 - bal), q * cda, slopes, out
+
+    def _characteristics(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The axles' characteristics at the state u, value, slope and clamped (k, 8): per
+        axle (front, then rear) the left and right springs at their travels z -+ t phi_s / 2,
+        the anti-roll bar at phi_s and the roll centre at z. The tables among them are read in
+        one lookup (`TableSet1D`), the linear coefficients formed."""
+        n = u.shape[0]
+        x = np.empty((n, 8))
+        for i in range(2):
+            ps, z = u[:, 1 + 2 * i], u[:, 2 + 2 * i]
+            half = 0.5 * self.tracks[i] * ps
+            x[:, 4 * i] = z - half
+            x[:, 4 * i + 1] = z + half
+            x[:, 4 * i + 2] = ps
+            x[:, 4 * i + 3] = z
+        tabled, linear = self.tabled_columns, self.linear_columns
+        if linear.size == 0:
+            assert self.table_set is not None
+            return self.table_set.value_and_slope(x)
+        value = np.empty((n, 8))
+        slope = np.empty((n, 8))
+        out = np.zeros((n, 8), dtype=bool)
+        lx = x[:, linear]
+        value[:, linear] = self.linear_offset + self.linear_slope * lx
+        slope[:, linear] = self.linear_slope
+        if self.table_set is not None:
+            value[:, tabled], slope[:, tabled], out[:, tabled] = self.table_set.value_and_slope(
+                x[:, tabled]
+            )
+        return value, slope, out
 
     # -- NewtonSystem -------------------------------------------------------------------------
     def initial_state(self, warm: LoadState | ChassisStart | None) -> np.ndarray:
@@ -752,16 +889,14 @@ class ChassisSystem:
         long_transfer = self.inertia_transfer[index] + drag * cos_beta * self.hp / length
         change = (dff - long_transfer, dfr + long_transfer)
         res = np.empty((n, 7))
-        clamped = aero_out.copy()
-        per_axle: list[tuple[np.ndarray, ...]] = []
+        value, slope, out = self._characteristics(u)
+        clamped = aero_out | np.any(out, axis=1)
+        moments = []
         for i in range(2):
             t = self.tracks[i]
             ps, z = u[:, 1 + 2 * i], u[:, 2 + 2 * i]
-            sl, dsl, o1 = self.chars[i].spring(z - 0.5 * t * ps)
-            sr, dsr, o2 = self.chars[i].spring(z + 0.5 * t * ps)
-            ab, dab, o3 = self.chars[i].arb(ps)
-            h_rc, dh_rc, o4 = self.chars[i].roll_centre(z)
-            clamped |= o1 | o2 | o3 | o4
+            c = 4 * i
+            sl, sr, ab, h_rc = (value[:, c + k] for k in range(4))
             moment = (sr - sl) * t / 2.0 + ab
             row = 1 + 2 * i
             res[:, row] = sl + sr - change[i]
@@ -771,15 +906,11 @@ class ChassisSystem:
             )
             # Ride height: static less suspension bump less tyre deflection.
             res[:, 5 + i] = u[:, 5 + i] - (self.rh_static[i] - z - change[i] / (2.0 * self.kt))
-            per_axle.append((moment, h_rc, dh_rc, dsl, dsr, dab))
-        rc = (per_axle[0][1], per_axle[1][1])
+            moments.append(moment)
+        rc = (value[:, 3], value[:, 7])
         h_ra = rc[0] + (rc[1] - rc[0]) * s.cg_to_front_axle / length
         d = s.cg_height - h_ra
-        moments = (per_axle[0][0], per_axle[1][0])
         res[:, 0] = moments[0] + moments[1] - s.mass * GRAVITY * d * phi - s.mass * ay * d
-
-        def axles(k: int) -> np.ndarray:
-            return np.stack([per_axle[0][k], per_axle[1][k]], axis=-1)
 
         return ChassisEvaluation(
             residual=res,
@@ -788,12 +919,13 @@ class ChassisSystem:
             drag=drag,
             longitudinal_transfer=long_transfer,
             load_change=np.stack(change, axis=-1),
-            moment=axles(0),
-            roll_centre=axles(1),
-            roll_centre_slope=axles(2),
-            spring_slope_left=axles(3),
-            spring_slope_right=axles(4),
-            arb_slope=axles(5),
+            moment=np.stack(moments, axis=-1),
+            # Per axle (front, rear): the characteristics' columns 4 apart (views, no copy).
+            roll_centre=value[:, 3::4],
+            roll_centre_slope=slope[:, 3::4],
+            spring_slope_left=slope[:, 0::4],
+            spring_slope_right=slope[:, 1::4],
+            arb_slope=slope[:, 2::4],
             aero_slope=aero_slope,
             roll_arm=d,
             clamped=clamped,
@@ -918,6 +1050,89 @@ class ChassisSystem:
         )
 
 
+_CONSTANTS: dict[tuple[int, bool], tuple[Vehicle, dict[str, Any]]] = {}
+"""`_chassis_constants` by vehicle id and tyre compliance (the vehicle kept with them)."""
+
+
+def _chassis_constants(vehicle: Vehicle, tyre_compliance: bool) -> dict[str, Any]:
+    """The attributes of a `ChassisSystem` that depend on the vehicle only, formed once."""
+    key = (id(vehicle), tyre_compliance)
+    hit = _CONSTANTS.get(key)
+    if hit is not None:
+        return hit[1]
+    m = vehicle.mass
+    length = vehicle.wheelbase
+    a = m.cg_to_front_axle
+    b = length - a
+    tf, tr = vehicle.front.track, vehicle.rear.track
+    kt = vehicle.tyres.vertical_stiffness if tyre_compliance else np.inf
+    g = vehicle.geometry
+    s = sprung_mass(vehicle)
+    compliance = [0.0, 0.0]
+    kc = vehicle.chassis_torsional_stiffness
+    for i, axle in enumerate((vehicle.front, vehicle.rear)):
+        if tyre_compliance:
+            compliance[i] += 1.0 / tyre_roll_stiffness(vehicle.tyres.vertical_stiffness, axle.track)
+        if kc is not None:
+            arm = s.cg_to_front_axle if i == 0 else length - s.cg_to_front_axle
+            compliance[i] += arm / (kc * length)
+    # The columns of `_characteristics`: each a table, or a linear coefficient.
+    reads: list[tuple[Table1D | None, float, float]] = []
+    for axle in (vehicle.front, vehicle.rear):
+        t = axle.tables
+        spring = None if t is None else t.spring_force
+        reads += [(spring, axle.wheel_rate, 0.0)] * 2
+        reads.append((None if t is None else t.arb_moment, axle.arb_roll_stiffness, 0.0))
+        reads.append((None if t is None else t.roll_centre_height, 0.0, axle.roll_centre_height))
+    tables = [table for table, _, _ in reads if table is not None]
+    amap = vehicle.aero.map
+    constants: dict[str, Any] = {
+        "length": length,
+        "tracks": (tf, tr),
+        "hp": vehicle.aero.centre_of_pressure_height,
+        "static": (m.total * GRAVITY * b / length, m.total * GRAVITY * a / length),
+        "kt": kt,
+        "rh_static": (
+            g.static_ride_height_front if g.static_ride_height_front is not None else 0.0,
+            g.static_ride_height_rear if g.static_ride_height_rear is not None else 0.0,
+        ),
+        "ride_height_known": (
+            g.static_ride_height_front is not None and g.static_ride_height_rear is not None
+        ),
+        "sprung": s,
+        "sprung_per_axle": (
+            s.mass * (length - s.cg_to_front_axle) / length,
+            s.mass * s.cg_to_front_axle / length,
+        ),
+        "compliance": compliance,
+        # Axle roll on the tyres per newton of transfer to the right wheel, 2 / (k_t t)
+        # [rad/N]: the tyres deflect by the whole load change, unsprung and geometric transfer
+        # included.
+        "tyre_roll_per_transfer": (2.0 / (kt * tf), 2.0 / (kt * tr)),
+        "table_set": table_set(tables) if tables else None,
+        "tabled_columns": np.array([k for k, r in enumerate(reads) if r[0] is not None], int),
+        "linear_columns": np.array([k for k, r in enumerate(reads) if r[0] is None], int),
+        "linear_slope": np.array([r[1] for r in reads if r[0] is None]),
+        "linear_offset": np.array([r[2] for r in reads if r[0] is None]),
+        # True when the aero maps share their breakpoints (one cell search for all).
+        "aero_stacked": amap is not None
+        and _same_axes(
+            [amap.downforce_area, amap.balance_front]
+            + ([amap.drag_area] if amap.drag_area is not None else [])
+        ),
+    }
+    if len(_CONSTANTS) >= 256:  # many setups in one process (a sweep): start again
+        _CONSTANTS.clear()
+    _CONSTANTS[key] = (vehicle, constants)
+    return constants
+
+
+def _same_axes(tables: list[Table2D]) -> bool:
+    """True when the tables share their breakpoints."""
+    first = tables[0]
+    return all(np.array_equal(t.x, first.x) and np.array_equal(t.y, first.y) for t in tables[1:])
+
+
 def _linear_chassis(
     vehicle: Vehicle,
     ax: np.ndarray,
@@ -966,6 +1181,7 @@ def chassis_loads(
     tyre_compliance: bool = True,
     warm: LoadState | ChassisStart | None = None,
     roll_centre_force: tuple[np.ndarray, np.ndarray] | None = None,
+    first_order: bool = False,
 ) -> LoadState:
     """The solver's chassis equilibrium: wheel loads, attitude and aero loads at steady
     accelerations (flat arrays of M points).
@@ -975,9 +1191,24 @@ def chassis_loads(
     converged), from `warm` (a nearby solution, as in the outer Newton's perturbations) or from
     the linear solution. `roll_centre_force` replaces each axle's share of the sprung inertia
     force m_s,axle ay as the lateral force through its roll centre [N] (see `wheel_loads`).
+
+    With `first_order`, where `warm` carries its solve's linearisation, the equilibrium is
+    taken to first order about it instead (`first_order_loads`, no table lookup): what a
+    Jacobian column, a perturbation of 1e-7 of the warm start's inputs, needs.
     """
     if not chassis_iterates(vehicle):
         return _linear_chassis(vehicle, ax, ay, speed, cos_beta, tyre_compliance, roll_centre_force)
+    if first_order and warm is not None and warm.linearisation is not None:
+        return first_order_loads(
+            vehicle,
+            warm.linearisation,
+            ax,
+            ay,
+            speed,
+            cos_beta,
+            tyre_compliance=tyre_compliance,
+            roll_centre_force=roll_centre_force,
+        )
     system = ChassisSystem(vehicle, ax, ay, speed, cos_beta, tyre_compliance, roll_centre_force)
     result = solve_newton(
         system,
@@ -991,7 +1222,12 @@ def chassis_loads(
     final = result.evaluation
     if final is None:  # no points
         final = system.evaluate(result.x, np.arange(0), None)
-    state = system.load_state(result.x, final)
+    state = dataclasses.replace(
+        system.load_state(result.x, final),
+        linearisation=ChassisLinearisation.pack(
+            result.x, final, (ax, ay, system.rc_force[0], system.rc_force[1])
+        ),
+    )
     # A warm start can land where a clamped table is flat (no stiffness) and the iteration
     # does not recover: those points start again from the linear solution.
     if warm is not None and not np.all(result.converged):
@@ -1008,6 +1244,99 @@ def chassis_loads(
             else (roll_centre_force[0][idx], roll_centre_force[1][idx]),
         )
         state = records.scatter(state, idx, again)
+    return state
+
+
+def first_order_loads(
+    vehicle: Vehicle,
+    linearisation: ChassisLinearisation,
+    ax: np.ndarray,
+    ay: np.ndarray,
+    speed: np.ndarray,
+    cos_beta: np.ndarray,
+    *,
+    tyre_compliance: bool = True,
+    roll_centre_force: tuple[np.ndarray, np.ndarray] | None = None,
+) -> LoadState:
+    """The chassis equilibrium at accelerations and roll-centre forces near those of a solve,
+    to first order about it (implicit function theorem), at the same speed and beta.
+
+    The inputs enter the residuals R of `ChassisSystem` linearly at a fixed state, so their
+    change dR is exact; the state moves by du = -J^-1 dR with J the Jacobian at the solution,
+    and the loads follow from the table slopes there. Rows where J is singular (a flat clamped
+    table) are solved instead, from the linearisation's state.
+
+    Parameters
+    ----------
+    vehicle : The vehicle of the solve.
+    linearisation : The solve's `LoadState.linearisation` (one row per point here).
+    ax, ay : CG accelerations in vehicle axes [m/s^2].
+    speed, cos_beta : CG speed [m/s] and cos(beta) [-], those of the solve.
+    tyre_compliance, roll_centre_force : As in `chassis_loads`.
+    """
+    ax0, ay0, rc_front, rc_rear = linearisation.inputs
+    base = ChassisSystem(vehicle, ax0, ay0, speed, cos_beta, tyre_compliance, (rc_front, rc_rear))
+    new = ChassisSystem(vehicle, ax, ay, speed, cos_beta, tyre_compliance, roll_centre_force)
+    u, ev = linearisation.state, linearisation.evaluation()
+    n = u.shape[0]
+    tracks, kt = base.tracks, base.kt
+    d_transfer = new.inertia_transfer - base.inertia_transfer
+    d_change = (-d_transfer, d_transfer)
+    d_res = np.empty((n, 7))
+    d_res[:, 0] = -base.sprung.mass * (ay - ay0) * ev.roll_arm
+    for i in range(2):
+        d_direct = (new.unsprung[i] - base.unsprung[i]) + (
+            new.rc_force[i] - base.rc_force[i]
+        ) * ev.roll_centre[:, i] / tracks[i]
+        d_res[:, 1 + 2 * i] = -d_change[i]
+        d_res[:, 2 + 2 * i] = base.tyre_roll_per_transfer[i] * d_direct
+        d_res[:, 5 + i] = d_change[i] / (2.0 * kt)
+    du = chassis_newton_step(base.jacobian(u, ev, np.arange(n)), -d_res)
+    x = u + du
+    moment = ev.moment.copy()
+    roll_centre = ev.roll_centre.copy()
+    for i in range(2):
+        t = tracks[i]
+        dsl, dsr = ev.spring_slope_left[:, i], ev.spring_slope_right[:, i]
+        d_ps, d_z = du[:, 1 + 2 * i], du[:, 2 + 2 * i]
+        moment[:, i] += ((dsr + dsl) * t * t / 4.0 + ev.arb_slope[:, i]) * d_ps
+        moment[:, i] += (dsr - dsl) * t / 2.0 * d_z
+        roll_centre[:, i] += ev.roll_centre_slope[:, i] * d_z
+    slope = ev.aero_slope
+    d_rh_f, d_rh_r = du[:, 5], du[:, 6]
+    dff = ev.downforce_front + slope[:, 0] * d_rh_f + slope[:, 1] * d_rh_r
+    dfr = ev.downforce_rear + slope[:, 2] * d_rh_f + slope[:, 3] * d_rh_r
+    drag = ev.drag + slope[:, 4] * d_rh_f + slope[:, 5] * d_rh_r
+    long_transfer = new.inertia_transfer + drag * cos_beta * new.hp / new.length
+    # The slopes stay the solve's, and so does the residual: R + dR + J du = R to first order.
+    moved = dataclasses.replace(
+        ev,
+        downforce_front=dff,
+        downforce_rear=dfr,
+        drag=drag,
+        longitudinal_transfer=long_transfer,
+        load_change=np.stack([dff - long_transfer, dfr + long_transfer], axis=-1),
+        moment=moment,
+        roll_centre=roll_centre,
+    )
+    state = new.load_state(x, moved)
+    singular = ~np.all(np.isfinite(du), axis=1)
+    if np.any(singular):
+        idx = np.flatnonzero(singular)
+        start = ChassisStart(*(getattr(base.load_state(u, ev), f)[idx] for f in START_FIELDS))
+        solved = chassis_loads(
+            vehicle,
+            ax[idx],
+            ay[idx],
+            speed[idx],
+            cos_beta[idx],
+            tyre_compliance=tyre_compliance,
+            warm=start,
+            roll_centre_force=None
+            if roll_centre_force is None
+            else (roll_centre_force[0][idx], roll_centre_force[1][idx]),
+        )
+        state = records.scatter(state, idx, dataclasses.replace(solved, linearisation=None))
     return state
 
 

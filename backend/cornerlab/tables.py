@@ -10,6 +10,7 @@ import csv
 import functools
 import io
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,6 +71,65 @@ class Table1D:
         xa = np.asarray(x, dtype=float)
         i = np.clip(np.searchsorted(self.x, xa) - 1, 0, self.x.size - 2)
         return (self.y[i + 1] - self.y[i]) / (self.x[i + 1] - self.x[i])
+
+
+class TableSet1D:
+    """Several Table1D read at once, column k of the input by table k: one search over all
+    their breakpoints (each table's shifted by its own offset, so their ranges do not
+    overlap), then `Table1D.value_and_slope`'s arithmetic in the tables' own coordinates."""
+
+    def __init__(self, tables: Sequence[Table1D]) -> None:
+        self.tables = tuple(tables)
+        lows = np.array([t.x[0] for t in self.tables])
+        highs = np.array([t.x[-1] for t in self.tables])
+        # Offsets a whole number of spans apart (at least 1 between tables): the search keys
+        # stay within a few units, so shifting costs a few bits of the key, never an order.
+        span = float(np.max(highs - lows)) + 1.0
+        offsets = np.arange(len(self.tables)) * span - lows
+        self.low, self.high = lows, highs
+        self.offsets = offsets
+        self.keys = np.concatenate([t.x + o for t, o in zip(self.tables, offsets, strict=True)])
+        self.x = np.concatenate([t.x for t in self.tables])
+        self.y = np.concatenate([t.y for t in self.tables])
+        starts = np.cumsum([0] + [t.x.size for t in self.tables])[:-1]
+        sizes = np.array([t.x.size for t in self.tables])
+        self.first_segment = starts
+        """Index in `x` of each table's first breakpoint."""
+        self.last_segment = starts + sizes - 2
+        """Index in `x` of each table's last segment's start."""
+        # Each segment's slope; a segment bridging two tables is never selected.
+        self.slopes = np.diff(self.y) / np.where(np.diff(self.x) != 0.0, np.diff(self.x), 1.0)
+
+    def value_and_slope(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Values, segment slopes and clamped masks (M, k) at x (M, k), column k read from
+        table k."""
+        xc = np.minimum(np.maximum(x, self.low), self.high)
+        i = np.searchsorted(self.keys, xc + self.offsets) - 1
+        i = np.minimum(np.maximum(i, self.first_segment), self.last_segment)
+        # The shifted key rounds to a few ulps of the offset: within them of a breakpoint the
+        # search may pick the neighbouring segment. Table1D's own rule, x[i] < xc <= x[i + 1]
+        # inside the ends, puts it back (breakpoints are far more than one ulp apart).
+        i += (xc > self.x[i + 1]) & (i < self.last_segment)
+        i -= (xc <= self.x[i]) & (i > self.first_segment)
+        slope = self.slopes[i]
+        return self.y[i] + slope * (xc - self.x[i]), slope, xc != x
+
+
+_SETS: dict[tuple[int, ...], tuple[tuple[Table1D, ...], TableSet1D]] = {}
+"""`table_set`'s sets by the tables' ids (the tables are kept with them)."""
+
+
+def table_set(tables: Sequence[Table1D]) -> TableSet1D:
+    """The TableSet1D of these tables, formed once."""
+    key = tuple(id(t) for t in tables)
+    hit = _SETS.get(key)
+    if hit is not None:
+        return hit[1]
+    if len(_SETS) >= 256:  # many setups in one process (a sweep): start again
+        _SETS.clear()
+    made = TableSet1D(tables)
+    _SETS[key] = (tuple(tables), made)
+    return made
 
 
 @dataclass(frozen=True)
@@ -380,3 +440,63 @@ def lookup_many(
     """Values of several Table2D at the same (x, y) (shared cell search) and the clamped mask."""
     located, clamped = locate_many(tables, x, y)
     return [c.value() for c in located], clamped
+
+
+_STACKS: dict[tuple[int, ...], tuple[tuple[Table2D, ...], np.ndarray]] = {}
+"""Stacked grids of `locate_stack` by the tables' ids (the tables are kept with them, so an id
+is never reused while its entry lives)."""
+
+
+def _stacked(tables: tuple[Table2D, ...]) -> np.ndarray:
+    """The tables' grids as one (nx ny, k) array, row-major cells by table, formed once."""
+    key = tuple(id(t) for t in tables)
+    hit = _STACKS.get(key)
+    if hit is not None:
+        return hit[1]
+    first = tables[0]
+    for table in tables[1:]:
+        if not (np.array_equal(table.x, first.x) and np.array_equal(table.y, first.y)):
+            raise ValueError("locate_stack: the tables must share their breakpoints")
+    if len(_STACKS) >= 256:  # many setups in one process (a sweep): start again
+        _STACKS.clear()
+    grid = np.stack([t.z.reshape(-1) for t in tables], axis=-1)
+    _STACKS[key] = (tables, grid)
+    return grid
+
+
+def locate_stack(
+    tables: Sequence[Table2D], x: ArrayLike, y: ArrayLike
+) -> tuple[Corners, np.ndarray]:
+    """Several Table2D on the same breakpoints at the same (x, y) of shape (M,): one cell
+    search and one gather per corner for all of them. The `Corners` hold (M, k) corner values
+    (table j in column j) and (M, 1) fractions, so `value()` and `gradient()` give (M, k),
+    elementwise the numbers `locate_many` gives table by table. Returns them and the clamped
+    mask (M,)."""
+    grid = _stacked(tuple(tables))
+    table = tables[0]
+    xa, ya = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+    # minimum(maximum()) is np.clip without its Python-level dispatch.
+    xc = np.minimum(np.maximum(xa, table.x[0]), table.x[-1])
+    yc = np.minimum(np.maximum(ya, table.y[0]), table.y[-1])
+    inside_x, inside_y = xc == xa, yc == ya
+    i = np.minimum(np.maximum(np.searchsorted(table.x, xc) - 1, 0), table.x.size - 2)
+    j = np.minimum(np.maximum(np.searchsorted(table.y, yc) - 1, 0), table.y.size - 2)
+    x0, y0 = table.x[i], table.y[j]
+    dx = table.x[i + 1] - x0
+    dy = table.y[j + 1] - y0
+    flat = i * table.y.size + j
+    ny = table.y.size
+    # np.take gathers whole rows several times faster than fancy indexing.
+    corners = Corners(
+        np.take(grid, flat, axis=0),
+        np.take(grid, flat + ny, axis=0),
+        np.take(grid, flat + 1, axis=0),
+        np.take(grid, flat + ny + 1, axis=0),
+        ((xc - x0) / dx)[:, None],
+        ((yc - y0) / dy)[:, None],
+        dx[:, None],
+        dy[:, None],
+        inside_x[:, None],
+        inside_y[:, None],
+    )
+    return corners, ~(inside_x & inside_y)

@@ -226,3 +226,77 @@ def test_lifted_wheel_is_flagged_and_the_equilibrium_continues(gt: Vehicle) -> N
     assert np.all(pts.fz[lifted, 0] == 0.0)
     # The rest of the weight stands on three wheels.
     np.testing.assert_allclose(pts.fz[lifted].sum(axis=-1), car.mass.total * 9.80665, rtol=1e-12)
+
+
+def test_first_order_wheel_angles_follow_the_kinematic_tables(tabled: Vehicle) -> None:
+    """The Jacobian's columns take the wheel angles to first order from the tables' slopes at
+    the base evaluation: at travels and a roll 1e-6 m and 1e-7 rad away they equal the
+    tables' own lookup (bilinear cells: linear in the travel at a fixed rack)."""
+    from cornerlab.solver.core import model_states
+    from cornerlab.solver.model import PointInputs
+
+    model = VehicleModel(tabled)
+    beta = np.array([-4.0, 0.0, 3.0, 6.0]) * DEG
+    steer = np.array([2.0, -3.0, 5.0, 1.0]) * DEG
+    m = beta.size
+    inputs = PointInputs(
+        np.full(m, 30.0),
+        beta,
+        steer,
+        model.rack_from_steer(steer),
+        np.zeros(m),
+        np.zeros(m),
+        True,
+    )
+    x = model.initial_guess(inputs)
+    x[:, 0] *= 1.5  # a yaw rate that rolls the car: travel on every wheel
+    state = np.zeros((m, 2), dtype=int) + model_states(model)
+    ev = model.evaluate(x, inputs, state, partials=True)
+    lin = ev.loads.linearisation
+    assert lin is not None and lin.kinematics is not None
+    moved = dataclasses.replace(
+        ev.loads,
+        wheel_travel=ev.loads.wheel_travel + np.array([1e-6, -2e-6, 1.5e-6, -1e-6]),
+        roll=ev.loads.roll + 1e-7,
+    )
+    theta, gamma, clamped = model.kinematics(inputs, moved)
+    first = model._first_order_kinematics(lin.kinematics, moved)
+    # Within a cell the lookup is linear in the travel: equal to rounding (1e-15 rad); a
+    # missing slope would err by ~1e-7 rad.
+    np.testing.assert_allclose(first[0], theta, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(first[1], gamma, rtol=0, atol=1e-13)
+    np.testing.assert_array_equal(first[2], clamped)
+    # And the travel moved the angles (the comparison is not trivially equal).
+    assert np.max(np.abs(theta - ev.theta)) > 1e-9
+
+
+def test_table_set_reads_as_each_table(tabled: Vehicle) -> None:
+    """One lookup of the chassis' 1-D tables gives each table's own value, segment slope and
+    clamping, bit for bit: at random points in and beyond their ranges, and within a few ulps
+    of every breakpoint (where the shifted search key alone could pick the neighbour)."""
+    from cornerlab.tables import TableSet1D
+
+    tables = []
+    for axle in (tabled.front, tabled.rear):
+        t = axle.tables
+        assert t is not None
+        tables += [t.spring_force, t.arb_moment, t.roll_centre_height]
+    assert all(t is not None for t in tables)
+    table_set = TableSet1D(tables)  # type: ignore[arg-type]
+    rng = np.random.default_rng(3)
+    near = np.array([-3e-15, -1e-15, -1e-17, 0.0, 1e-17, 1e-15, 3e-15])
+    columns = []
+    for t in tables:
+        assert t is not None
+        span = t.x[-1] - t.x[0]
+        inside = rng.uniform(t.x[0] - 0.2 * span, t.x[-1] + 0.2 * span, 500)
+        columns.append(np.concatenate([(t.x[:, None] + near).ravel(), inside]))
+    size = min(c.size for c in columns)
+    x = np.stack([c[:size] for c in columns], axis=1)
+    value, slope, out = table_set.value_and_slope(x)
+    for k, t in enumerate(tables):
+        assert t is not None
+        own = t.value_and_slope(x[:, k])
+        np.testing.assert_array_equal(value[:, k], own[0])
+        np.testing.assert_array_equal(slope[:, k], own[1])
+        np.testing.assert_array_equal(out[:, k], own[2])

@@ -22,6 +22,7 @@ the accelerations and n, never on kappa directly.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,12 +32,13 @@ from cornerlab import driveline
 from cornerlab.steering import ackermann_angles, toe_angles
 from cornerlab.suspension import (
     ChassisStart,
+    KinematicLinearisation,
     LoadState,
     chassis_iterates,
     chassis_loads,
     roll_centre_forces,
 )
-from cornerlab.tables import lookup_many
+from cornerlab.tables import Table1D, Table2D, TableSet1D, locate_many, locate_stack
 from cornerlab.tyre import MagicFormulaTyre, TyreModel
 from cornerlab.vehicle import GRAVITY, Vehicle
 
@@ -195,6 +197,38 @@ class VehicleModel:
         self.front_kinematics = ft.kinematics if ft is not None else None
         self.rear_tables = vehicle.rear.tables
         kin = self.front_kinematics
+        self.front_lookups = _front_lookups(kin) if kin is not None else []
+        """The front kinematic tables' lookups, planned once (`kinematics`)."""
+        self.front_destinations = [lookup.destinations() for lookup in self.front_lookups]
+        rear: list[tuple[int, Table1D]] = []
+        rt = self.rear_tables
+        for first, table in (
+            (4, None if rt is None else rt.toe),
+            (8, None if rt is None else rt.camber),
+        ):
+            if table is not None:
+                rear += [(first, table), (first + 1, table)]
+        self.rear_columns = np.array([col for col, _ in rear], int)
+        """Columns of `_WheelSettings.values` the rear tables fill (RL, RR; even = left)."""
+        self.rear_set = TableSet1D([t for _, t in rear]) if rear else None
+        """The rear toe and camber tables, one lookup for both wheels."""
+        self.static_toe = np.repeat([vehicle.front.static_toe, vehicle.rear.static_toe], 2)
+        self.static_camber = np.repeat([vehicle.front.static_camber, vehicle.rear.static_camber], 2)
+        # Camber gain per body roll: a table's camber is relative to the body (gain 1).
+        gain = np.repeat([vehicle.front.camber_per_roll, vehicle.rear.camber_per_roll], 2)
+        for lookup in self.front_lookups:
+            if "camber" in lookup.quantities:
+                for side, _ in lookup.placements:
+                    gain[side] = 1.0
+        if self.rear_tables is not None and self.rear_tables.camber is not None:
+            gain[2:] = 1.0
+        self.kinematic_gain = gain
+        """Camber gain per body roll per wheel [-]."""
+        self.kinematic_tables = bool(self.front_lookups) or (
+            self.rear_tables is not None
+            and (self.rear_tables.toe is not None or self.rear_tables.camber is not None)
+        )
+        """True when a kinematic table (front or rear) is given."""
         self.steer_table = kin.steer_left if kin is not None else None
         if self.steer_table is not None:
             # Mean road-wheel angle against rack travel at zero wheel travel, for converting a
@@ -256,70 +290,126 @@ class VehicleModel:
         (wheel travel, rack travel), the rear camber and toe at wheel travel. Table cambers are
         relative to the body, which adds its roll; the linear camber gain is per body roll.
         """
+        if not self.kinematic_tables:
+            return self._linear_kinematics(inputs, loads)
+        parts = self._wheel_settings(inputs, loads.wheel_travel, slopes=False)
+        theta, gamma = self._wheel_angles(parts.values, loads.roll)
+        return theta, gamma, parts.clamped
+
+    def _linear_kinematics(
+        self, inputs: PointInputs, loads: LoadState
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`kinematics` without kinematic tables: Ackermann steer, static toe and camber, the
+        camber gain per body roll (per-wheel constants broadcast, contiguous arrays)."""
         v = self.vehicle
-        travel = loads.wheel_travel
+        left, right = ackermann_angles(
+            inputs.steer, v.wheelbase, v.front.track, v.steering.ackermann_percent
+        )
+        toe_l, toe_r = toe_angles(self.static_toe[0::2])
+        zero = np.zeros_like(left)
+        theta = np.stack(
+            [left + toe_l[0], right + toe_r[0], zero + toe_l[1], zero + toe_r[1]], axis=-1
+        )
+        gamma = self.side_sign * self.static_camber + self.kinematic_gain * loads.roll[:, None]
+        return theta, gamma, np.zeros(left.shape, dtype=bool)
+
+    def _wheel_settings(
+        self, inputs: PointInputs, travel: np.ndarray, *, slopes: bool
+    ) -> _WheelSettings:
+        """Front road-wheel steer angles, toe-in and chassis camber per wheel at the wheel
+        travels (M, 4) [m], and with `slopes` their derivatives with respect to each wheel's
+        own travel (zero where a table is read outside its range, which clamps)."""
+        v = self.vehicle
         rack = inputs.rack
         n = rack.size
         clamped = np.zeros(n, dtype=bool)
-        toe = np.empty((n, 4))
-        camber = np.empty((n, 4))
-        gain = np.empty((n, 4))
-        for axle, setup in ((0, v.front), (1, v.rear)):
-            toe[:, 2 * axle : 2 * axle + 2] = setup.static_toe
-            camber[:, 2 * axle : 2 * axle + 2] = setup.static_camber
-            gain[:, 2 * axle : 2 * axle + 2] = setup.camber_per_roll
-        kin = self.front_kinematics
-        steer = None
-        if kin is not None:
-            steer = np.full((n, 2), np.nan)
-            targets = {"steer": steer, "camber": camber, "toe": toe}
-            for side, name in enumerate(("left", "right")):
-                # A right-wheel table where given, else the left one mirrored: read at -rack,
-                # with the steer angle negated (camber and toe-in keep their sign).
-                lookups = []
-                for quantity in targets:
-                    own = getattr(kin, f"{quantity}_{name}")
-                    if own is not None:
-                        lookups.append((quantity, own, False))
-                    elif side == 1 and getattr(kin, f"{quantity}_left") is not None:
-                        lookups.append((quantity, getattr(kin, f"{quantity}_left"), True))
-                for mirrored in (False, True):
-                    group = [(q, t) for q, t, m_ in lookups if m_ is mirrored]
-                    if not group:
-                        continue
-                    values, out = lookup_many(
-                        [t for _, t in group], travel[:, side], -rack if mirrored else rack
-                    )
-                    clamped |= out
-                    for (quantity, _), value in zip(group, values, strict=True):
-                        sign = -1.0 if mirrored and quantity == "steer" else 1.0
-                        targets[quantity][:, side] = sign * value
-                        if quantity == "camber":
-                            gain[:, side] = 1.0
-            if self.steer_table is None:
-                steer = None
-        if steer is not None:
-            left, right = steer[:, 0], steer[:, 1]
-        else:
-            left, right = ackermann_angles(
+        # Columns: steer left, right; toe FL, FR, RL, RR; camber FL, FR, RL, RR.
+        values = np.empty((n, 10))
+        values[:, 2:6] = self.static_toe
+        values[:, 6:] = self.static_camber
+        d_values = np.zeros((n, 10)) if slopes else None
+        if self.front_kinematics is not None:
+            values[:, :2] = np.nan
+            for lookup, (columns, signs) in zip(
+                self.front_lookups, self.front_destinations, strict=True
+            ):
+                # Every placement (side, mirrored) of one set of tables in one lookup.
+                places = lookup.placements
+                xs = [travel[:, side] for side, _ in places]
+                ys = [-rack if mirrored else rack for _, mirrored in places]
+                x = xs[0] if len(places) == 1 else np.concatenate(xs)
+                y = ys[0] if len(places) == 1 else np.concatenate(ys)
+                gx: np.ndarray | None = None
+                if lookup.stacked:
+                    corners, out = locate_stack(lookup.tables, x, y)
+                    looked = corners.value()
+                    if slopes:
+                        gx = corners.gradient()[0]
+                else:
+                    located, out = locate_many(list(lookup.tables), x, y)
+                    looked = np.stack([c.value() for c in located], axis=-1)
+                    if slopes:
+                        gx = np.stack([c.gradient()[0] for c in located], axis=-1)
+                clamped |= np.any(out.reshape(len(places), n), axis=0)
+                # (placement n, quantity) rows to (n, placement quantity) columns.
+                k = len(lookup.quantities)
+                values[:, columns] = _by_point(looked, len(places), n, k) * signs
+                if d_values is not None and gx is not None:
+                    d_values[:, columns] = _by_point(gx, len(places), n, k) * signs
+        if self.steer_table is None:
+            values[:, 0], values[:, 1] = ackermann_angles(
                 inputs.steer, v.wheelbase, v.front.track, v.steering.ackermann_percent
             )
         rt = self.rear_tables
-        if rt is not None:
-            for col, table in ((toe, rt.toe), (camber, rt.camber)):
-                if table is None:
-                    continue
-                col[:, 2:], out = table(travel[:, 2:])
-                clamped |= np.any(out, axis=1)
-                if table is rt.camber:
-                    gain[:, 2:] = 1.0
+        if d_values is not None and self.rear_set is not None:
+            # With slopes, the rear toe and camber tables at both rear wheels in one lookup.
+            cols = self.rear_columns
+            value, slope, out = self.rear_set.value_and_slope(travel[:, 2 + cols % 2])
+            values[:, cols] = value
+            d_values[:, cols] = np.where(out, 0.0, slope)
+            clamped |= np.any(out, axis=1)
+        elif rt is not None:
+            for col, table in ((4, rt.toe), (8, rt.camber)):
+                if table is not None:
+                    values[:, col : col + 2], out = table(travel[:, 2:])
+                    clamped |= np.any(out, axis=1)
+        return _WheelSettings(values, d_values, clamped)
+
+    def _wheel_angles(self, values: np.ndarray, roll: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Wheel angles theta and ISO inclinations gamma (M, 4) [rad] from the steer, toe and
+        camber columns of `_WheelSettings.values` and the body roll [rad]."""
+        left, right = values[:, 0], values[:, 1]
+        toe = values[:, 2:6]
         toe_l, toe_r = toe_angles(toe[:, 0::2].T)
         zero = np.zeros_like(left)
         theta = np.stack(
             [left + toe_l[0], right + toe_r[0], zero + toe_l[1], zero + toe_r[1]], axis=-1
         )
-        gamma = self.side_sign * camber + gain * loads.roll[:, None]
-        return theta, gamma, clamped
+        gamma = self.side_sign * values[:, 6:] + self.kinematic_gain * roll[:, None]
+        return theta, gamma
+
+    def _kinematics_and_linearisation(
+        self, inputs: PointInputs, loads: LoadState
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, LoadState]:
+        """`kinematics`, and the loads with the kinematic tables' linearisation added to their
+        chassis linearisation (what the Jacobian's columns take the wheel angles from)."""
+        lin = loads.linearisation
+        parts = self._wheel_settings(inputs, loads.wheel_travel, slopes=True)
+        theta, gamma = self._wheel_angles(parts.values, loads.roll)
+        assert lin is not None and parts.slopes is not None
+        kinematics = KinematicLinearisation.pack(
+            parts.values, parts.slopes, loads.wheel_travel, parts.clamped
+        )
+        lin = dataclasses.replace(lin, kinematics=kinematics)
+        return theta, gamma, parts.clamped, dataclasses.replace(loads, linearisation=lin)
+
+    def _first_order_kinematics(
+        self, kinematics: KinematicLinearisation, loads: LoadState
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`kinematics` to first order about a linearisation at nearby wheel travels (the
+        tables' slopes there, and their clamping)."""
+        theta, gamma = self._wheel_angles(kinematics.at(loads.wheel_travel), loads.roll)
+        return theta, gamma, kinematics.clamped
 
     def initial_guess(self, inputs: PointInputs) -> np.ndarray:
         """Kinematic (neutral-steer) yaw rate, free rolling, and a_t = 0 or a light throttle."""
@@ -344,15 +434,28 @@ class VehicleModel:
         a_t: np.ndarray,
         lateral_moment: np.ndarray,
         warm: LoadState | ChassisStart | None = None,
+        *,
+        first_order: bool = False,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, LoadState]:
-        """CG accelerations in vehicle axes, drag and the chassis equilibrium (wheel loads)."""
+        """CG accelerations in vehicle axes, drag and the chassis equilibrium (wheel loads);
+        with `first_order` the chassis to first order about `warm`'s solve where it has one
+        (`suspension.chassis_loads`)."""
         speed, beta = inputs.speed, inputs.beta
         cb, sb = np.cos(beta), np.sin(beta)
         ay_perp = speed * yaw_rate
         ax = a_t * cb - ay_perp * sb
         ay = a_t * sb + ay_perp * cb
         forces = roll_centre_forces(self.vehicle, ay, lateral_moment)
-        loads = chassis_loads(self.vehicle, ax, ay, speed, cb, warm=warm, roll_centre_force=forces)
+        loads = chassis_loads(
+            self.vehicle,
+            ax,
+            ay,
+            speed,
+            cb,
+            warm=warm,
+            roll_centre_force=forces,
+            first_order=first_order,
+        )
         return ax, ay, loads.drag, loads
 
     def evaluate(
@@ -371,7 +474,8 @@ class VehicleModel:
 
         `partials` keeps the tyres' partial derivatives in `Evaluation.tyre`; with `linear`
         (those of a nearby evaluation) the tyre forces are taken to first order from it and no
-        tyre is evaluated (no moments then): what the Jacobian's columns need. x may stack
+        tyre is evaluated (no moments then), and so is the chassis about `warm` where that
+        carries its solve's linearisation: what the Jacobian's columns need. x may stack
         several blocks of the rows of `linear` (`TyreLinearisation.at`).
         """
         v = self.vehicle
@@ -387,8 +491,18 @@ class VehicleModel:
             # Same accelerations, so the same loads and the same kinematics.
             ax, ay, drag, loads, theta, gamma, kin_clamped = cached
         else:
-            ax, ay, drag, loads = self.loads(inputs, r, a_t, n, warm)
-            theta, gamma, kin_clamped = self.kinematics(inputs, loads)
+            ax, ay, drag, loads = self.loads(
+                inputs, r, a_t, n, warm, first_order=linear is not None
+            )
+            lin = loads.linearisation
+            near = None if linear is None or warm is None else warm.linearisation
+            if near is not None and near.kinematics is not None:
+                # A Jacobian column: the wheel angles to first order too.
+                theta, gamma, kin_clamped = self._first_order_kinematics(near.kinematics, loads)
+            elif partials and lin is not None and self.kinematic_tables:
+                theta, gamma, kin_clamped, loads = self._kinematics_and_linearisation(inputs, loads)
+            else:
+                theta, gamma, kin_clamped = self.kinematics(inputs, loads)
         fz = loads.fz
 
         cb, sb, ct, st, vx, vy = self._velocity_terms(inputs, r, theta)
@@ -790,3 +904,78 @@ def _same_tyre(front: TyreModel, rear: TyreModel) -> bool:
             and front.has_rolling_resistance == rear.has_rolling_resistance
         )
     return False
+
+
+@dataclass(frozen=True)
+class _WheelSettings:
+    """Front steer angles, toe-in and chassis camber per wheel (`_wheel_settings`)."""
+
+    values: np.ndarray
+    """(M, 10): steer left, right; toe-in FL, FR, RL, RR; camber FL, FR, RL, RR [rad]."""
+    slopes: np.ndarray | None
+    """(M, 10): their derivatives with respect to their own wheel's travel [rad/m]."""
+    clamped: np.ndarray
+    """(M,) True where a table was read outside its range."""
+
+
+@dataclass(frozen=True)
+class _FrontLookup:
+    """Front kinematic tables read together: the quantities they give, and where (which wheel,
+    and whether as the left table mirrored for the right wheel)."""
+
+    quantities: tuple[str, ...]
+    tables: tuple[Table2D, ...]
+    stacked: bool
+    """True when the tables share their breakpoints (`tables.locate_stack`)."""
+    placements: list[tuple[int, bool]]
+    """(side 0 left / 1 right, mirrored) per read."""
+
+    def destinations(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per (placement, quantity), placement-major: the column of `_WheelSettings.values`
+        it fills, and its sign (a mirrored right wheel's steer angle is negated; camber and
+        toe-in keep theirs)."""
+        first = {"steer": 0, "toe": 2, "camber": 6}
+        columns, signs = [], []
+        for side, mirrored in self.placements:
+            for quantity in self.quantities:
+                columns.append(first[quantity] + side)
+                signs.append(-1.0 if mirrored and quantity == "steer" else 1.0)
+        return np.array(columns), np.array(signs)
+
+
+def _front_lookups(kin: Any) -> list[_FrontLookup]:
+    """The lookups of the front kinematic tables: per wheel its own tables where given, else
+    the left ones mirrored (read at -rack); the same tables at both wheels (a left table
+    mirrored for the right) become one lookup of both wheels' points."""
+    plan: dict[tuple[tuple[str, ...], tuple[int, ...]], _FrontLookup] = {}
+    for side, name in enumerate(("left", "right")):
+        entries: list[tuple[str, Table2D, bool]] = []
+        for quantity in ("steer", "camber", "toe"):
+            own = getattr(kin, f"{quantity}_{name}")
+            if own is not None:
+                entries.append((quantity, own, False))
+            elif side == 1 and getattr(kin, f"{quantity}_left") is not None:
+                entries.append((quantity, getattr(kin, f"{quantity}_left"), True))
+        for mirrored in (False, True):
+            group = [(q, t) for q, t, m_ in entries if m_ is mirrored]
+            if not group:
+                continue
+            quantities = tuple(q for q, _ in group)
+            tables = tuple(t for _, t in group)
+            key = (quantities, tuple(id(t) for t in tables))
+            if key not in plan:
+                first = tables[0]
+                stacked = all(
+                    np.array_equal(t.x, first.x) and np.array_equal(t.y, first.y)
+                    for t in tables[1:]
+                )
+                plan[key] = _FrontLookup(quantities, tables, stacked, [])
+            plan[key].placements.append((side, mirrored))
+    return list(plan.values())
+
+
+def _by_point(looked: np.ndarray, places: int, n: int, k: int) -> np.ndarray:
+    """A lookup's (places n, k) results, placement by placement, as (n, places k)."""
+    if places == 1:
+        return looked
+    return looked.reshape(places, n, k).transpose(1, 0, 2).reshape(n, places * k)
