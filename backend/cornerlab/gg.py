@@ -1032,10 +1032,10 @@ def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) 
 
     The root is one Newton iteration in (beta, steer) at u = 1 on N = 0 and a_t = level from
     the grid's trim (`trim.trim_tangential`, to FULL_THROTTLE_NEWTON_TOLERANCE), all points in
-    one batch, kept within FULL_THROTTLE_RANGE of the grid's ay. Where that Newton fails,
-    secant steps in ay on trims at u = 1 look for the root; where it finds the root beyond the
-    range there is none within it (a_t at u = 1 falls as ay grows), and the point keeps the
-    grid's value, as do points whose trims fail."""
+    one batch, kept within FULL_THROTTLE_RANGE of the grid's ay or above it. Where that
+    Newton fails, secant steps in ay on trims at u = 1 look for the root; where it finds the
+    root beyond the range there is none within it (a_t at u = 1 falls as ay grows), and the
+    point keeps the grid's value, as do points whose trims fail."""
     if not points:
         return
     speed = np.array([row.rows[m][3].speed for row, m in points])  # type: ignore[union-attr]
@@ -1054,7 +1054,12 @@ def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) 
     )
     ay = held.points.lateral_accel
     with np.errstate(invalid="ignore"):
-        direct = held.converged & (np.abs(ay - ay0) <= FULL_THROTTLE_RANGE * np.abs(ay0))
+        # A converged root above the grid's ay is a full-throttle trim with more ay, whatever
+        # its distance: near the top speed the converged band is thin and the grid's crossing
+        # can sit 30 % short of the root (the tabled GT at 281 km/h: 10.37 against 13.77 m/s^2).
+        near = np.abs(ay - ay0) <= FULL_THROTTLE_RANGE * np.abs(ay0)
+        above = (np.sign(ay) == np.sign(ay0)) & (np.abs(ay) > np.abs(ay0))
+        direct = held.converged & (near | above)
     found: list[tuple[TrimResult, int, float] | None] = [
         (held, j, float(ay[j])) if direct[j] else None for j in range(speed.size)
     ]

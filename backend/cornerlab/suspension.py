@@ -1187,10 +1187,11 @@ def chassis_loads(
     accelerations (flat arrays of M points).
 
     Without tables or an aero map this is the closed form `wheel_loads`. Otherwise the batched
-    7 x 7 Newton iteration of `ChassisSystem` (full steps, every point until all have
-    converged), from `warm` (a nearby solution, as in the outer Newton's perturbations) or from
-    the linear solution. `roll_centre_force` replaces each axle's share of the sprung inertia
-    force m_s,axle ay as the lateral force through its roll centre [N] (see `wheel_loads`).
+    7 x 7 Newton iteration of `ChassisSystem` (full steps, each point until it has converged,
+    so that its result does not depend on the points sharing the call), from `warm` (a
+    nearby solution, as in the outer Newton's perturbations) or from the linear solution.
+    `roll_centre_force` replaces each axle's share of the sprung inertia force m_s,axle ay as
+    the lateral force through its roll centre [N] (see `wheel_loads`).
 
     With `first_order`, where `warm` carries its solve's linearisation, the equilibrium is
     taken to first order about it instead (`first_order_loads`, no table lookup): what a
@@ -1217,7 +1218,7 @@ def chassis_loads(
         max_iterations=TABLE_ITERATIONS,
         damping="line_search",
         halvings=0,
-        active_set=False,
+        active_set=True,
     )
     final = result.evaluation
     if final is None:  # no points

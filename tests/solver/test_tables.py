@@ -300,3 +300,53 @@ def test_table_set_reads_as_each_table(tabled: Vehicle) -> None:
         np.testing.assert_array_equal(value[:, k], own[0])
         np.testing.assert_array_equal(slope[:, k], own[1])
         np.testing.assert_array_equal(out[:, k], own[2])
+
+
+def test_each_rear_wheel_takes_its_own_toe_from_the_table(tabled: Vehicle) -> None:
+    """In roll the two rear wheels sit at opposite travels, so a bump-steer (toe) curve steers
+    each by its own toe-in: theta_RL = -toe(z_RL), theta_RR = +toe(z_RR) (toe-in turns a left
+    wheel right), and the axle's roll steer (theta_RL + theta_RR) / 2 is half the curve's rise
+    across the two travels (the example's curve: +0.044 deg at +20 mm, -0.036 deg at -20 mm)."""
+    from cornerlab.solver.core import model_states
+    from cornerlab.solver.model import PointInputs
+
+    model = VehicleModel(tabled)
+    toe = tabled.rear.tables.toe
+    assert toe is not None
+    m = 3
+    steer = np.array([1.0, 2.0, 3.0]) * DEG
+    inputs = PointInputs(
+        np.full(m, 30.0),
+        np.zeros(m),
+        steer,
+        model.rack_from_steer(steer),
+        np.zeros(m),
+        np.zeros(m),
+        True,
+    )
+    x = model.initial_guess(inputs)
+    state = np.zeros((m, 2), dtype=int) + model_states(model)
+    loads = model.evaluate(x, inputs, state).loads
+    # A left turn's roll: left wheels in droop, right wheels in bump, three amplitudes.
+    z = np.array([0.01, 0.02, 0.03])[:, None] * np.array([-1.0, 1.0, -1.0, 1.0])
+    theta, _, _ = model.kinematics(inputs, dataclasses.replace(loads, wheel_travel=z))
+    toe_rl, _ = toe(z[:, 2])
+    toe_rr, _ = toe(z[:, 3])
+    # The same lookup and one subtraction: equal to rounding.
+    np.testing.assert_allclose(theta[:, 2], -toe_rl, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(theta[:, 3], toe_rr, rtol=0, atol=1e-15)
+    roll_steer = 0.5 * (theta[:, 2] + theta[:, 3])
+    # At 20 mm: (0.044 + 0.036) / 2 = 0.040 deg of rear steer to the left (into the turn);
+    # a right wheel copying the left wheel's toe would give exactly zero.
+    assert roll_steer[1] == pytest.approx(0.040 * DEG, rel=1e-9)
+    assert np.all(np.diff(roll_steer) > 0.0)
+
+
+def test_a_symmetric_tabled_car_turns_the_same_both_ways(tabled: Vehicle) -> None:
+    """The example's tables describe a symmetric car (the right wheels the mirror image of the
+    left), so a grid symmetric in beta and steer gives the same trimmed limit in either turn:
+    to the solver's tolerance (1e-10 m g on forces, ~1e-9 relative after interpolation along
+    the trim line). A right wheel that took its left neighbour's toe made the car asymmetric."""
+    _, metrics = yaw_moment_diagram(tabled, 40.0, GRID, GRID, tangential_accel=0.0)
+    assert np.isfinite(metrics.max_trim_ay) and metrics.max_trim_ay > 5.0
+    assert metrics.max_trim_ay == pytest.approx(-metrics.max_trim_ay_right, rel=1e-8)

@@ -380,7 +380,11 @@ class VehicleModel:
         camber columns of `_WheelSettings.values` and the body roll [rad]."""
         left, right = values[:, 0], values[:, 1]
         toe = values[:, 2:6]
-        toe_l, toe_r = toe_angles(toe[:, 0::2].T)
+        # Each wheel's own toe-in (columns FL, FR, RL, RR): with bump-steer tables the two
+        # wheels of an axle sit at different travels in roll, and their difference is the
+        # axle's roll steer.
+        toe_l, _ = toe_angles(toe[:, 0::2].T)
+        _, toe_r = toe_angles(toe[:, 1::2].T)
         zero = np.zeros_like(left)
         theta = np.stack(
             [left + toe_l[0], right + toe_r[0], zero + toe_l[1], zero + toe_r[1]], axis=-1
