@@ -1171,6 +1171,15 @@ def _linear_chassis(
     )
 
 
+def _force_rows(
+    roll_centre_force: tuple[np.ndarray, np.ndarray] | None, idx: np.ndarray
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The rows `idx` of both axles' roll-centre forces (None stays None)."""
+    if roll_centre_force is None:
+        return None
+    return roll_centre_force[0][idx], roll_centre_force[1][idx]
+
+
 def chassis_loads(
     vehicle: Vehicle,
     ax: np.ndarray,
@@ -1240,9 +1249,7 @@ def chassis_loads(
             speed[idx],
             cos_beta[idx],
             tyre_compliance=tyre_compliance,
-            roll_centre_force=None
-            if roll_centre_force is None
-            else (roll_centre_force[0][idx], roll_centre_force[1][idx]),
+            roll_centre_force=_force_rows(roll_centre_force, idx),
         )
         state = records.scatter(state, idx, again)
     return state
@@ -1333,9 +1340,7 @@ def first_order_loads(
             cos_beta[idx],
             tyre_compliance=tyre_compliance,
             warm=start,
-            roll_centre_force=None
-            if roll_centre_force is None
-            else (roll_centre_force[0][idx], roll_centre_force[1][idx]),
+            roll_centre_force=_force_rows(roll_centre_force, idx),
         )
         state = records.scatter(state, idx, dataclasses.replace(solved, linearisation=None))
     return state

@@ -9,7 +9,8 @@ import pytest
 
 from cornerlab.setup import load_setup, to_vehicle
 from cornerlab.solver import solve_points
-from cornerlab.solver.model import VehicleModel
+from cornerlab.solver.core import model_states
+from cornerlab.solver.model import PointInputs, VehicleModel
 from cornerlab.tables import Table1D, Table2D
 from cornerlab.vehicle import AeroMap, AxleTables, Vehicle
 from cornerlab.ymd import yaw_moment_diagram
@@ -228,30 +229,30 @@ def test_lifted_wheel_is_flagged_and_the_equilibrium_continues(gt: Vehicle) -> N
     np.testing.assert_allclose(pts.fz[lifted].sum(axis=-1), car.mass.total * 9.80665, rtol=1e-12)
 
 
+def _inputs(model: VehicleModel, beta: np.ndarray, steer: np.ndarray) -> PointInputs:
+    """Target-accel points at 30 m/s and a_t = 0 (rack from the steer table)."""
+    m = beta.size
+    return PointInputs(
+        np.full(m, 30.0), beta, steer, model.rack_from_steer(steer), np.zeros(m), np.zeros(m), True
+    )
+
+
+def _first_stage(model: VehicleModel, m: int) -> np.ndarray:
+    """The first stage's differential states of m points."""
+    return np.zeros((m, 2), dtype=int) + model_states(model)
+
+
 def test_first_order_wheel_angles_follow_the_kinematic_tables(tabled: Vehicle) -> None:
     """The Jacobian's columns take the wheel angles to first order from the tables' slopes at
     the base evaluation: at travels and a roll 1e-6 m and 1e-7 rad away they equal the
     tables' own lookup (bilinear cells: linear in the travel at a fixed rack)."""
-    from cornerlab.solver.core import model_states
-    from cornerlab.solver.model import PointInputs
-
     model = VehicleModel(tabled)
     beta = np.array([-4.0, 0.0, 3.0, 6.0]) * DEG
     steer = np.array([2.0, -3.0, 5.0, 1.0]) * DEG
-    m = beta.size
-    inputs = PointInputs(
-        np.full(m, 30.0),
-        beta,
-        steer,
-        model.rack_from_steer(steer),
-        np.zeros(m),
-        np.zeros(m),
-        True,
-    )
+    inputs = _inputs(model, beta, steer)
     x = model.initial_guess(inputs)
     x[:, 0] *= 1.5  # a yaw rate that rolls the car: travel on every wheel
-    state = np.zeros((m, 2), dtype=int) + model_states(model)
-    ev = model.evaluate(x, inputs, state, partials=True)
+    ev = model.evaluate(x, inputs, _first_stage(model, beta.size), partials=True)
     lin = ev.loads.linearisation
     assert lin is not None and lin.kinematics is not None
     moved = dataclasses.replace(
@@ -307,26 +308,12 @@ def test_each_rear_wheel_takes_its_own_toe_from_the_table(tabled: Vehicle) -> No
     each by its own toe-in: theta_RL = -toe(z_RL), theta_RR = +toe(z_RR) (toe-in turns a left
     wheel right), and the axle's roll steer (theta_RL + theta_RR) / 2 is half the curve's rise
     across the two travels (the example's curve: +0.044 deg at +20 mm, -0.036 deg at -20 mm)."""
-    from cornerlab.solver.core import model_states
-    from cornerlab.solver.model import PointInputs
-
     model = VehicleModel(tabled)
     toe = tabled.rear.tables.toe
     assert toe is not None
-    m = 3
     steer = np.array([1.0, 2.0, 3.0]) * DEG
-    inputs = PointInputs(
-        np.full(m, 30.0),
-        np.zeros(m),
-        steer,
-        model.rack_from_steer(steer),
-        np.zeros(m),
-        np.zeros(m),
-        True,
-    )
-    x = model.initial_guess(inputs)
-    state = np.zeros((m, 2), dtype=int) + model_states(model)
-    loads = model.evaluate(x, inputs, state).loads
+    inputs = _inputs(model, np.zeros(3), steer)
+    loads = model.evaluate(model.initial_guess(inputs), inputs, _first_stage(model, 3)).loads
     # A left turn's roll: left wheels in droop, right wheels in bump, three amplitudes.
     z = np.array([0.01, 0.02, 0.03])[:, None] * np.array([-1.0, 1.0, -1.0, 1.0])
     theta, _, _ = model.kinematics(inputs, dataclasses.replace(loads, wheel_travel=z))
