@@ -123,10 +123,12 @@ def _start_after(code: str, **given: str) -> tuple[dict[str, str], int, bool]:
     return values, threads, looked
 
 
-@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="counts threads in /proc")
 def test_an_in_process_command_starts_numpy_on_one_thread_and_no_plugin_scan(
     tmp_path: Path,
 ) -> None:
+    # The OS threads are counted in /proc/self/task: Linux, where cornerlab runs (Debian,
+    # the Docker image, CI).
+    assert Path("/proc/self/task").is_dir()
     # Importing the command line loads neither numpy nor pydantic: `main` chooses first.
     assert {"numpy", "pydantic"} & loaded_after("import cornerlab.cli") == set()
     out = tmp_path / "ymd.json"
