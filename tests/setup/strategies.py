@@ -237,12 +237,19 @@ def table_2d(
     bound = _bound(model, value_name)
     lo, _, hi, _ = limits(bound)
     matrix = []
+    rule = model.value_rules[0]  # type: ignore[attr-defined]
     for _i in range(len(rows)):
         if increasing_along_second:
             row = sorted(
                 set(draw(st.lists(st.floats(lo, hi), min_size=len(columns), max_size=len(columns))))
             )
             assume(len(row) == len(columns))
+            # Values closer than the rule's least rise are pushed apart (twice it, so the static
+            # row's shift below cannot round a rise under it); the few pushed past the bound
+            # are dropped.
+            for k in range(1, len(row)):
+                row[k] = max(row[k], row[k - 1] + 2.0 * rule.min_step)
+            assume(row[-1] <= hi)
         else:
             row = draw(st.lists(within(bound), min_size=len(columns), max_size=len(columns)))
         matrix.append(row)
@@ -252,7 +259,7 @@ def table_2d(
         offset = matrix[zero_row][zero_column]
         shifted = [v - offset for v in matrix[zero_row]]
         assume(all(lo <= v <= hi for v in shifted))
-        assume(all(b > a for a, b in itertools.pairwise(shifted)))
+        assume(all(b - a >= rule.min_step for a, b in itertools.pairwise(shifted)))
         matrix[zero_row] = shifted
     matrix[zero_row][zero_column] = 0.0
     return {first: rows, second: columns, value_name: matrix}

@@ -476,6 +476,22 @@ CASES: list[tuple[str, dict[str, Any], str]] = [
         "after 6)",
     ),
     (
+        # A rise that rounds away in radians: the solver could not invert the mean steer angle.
+        "steer table rising by less than a millionth of a degree",
+        with_tables(
+            "front",
+            {
+                "steer": {
+                    "wheel_travel_mm": [-10.0, 0.0, 10.0],
+                    "rack_travel_mm": [-10.0, 0.0, 10.0],
+                    "steer_deg": [[-6.0, 0.0, 6.0], [-6.0, 0.0, 5e-320], [-6.0, 0.0, 6.0]],
+                }
+            },
+        ),
+        "suspension.front.tables.steer.steer_deg[1][2] must be at least 1e-06 more than the value "
+        "before it along rack_travel_mm (got 4.999944336e-320 after 0)",
+    ),
+    (
         "table longer than 200 breakpoints",
         with_tables(
             "front",

@@ -116,3 +116,28 @@ def test_valid_setups_never_raise_in_the_solver(
     _check_points(points, "throttle")
     targets = solve_points(model, SPEED_MPS, BETA_RAD, steer, tangential_accel=1.5)
     _check_points(targets, "a_t 1.5")
+
+
+def test_steer_tables_at_the_least_rise_build_and_invert() -> None:
+    """Left and right steer tables rising by twice the schema's least step (2e-6 deg: 60.000001
+    - 60 rounds just under 1e-6) over the longest segment of the stroke: the model builds (its
+    2,001 samples of the mean angle still rise) and rack_from_steer inverts steer_from_rack."""
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "setups" / "rwd-gt-car.json"
+    data = json.loads(path.read_text(encoding="utf-8"))
+    table = {
+        "wheel_travel_mm": [-10.0, 0.0, 10.0],
+        "rack_travel_mm": [-10.0, 0.0, 10.0, 200.0],
+        "steer_deg": [[low, 0.0, 60.0, 60.000002] for low in (-6.5, -6.0, -5.5)],
+    }
+    data["suspension"]["front"]["tables"] = {"steer": table, "steer_right": table}
+    model = VehicleModel(to_vehicle(parse_setup(data), base_dir=path.parent))
+    assert np.all(np.diff(model.mean_steer_axis) > 0.0)
+    rack = np.array([-0.009, 0.0, 0.005, 0.1, 0.199])
+    # The inversion is linear between samples of a piecewise-linear curve, so it is exact up
+    # to rounding; on the flat last segment (2e-6 deg over 190 mm, d(rack)/d(steer) ~5e6 m/rad)
+    # a few ulps of the ~1 rad angle are ~1e-9 m of rack: 1e-6 m leaves a margin of ~1000.
+    back = model.rack_from_steer(model.steer_from_rack(rack))
+    np.testing.assert_allclose(back, rack, atol=1e-6)

@@ -54,6 +54,12 @@ MIN_BREAKPOINT_STEP = 1e-3
 """Least distance between two breakpoints of an axis [table units: 1 um, 0.001 deg]: closer
 ones are no measurement, and vanish in the conversion to SI."""
 
+MIN_STEER_STEP = 1e-6
+"""Least rise of a steer table between neighbouring rack breakpoints [deg]: the solver inverts
+the mean road-wheel angle against rack travel, and a smaller rise (a subnormal number, or a
+millionth of a degree over a whole rack stroke) rounds away in the conversion to radians or in
+the inversion's samples."""
+
 Trend = Literal["increasing", "nondecreasing"]
 
 
@@ -67,6 +73,8 @@ class ValueRule:
     """`increasing` (strictly) or `nondecreasing` along axis `along`."""
     along: int = 0
     """The axis the trend is along (0: the first)."""
+    min_step: float = 0.0
+    """Least rise between neighbours of an `increasing` trend [table units] (0: any rise)."""
 
 
 class TableModel(BaseModel):
@@ -244,6 +252,19 @@ class TableModel(BaseModel):
                         float(values[cell]),
                     )
                 )
+            elif rule.trend == "increasing" and np.any(small := steps < rule.min_step):
+                previous = tuple(int(k) for k in np.argwhere(small)[0])
+                cell = tuple(k + 1 if n == rule.along else k for n, k in enumerate(previous))
+                errors.append(
+                    (
+                        (rule.name, *cell),
+                        "table",
+                        f"must be at least {fmt(rule.min_step)} more than the value before it "
+                        f"along {self.axis_names[rule.along]} (got {fmt(values[cell])} after "
+                        f"{fmt(values[previous])})",
+                        float(values[cell]),
+                    )
+                )
         return errors
 
     def table_data(self) -> TableData:
@@ -355,7 +376,7 @@ class SteerTable(TableModel):
     axis_names: ClassVar[tuple[str, ...]] = ("wheel_travel_mm", "rack_travel_mm")
     # More rack steers more: the solver inverts the table to find the rack for a steer angle.
     value_rules: ClassVar[tuple[ValueRule, ...]] = (
-        ValueRule("steer_deg", trend="increasing", along=1),
+        ValueRule("steer_deg", trend="increasing", along=1, min_step=MIN_STEER_STEP),
     )
 
     wheel_travel_mm: Breakpoints[TravelMm]
