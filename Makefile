@@ -39,7 +39,7 @@ test: $(STAMP) system-deps
 	$(BIN)/ruff check backend tests benchmarks examples alembic
 	$(BIN)/ruff format --check backend tests benchmarks examples alembic
 	$(BIN)/mypy
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q --durations=15
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_ymd.py
