@@ -124,6 +124,18 @@ def _as_float(value: ArrayLike | None) -> np.ndarray:
     return np.asarray(np.nan if value is None else value, dtype=float)
 
 
+def _product_grid(shape: tuple[int, ...], given: list[np.ndarray]) -> tuple[int, int] | None:
+    """The broadcast shape when it is a 2-D grid over which each input varies along one axis at
+    most (as from `beta[:, None]` and `steer[None, :]`): neighbouring points are then neighbours
+    in the inputs, which the solve's continuation starts need (`solve_flat`); else None."""
+    if len(shape) != 2:
+        return None
+    # A 1-D input broadcasts along the last axis: it varies along that axis alone.
+    if any(v.ndim == 2 and min(v.shape) > 1 for v in given):
+        return None
+    return (shape[0], shape[1])
+
+
 def solve_points(
     vehicle: Vehicle | VehicleModel,
     speed: ArrayLike,
@@ -164,14 +176,8 @@ def solve_points(
     if method not in ("fast", "reference"):
         raise ValueError(f"method must be 'fast' or 'reference' (got {method!r})")
     model = vehicle if isinstance(vehicle, VehicleModel) else VehicleModel(vehicle)
-    arrays = np.broadcast_arrays(
-        _as_float(speed),
-        _as_float(beta),
-        _as_float(steer),
-        _as_float(rack),
-        _as_float(throttle),
-        _as_float(tangential_accel),
-    )
+    given = [_as_float(v) for v in (speed, beta, steer, rack, throttle, tangential_accel)]
+    arrays = np.broadcast_arrays(*given)
     shape = arrays[0].shape
     flat = [np.ascontiguousarray(a).reshape(-1) for a in arrays]
     sp, be, de, ra, u, at = flat
@@ -209,7 +215,7 @@ def solve_points(
     elif np.any(~np.isfinite(u)) or np.any(np.abs(u) > 1):
         raise ValueError("throttle must be within [-1, 1]")
     inputs = PointInputs(sp, be, de, ra, u, at, target_accel)
-    sol, ev = solve_flat(model, inputs, method, restarts=restarts)
+    sol, ev = solve_flat(model, inputs, method, restarts=restarts, grid=_product_grid(shape, given))
     sol.status[outside] = STEER_RANGE
     sol.converged[outside] = False
 

@@ -82,10 +82,16 @@ TOLERANCE = 1e-10
 """Convergence: largest scaled residual (forces / m g, torques / (m g R_0 / 4))."""
 MAX_ITER = 60
 STALL_WINDOW = 8
+"""Iterations over which a point must reduce its residual tenfold, or it is given up as stalled."""
 BATCH_ROWS = 512
 """Line search: up to this many trial rows left are evaluated in one call (about where a
 call's fixed cost equals its cost per row)."""
-"""Iterations over which a point must reduce its residual tenfold, or it is given up as stalled."""
+GRID_STRIDE = 4
+"""Grid solves by continuation: every 4th point of each grid axis (and the last) is solved
+from the generic guess first, the others from an interpolation of those solutions."""
+GRID_POINTS = 1000
+"""Smallest grid solved by continuation: its second Newton call's fixed cost (about 15 ms)
+is paid back by the rows it saves (about 40 us per point)."""
 
 
 @dataclass
@@ -107,6 +113,10 @@ class RawSolution:
     second_stage: np.ndarray | None = None
     """True where a converged locked point went on to the LSD second stage within the same run
     (`newton(lsd_stages=True)`): its result is that stage's."""
+    first_root: np.ndarray | None = None
+    """The root in the first-stage differential states (M, 7): `x`, or the locked solution a
+    point's LSD second stage started from (`newton`); where the first stage converged or went
+    on to the second stage, the starts a grid's neighbours are interpolated from."""
 
 
 def _norm(res: np.ndarray) -> np.ndarray:
@@ -279,7 +289,13 @@ class OperatingPointSystem:
     the step (`_predict_loads`).
     """
 
-    def __init__(self, model: VehicleModel, inputs: PointInputs, state: np.ndarray) -> None:
+    def __init__(
+        self,
+        model: VehicleModel,
+        inputs: PointInputs,
+        state: np.ndarray,
+        fallback: np.ndarray | None = None,
+    ) -> None:
         self.model = model
         self.inputs = inputs
         self.state = state.copy()
@@ -291,6 +307,10 @@ class OperatingPointSystem:
         rolling wheels (`restart`)."""
         self.locked_x = np.empty((state.shape[0], N_UNKNOWNS))
         """The locked solution of the points in the second stage."""
+        self.fallback = fallback
+        """Per point, the generic start of a point that started from a continuation guess (NaN
+        rows: none, or itself once taken): where the first run fails, the point starts again
+        from it (`restart`)."""
 
     def restart(
         self,
@@ -301,13 +321,15 @@ class OperatingPointSystem:
         rows: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray, Evaluation]:
         """The LSD second stage of the points `index` leaving the Newton iteration (a
-        `cornerlab.newton.Restart`), as `solve_flat` runs it after the first stage.
+        `cornerlab.newton.Restart`), as `solve_flat` runs it after the first stage, and the
+        generic start of a point whose continuation start failed (`fallback`).
 
         A converged locked point whose torque difference exceeds the locking limit starts again
         from its solution with the clutch slipping; its evaluation there is the locked one with
         the residuals of the new state (the state moves no force). A slipping solution that
         failed or has a wheel whose torque falls with its slip starts again from the locked
-        solution with free-rolling wheels.
+        solution with free-rolling wheels. A point that failed its first run from a continuation
+        start starts again from its generic start, as if it had begun there.
         """
         model = self.model
         stage = self.stage[index]
@@ -334,7 +356,11 @@ class OperatingPointSystem:
                 else _falling(model, evaluation.loads.fz[at], tyre.partials[at])
             )
             retry = second[~converged[second] | falling]
-        again = np.concatenate([switch, retry])
+        fresh = np.empty(0, dtype=int)
+        if self.fallback is not None:
+            failed = np.flatnonzero(~converged & (stage == 0))
+            fresh = failed[np.isfinite(self.fallback[index[failed], 0])]
+        again = np.concatenate([switch, retry, fresh])
         if again.size == 0:
             return again, x[again], evaluation
         if switch.size:
@@ -348,15 +374,29 @@ class OperatingPointSystem:
                 model, evaluation, at, self.inputs.speed[points], self.state[points]
             )
             evaluation = dataclasses.replace(evaluation, residual=residual)
-        x_again = np.concatenate([x[switch], _free_rolling(self.locked_x[index[retry]])])
-        if retry.size:
-            points = index[retry]
-            self.stage[points] = 2
+        x_again = np.concatenate(
+            [
+                x[switch],
+                _free_rolling(self.locked_x[index[retry]]),
+                self._take_fallback(index[fresh]),
+            ]
+        )
+        new = np.concatenate([retry, fresh])
+        if new.size:
+            # The new starts of both kinds in one evaluation (one call's fixed cost).
+            points = index[new]
+            self.stage[index[retry]] = 2
             start = x_again[switch.size :]
-            evaluation = records.scatter(
-                evaluation, rows[retry], self.evaluate(start, points, None)
-            )
+            evaluation = records.scatter(evaluation, rows[new], self.evaluate(start, points, None))
         return again, x_again, evaluation
+
+    def _take_fallback(self, points: np.ndarray) -> np.ndarray:
+        """The generic starts of the points `points`, marked taken (a second failure stays)."""
+        if self.fallback is None:
+            return np.empty((0, N_UNKNOWNS))
+        start = self.fallback[points]
+        self.fallback[points] = np.nan
+        return start
 
     def evaluate(
         self, x: np.ndarray, index: np.ndarray, near: Near[Evaluation] | None
@@ -395,12 +435,16 @@ def newton(
     tol: float = TOLERANCE,
     max_iter: int = MAX_ITER,
     lsd_stages: bool = False,
+    fallback: np.ndarray | None = None,
 ) -> RawSolution:
     """Damped Newton iteration on all points at once (flat inputs): line search of up to six
     halvings, stalled where the residual did not shrink tenfold in STALL_WINDOW iterations.
     `lsd_stages` runs the LSD second stage in the same iteration
-    (`OperatingPointSystem.restart`)."""
-    system = OperatingPointSystem(model, inputs, state)
+    (`OperatingPointSystem.restart`); `fallback` (M, 7), NaN rows for none, holds the generic
+    starts of points whose `x0` is a continuation guess: where that run fails, the point
+    starts again from its generic start in the same iteration."""
+    fallback = None if fallback is None or np.all(np.isnan(fallback[:, 0])) else fallback.copy()
+    system = OperatingPointSystem(model, inputs, state, fallback)
     lsd = lsd_stages and any(_is_lsd(model, axle) for axle in range(2))
     result = solve_newton(
         system,
@@ -412,8 +456,9 @@ def newton(
         stall_window=STALL_WINDOW,
         stall_reduction=10.0,
         batch_rows=BATCH_ROWS,
-        restart=system.restart if lsd else None,
+        restart=system.restart if lsd or fallback is not None else None,
     )
+    second = system.stage > 0
     return RawSolution(
         result.x,
         system.state,
@@ -422,7 +467,8 @@ def newton(
         result.iterations,
         result.residual,
         evaluation=result.evaluation,
-        second_stage=system.stage > 0 if lsd else None,
+        second_stage=second if lsd else None,
+        first_root=np.where(second[:, None], system.locked_x, result.x),
     )
 
 
@@ -605,8 +651,167 @@ def _free_rolling(x: np.ndarray) -> np.ndarray:
     return start
 
 
+def _knots(n: int) -> np.ndarray:
+    """The coarse points of a grid axis of n points: every GRID_STRIDE-th and the last."""
+    knots = np.arange(0, n, GRID_STRIDE)
+    return knots if knots[-1] == n - 1 else np.append(knots, n - 1)
+
+
+def _axis_weights(n: int, knots: np.ndarray, order: int) -> np.ndarray:
+    """(n, K) weights of Lagrange interpolation in the index of a grid axis of n points from
+    its K knots (indices), on the `order` knots nearest each point (2 linear, 4 cubic; fewer
+    where the axis has fewer knots)."""
+    k = knots.size
+    p = min(order, k)
+    pos = np.arange(n, dtype=float)
+    if p == 1:
+        return np.ones((n, 1))
+    interval = np.clip(np.searchsorted(knots, pos, side="right") - 1, 0, k - 2)
+    first = np.clip(interval - (p // 2 - 1), 0, k - p)
+    weights = np.zeros((n, k))
+    for j in range(p):
+        lj = first + j
+        w = np.ones(n)
+        for other in range(p):
+            if other != j:
+                lo = first + other
+                w *= (pos - knots[lo]) / (knots[lj] - knots[lo])
+        weights[np.arange(n), lj] = w
+    return weights
+
+
+def continuation_starts(
+    shape: tuple[int, int], roots: np.ndarray, labels: np.ndarray
+) -> np.ndarray:
+    """Starting points of a (n0, n1) grid interpolated from the solutions at its knots (`_knots`
+    of each axis): cubic in the grid's indices where the 4 x 4 knots around a point converged
+    to the same kind of solution (`labels`), else NaN (no continuation start).
+
+    Where the knots around a point differ (an LSD locked at one, slipping at the next), the
+    equations may have several roots, and which one a point's generic start finds is not a
+    smooth function of the grid: the point keeps that start. A knot of another kind inside a
+    region of one kind (`_isolated`) shows such roots where the knots look alike (on the
+    Formula Student car a locked root within the limit between slipping ones): then no point
+    of the grid is started by continuation. (A bilinear start where only the
+    2 x 2 knots agree converged to other roots there.)
+
+    Parameters
+    ----------
+    shape : The grid (n0, n1), row-major flat points.
+    roots : (K0 K1, 7) solutions at the knots, row-major.
+    labels : (K0 K1,) kind of each knot's solution (e.g. its differential states), >= 0 where
+        it converged, negative where not.
+
+    Returns
+    -------
+    (n0 n1, 7) starts.
+    """
+    knots = [_knots(n) for n in shape]
+    size = (knots[0].size, knots[1].size)
+    kinds = labels.reshape(size)
+    out = np.full((*shape, N_UNKNOWNS), np.nan)
+    if np.any(_isolated(kinds)):
+        return out.reshape(-1, N_UNKNOWNS)
+    values = np.where(kinds[..., None] >= 0, roots.reshape(*size, N_UNKNOWNS), 0.0)
+    for order in (2, 4):
+        w0, w1 = (_axis_weights(n, k, order) for n, k in zip(shape, knots, strict=True))
+        a0, a1 = np.abs(w0), np.abs(w1)
+        # A point takes a start where every knot of its stencil (nonzero weight) is of one kind.
+        usable = np.zeros(shape, dtype=bool)
+        for kind in np.unique(kinds[kinds >= 0]):
+            usable |= (a0 @ (kinds != kind).astype(float) @ a1.T) == 0.0
+        # The two axes one after the other: two small products, not one (n0 n1 K0 K1) sum.
+        along0 = (w0 @ values.reshape(size[0], -1)).reshape(shape[0], size[1], N_UNKNOWNS)
+        start = np.matmul(w1[None], along0)
+        out[usable] = start[usable]
+    return out.reshape(-1, N_UNKNOWNS)
+
+
+def _isolated(kinds: np.ndarray) -> np.ndarray:
+    """True per converged knot (kinds >= 0, a 2-D grid) inside a region of another kind: at
+    least two of its axis neighbours converged, all to one kind, not its own. (A knot between
+    neighbours of two kinds is a boundary, as the straight-line point between an LSD slipping
+    one way and the other.)"""
+    padded = np.pad(kinds, 1, constant_values=-1)
+    neighbours = np.stack(
+        [padded[:-2, 1:-1], padded[2:, 1:-1], padded[1:-1, :-2], padded[1:-1, 2:]]
+    )
+    converged = neighbours >= 0
+    count = converged.sum(axis=0)
+    lowest = np.where(converged, neighbours, np.iinfo(kinds.dtype).max).min(axis=0)
+    alike = np.all(~converged | (neighbours == lowest), axis=0)
+    return (kinds >= 0) & (count >= 2) & alike & (lowest != kinds)
+
+
+def _join(m: int, parts: list[tuple[np.ndarray, RawSolution]]) -> RawSolution:
+    """One solution of m points from solutions of the points `index` each (every point in
+    one of them)."""
+    first = parts[0][1]
+    arrays = {
+        name: np.empty((m, *getattr(first, name).shape[1:]), getattr(first, name).dtype)
+        for name in (*_FIELDS, "first_root")
+    }
+    lsd = all(part.second_stage is not None for _, part in parts)
+    second = np.empty(m, dtype=bool)
+    evaluations = [part.evaluation for _, part in parts]
+    final = None
+    if first.evaluation is not None and all(e is not None for e in evaluations):
+        final = records.blank(first.evaluation, m)
+    for index, part in parts:
+        for name, array in arrays.items():
+            array[index] = getattr(part, name)
+        if part.second_stage is not None:
+            second[index] = part.second_stage
+        if final is not None and part.evaluation is not None:
+            final = records.fill(final, index, part.evaluation)
+    return RawSolution(**arrays, evaluation=final, second_stage=second if lsd else None)
+
+
+def grid_first_stage(
+    model: VehicleModel,
+    inputs: PointInputs,
+    x0: np.ndarray,
+    state: np.ndarray,
+    shape: tuple[int, int],
+) -> RawSolution:
+    """The fast first stage (`newton` with the LSD stages) of the points of a (n0, n1) grid,
+    row-major, by continuation: the knots (`_knots`) from the generic starts x0, then the
+    other points from `continuation_starts`, each falling back to its generic start in the
+    same Newton call where that run fails. A smooth grid's points then take two or three
+    iterations instead of five to eight. The starts are roots in the first-stage states (the
+    locked solution where an LSD went on to slip): every point runs its stages as from x0."""
+    m = x0.shape[0]
+    rows, cols = (_knots(n) for n in shape)
+    coarse = (rows[:, None] * shape[1] + cols[None, :]).reshape(-1)
+    fine = np.flatnonzero(~np.isin(np.arange(m), coarse))
+    knots = newton(model, records.take(inputs, coarse), x0[coarse], state[coarse], lsd_stages=True)
+    second = np.zeros(coarse.size, dtype=bool) if knots.second_stage is None else knots.second_stage
+    # A knot's kind: its final differential states and whether it went on to the LSD second
+    # stage (the starts are its first-stage roots, but its neighbours must end alike).
+    kind = (knots.diff_state[:, 0] * 4 + knots.diff_state[:, 1]) * 2 + second
+    labels = np.where(knots.converged | second, kind, -1)
+    assert knots.first_root is not None
+    start = continuation_starts(shape, knots.first_root, labels)[fine]
+    use = np.isfinite(start[:, 0])
+    generic = x0[fine]
+    rest = newton(
+        model,
+        records.take(inputs, fine),
+        np.where(use[:, None], start, generic),
+        state[fine],
+        lsd_stages=True,
+        fallback=np.where(use[:, None], generic, np.nan),
+    )
+    return _join(m, [(coarse, knots), (fine, rest)])
+
+
 def solve_flat(
-    model: VehicleModel, inputs: PointInputs, method: Method = "fast", *, restarts: bool = True
+    model: VehicleModel,
+    inputs: PointInputs,
+    method: Method = "fast",
+    *,
+    restarts: bool = True,
+    grid: tuple[int, int] | None = None,
 ) -> tuple[RawSolution, Evaluation]:
     """Solve flat inputs; returns the solution and a final evaluation (with moments).
 
@@ -617,6 +822,8 @@ def solve_flat(
     found no locked equilibrium at all, the two
     slipping states. `restarts=False` skips (2) and (4), which have nothing to find on the
     straight line (beta = steer = 0: r = 0 is the kinematic guess, no torque difference).
+    `grid` (n0, n1): the points are a row-major grid over which the inputs vary smoothly; from
+    GRID_POINTS points the fast first stage runs by continuation (`grid_first_stage`).
     """
     m = inputs.speed.size
     x0 = model.initial_guess(inputs)
@@ -631,7 +838,10 @@ def solve_flat(
             return newton(model, sub, start, st, lsd_stages=True)
         return reference(model, sub, start, st)
 
-    sol = first_stage(inputs, x0, state)
+    if method == "fast" and grid is not None and m >= GRID_POINTS:
+        sol = grid_first_stage(model, inputs, x0, state, grid)
+    else:
+        sol = first_stage(inputs, x0, state)
     unsolved = ~sol.converged
     if sol.second_stage is not None:
         unsolved &= ~sol.second_stage
