@@ -89,6 +89,11 @@ call's fixed cost equals its cost per row)."""
 GRID_STRIDE = 4
 """Grid solves by continuation: every 4th point of each grid axis (and the last) is solved
 from the generic guess first, the others from an interpolation of those solutions."""
+GRID_MARGIN = 2
+"""Knots between a continued point's stencil and any knot that did not converge: near the
+grip limit the equations have several roots (the Formula Student car's locked LSD), and which
+one a point's generic start finds follows no smooth pattern there; one knot of margin left
+some points of its grids on other roots than their generic starts find, two none."""
 GRID_POINTS = 1000
 """Smallest grid solved by continuation: its second Newton call's fixed cost (about 15 ms)
 is paid back by the rows it saves (about 40 us per point)."""
@@ -684,16 +689,13 @@ def continuation_starts(
     shape: tuple[int, int], roots: np.ndarray, labels: np.ndarray
 ) -> np.ndarray:
     """Starting points of a (n0, n1) grid interpolated from the solutions at its knots (`_knots`
-    of each axis): cubic in the grid's indices where the 4 x 4 knots around a point converged
-    to the same kind of solution (`labels`), else NaN (no continuation start).
+    of each axis): cubic in the grid's indices where the 4 x 4 knots around a point converged,
+    else bilinear where its 2 x 2 did, else NaN (no continuation start); in both cases none
+    within GRID_MARGIN knots of a knot that did not converge (the grip limit).
 
-    Where the knots around a point differ (an LSD locked at one, slipping at the next), the
-    equations may have several roots, and which one a point's generic start finds is not a
-    smooth function of the grid: the point keeps that start. A knot of another kind inside a
-    region of one kind (`_isolated`) shows such roots where the knots look alike (on the
-    Formula Student car a locked root within the limit between slipping ones): then no point
-    of the grid is started by continuation. (A bilinear start where only the
-    2 x 2 knots agree converged to other roots there.)
+    A knot locked within an LSD's limit inside a region beyond it (`_isolated`) shows several
+    locked roots (on the Formula Student car, where a point's generic start finds one or the
+    other in no smooth pattern): then no point of the grid is started by continuation.
 
     Parameters
     ----------
@@ -713,13 +715,11 @@ def continuation_starts(
     if np.any(_isolated(kinds)):
         return out.reshape(-1, N_UNKNOWNS)
     values = np.where(kinds[..., None] >= 0, roots.reshape(*size, N_UNKNOWNS), 0.0)
+    failed = _near(kinds < 0, GRID_MARGIN).astype(float)
     for order in (2, 4):
         w0, w1 = (_axis_weights(n, k, order) for n, k in zip(shape, knots, strict=True))
-        a0, a1 = np.abs(w0), np.abs(w1)
-        # A point takes a start where every knot of its stencil (nonzero weight) is of one kind.
-        usable = np.zeros(shape, dtype=bool)
-        for kind in np.unique(kinds[kinds >= 0]):
-            usable |= (a0 @ (kinds != kind).astype(float) @ a1.T) == 0.0
+        # A point takes a start where every knot of its stencil (nonzero weight) converged.
+        usable = (np.abs(w0) @ failed @ np.abs(w1).T) == 0.0
         # The two axes one after the other: two small products, not one (n0 n1 K0 K1) sum.
         along0 = (w0 @ values.reshape(size[0], -1)).reshape(shape[0], size[1], N_UNKNOWNS)
         start = np.matmul(w1[None], along0)
@@ -727,11 +727,26 @@ def continuation_starts(
     return out.reshape(-1, N_UNKNOWNS)
 
 
+def _near(mask: np.ndarray, reach: int) -> np.ndarray:
+    """True within `reach` cells (rows and columns at once) of a True cell of a 2-D mask."""
+    out = mask.copy()
+    for _ in range(reach):
+        padded = np.pad(out, 1)
+        n0, n1 = out.shape
+        for a in range(3):
+            for b in range(3):
+                out = out | padded[a : a + n0, b : b + n1]
+    return out
+
+
 def _isolated(kinds: np.ndarray) -> np.ndarray:
-    """True per converged knot (kinds >= 0, a 2-D grid) inside a region of another kind: at
-    least two of its axis neighbours converged, all to one kind, not its own. (A knot between
-    neighbours of two kinds is a boundary, as the straight-line point between an LSD slipping
-    one way and the other.)"""
+    """True per knot that converged locked within the LSD's limit (an even kind, see
+    `grid_first_stage`) inside a region that went on to the second stage: at least two of its
+    axis neighbours converged, all to one odd kind. The locked equations then have a second
+    root there, beyond the limit, that the neighbours' generic starts found. (A slipping knot
+    among locked ones is the edge of a region that exceeds the limit; a knot between
+    neighbours of two kinds a boundary, as the straight-line point between an LSD slipping one
+    way and the other.)"""
     padded = np.pad(kinds, 1, constant_values=-1)
     neighbours = np.stack(
         [padded[:-2, 1:-1], padded[2:, 1:-1], padded[1:-1, :-2], padded[1:-1, 2:]]
@@ -740,7 +755,8 @@ def _isolated(kinds: np.ndarray) -> np.ndarray:
     count = converged.sum(axis=0)
     lowest = np.where(converged, neighbours, np.iinfo(kinds.dtype).max).min(axis=0)
     alike = np.all(~converged | (neighbours == lowest), axis=0)
-    return (kinds >= 0) & (count >= 2) & alike & (lowest != kinds)
+    locked = (kinds >= 0) & (kinds % 2 == 0)
+    return locked & (count >= 2) & alike & (lowest % 2 == 1)
 
 
 def _join(m: int, parts: list[tuple[np.ndarray, RawSolution]]) -> RawSolution:
@@ -786,8 +802,8 @@ def grid_first_stage(
     fine = np.flatnonzero(~np.isin(np.arange(m), coarse))
     knots = newton(model, records.take(inputs, coarse), x0[coarse], state[coarse], lsd_stages=True)
     second = np.zeros(coarse.size, dtype=bool) if knots.second_stage is None else knots.second_stage
-    # A knot's kind: its final differential states and whether it went on to the LSD second
-    # stage (the starts are its first-stage roots, but its neighbours must end alike).
+    # A knot's kind (`continuation_starts` looks for one unlike its neighbours): its final
+    # differential states and whether it went on to the LSD second stage (odd).
     kind = (knots.diff_state[:, 0] * 4 + knots.diff_state[:, 1]) * 2 + second
     labels = np.where(knots.converged | second, kind, -1)
     assert knots.first_root is not None
