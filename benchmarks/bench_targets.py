@@ -76,8 +76,13 @@ def grid(count: int) -> np.ndarray:
     return np.linspace(-8.0, 8.0, count) * RAD_PER_DEG
 
 
-def grid_solve(vehicle: Vehicle | VehicleModel, count: int) -> Any:
+def grid_solve(vehicle: Vehicle | VehicleModel, count: int, generic: bool = False) -> Any:
+    """The count x count grid; with `generic` as flat arrays, which are no product grid: every
+    point starts from the generic guess (no continuation, `solve_flat`)."""
     g = grid(count)
+    if generic:
+        beta, steer = (a.reshape(-1) for a in np.meshgrid(g, g, indexing="ij"))
+        return solve_points(vehicle, SPEED, beta, steer, tangential_accel=0.0)
     return solve_points(vehicle, SPEED, g[:, None], g[None, :], tangential_accel=0.0)
 
 
@@ -97,7 +102,9 @@ def tyre_evaluation(model: VehicleModel, count: int) -> float:
     return best_of(lambda: model._tyres(fz, kappa, alpha, gamma, speed, False), 7)
 
 
-def evaluation_counts(vehicle: Vehicle, count: int) -> tuple[float, float, float]:
+def evaluation_counts(
+    vehicle: Vehicle, count: int, generic: bool = False
+) -> tuple[float, float, float]:
     """Per converged point of a count^2 grid solve: rows through the tyre models (one row =
     one car, four wheels), rows of equation evaluations (tyres or their linearisation), and
     the number of evaluation calls (the fixed cost's multiplier)."""
@@ -117,7 +124,7 @@ def evaluation_counts(vehicle: Vehicle, count: int) -> tuple[float, float, float
 
     model._tyres = counted_tyres  # type: ignore[method-assign]
     model.evaluate = counted_evaluate  # type: ignore[method-assign]
-    converged = max(int(grid_solve(model, count).converged.sum()), 1)
+    converged = max(int(grid_solve(model, count, generic).converged.sum()), 1)
     return tyre_rows[0] / converged, rows[0] / converged, float(rows[1])
 
 
@@ -244,6 +251,8 @@ def main() -> None:
     solve_tabled = best_of(lambda: grid_solve(tabled, 41))
     ymd_tabled = best_of(lambda: yaw_moment_diagram(tabled, SPEED, g41, g41, tangential_accel=0.0))
     tyre_rows, eval_rows, eval_calls = evaluation_counts(gt, 41)
+    generic41 = best_of(lambda: grid_solve(gt, 41, generic=True))
+    generic_counts = evaluation_counts(gt, 41, generic=True)
     small = best_of(lambda: grid_solve(gt, 11)) / 121
     large = best_of(lambda: grid_solve(gt, 81)) / 81**2
     speeds = np.array([60.0, 160.0, 250.0]) * MPS_PER_KPH
@@ -284,6 +293,12 @@ def main() -> None:
         f"41 x 41 grid solve per point ({converged / n:.1%} conv.)",
         f"{solve41 / n * 1e6:.1f} us",
         "<= 20 us",
+    )
+    row(
+        "  (the same points from generic starts: per point; rows)",
+        f"{generic41 / n * 1e6:.1f} us; {generic_counts[0]:.1f}, {generic_counts[1]:.1f}; "
+        f"{generic_counts[2]:.0f}",
+        "",
     )
     row("41 x 41 full YMD per point", f"{ymd41 / n * 1e6:.1f} us", "<= 30 us")
     row("tabled / plain, grid solve", f"{solve_tabled / solve41:.2f} x", "<= 1.25 x")

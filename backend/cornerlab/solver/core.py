@@ -17,6 +17,12 @@ locked torque difference exceeds the locking limit, solve again with the clutch 
 limit, in the direction of the locked torque difference. The fast path runs the second stage
 inside the first stage's Newton call (`OperatingPointSystem.restart`): a point switches state as
 it converges and iterates on with the others.
+
+A large product grid (a YMD) is solved by continuation (`grid_first_stage`): every fourth
+point of each axis from the generic guess, the others from an interpolation of those roots
+(two or three Newton iterations instead of five to eight), away from the grip limit and with
+the generic start as fallback in the same call, so that every point finds the root its generic
+start finds.
 """
 
 from __future__ import annotations
@@ -94,9 +100,10 @@ GRID_MARGIN = 2
 grip limit the equations have several roots (the Formula Student car's locked LSD), and which
 one a point's generic start finds follows no smooth pattern there; one knot of margin left
 some points of its grids on other roots than their generic starts find, two none."""
-GRID_POINTS = 1000
-"""Smallest grid solved by continuation: its second Newton call's fixed cost (about 15 ms)
-is paid back by the rows it saves (about 40 us per point)."""
+GRID_POINTS = 600
+"""Smallest grid solved by continuation: its second Newton call's fixed cost (about 15 ms) is
+paid back by the rows it saves (GT car, CPU time in one run: 21 x 21 points 15 % slower than
+from generic starts, 27 x 27 10 % faster)."""
 
 
 @dataclass
