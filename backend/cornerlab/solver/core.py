@@ -17,6 +17,12 @@ locked torque difference exceeds the locking limit, solve again with the clutch 
 limit, in the direction of the locked torque difference. The fast path runs the second stage
 inside the first stage's Newton call (`OperatingPointSystem.restart`): a point switches state as
 it converges and iterates on with the others.
+
+A large product grid (a YMD) is solved by continuation (`grid_first_stage`): every fourth
+point of each axis from the generic guess, the others from an interpolation of those roots
+(two or three Newton iterations instead of five to eight), away from the grip limit and with
+the generic start as fallback in the same call, so that every point finds the root its generic
+start finds.
 """
 
 from __future__ import annotations
@@ -82,10 +88,22 @@ TOLERANCE = 1e-10
 """Convergence: largest scaled residual (forces / m g, torques / (m g R_0 / 4))."""
 MAX_ITER = 60
 STALL_WINDOW = 8
+"""Iterations over which a point must reduce its residual tenfold, or it is given up as stalled."""
 BATCH_ROWS = 512
 """Line search: up to this many trial rows left are evaluated in one call (about where a
 call's fixed cost equals its cost per row)."""
-"""Iterations over which a point must reduce its residual tenfold, or it is given up as stalled."""
+GRID_STRIDE = 4
+"""Grid solves by continuation: every 4th point of each grid axis (and the last) is solved
+from the generic guess first, the others from an interpolation of those solutions."""
+GRID_MARGIN = 2
+"""Knots between a continued point's stencil and any knot that did not converge: near the
+grip limit the equations have several roots (the Formula Student car's locked LSD), and which
+one a point's generic start finds follows no smooth pattern there; one knot of margin left
+some points of its grids on other roots than their generic starts find, two none."""
+GRID_POINTS = 600
+"""Smallest grid solved by continuation: its second Newton call's fixed cost (about 15 ms) is
+paid back by the rows it saves (GT car, CPU time in one run: 21 x 21 points 15 % slower than
+from generic starts, 27 x 27 10 % faster)."""
 
 
 @dataclass
@@ -107,6 +125,10 @@ class RawSolution:
     second_stage: np.ndarray | None = None
     """True where a converged locked point went on to the LSD second stage within the same run
     (`newton(lsd_stages=True)`): its result is that stage's."""
+    first_root: np.ndarray | None = None
+    """The root in the first-stage differential states (M, 7): `x`, or the locked solution a
+    point's LSD second stage started from (`newton`); where the first stage converged or went
+    on to the second stage, the starts a grid's neighbours are interpolated from."""
 
 
 def _norm(res: np.ndarray) -> np.ndarray:
@@ -279,7 +301,13 @@ class OperatingPointSystem:
     the step (`_predict_loads`).
     """
 
-    def __init__(self, model: VehicleModel, inputs: PointInputs, state: np.ndarray) -> None:
+    def __init__(
+        self,
+        model: VehicleModel,
+        inputs: PointInputs,
+        state: np.ndarray,
+        fallback: np.ndarray | None = None,
+    ) -> None:
         self.model = model
         self.inputs = inputs
         self.state = state.copy()
@@ -291,6 +319,10 @@ class OperatingPointSystem:
         rolling wheels (`restart`)."""
         self.locked_x = np.empty((state.shape[0], N_UNKNOWNS))
         """The locked solution of the points in the second stage."""
+        self.fallback = fallback
+        """Per point, the generic start of a point that started from a continuation guess (NaN
+        rows: none, or itself once taken): where the first run fails, the point starts again
+        from it (`restart`)."""
 
     def restart(
         self,
@@ -301,13 +333,15 @@ class OperatingPointSystem:
         rows: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray, Evaluation]:
         """The LSD second stage of the points `index` leaving the Newton iteration (a
-        `cornerlab.newton.Restart`), as `solve_flat` runs it after the first stage.
+        `cornerlab.newton.Restart`), as `solve_flat` runs it after the first stage, and the
+        generic start of a point whose continuation start failed (`fallback`).
 
         A converged locked point whose torque difference exceeds the locking limit starts again
         from its solution with the clutch slipping; its evaluation there is the locked one with
         the residuals of the new state (the state moves no force). A slipping solution that
         failed or has a wheel whose torque falls with its slip starts again from the locked
-        solution with free-rolling wheels.
+        solution with free-rolling wheels. A point that failed its first run from a continuation
+        start starts again from its generic start, as if it had begun there.
         """
         model = self.model
         stage = self.stage[index]
@@ -334,7 +368,11 @@ class OperatingPointSystem:
                 else _falling(model, evaluation.loads.fz[at], tyre.partials[at])
             )
             retry = second[~converged[second] | falling]
-        again = np.concatenate([switch, retry])
+        fresh = np.empty(0, dtype=int)
+        if self.fallback is not None:
+            failed = np.flatnonzero(~converged & (stage == 0))
+            fresh = failed[np.isfinite(self.fallback[index[failed], 0])]
+        again = np.concatenate([switch, retry, fresh])
         if again.size == 0:
             return again, x[again], evaluation
         if switch.size:
@@ -348,15 +386,29 @@ class OperatingPointSystem:
                 model, evaluation, at, self.inputs.speed[points], self.state[points]
             )
             evaluation = dataclasses.replace(evaluation, residual=residual)
-        x_again = np.concatenate([x[switch], _free_rolling(self.locked_x[index[retry]])])
-        if retry.size:
-            points = index[retry]
-            self.stage[points] = 2
+        x_again = np.concatenate(
+            [
+                x[switch],
+                _free_rolling(self.locked_x[index[retry]]),
+                self._take_fallback(index[fresh]),
+            ]
+        )
+        new = np.concatenate([retry, fresh])
+        if new.size:
+            # The new starts of both kinds in one evaluation (one call's fixed cost).
+            points = index[new]
+            self.stage[index[retry]] = 2
             start = x_again[switch.size :]
-            evaluation = records.scatter(
-                evaluation, rows[retry], self.evaluate(start, points, None)
-            )
+            evaluation = records.scatter(evaluation, rows[new], self.evaluate(start, points, None))
         return again, x_again, evaluation
+
+    def _take_fallback(self, points: np.ndarray) -> np.ndarray:
+        """The generic starts of the points `points`, marked taken (a second failure stays)."""
+        if self.fallback is None:
+            return np.empty((0, N_UNKNOWNS))
+        start = self.fallback[points]
+        self.fallback[points] = np.nan
+        return start
 
     def evaluate(
         self, x: np.ndarray, index: np.ndarray, near: Near[Evaluation] | None
@@ -395,12 +447,16 @@ def newton(
     tol: float = TOLERANCE,
     max_iter: int = MAX_ITER,
     lsd_stages: bool = False,
+    fallback: np.ndarray | None = None,
 ) -> RawSolution:
     """Damped Newton iteration on all points at once (flat inputs): line search of up to six
     halvings, stalled where the residual did not shrink tenfold in STALL_WINDOW iterations.
     `lsd_stages` runs the LSD second stage in the same iteration
-    (`OperatingPointSystem.restart`)."""
-    system = OperatingPointSystem(model, inputs, state)
+    (`OperatingPointSystem.restart`); `fallback` (M, 7), NaN rows for none, holds the generic
+    starts of points whose `x0` is a continuation guess: where that run fails, the point
+    starts again from its generic start in the same iteration."""
+    fallback = None if fallback is None or np.all(np.isnan(fallback[:, 0])) else fallback.copy()
+    system = OperatingPointSystem(model, inputs, state, fallback)
     lsd = lsd_stages and any(_is_lsd(model, axle) for axle in range(2))
     result = solve_newton(
         system,
@@ -412,8 +468,9 @@ def newton(
         stall_window=STALL_WINDOW,
         stall_reduction=10.0,
         batch_rows=BATCH_ROWS,
-        restart=system.restart if lsd else None,
+        restart=system.restart if lsd or fallback is not None else None,
     )
+    second = system.stage > 0
     return RawSolution(
         result.x,
         system.state,
@@ -422,7 +479,8 @@ def newton(
         result.iterations,
         result.residual,
         evaluation=result.evaluation,
-        second_stage=system.stage > 0 if lsd else None,
+        second_stage=second if lsd else None,
+        first_root=np.where(second[:, None], system.locked_x, result.x),
     )
 
 
@@ -605,8 +663,178 @@ def _free_rolling(x: np.ndarray) -> np.ndarray:
     return start
 
 
+def _knots(n: int) -> np.ndarray:
+    """The coarse points of a grid axis of n points: every GRID_STRIDE-th and the last."""
+    knots = np.arange(0, n, GRID_STRIDE)
+    return knots if knots[-1] == n - 1 else np.append(knots, n - 1)
+
+
+def _axis_weights(n: int, knots: np.ndarray, order: int) -> np.ndarray:
+    """(n, K) weights of Lagrange interpolation in the index of a grid axis of n points from
+    its K knots (indices), on the `order` knots nearest each point (2 linear, 4 cubic; fewer
+    where the axis has fewer knots)."""
+    k = knots.size
+    p = min(order, k)
+    pos = np.arange(n, dtype=float)
+    if p == 1:
+        return np.ones((n, 1))
+    interval = np.clip(np.searchsorted(knots, pos, side="right") - 1, 0, k - 2)
+    first = np.clip(interval - (p // 2 - 1), 0, k - p)
+    weights = np.zeros((n, k))
+    for j in range(p):
+        lj = first + j
+        w = np.ones(n)
+        for other in range(p):
+            if other != j:
+                lo = first + other
+                w *= (pos - knots[lo]) / (knots[lj] - knots[lo])
+        weights[np.arange(n), lj] = w
+    return weights
+
+
+def continuation_starts(
+    shape: tuple[int, int], roots: np.ndarray, labels: np.ndarray
+) -> np.ndarray:
+    """Starting points of a (n0, n1) grid interpolated from the solutions at its knots (`_knots`
+    of each axis): cubic in the grid's indices where the 4 x 4 knots around a point converged,
+    else bilinear where its 2 x 2 did, else NaN (no continuation start); in both cases none
+    within GRID_MARGIN knots of a knot that did not converge (the grip limit).
+
+    A knot locked within an LSD's limit inside a region beyond it (`_isolated`) shows several
+    locked roots (on the Formula Student car, where a point's generic start finds one or the
+    other in no smooth pattern): then no point of the grid is started by continuation.
+
+    Parameters
+    ----------
+    shape : The grid (n0, n1), row-major flat points.
+    roots : (K0 K1, 7) solutions at the knots, row-major.
+    labels : (K0 K1,) kind of each knot's solution (e.g. its differential states), >= 0 where
+        it converged, negative where not.
+
+    Returns
+    -------
+    (n0 n1, 7) starts.
+    """
+    knots = [_knots(n) for n in shape]
+    size = (knots[0].size, knots[1].size)
+    kinds = labels.reshape(size)
+    out = np.full((*shape, N_UNKNOWNS), np.nan)
+    if np.any(_isolated(kinds)):
+        return out.reshape(-1, N_UNKNOWNS)
+    values = np.where(kinds[..., None] >= 0, roots.reshape(*size, N_UNKNOWNS), 0.0)
+    failed = _near(kinds < 0, GRID_MARGIN).astype(float)
+    for order in (2, 4):
+        w0, w1 = (_axis_weights(n, k, order) for n, k in zip(shape, knots, strict=True))
+        # A point takes a start where every knot of its stencil (nonzero weight) converged.
+        usable = (np.abs(w0) @ failed @ np.abs(w1).T) == 0.0
+        # The two axes one after the other: two small products, not one (n0 n1 K0 K1) sum.
+        along0 = (w0 @ values.reshape(size[0], -1)).reshape(shape[0], size[1], N_UNKNOWNS)
+        start = np.matmul(w1[None], along0)
+        out[usable] = start[usable]
+    return out.reshape(-1, N_UNKNOWNS)
+
+
+def _near(mask: np.ndarray, reach: int) -> np.ndarray:
+    """True within `reach` cells (rows and columns at once) of a True cell of a 2-D mask."""
+    out = mask.copy()
+    for _ in range(reach):
+        padded = np.pad(out, 1)
+        n0, n1 = out.shape
+        for a in range(3):
+            for b in range(3):
+                out = out | padded[a : a + n0, b : b + n1]
+    return out
+
+
+def _isolated(kinds: np.ndarray) -> np.ndarray:
+    """True per knot that converged locked within the LSD's limit (an even kind, see
+    `grid_first_stage`) inside a region that went on to the second stage: at least two of its
+    axis neighbours converged, all to one odd kind. The locked equations then have a second
+    root there, beyond the limit, that the neighbours' generic starts found. (A slipping knot
+    among locked ones is the edge of a region that exceeds the limit; a knot between
+    neighbours of two kinds a boundary, as the straight-line point between an LSD slipping one
+    way and the other.)"""
+    padded = np.pad(kinds, 1, constant_values=-1)
+    neighbours = np.stack(
+        [padded[:-2, 1:-1], padded[2:, 1:-1], padded[1:-1, :-2], padded[1:-1, 2:]]
+    )
+    converged = neighbours >= 0
+    count = converged.sum(axis=0)
+    lowest = np.where(converged, neighbours, np.iinfo(kinds.dtype).max).min(axis=0)
+    alike = np.all(~converged | (neighbours == lowest), axis=0)
+    locked = (kinds >= 0) & (kinds % 2 == 0)
+    return locked & (count >= 2) & alike & (lowest % 2 == 1)
+
+
+def _join(m: int, parts: list[tuple[np.ndarray, RawSolution]]) -> RawSolution:
+    """One solution of m points from solutions of the points `index` each (every point in
+    one of them)."""
+    first = parts[0][1]
+    arrays = {
+        name: np.empty((m, *getattr(first, name).shape[1:]), getattr(first, name).dtype)
+        for name in (*_FIELDS, "first_root")
+    }
+    lsd = all(part.second_stage is not None for _, part in parts)
+    second = np.empty(m, dtype=bool)
+    evaluations = [part.evaluation for _, part in parts]
+    final = None
+    if first.evaluation is not None and all(e is not None for e in evaluations):
+        final = records.blank(first.evaluation, m)
+    for index, part in parts:
+        for name, array in arrays.items():
+            array[index] = getattr(part, name)
+        if part.second_stage is not None:
+            second[index] = part.second_stage
+        if final is not None and part.evaluation is not None:
+            final = records.fill(final, index, part.evaluation)
+    return RawSolution(**arrays, evaluation=final, second_stage=second if lsd else None)
+
+
+def grid_first_stage(
+    model: VehicleModel,
+    inputs: PointInputs,
+    x0: np.ndarray,
+    state: np.ndarray,
+    shape: tuple[int, int],
+) -> RawSolution:
+    """The fast first stage (`newton` with the LSD stages) of the points of a (n0, n1) grid,
+    row-major, by continuation: the knots (`_knots`) from the generic starts x0, then the
+    other points from `continuation_starts`, each falling back to its generic start in the
+    same Newton call where that run fails. A smooth grid's points then take two or three
+    iterations instead of five to eight. The starts are roots in the first-stage states (the
+    locked solution where an LSD went on to slip): every point runs its stages as from x0."""
+    m = x0.shape[0]
+    rows, cols = (_knots(n) for n in shape)
+    coarse = (rows[:, None] * shape[1] + cols[None, :]).reshape(-1)
+    fine = np.flatnonzero(~np.isin(np.arange(m), coarse))
+    knots = newton(model, records.take(inputs, coarse), x0[coarse], state[coarse], lsd_stages=True)
+    second = np.zeros(coarse.size, dtype=bool) if knots.second_stage is None else knots.second_stage
+    # A knot's kind (`continuation_starts` looks for one unlike its neighbours): its final
+    # differential states and whether it went on to the LSD second stage (odd).
+    kind = (knots.diff_state[:, 0] * 4 + knots.diff_state[:, 1]) * 2 + second
+    labels = np.where(knots.converged | second, kind, -1)
+    assert knots.first_root is not None
+    start = continuation_starts(shape, knots.first_root, labels)[fine]
+    use = np.isfinite(start[:, 0])
+    generic = x0[fine]
+    rest = newton(
+        model,
+        records.take(inputs, fine),
+        np.where(use[:, None], start, generic),
+        state[fine],
+        lsd_stages=True,
+        fallback=np.where(use[:, None], generic, np.nan),
+    )
+    return _join(m, [(coarse, knots), (fine, rest)])
+
+
 def solve_flat(
-    model: VehicleModel, inputs: PointInputs, method: Method = "fast", *, restarts: bool = True
+    model: VehicleModel,
+    inputs: PointInputs,
+    method: Method = "fast",
+    *,
+    restarts: bool = True,
+    grid: tuple[int, int] | None = None,
 ) -> tuple[RawSolution, Evaluation]:
     """Solve flat inputs; returns the solution and a final evaluation (with moments).
 
@@ -617,6 +845,8 @@ def solve_flat(
     found no locked equilibrium at all, the two
     slipping states. `restarts=False` skips (2) and (4), which have nothing to find on the
     straight line (beta = steer = 0: r = 0 is the kinematic guess, no torque difference).
+    `grid` (n0, n1): the points are a row-major grid over which the inputs vary smoothly; from
+    GRID_POINTS points the fast first stage runs by continuation (`grid_first_stage`).
     """
     m = inputs.speed.size
     x0 = model.initial_guess(inputs)
@@ -631,7 +861,10 @@ def solve_flat(
             return newton(model, sub, start, st, lsd_stages=True)
         return reference(model, sub, start, st)
 
-    sol = first_stage(inputs, x0, state)
+    if method == "fast" and grid is not None and m >= GRID_POINTS:
+        sol = grid_first_stage(model, inputs, x0, state, grid)
+    else:
+        sol = first_stage(inputs, x0, state)
     unsolved = ~sol.converged
     if sol.second_stage is not None:
         unsolved &= ~sol.second_stage
