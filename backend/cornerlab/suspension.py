@@ -25,8 +25,8 @@ from cornerlab.tables import (
     Table1D,
     Table2D,
     TableSet1D,
+    bilinear_stack,
     locate_many,
-    locate_stack,
     table_set,
 )
 from cornerlab.vehicle import GRAVITY, AxleSuspension, Vehicle
@@ -786,59 +786,57 @@ class ChassisSystem:
         if amap.drag_area is not None:
             tables.append(amap.drag_area)
         # One cell search and gather for the maps on shared breakpoints (as the examples'),
-        # else one per map; both give the same numbers.
+        # else one per map; both give the same numbers to rounding.
         if self.aero_stacked:
-            corners, out = locate_stack(tables, rh_f, rh_r)
-            value, (gx, gy) = corners.value(), corners.gradient()
+            value, gx, gy, out = bilinear_stack(tables)(rh_f, rh_r)
         else:
             located, out = locate_many(tables, rh_f, rh_r)
-            value = np.stack([c.value() for c in located], axis=-1)
+            value = np.stack([c.value() for c in located])
             grads = [c.gradient() for c in located]
-            gx = np.stack([g[0] for g in grads], axis=-1)
-            gy = np.stack([g[1] for g in grads], axis=-1)
-        cla, bal = value[:, 0], value[:, 1]
-        cda = value[:, 2] if amap.drag_area is not None else np.full(n, aero.drag_area)
-        # (k, 2) slopes against (rh_F, rh_R) of C_L A, balance and C_D A.
-        dcla = np.stack([gx[:, 0], gy[:, 0]], axis=-1)
-        dbal = np.stack([gx[:, 1], gy[:, 1]], axis=-1)
-        qc, cl, bl = q[:, None], cla[:, None], bal[:, None]
+            gx = np.stack([g[0] for g in grads])
+            gy = np.stack([g[1] for g in grads])
+        # Rows per map (C_L A, balance, C_D A): values and slopes against rh_F, rh_R.
+        cla, bal = value[0], value[1]
+        cda = value[2] if amap.drag_area is not None else np.full(n, aero.drag_area)
         slopes = np.empty((n, 6))
-        slopes[:, 0:2] = qc * (dcla * bl + cl * dbal)
-        slopes[:, 2:4] = qc * (dcla * (1.0 - bl) - cl * dbal)
-        if amap.drag_area is not None:
-            slopes[:, 4] = q * gx[:, 2]
-            slopes[:, 5] = q * gy[:, 2]
-        else:
-            slopes[:, 4:] = 0.0 * qc * cl
-        return q * cla * bal, q * cla * (1.0 - bal), q * cda, slopes, out
+        # d(q C_L A bal) per ride height; the rear share's is the rest of d(q C_L A).
+        for col, g in ((0, gx), (1, gy)):
+            front = q * (g[0] * bal + cla * g[1])
+            slopes[:, col] = front
+            slopes[:, 2 + col] = q * g[0] - front
+            slopes[:, 4 + col] = q * g[2] if amap.drag_area is not None else 0.0 * front
+        lift = q * cla
+        front = lift * bal
+        return front, lift - front, q * cda, slopes, out
 
     def _characteristics(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The axles' characteristics at the state u, value, slope and clamped (k, 8): per
+        """The axles' characteristics at the state u, value, slope and clamped (8, k): per
         axle (front, then rear) the left and right springs at their travels z -+ t phi_s / 2,
         the anti-roll bar at phi_s and the roll centre at z. The tables among them are read in
-        one lookup (`TableSet1D`), the linear coefficients formed."""
+        one lookup (`TableSet1D`), the linear coefficients formed. A row per characteristic:
+        an (k, 8) array would be looped row by row, eight elements at a time."""
         n = u.shape[0]
-        x = np.empty((n, 8))
+        x = np.empty((8, n))
         for i in range(2):
             ps, z = u[:, 1 + 2 * i], u[:, 2 + 2 * i]
             half = 0.5 * self.tracks[i] * ps
-            x[:, 4 * i] = z - half
-            x[:, 4 * i + 1] = z + half
-            x[:, 4 * i + 2] = ps
-            x[:, 4 * i + 3] = z
+            x[4 * i] = z - half
+            x[4 * i + 1] = z + half
+            x[4 * i + 2] = ps
+            x[4 * i + 3] = z
         tabled, linear = self.tabled_columns, self.linear_columns
         if linear.size == 0:
             assert self.table_set is not None
-            return self.table_set.value_and_slope(x)
-        value = np.empty((n, 8))
-        slope = np.empty((n, 8))
-        out = np.zeros((n, 8), dtype=bool)
-        lx = x[:, linear]
-        value[:, linear] = self.linear_offset + self.linear_slope * lx
-        slope[:, linear] = self.linear_slope
+            return self.table_set.value_and_slope_rows(x)
+        value = np.empty((8, n))
+        slope = np.empty((8, n))
+        out = np.zeros((8, n), dtype=bool)
+        lx = x[linear]
+        value[linear] = self.linear_offset[:, None] + self.linear_slope[:, None] * lx
+        slope[linear] = self.linear_slope[:, None]
         if self.table_set is not None:
-            value[:, tabled], slope[:, tabled], out[:, tabled] = self.table_set.value_and_slope(
-                x[:, tabled]
+            value[tabled], slope[tabled], out[tabled] = self.table_set.value_and_slope_rows(
+                x[tabled]
             )
         return value, slope, out
 
@@ -890,13 +888,13 @@ class ChassisSystem:
         change = (dff - long_transfer, dfr + long_transfer)
         res = np.empty((n, 7))
         value, slope, out = self._characteristics(u)
-        clamped = aero_out | np.any(out, axis=1)
+        clamped = aero_out | np.any(out, axis=0)
         moments = []
         for i in range(2):
             t = self.tracks[i]
             ps, z = u[:, 1 + 2 * i], u[:, 2 + 2 * i]
             c = 4 * i
-            sl, sr, ab, h_rc = (value[:, c + k] for k in range(4))
+            sl, sr, ab, h_rc = value[c], value[c + 1], value[c + 2], value[c + 3]
             moment = (sr - sl) * t / 2.0 + ab
             row = 1 + 2 * i
             res[:, row] = sl + sr - change[i]
@@ -907,7 +905,7 @@ class ChassisSystem:
             # Ride height: static less suspension bump less tyre deflection.
             res[:, 5 + i] = u[:, 5 + i] - (self.rh_static[i] - z - change[i] / (2.0 * self.kt))
             moments.append(moment)
-        rc = (value[:, 3], value[:, 7])
+        rc = (value[3], value[7])
         h_ra = rc[0] + (rc[1] - rc[0]) * s.cg_to_front_axle / length
         d = s.cg_height - h_ra
         res[:, 0] = moments[0] + moments[1] - s.mass * GRAVITY * d * phi - s.mass * ay * d
@@ -920,12 +918,13 @@ class ChassisSystem:
             longitudinal_transfer=long_transfer,
             load_change=np.stack(change, axis=-1),
             moment=np.stack(moments, axis=-1),
-            # Per axle (front, rear): the characteristics' columns 4 apart (views, no copy).
-            roll_centre=value[:, 3::4],
-            roll_centre_slope=slope[:, 3::4],
-            spring_slope_left=slope[:, 0::4],
-            spring_slope_right=slope[:, 1::4],
-            arb_slope=slope[:, 2::4],
+            # Per axle (front, rear) the characteristics' rows 4 apart, as (k, 2) columns
+            # (views, no copy).
+            roll_centre=value[3::4].T,
+            roll_centre_slope=slope[3::4].T,
+            spring_slope_left=slope[0::4].T,
+            spring_slope_right=slope[1::4].T,
+            arb_slope=slope[2::4].T,
             aero_slope=aero_slope,
             roll_arm=d,
             clamped=clamped,

@@ -99,18 +99,41 @@ class TableSet1D:
         """Index in `x` of each table's last segment's start."""
         # Each segment's slope; a segment bridging two tables is never selected.
         self.slopes = np.diff(self.y) / np.where(np.diff(self.x) != 0.0, np.diff(self.x), 1.0)
+        # The same per table as columns, for inputs (k, M) with table k in row k.
+        self._by_row = tuple(
+            a[:, None] for a in (self.low, self.high, self.offsets, starts, self.last_segment)
+        )
 
     def value_and_slope(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Values, segment slopes and clamped masks (M, k) at x (M, k), column k read from
         table k."""
-        xc = np.minimum(np.maximum(x, self.low), self.high)
-        i = np.searchsorted(self.keys, xc + self.offsets) - 1
-        i = np.minimum(np.maximum(i, self.first_segment), self.last_segment)
+        return self._read(
+            x, self.low, self.high, self.offsets, self.first_segment, self.last_segment
+        )
+
+    def value_and_slope_rows(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`value_and_slope` for x (k, M), row k read from table k: the same numbers, and
+        several times faster for few tables (an (M, k) array's short rows are looped one by
+        one, a (k, M) array's long rows at vector speed)."""
+        return self._read(x, *self._by_row)
+
+    def _read(
+        self,
+        x: np.ndarray,
+        low: np.ndarray,
+        high: np.ndarray,
+        offsets: np.ndarray,
+        first: np.ndarray,
+        last: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        xc = np.minimum(np.maximum(x, low), high)
+        i = np.searchsorted(self.keys, xc + offsets) - 1
+        i = np.minimum(np.maximum(i, first), last)
         # The shifted key rounds to a few ulps of the offset: within them of a breakpoint the
         # search may pick the neighbouring segment. Table1D's own rule, x[i] < xc <= x[i + 1]
         # inside the ends, puts it back (breakpoints are far more than one ulp apart).
-        i += (xc > self.x[i + 1]) & (i < self.last_segment)
-        i -= (xc <= self.x[i]) & (i > self.first_segment)
+        i += (xc > self.x[i + 1]) & (i < last)
+        i -= (xc <= self.x[i]) & (i > first)
         slope = self.slopes[i]
         return self.y[i] + slope * (xc - self.x[i]), slope, xc != x
 
@@ -500,3 +523,73 @@ def locate_stack(
         inside_y[:, None],
     )
     return corners, ~(inside_x & inside_y)
+
+
+class BilinearStack:
+    """Several Table2D on the same breakpoints read at once in the cells' polynomial form
+    z = a + b X + c Y + d X Y (X, Y from the cell's lower corner): one cell search and one
+    gather of the k tables' coefficients per point, then a few products for the values and
+    both partial derivatives (the corner form `Corners` takes about twice as many array
+    operations). Equal to `Corners.value()` and `gradient()` to rounding."""
+
+    def __init__(self, tables: Sequence[Table2D]) -> None:
+        first = tables[0]
+        for table in tables[1:]:
+            if not (np.array_equal(table.x, first.x) and np.array_equal(table.y, first.y)):
+                raise ValueError("BilinearStack: the tables must share their breakpoints")
+        self.tables = tuple(tables)
+        self.x, self.y = first.x, first.y
+        z = np.stack([t.z for t in self.tables], axis=-1)  # (nx, ny, k)
+        dx = np.diff(self.x)[:, None, None]
+        dy = np.diff(self.y)[None, :, None]
+        z00, z10, z01, z11 = z[:-1, :-1], z[1:, :-1], z[:-1, 1:], z[1:, 1:]
+        coefficients = np.stack(
+            [z00, (z10 - z00) / dx, (z01 - z00) / dy, (z11 - z10 - z01 + z00) / (dx * dy)],
+            axis=2,
+        )  # (nx - 1, ny - 1, 4, k)
+        self.k = len(self.tables)
+        # Rows a (k), b, c, d; a column per cell (row-major): a gather of whole columns gives
+        # (4k, M) rows, on which the products below run at full vector speed (an (M, k) array
+        # with k small is looped row by row).
+        self.coefficients = np.ascontiguousarray(coefficients.reshape(-1, 4 * self.k).T)
+
+    def __call__(
+        self, x: np.ndarray, y: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Values, d/dx and d/dy (k, M) at (x, y) of shape (M,), table j in row j, and the
+        clamped mask (M,); a partial is zero across a clamped edge, as in `Corners.gradient`."""
+        ax, ay = self.x, self.y
+        # minimum(maximum()) is np.clip without its Python-level dispatch.
+        xc = np.minimum(np.maximum(x, ax[0]), ax[-1])
+        yc = np.minimum(np.maximum(y, ay[0]), ay[-1])
+        inside_x, inside_y = xc == x, yc == y
+        i = np.minimum(np.maximum(np.searchsorted(ax, xc) - 1, 0), ax.size - 2)
+        j = np.minimum(np.maximum(np.searchsorted(ay, yc) - 1, 0), ay.size - 2)
+        cx = xc - ax[i]
+        cy = yc - ay[j]
+        rows = np.take(self.coefficients, i * (ay.size - 1) + j, axis=1)
+        k = self.k
+        a, b, c, d = rows[:k], rows[k : 2 * k], rows[2 * k : 3 * k], rows[3 * k :]
+        gx = b + d * cy
+        gy = c + d * cx
+        value = a + gx * cx + c * cy
+        gx = np.where(inside_x, gx, 0.0)
+        gy = np.where(inside_y, gy, 0.0)
+        return value, gx, gy, ~(inside_x & inside_y)
+
+
+_BILINEAR: dict[tuple[int, ...], tuple[tuple[Table2D, ...], BilinearStack]] = {}
+"""`bilinear_stack`'s stacks by the tables' ids (the tables are kept with them)."""
+
+
+def bilinear_stack(tables: Sequence[Table2D]) -> BilinearStack:
+    """The BilinearStack of these tables, formed once."""
+    key = tuple(id(t) for t in tables)
+    hit = _BILINEAR.get(key)
+    if hit is not None:
+        return hit[1]
+    if len(_BILINEAR) >= 256:  # many setups in one process (a sweep): start again
+        _BILINEAR.clear()
+    made = BilinearStack(tables)
+    _BILINEAR[key] = (tuple(tables), made)
+    return made

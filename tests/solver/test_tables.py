@@ -301,6 +301,37 @@ def test_table_set_reads_as_each_table(tabled: Vehicle) -> None:
         np.testing.assert_array_equal(value[:, k], own[0])
         np.testing.assert_array_equal(slope[:, k], own[1])
         np.testing.assert_array_equal(out[:, k], own[2])
+    # The row layout (table k in row k) reads the same numbers.
+    rows = table_set.value_and_slope_rows(np.ascontiguousarray(x.T))
+    for got, want in zip(rows, (value, slope, out), strict=True):
+        np.testing.assert_array_equal(got, want.T)
+
+
+def test_bilinear_stack_reads_as_the_corner_form(tabled: Vehicle) -> None:
+    """The aero maps in the cells' polynomial form give the corner form's values and partial
+    derivatives (zero across a clamped edge) and its clamping: at random points in and beyond
+    the grid and on every breakpoint. The two forms round differently: equal to 1e-12 of each
+    map's range (float64 rounding of a few products is ~1e-16 of it)."""
+    from cornerlab.tables import BilinearStack, locate_stack
+
+    amap = tabled.aero.map
+    assert amap is not None and amap.drag_area is not None
+    tables = [amap.downforce_area, amap.balance_front, amap.drag_area]
+    t = tables[0]
+    rng = np.random.default_rng(5)
+    sx, sy = np.ptp(t.x), np.ptp(t.y)
+    gx, gy = np.meshgrid(t.x, t.y, indexing="ij")
+    x = np.concatenate([rng.uniform(t.x[0] - 0.2 * sx, t.x[-1] + 0.2 * sx, 2000), gx.ravel()])
+    y = np.concatenate([rng.uniform(t.y[0] - 0.2 * sy, t.y[-1] + 0.2 * sy, 2000), gy.ravel()])
+    value, dx, dy, out = BilinearStack(tables)(x, y)
+    corners, clamped = locate_stack(tables, x, y)
+    want_dx, want_dy = corners.gradient()
+    np.testing.assert_array_equal(out, clamped)
+    for k, table in enumerate(tables):
+        scale = np.ptp(table.z)
+        np.testing.assert_allclose(value[k], corners.value()[:, k], rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(dx[k], want_dx[:, k], rtol=0, atol=1e-12 * scale / sx)
+        np.testing.assert_allclose(dy[k], want_dy[:, k], rtol=0, atol=1e-12 * scale / sy)
 
 
 def test_each_rear_wheel_takes_its_own_toe_from_the_table(tabled: Vehicle) -> None:
