@@ -886,7 +886,10 @@ class ChassisSystem:
         dff, dfr, drag, aero_slope, aero_out = self._aero(u[:, 5], u[:, 6], index)
         long_transfer = self.inertia_transfer[index] + drag * cos_beta * self.hp / length
         change = (dff - long_transfer, dfr + long_transfer)
-        res = np.empty((n, 7))
+        # Residual rows (k, 7) laid out by row (column-major): written, measured and solved
+        # one row at a time, each a contiguous array (a (k, 7) array in row order is looped
+        # seven elements at a time).
+        res = np.empty((7, n)).T
         value, slope, out = self._characteristics(u)
         clamped = aero_out | np.any(out, axis=0)
         moments = []
@@ -1289,7 +1292,7 @@ def first_order_loads(
     tracks, kt = base.tracks, base.kt
     d_transfer = new.inertia_transfer - base.inertia_transfer
     d_change = (-d_transfer, d_transfer)
-    d_res = np.empty((n, 7))
+    d_res = np.empty((7, n)).T  # by row, as `ChassisSystem.evaluate`'s residual
     d_res[:, 0] = -base.sprung.mass * (ay - ay0) * ev.roll_arm
     for i in range(2):
         d_direct = (new.unsprung[i] - base.unsprung[i]) + (

@@ -38,7 +38,7 @@ from cornerlab.suspension import (
     chassis_loads,
     roll_centre_forces,
 )
-from cornerlab.tables import Table1D, Table2D, TableSet1D, locate_many, locate_stack
+from cornerlab.tables import Table1D, Table2D, TableSet1D, bilinear_stack, locate_many
 from cornerlab.tyre import MagicFormulaTyre, TyreModel
 from cornerlab.vehicle import GRAVITY, Vehicle
 
@@ -341,10 +341,11 @@ class VehicleModel:
                 y = ys[0] if len(places) == 1 else np.concatenate(ys)
                 gx: np.ndarray | None = None
                 if lookup.stacked:
-                    corners, out = locate_stack(lookup.tables, x, y)
-                    looked = corners.value()
+                    # Rows (k, places n) from the cells' polynomial form, as (places n, k).
+                    value, d_value, _, out = bilinear_stack(lookup.tables)(x, y)
+                    looked = value.T
                     if slopes:
-                        gx = corners.gradient()[0]
+                        gx = d_value.T
                 else:
                     located, out = locate_many(list(lookup.tables), x, y)
                     looked = np.stack([c.value() for c in located], axis=-1)
@@ -930,7 +931,7 @@ class _FrontLookup:
     quantities: tuple[str, ...]
     tables: tuple[Table2D, ...]
     stacked: bool
-    """True when the tables share their breakpoints (`tables.locate_stack`)."""
+    """True when the tables share their breakpoints (`tables.bilinear_stack`)."""
     placements: list[tuple[int, bool]]
     """(side 0 left / 1 right, mirrored) per read."""
 
