@@ -554,63 +554,143 @@ def chassis_newton_step(j: ChassisJacobian, b: np.ndarray) -> np.ndarray:
     return out
 
 
+_EVALUATION_FIELDS = (
+    ("residual", 7),
+    ("downforce_front", 1),
+    ("downforce_rear", 1),
+    ("drag", 1),
+    ("longitudinal_transfer", 1),
+    ("load_change", 2),
+    ("moment", 2),
+    ("roll_centre", 2),
+    ("roll_centre_slope", 2),
+    ("spring_slope_left", 2),
+    ("spring_slope_right", 2),
+    ("arb_slope", 2),
+    ("aero_slope", 6),
+    ("roll_arm", 1),
+    ("clamped", 1),
+)
+"""The quantities of a `ChassisEvaluation` and their numbers of columns, in order."""
+
+
+def _columns() -> tuple[dict[str, Any], int]:
+    """Each quantity's column (one wide) or columns (a slice) in `ChassisEvaluation.data`, and
+    their total."""
+    columns: dict[str, Any] = {}
+    column = 0
+    for name, width in _EVALUATION_FIELDS:
+        columns[name] = slice(column, column + width) if width > 1 else column
+        column += width
+    return columns, column
+
+
+_COLUMNS, _EVALUATION_WIDTH = _columns()
+
+
 @dataclass
 class ChassisEvaluation:
-    """The chassis equations at a state of k points (arrays (k,) or (k, 2) per axle, (k, 7) for
-    the residual)."""
+    """The chassis equations at a state of k points, packed in one array: the Newton iteration
+    takes, stores and scatters its points' rows as one array, not fifteen, and a solve's
+    linearisation stores it as it is (`ChassisLinearisation`)."""
 
-    residual: np.ndarray
-    """Rows moment, heave_F, roll_F, heave_R, roll_R, ride_F, ride_R [N m, N, rad, N, rad, m, m]."""
-    downforce_front: np.ndarray
-    downforce_rear: np.ndarray
-    drag: np.ndarray
-    longitudinal_transfer: np.ndarray
-    load_change: np.ndarray
-    """Axle load change from static, front and rear [N]."""
-    moment: np.ndarray
-    """Elastic moment of springs and bar per axle [N m]."""
-    roll_centre: np.ndarray
-    """Roll-centre height per axle [m]."""
-    roll_centre_slope: np.ndarray
-    """d(roll-centre height)/d(heave) per axle [-]."""
-    spring_slope_left: np.ndarray
-    spring_slope_right: np.ndarray
-    arb_slope: np.ndarray
-    aero_slope: np.ndarray
-    """(k, 6): d(downforce_F, downforce_R, drag)/d(rh_F, rh_R), in that order [N/m]."""
-    roll_arm: np.ndarray
-    """d = h_s - h_ra at the solved roll-centre heights [m]."""
-    clamped: np.ndarray
+    data: np.ndarray
+    """(k, 33): the quantities below, in the columns `_COLUMNS` gives (bool as 0 / 1)."""
+
+    @classmethod
+    def empty(cls, k: int) -> ChassisEvaluation:
+        """An evaluation of k points to write, laid out by column (column-major): written and
+        read a contiguous column at a time (a (k, 33) array in row order is looped row by
+        row)."""
+        return cls(np.empty((_EVALUATION_WIDTH, k)).T)
+
+    def replaced(self, **columns: np.ndarray) -> ChassisEvaluation:
+        """A copy with the quantities named replaced."""
+        data = self.data.copy(order="F")
+        for name, value in columns.items():
+            data[:, _COLUMNS[name]] = value
+        return ChassisEvaluation(data)
+
+    @property
+    def residual(self) -> np.ndarray:
+        """(k, 7) rows moment, heave_F, roll_F, heave_R, roll_R, ride_F, ride_R [N m, N, rad,
+        N, rad, m, m]."""
+        return self.data[:, _COLUMNS["residual"]]
+
+    @property
+    def downforce_front(self) -> np.ndarray:
+        """Aero downforce on the front axle [N]."""
+        return self.data[:, _COLUMNS["downforce_front"]]
+
+    @property
+    def downforce_rear(self) -> np.ndarray:
+        """Aero downforce on the rear axle [N]."""
+        return self.data[:, _COLUMNS["downforce_rear"]]
+
+    @property
+    def drag(self) -> np.ndarray:
+        """Aero drag along the velocity [N]."""
+        return self.data[:, _COLUMNS["drag"]]
+
+    @property
+    def longitudinal_transfer(self) -> np.ndarray:
+        """Load moved from the front to the rear axle [N]."""
+        return self.data[:, _COLUMNS["longitudinal_transfer"]]
+
+    @property
+    def load_change(self) -> np.ndarray:
+        """(k, 2) axle load change from static, front and rear [N]."""
+        return self.data[:, _COLUMNS["load_change"]]
+
+    @property
+    def moment(self) -> np.ndarray:
+        """(k, 2) elastic moment of springs and bar per axle [N m]."""
+        return self.data[:, _COLUMNS["moment"]]
+
+    @property
+    def roll_centre(self) -> np.ndarray:
+        """(k, 2) roll-centre height per axle [m]."""
+        return self.data[:, _COLUMNS["roll_centre"]]
+
+    @property
+    def roll_centre_slope(self) -> np.ndarray:
+        """(k, 2) d(roll-centre height)/d(heave) per axle [-]."""
+        return self.data[:, _COLUMNS["roll_centre_slope"]]
+
+    @property
+    def spring_slope_left(self) -> np.ndarray:
+        """(k, 2) left spring rate per axle at its travel [N/m]."""
+        return self.data[:, _COLUMNS["spring_slope_left"]]
+
+    @property
+    def spring_slope_right(self) -> np.ndarray:
+        """(k, 2) right spring rate per axle at its travel [N/m]."""
+        return self.data[:, _COLUMNS["spring_slope_right"]]
+
+    @property
+    def arb_slope(self) -> np.ndarray:
+        """(k, 2) anti-roll-bar rate per axle at its roll [N m/rad]."""
+        return self.data[:, _COLUMNS["arb_slope"]]
+
+    @property
+    def aero_slope(self) -> np.ndarray:
+        """(k, 6): d(downforce_F, downforce_R, drag)/d(rh_F, rh_R), in that order [N/m]."""
+        return self.data[:, _COLUMNS["aero_slope"]]
+
+    @property
+    def roll_arm(self) -> np.ndarray:
+        """d = h_s - h_ra at the solved roll-centre heights [m]."""
+        return self.data[:, _COLUMNS["roll_arm"]]
+
+    @property
+    def clamped(self) -> np.ndarray:
+        """True where a table was read outside its range."""
+        return self.data[:, _COLUMNS["clamped"]] != 0.0
 
 
-_WIDTHS = {
-    "residual": 7,
-    "load_change": 2,
-    "moment": 2,
-    "roll_centre": 2,
-    "roll_centre_slope": 2,
-    "spring_slope_left": 2,
-    "spring_slope_right": 2,
-    "arb_slope": 2,
-    "aero_slope": 6,
-}
-"""Columns of the ChassisEvaluation fields that are not one per point."""
-
-
-def _layout() -> tuple[dict[str, slice], slice]:
-    """Columns of each ChassisEvaluation field in `ChassisLinearisation.data`, after the
-    state's 7, and those of the inputs after them."""
-    layout: dict[str, slice] = {}
-    column = 7
-    for field in dataclasses.fields(ChassisEvaluation):
-        width = _WIDTHS.get(field.name, 1)
-        layout[field.name] = slice(column, column + width)
-        column += width
-    return layout, slice(column, column + 4)
-
-
-_LAYOUT, _INPUTS = _layout()
-"""Columns of the evaluation fields, and of the inputs: ax, ay, roll-centre forces F, R."""
+_INPUTS = slice(7 + _EVALUATION_WIDTH, 7 + _EVALUATION_WIDTH + 4)
+"""Columns of `ChassisLinearisation.data` holding the inputs: ax, ay, roll-centre forces F,
+R (after the state's 7 and the evaluation's)."""
 
 
 _WHEEL_OF_SETTING = np.array([0, 1, 0, 1, 2, 3, 0, 1, 2, 3])
@@ -679,11 +759,7 @@ class ChassisLinearisation:
         inputs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     ) -> ChassisLinearisation:
         m = state.shape[0]
-        parts = [state]
-        parts += [
-            np.reshape(getattr(ev, name), (m, cut.stop - cut.start))
-            for name, cut in _LAYOUT.items()
-        ]
+        parts = [state, ev.data]
         parts += [np.broadcast_to(np.asarray(v, dtype=float), (m,))[:, None] for v in inputs]
         return cls(np.concatenate(parts, axis=1, dtype=float))
 
@@ -694,12 +770,7 @@ class ChassisLinearisation:
 
     def evaluation(self) -> ChassisEvaluation:
         """The chassis equations at the solution (their slopes give the Jacobian)."""
-        d = self.data
-        values = {
-            name: d[:, cut] if name in _WIDTHS else d[:, cut.start] for name, cut in _LAYOUT.items()
-        }
-        values["clamped"] = values["clamped"] != 0.0
-        return ChassisEvaluation(**values)
+        return ChassisEvaluation(self.data[:, 7 : 7 + _EVALUATION_WIDTH])
 
     @property
     def inputs(self) -> tuple[np.ndarray, ...]:
@@ -772,15 +843,25 @@ class ChassisSystem:
         )
 
     # -- aero ---------------------------------------------------------------------------------
-    def _aero(self, rh_f: np.ndarray, rh_r: np.ndarray, index: np.ndarray) -> tuple[Any, ...]:
-        """Downforce per axle, drag, their ride-height derivatives (k, 6), clamped mask."""
+    def _aero(
+        self,
+        rh_f: np.ndarray,
+        rh_r: np.ndarray,
+        index: np.ndarray,
+        slopes: np.ndarray | None = None,
+    ) -> tuple[Any, ...]:
+        """Downforce per axle, drag, their ride-height derivatives (k, 6) (written into
+        `slopes` where given), clamped mask."""
         aero = self.vehicle.aero
         q = self.q[index]
         n = index.size
+        if slopes is None:
+            slopes = np.empty((n, 6))
         if aero.map is None:
             dff = q * aero.downforce_area * aero.balance_front
             dfr = q * aero.downforce_area * (1.0 - aero.balance_front)
-            return dff, dfr, q * aero.drag_area, np.zeros((n, 6)), np.zeros(n, dtype=bool)
+            slopes[:] = 0.0
+            return dff, dfr, q * aero.drag_area, slopes, np.zeros(n, dtype=bool)
         amap = aero.map
         tables = [amap.downforce_area, amap.balance_front]
         if amap.drag_area is not None:
@@ -798,7 +879,6 @@ class ChassisSystem:
         # Rows per map (C_L A, balance, C_D A): values and slopes against rh_F, rh_R.
         cla, bal = value[0], value[1]
         cda = value[2] if amap.drag_area is not None else np.full(n, aero.drag_area)
-        slopes = np.empty((n, 6))
         # d(q C_L A bal) per ride height; the rear share's is the rest of d(q C_L A).
         for col, g in ((0, gx), (1, gy)):
             front = q * (g[0] * bal + cla * g[1])
@@ -883,15 +963,15 @@ class ChassisSystem:
         ay, cos_beta = self.ay[index], self.cos_beta[index]
         n = index.size
         phi = u[:, 0]
-        dff, dfr, drag, aero_slope, aero_out = self._aero(u[:, 5], u[:, 6], index)
+        ev = ChassisEvaluation.empty(n)
+        data = ev.data
+        dff, dfr, drag, _, aero_out = self._aero(
+            u[:, 5], u[:, 6], index, slopes=data[:, _COLUMNS["aero_slope"]]
+        )
         long_transfer = self.inertia_transfer[index] + drag * cos_beta * self.hp / length
         change = (dff - long_transfer, dfr + long_transfer)
-        # Residual rows (k, 7) laid out by row (column-major): written, measured and solved
-        # one row at a time, each a contiguous array (a (k, 7) array in row order is looped
-        # seven elements at a time).
-        res = np.empty((7, n)).T
+        res = data[:, _COLUMNS["residual"]]
         value, slope, out = self._characteristics(u)
-        clamped = aero_out | np.any(out, axis=0)
         moments = []
         for i in range(2):
             t = self.tracks[i]
@@ -912,26 +992,30 @@ class ChassisSystem:
         h_ra = rc[0] + (rc[1] - rc[0]) * s.cg_to_front_axle / length
         d = s.cg_height - h_ra
         res[:, 0] = moments[0] + moments[1] - s.mass * GRAVITY * d * phi - s.mass * ay * d
-
-        return ChassisEvaluation(
-            residual=res,
-            downforce_front=dff,
-            downforce_rear=dfr,
-            drag=drag,
-            longitudinal_transfer=long_transfer,
-            load_change=np.stack(change, axis=-1),
-            moment=np.stack(moments, axis=-1),
-            # Per axle (front, rear) the characteristics' rows 4 apart, as (k, 2) columns
-            # (views, no copy).
-            roll_centre=value[3::4].T,
-            roll_centre_slope=slope[3::4].T,
-            spring_slope_left=slope[0::4].T,
-            spring_slope_right=slope[1::4].T,
-            arb_slope=slope[2::4].T,
-            aero_slope=aero_slope,
-            roll_arm=d,
-            clamped=clamped,
+        columns = (
+            ("downforce_front", dff),
+            ("downforce_rear", dfr),
+            ("drag", drag),
+            ("longitudinal_transfer", long_transfer),
+            ("roll_arm", d),
+            ("clamped", aero_out | np.any(out, axis=0)),
         )
+        for name, column in columns:
+            data[:, _COLUMNS[name]] = column
+        for name, pair in (("load_change", change), ("moment", moments)):
+            first = _COLUMNS[name].start
+            data[:, first], data[:, first + 1] = pair
+        # Per axle (front, rear) the characteristics' rows 4 apart.
+        for name, rows in (
+            ("roll_centre", value[3::4]),
+            ("roll_centre_slope", slope[3::4]),
+            ("spring_slope_left", slope[0::4]),
+            ("spring_slope_right", slope[1::4]),
+            ("arb_slope", slope[2::4]),
+        ):
+            first = _COLUMNS[name].start
+            data[:, first], data[:, first + 1] = rows
+        return ev
 
     def norm(self, evaluation: ChassisEvaluation) -> np.ndarray:
         """The largest residual over its tolerance: below 1 exactly where every row is within
@@ -1319,8 +1403,7 @@ def first_order_loads(
     drag = ev.drag + slope[:, 4] * d_rh_f + slope[:, 5] * d_rh_r
     long_transfer = new.inertia_transfer + drag * cos_beta * new.hp / new.length
     # The slopes stay the solve's, and so does the residual: R + dR + J du = R to first order.
-    moved = dataclasses.replace(
-        ev,
+    moved = ev.replaced(
         downforce_front=dff,
         downforce_rear=dfr,
         drag=drag,
