@@ -99,16 +99,52 @@ class TableSet1D:
         """Index in `x` of each table's last segment's start."""
         # Each segment's slope; a segment bridging two tables is never selected.
         self.slopes = np.diff(self.y) / np.where(np.diff(self.x) != 0.0, np.diff(self.x), 1.0)
+        # A uniform grid of cells over each table, fine enough that any three neighbouring
+        # cells hold at most one breakpoint: a point's cell, found by arithmetic, names its
+        # segment to within one, which `_read`'s two comparisons settle (a search takes
+        # log2(breakpoints) steps per point, several times the cost). Per cell, the segment of
+        # its lower edge; none where a table's breakpoints are too uneven for a small grid.
+        spans = highs - lows
+        cells = np.ceil(4.0 * spans / np.array([np.min(np.diff(t.x)) for t in self.tables]))
+        self.cell_segment: np.ndarray | None = None
+        if np.sum(cells + 2) <= _MAX_CELLS:
+            lut = []
+            for t, count, start in zip(self.tables, cells, starts, strict=True):
+                edges = t.x[0] + np.arange(int(count) + 2) * ((t.x[-1] - t.x[0]) / count)
+                segment = np.clip(np.searchsorted(t.x, edges) - 1, 0, t.x.size - 2)
+                lut.append(segment + start)
+            self.cell_segment = np.concatenate(lut)
+            self.cell_scale = cells / spans
+            self.cell_first = np.cumsum(np.concatenate([[0.0], cells[:-1] + 2])).astype(np.intp)
+        else:
+            self.cell_scale = np.zeros(len(self.tables))
+            self.cell_first = np.zeros(len(self.tables), dtype=np.intp)
         # The same per table as columns, for inputs (k, M) with table k in row k.
         self._by_row = tuple(
-            a[:, None] for a in (self.low, self.high, self.offsets, starts, self.last_segment)
+            a[:, None]
+            for a in (
+                self.low,
+                self.high,
+                self.offsets,
+                starts,
+                self.last_segment,
+                self.cell_scale,
+                self.cell_first,
+            )
         )
 
     def value_and_slope(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Values, segment slopes and clamped masks (M, k) at x (M, k), column k read from
         table k."""
         return self._read(
-            x, self.low, self.high, self.offsets, self.first_segment, self.last_segment
+            x,
+            self.low,
+            self.high,
+            self.offsets,
+            self.first_segment,
+            self.last_segment,
+            self.cell_scale,
+            self.cell_first,
         )
 
     def value_and_slope_rows(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -125,17 +161,29 @@ class TableSet1D:
         offsets: np.ndarray,
         first: np.ndarray,
         last: np.ndarray,
+        cell_scale: np.ndarray,
+        cell_first: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         xc = np.minimum(np.maximum(x, low), high)
-        i = np.searchsorted(self.keys, xc + offsets) - 1
-        i = np.minimum(np.maximum(i, first), last)
-        # The shifted key rounds to a few ulps of the offset: within them of a breakpoint the
-        # search may pick the neighbouring segment. Table1D's own rule, x[i] < xc <= x[i + 1]
-        # inside the ends, puts it back (breakpoints are far more than one ulp apart).
+        if self.cell_segment is not None:
+            # xc >= low: the conversion to integers floors. A NaN (a diverged state) is read in
+            # the first cell (fmax), its value NaN as before.
+            cell = ((np.fmax(xc, low) - low) * cell_scale).astype(np.intp) + cell_first
+            i = np.take(self.cell_segment, cell)
+        else:
+            i = np.searchsorted(self.keys, xc + offsets) - 1
+            i = np.minimum(np.maximum(i, first), last)
+        # The cell (or the shifted search key, which rounds to a few ulps of the offset) names
+        # the segment to within one. Table1D's own rule, x[i] < xc <= x[i + 1] inside the
+        # ends, settles it (breakpoints are far more than one ulp apart).
         i += (xc > self.x[i + 1]) & (i < last)
         i -= (xc <= self.x[i]) & (i > first)
         slope = self.slopes[i]
         return self.y[i] + slope * (xc - self.x[i]), slope, xc != x
+
+
+_MAX_CELLS = 4096
+"""The most cells of a TableSet1D's grid (`TableSet1D.cell_segment`): a few pages."""
 
 
 _SETS: dict[tuple[int, ...], tuple[tuple[Table1D, ...], TableSet1D]] = {}

@@ -305,6 +305,9 @@ def test_table_set_reads_as_each_table(tabled: Vehicle) -> None:
     rows = table_set.value_and_slope_rows(np.ascontiguousarray(x.T))
     for got, want in zip(rows, (value, slope, out), strict=True):
         np.testing.assert_array_equal(got, want.T)
+    # A diverged state (NaN) reads NaN, flagged as clamped, without a warning.
+    value, _, out = table_set.value_and_slope(np.full((1, len(tables)), np.nan))
+    assert np.all(np.isnan(value)) and np.all(out)
 
 
 def test_bilinear_stack_reads_as_the_corner_form(tabled: Vehicle) -> None:
