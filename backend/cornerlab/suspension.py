@@ -496,10 +496,11 @@ def chassis_newton_step(j: ChassisJacobian, b: np.ndarray) -> np.ndarray:
     roll and bump), heave per axle (own roll and bump, both ride heights), roll compliance per
     axle (phi, own roll and bump), ride height per axle (own bump, both ride heights).
     Eliminating ride heights, then roll per axle, then the two bumps leaves one scalar equation
-    in phi: about three times faster than a batched dense solve.
+    in phi: about three times faster than a batched dense solve. `b` may have leading axes
+    before the points' (several right-hand sides per point, (c, k, 7)), `j`'s entries (k,).
     """
     f, r = j.front, j.rear
-    b0, b1, b2, b3, b4, b5, b6 = (b[:, k] for k in range(7))
+    b0, b1, b2, b3, b4, b5, b6 = (b[..., k] for k in range(7))
     # Ride-height rows: h = H^-1 (b56 - z).
     det_h = f.ride_front * r.ride_rear - f.ride_rear * r.ride_front
     h0f = (r.ride_rear * b5 - f.ride_rear * b6) / det_h
@@ -544,13 +545,13 @@ def chassis_newton_step(j: ChassisJacobian, b: np.ndarray) -> np.ndarray:
     ) / slope
     zf, zr = zf0 + zfp * phi, zr0 + zrp * phi
     out = np.empty_like(b)
-    out[:, 0] = phi
-    out[:, 1] = pf0 + pfp * phi
-    out[:, 2] = zf
-    out[:, 3] = pr0 + prp * phi
-    out[:, 4] = zr
-    out[:, 5] = h0f + gff * zf + gfr * zr
-    out[:, 6] = h0r + grf * zf + grr * zr
+    out[..., 0] = phi
+    out[..., 1] = pf0 + pfp * phi
+    out[..., 2] = zf
+    out[..., 3] = pr0 + prp * phi
+    out[..., 4] = zr
+    out[..., 5] = h0f + gff * zf + gfr * zr
+    out[..., 6] = h0r + grf * zf + grr * zr
     return out
 
 
@@ -603,13 +604,6 @@ class ChassisEvaluation:
         read a contiguous column at a time (a (k, 33) array in row order is looped row by
         row)."""
         return cls(np.empty((_EVALUATION_WIDTH, k)).T)
-
-    def replaced(self, **columns: np.ndarray) -> ChassisEvaluation:
-        """A copy with the quantities named replaced."""
-        data = self.data.copy(order="F")
-        for name, value in columns.items():
-            data[:, _COLUMNS[name]] = value
-        return ChassisEvaluation(data)
 
     @property
     def residual(self) -> np.ndarray:
@@ -746,10 +740,22 @@ class ChassisLinearisation:
         if np.asarray(index).dtype.kind not in "iu":  # a mask or a slice
             return records.take(self, index)
         kin = self.kinematics
-        return ChassisLinearisation(
+        taken = ChassisLinearisation(
             np.take(self.data, index, axis=0),
             None if kin is None else KinematicLinearisation(np.take(kin.data, index, axis=0)),
         )
+        m, size = self.data.shape[0], np.size(index)
+        if (
+            m
+            and size > m
+            and size % m == 0
+            and np.array_equal(index, np.tile(np.arange(m), size // m))
+        ):
+            # Copies of every point, block by block (the outer Jacobian's columns): the
+            # first-order response takes their chassis Jacobian once (`first_order_loads`).
+            # An attribute, not a field: a record taken or scattered from this one is not.
+            object.__setattr__(taken, "tiled", self)
+        return taken
 
     @classmethod
     def pack(
@@ -1079,16 +1085,25 @@ class ChassisSystem:
         return Step(chassis_newton_step(self.jacobian(u, evaluation, index), -evaluation.residual))
 
     # -- outputs ------------------------------------------------------------------------------
-    def load_state(self, u: np.ndarray, ev: ChassisEvaluation) -> LoadState:
-        """Wheel loads and attitude at the state u with its evaluation `ev`."""
+    def load_state(
+        self, u: np.ndarray, ev: ChassisEvaluation, moved: dict[str, np.ndarray] | None = None
+    ) -> LoadState:
+        """Wheel loads and attitude at the state u with its evaluation `ev`, the quantities of
+        `moved` (by name) in place of ev's (no copy of the evaluation for a few)."""
         tf, tr = self.tracks
         n = u.shape[0]
-        change = ev.load_change
+        values = moved or {}
+
+        def get(name: str) -> np.ndarray:
+            value = values.get(name)
+            return getattr(ev, name) if value is None else value
+
+        change, moment, roll_centre = get("load_change"), get("moment"), get("roll_centre")
         fz_axle = (self.static[0] + change[:, 0], self.static[1] + change[:, 1])
-        elastic = (ev.moment[:, 0] / tf, ev.moment[:, 1] / tr)
+        elastic = (moment[:, 0] / tf, moment[:, 1] / tr)
         geometric = (
-            self.rc_force[0] * ev.roll_centre[:, 0] / tf,
-            self.rc_force[1] * ev.roll_centre[:, 1] / tr,
+            self.rc_force[0] * roll_centre[:, 0] / tf,
+            self.rc_force[1] * roll_centre[:, 1] / tr,
         )
         fz, lift, tipped = _distribute(
             fz_axle[0],
@@ -1122,15 +1137,15 @@ class ChassisSystem:
             geometric_rear=geometric[1],
             elastic_front=elastic[0],
             elastic_rear=elastic[1],
-            longitudinal_transfer=ev.longitudinal_transfer,
+            longitudinal_transfer=get("longitudinal_transfer"),
             axle_load_front=fz_axle[0],
             axle_load_rear=fz_axle[1],
             wheel_lift=lift,
             tipped=tipped,
             table_clamped=ev.clamped,
-            downforce_front=ev.downforce_front,
-            downforce_rear=ev.downforce_rear,
-            drag=ev.drag,
+            downforce_front=get("downforce_front"),
+            downforce_rear=get("downforce_rear"),
+            drag=get("drag"),
             ride_height_front=u[:, 5] if known else np.full(n, np.nan),
             ride_height_rear=u[:, 6] if known else np.full(n, np.nan),
         )
@@ -1385,7 +1400,26 @@ def first_order_loads(
         d_res[:, 1 + 2 * i] = -d_change[i]
         d_res[:, 2 + 2 * i] = base.tyre_roll_per_transfer[i] * d_direct
         d_res[:, 5 + i] = d_change[i] / (2.0 * kt)
-    du = chassis_newton_step(base.jacobian(u, ev, np.arange(n)), -d_res)
+    tiled: ChassisLinearisation | None = getattr(linearisation, "tiled", None)
+    m = n if tiled is None else tiled.data.shape[0]
+    if tiled is not None and _tiles(speed, m) and _tiles(cos_beta, m):
+        # Copies of m points: their Jacobian once, and every copy's step from it (the rows'
+        # blocks as a leading axis of the right-hand side).
+        ax_m, ay_m, rc_front_m, rc_rear_m = tiled.inputs
+        at_m = ChassisSystem(
+            vehicle,
+            ax_m,
+            ay_m,
+            speed[:m],
+            cos_beta[:m],
+            tyre_compliance,
+            (rc_front_m, rc_rear_m),
+        )
+        jac = at_m.jacobian(tiled.state, tiled.evaluation(), np.arange(m))
+        b = (-d_res.T).reshape(7, n // m, m).transpose(1, 2, 0)
+        du = chassis_newton_step(jac, b).transpose(2, 0, 1).reshape(7, n).T
+    else:
+        du = chassis_newton_step(base.jacobian(u, ev, np.arange(n)), -d_res)
     x = u + du
     moment = ev.moment.copy()
     roll_centre = ev.roll_centre.copy()
@@ -1403,16 +1437,16 @@ def first_order_loads(
     drag = ev.drag + slope[:, 4] * d_rh_f + slope[:, 5] * d_rh_r
     long_transfer = new.inertia_transfer + drag * cos_beta * new.hp / new.length
     # The slopes stay the solve's, and so does the residual: R + dR + J du = R to first order.
-    moved = ev.replaced(
-        downforce_front=dff,
-        downforce_rear=dfr,
-        drag=drag,
-        longitudinal_transfer=long_transfer,
-        load_change=np.stack([dff - long_transfer, dfr + long_transfer], axis=-1),
-        moment=moment,
-        roll_centre=roll_centre,
-    )
-    state = new.load_state(x, moved)
+    moved = {
+        "downforce_front": dff,
+        "downforce_rear": dfr,
+        "drag": drag,
+        "longitudinal_transfer": long_transfer,
+        "load_change": np.stack([dff - long_transfer, dfr + long_transfer], axis=-1),
+        "moment": moment,
+        "roll_centre": roll_centre,
+    }
+    state = new.load_state(x, ev, moved)
     singular = ~np.all(np.isfinite(du), axis=1)
     if np.any(singular):
         idx = np.flatnonzero(singular)
@@ -1429,6 +1463,12 @@ def first_order_loads(
         )
         state = records.scatter(state, idx, dataclasses.replace(solved, linearisation=None))
     return state
+
+
+def _tiles(values: np.ndarray, m: int) -> bool:
+    """True when `values` (n,) is its first m values repeated."""
+    n = values.size
+    return n % m == 0 and bool(np.all(values.reshape(n // m, m) == values[:m]))
 
 
 def _static_plus(static: float | None, change: np.ndarray) -> np.ndarray:
