@@ -195,3 +195,43 @@ def test_tabled_chassis_of_no_points() -> None:
     assert state.fz.shape == (0, 4)
     assert state.linearisation is not None
     assert first_order_loads(car, state.linearisation, none, none, none, none).fz.shape == (0, 4)
+
+
+def test_first_order_loads_of_copies_equal_those_of_each_row() -> None:
+    """The outer Jacobian's columns are copies of every point (rows 0..m-1, then again): their
+    first-order loads, which take each point's chassis Jacobian once for all its copies, equal
+    bit for bit those of the same rows taken one by one (no copy pattern)."""
+    from cornerlab.setup import vehicle_from_file
+    from cornerlab.suspension import first_order_loads, roll_centre_forces
+
+    car = vehicle_from_file(EXAMPLES / "gt-car-tabled.json")
+    cos_beta = np.cos(np.radians([-5.0, 2.0, 0.0, 3.0, -1.0]))
+    n = np.array([800.0, -1500.0, 0.0, 2500.0, -300.0])
+    base = chassis_loads(
+        car, AX, AY, SPEED, cos_beta, roll_centre_force=roll_centre_forces(car, AY, n)
+    )
+    assert base.linearisation is not None
+    m = AY.size
+    rows = np.tile(np.arange(m), 3)
+    copies = base.linearisation.rows(rows)
+    assert getattr(copies, "tiled", None) is base.linearisation
+    # The same rows, without the copy pattern (a mask-free gather of another order, put back).
+    order = np.argsort(rows, kind="stable")
+    single = base.linearisation.rows(rows[order])
+    assert getattr(single, "tiled", None) is None
+    step = np.repeat([1e-4, -2e-4, 3e-4], m)
+    ax, ay = AX[rows] + step, AY[rows] - step
+    forces = roll_centre_forces(car, ay, n[rows] + 1e3 * step)
+    speed, cb = SPEED[rows], cos_beta[rows]
+    tiled = first_order_loads(car, copies, ax, ay, speed, cb, roll_centre_force=forces)
+    each = first_order_loads(
+        car,
+        single,
+        ax[order],
+        ay[order],
+        speed[order],
+        cb[order],
+        roll_centre_force=(forces[0][order], forces[1][order]),
+    )
+    for name in ("fz", "roll", "wheel_travel", "heave_front", "heave_rear", "drag"):
+        np.testing.assert_array_equal(getattr(tiled, name)[order], getattr(each, name), name)
