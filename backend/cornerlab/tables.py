@@ -99,6 +99,11 @@ class TableSet1D:
         """Index in `x` of each table's last segment's start."""
         # Each segment's slope; a segment bridging two tables is never selected.
         self.slopes = np.diff(self.y) / np.where(np.diff(self.x) != 0.0, np.diff(self.x), 1.0)
+        # Per segment start i, the breakpoints x[i + 1] and x[i] the lookup compares with; the
+        # lower one -inf at each table's first segment, where no point goes below it.
+        self._upper = self.x[1:]
+        self._lower = self.x.copy()
+        self._lower[starts] = -np.inf
         # A uniform grid of cells over each table, fine enough that any three neighbouring
         # cells hold at most one breakpoint: a point's cell, found by arithmetic, names its
         # segment to within one, which `_read`'s two comparisons settle (a search takes
@@ -175,9 +180,10 @@ class TableSet1D:
             i = np.minimum(np.maximum(i, first), last)
         # The cell (or the shifted search key, which rounds to a few ulps of the offset) names
         # the segment to within one. Table1D's own rule, x[i] < xc <= x[i + 1] inside the
-        # ends, settles it (breakpoints are far more than one ulp apart).
-        i += (xc > self.x[i + 1]) & (i < last)
-        i -= (xc <= self.x[i]) & (i > first)
+        # ends, settles it (breakpoints are far more than one ulp apart): never past a table's
+        # ends (xc <= its last breakpoint, and its first compares as -inf).
+        i += xc > self._upper[i]
+        i -= xc <= self._lower[i]
         slope = self.slopes[i]
         return self.y[i] + slope * (xc - self.x[i]), slope, xc != x
 
