@@ -339,23 +339,27 @@ class VehicleModel:
                 ys = [-rack if mirrored else rack for _, mirrored in places]
                 x = xs[0] if len(places) == 1 else np.concatenate(xs)
                 y = ys[0] if len(places) == 1 else np.concatenate(ys)
-                gx: np.ndarray | None = None
+                k = len(lookup.quantities)
                 if lookup.stacked:
-                    # Rows (k, places n) from the cells' polynomial form, as (places n, k).
+                    # Rows (k, places n) from the cells' polynomial form: each placement's
+                    # quantity is a contiguous run of a row, written to its column.
                     value, d_value, _, out = bilinear_stack(lookup.tables)(x, y)
-                    looked = value.T
-                    if slopes:
-                        gx = d_value.T
-                else:
-                    located, out = locate_many(list(lookup.tables), x, y)
-                    looked = np.stack([c.value() for c in located], axis=-1)
-                    if slopes:
-                        gx = np.stack([c.gradient()[0] for c in located], axis=-1)
+                    clamped |= np.any(out.reshape(len(places), n), axis=0)
+                    for p in range(len(places)):
+                        run = slice(p * n, (p + 1) * n)
+                        for q in range(k):
+                            column, sign = columns[p * k + q], signs[p * k + q]
+                            values[:, column] = value[q, run] * sign
+                            if d_values is not None:
+                                d_values[:, column] = d_value[q, run] * sign
+                    continue
+                located, out = locate_many(list(lookup.tables), x, y)
+                looked = np.stack([c.value() for c in located], axis=-1)
                 clamped |= np.any(out.reshape(len(places), n), axis=0)
                 # (placement n, quantity) rows to (n, placement quantity) columns.
-                k = len(lookup.quantities)
                 values[:, columns] = _by_point(looked, len(places), n, k) * signs
-                if d_values is not None and gx is not None:
+                if d_values is not None:
+                    gx = np.stack([c.gradient()[0] for c in located], axis=-1)
                     d_values[:, columns] = _by_point(gx, len(places), n, k) * signs
         if self.steer_table is None:
             values[:, 0], values[:, 1] = ackermann_angles(
@@ -364,11 +368,14 @@ class VehicleModel:
         rt = self.rear_tables
         if d_values is not None and self.rear_set is not None:
             # With slopes, the rear toe and camber tables at both rear wheels in one lookup.
+            # Rows per table (`TableSet1D.value_and_slope_rows`), written column by column.
             cols = self.rear_columns
-            value, slope, out = self.rear_set.value_and_slope(travel[:, 2 + cols % 2])
-            values[:, cols] = value
-            d_values[:, cols] = np.where(out, 0.0, slope)
-            clamped |= np.any(out, axis=1)
+            value, slope, out = self.rear_set.value_and_slope_rows(travel.T[2 + cols % 2])
+            slope = np.where(out, 0.0, slope)
+            for row, col in enumerate(cols):
+                values[:, col] = value[row]
+                d_values[:, col] = slope[row]
+            clamped |= np.any(out, axis=0)
         elif rt is not None:
             for col, table in ((4, rt.toe), (8, rt.camber)):
                 if table is not None:
