@@ -519,66 +519,6 @@ def lookup_many(
     return [c.value() for c in located], clamped
 
 
-_STACKS: dict[tuple[int, ...], tuple[tuple[Table2D, ...], np.ndarray]] = {}
-"""Stacked grids of `locate_stack` by the tables' ids (the tables are kept with them, so an id
-is never reused while its entry lives)."""
-
-
-def _stacked(tables: tuple[Table2D, ...]) -> np.ndarray:
-    """The tables' grids as one (nx ny, k) array, row-major cells by table, formed once."""
-    key = tuple(id(t) for t in tables)
-    hit = _STACKS.get(key)
-    if hit is not None:
-        return hit[1]
-    first = tables[0]
-    for table in tables[1:]:
-        if not (np.array_equal(table.x, first.x) and np.array_equal(table.y, first.y)):
-            raise ValueError("locate_stack: the tables must share their breakpoints")
-    if len(_STACKS) >= 256:  # many setups in one process (a sweep): start again
-        _STACKS.clear()
-    grid = np.stack([t.z.reshape(-1) for t in tables], axis=-1)
-    _STACKS[key] = (tables, grid)
-    return grid
-
-
-def locate_stack(
-    tables: Sequence[Table2D], x: ArrayLike, y: ArrayLike
-) -> tuple[Corners, np.ndarray]:
-    """Several Table2D on the same breakpoints at the same (x, y) of shape (M,): one cell
-    search and one gather per corner for all of them. The `Corners` hold (M, k) corner values
-    (table j in column j) and (M, 1) fractions, so `value()` and `gradient()` give (M, k),
-    elementwise the numbers `locate_many` gives table by table. Returns them and the clamped
-    mask (M,)."""
-    grid = _stacked(tuple(tables))
-    table = tables[0]
-    xa, ya = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-    # minimum(maximum()) is np.clip without its Python-level dispatch.
-    xc = np.minimum(np.maximum(xa, table.x[0]), table.x[-1])
-    yc = np.minimum(np.maximum(ya, table.y[0]), table.y[-1])
-    inside_x, inside_y = xc == xa, yc == ya
-    i = np.minimum(np.maximum(np.searchsorted(table.x, xc) - 1, 0), table.x.size - 2)
-    j = np.minimum(np.maximum(np.searchsorted(table.y, yc) - 1, 0), table.y.size - 2)
-    x0, y0 = table.x[i], table.y[j]
-    dx = table.x[i + 1] - x0
-    dy = table.y[j + 1] - y0
-    flat = i * table.y.size + j
-    ny = table.y.size
-    # np.take gathers whole rows several times faster than fancy indexing.
-    corners = Corners(
-        np.take(grid, flat, axis=0),
-        np.take(grid, flat + ny, axis=0),
-        np.take(grid, flat + 1, axis=0),
-        np.take(grid, flat + ny + 1, axis=0),
-        ((xc - x0) / dx)[:, None],
-        ((yc - y0) / dy)[:, None],
-        dx[:, None],
-        dy[:, None],
-        inside_x[:, None],
-        inside_y[:, None],
-    )
-    return corners, ~(inside_x & inside_y)
-
-
 class BilinearStack:
     """Several Table2D on the same breakpoints read at once in the cells' polynomial form
     z = a + b X + c Y + d X Y (X, Y from the cell's lower corner): one cell search and one

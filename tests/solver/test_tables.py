@@ -315,7 +315,7 @@ def test_bilinear_stack_reads_as_the_corner_form(tabled: Vehicle) -> None:
     derivatives (zero across a clamped edge) and its clamping: at random points in and beyond
     the grid and on every breakpoint. The two forms round differently: equal to 1e-12 of each
     map's range (float64 rounding of a few products is ~1e-16 of it)."""
-    from cornerlab.tables import BilinearStack, locate_stack
+    from cornerlab.tables import BilinearStack, locate_many
 
     amap = tabled.aero.map
     assert amap is not None and amap.drag_area is not None
@@ -327,14 +327,14 @@ def test_bilinear_stack_reads_as_the_corner_form(tabled: Vehicle) -> None:
     x = np.concatenate([rng.uniform(t.x[0] - 0.2 * sx, t.x[-1] + 0.2 * sx, 2000), gx.ravel()])
     y = np.concatenate([rng.uniform(t.y[0] - 0.2 * sy, t.y[-1] + 0.2 * sy, 2000), gy.ravel()])
     value, dx, dy, out = BilinearStack(tables)(x, y)
-    corners, clamped = locate_stack(tables, x, y)
-    want_dx, want_dy = corners.gradient()
+    located, clamped = locate_many(tables, x, y)
     np.testing.assert_array_equal(out, clamped)
-    for k, table in enumerate(tables):
+    for k, (table, corners) in enumerate(zip(tables, located, strict=True)):
+        want_dx, want_dy = corners.gradient()
         scale = np.ptp(table.z)
-        np.testing.assert_allclose(value[k], corners.value()[:, k], rtol=0, atol=1e-12 * scale)
-        np.testing.assert_allclose(dx[k], want_dx[:, k], rtol=0, atol=1e-12 * scale / sx)
-        np.testing.assert_allclose(dy[k], want_dy[:, k], rtol=0, atol=1e-12 * scale / sy)
+        np.testing.assert_allclose(value[k], corners.value(), rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(dx[k], want_dx, rtol=0, atol=1e-12 * scale / sx)
+        np.testing.assert_allclose(dy[k], want_dy, rtol=0, atol=1e-12 * scale / sy)
 
 
 def test_each_rear_wheel_takes_its_own_toe_from_the_table(tabled: Vehicle) -> None:
