@@ -25,8 +25,8 @@ from cornerlab.tables import (
     Table1D,
     Table2D,
     TableSet1D,
+    bilinear_stack,
     locate_many,
-    locate_stack,
     table_set,
 )
 from cornerlab.vehicle import GRAVITY, AxleSuspension, Vehicle
@@ -496,10 +496,11 @@ def chassis_newton_step(j: ChassisJacobian, b: np.ndarray) -> np.ndarray:
     roll and bump), heave per axle (own roll and bump, both ride heights), roll compliance per
     axle (phi, own roll and bump), ride height per axle (own bump, both ride heights).
     Eliminating ride heights, then roll per axle, then the two bumps leaves one scalar equation
-    in phi: about three times faster than a batched dense solve.
+    in phi: about three times faster than a batched dense solve. `b` may have leading axes
+    before the points' (several right-hand sides per point, (c, k, 7)), `j`'s entries (k,).
     """
     f, r = j.front, j.rear
-    b0, b1, b2, b3, b4, b5, b6 = (b[:, k] for k in range(7))
+    b0, b1, b2, b3, b4, b5, b6 = (b[..., k] for k in range(7))
     # Ride-height rows: h = H^-1 (b56 - z).
     det_h = f.ride_front * r.ride_rear - f.ride_rear * r.ride_front
     h0f = (r.ride_rear * b5 - f.ride_rear * b6) / det_h
@@ -544,73 +545,146 @@ def chassis_newton_step(j: ChassisJacobian, b: np.ndarray) -> np.ndarray:
     ) / slope
     zf, zr = zf0 + zfp * phi, zr0 + zrp * phi
     out = np.empty_like(b)
-    out[:, 0] = phi
-    out[:, 1] = pf0 + pfp * phi
-    out[:, 2] = zf
-    out[:, 3] = pr0 + prp * phi
-    out[:, 4] = zr
-    out[:, 5] = h0f + gff * zf + gfr * zr
-    out[:, 6] = h0r + grf * zf + grr * zr
+    out[..., 0] = phi
+    out[..., 1] = pf0 + pfp * phi
+    out[..., 2] = zf
+    out[..., 3] = pr0 + prp * phi
+    out[..., 4] = zr
+    out[..., 5] = h0f + gff * zf + gfr * zr
+    out[..., 6] = h0r + grf * zf + grr * zr
     return out
+
+
+_EVALUATION_FIELDS = (
+    ("residual", 7),
+    ("downforce_front", 1),
+    ("downforce_rear", 1),
+    ("drag", 1),
+    ("longitudinal_transfer", 1),
+    ("load_change", 2),
+    ("moment", 2),
+    ("roll_centre", 2),
+    ("roll_centre_slope", 2),
+    ("spring_slope_left", 2),
+    ("spring_slope_right", 2),
+    ("arb_slope", 2),
+    ("aero_slope", 6),
+    ("roll_arm", 1),
+    ("clamped", 1),
+)
+"""The quantities of a `ChassisEvaluation` and their numbers of columns, in order."""
+
+
+def _columns() -> tuple[dict[str, Any], int]:
+    """Each quantity's column (one wide) or columns (a slice) in `ChassisEvaluation.data`, and
+    their total."""
+    columns: dict[str, Any] = {}
+    column = 0
+    for name, width in _EVALUATION_FIELDS:
+        columns[name] = slice(column, column + width) if width > 1 else column
+        column += width
+    return columns, column
+
+
+_COLUMNS, _EVALUATION_WIDTH = _columns()
 
 
 @dataclass
 class ChassisEvaluation:
-    """The chassis equations at a state of k points (arrays (k,) or (k, 2) per axle, (k, 7) for
-    the residual)."""
+    """The chassis equations at a state of k points, packed in one array: the Newton iteration
+    takes, stores and scatters its points' rows as one array, not fifteen, and a solve's
+    linearisation stores it as it is (`ChassisLinearisation`)."""
 
-    residual: np.ndarray
-    """Rows moment, heave_F, roll_F, heave_R, roll_R, ride_F, ride_R [N m, N, rad, N, rad, m, m]."""
-    downforce_front: np.ndarray
-    downforce_rear: np.ndarray
-    drag: np.ndarray
-    longitudinal_transfer: np.ndarray
-    load_change: np.ndarray
-    """Axle load change from static, front and rear [N]."""
-    moment: np.ndarray
-    """Elastic moment of springs and bar per axle [N m]."""
-    roll_centre: np.ndarray
-    """Roll-centre height per axle [m]."""
-    roll_centre_slope: np.ndarray
-    """d(roll-centre height)/d(heave) per axle [-]."""
-    spring_slope_left: np.ndarray
-    spring_slope_right: np.ndarray
-    arb_slope: np.ndarray
-    aero_slope: np.ndarray
-    """(k, 6): d(downforce_F, downforce_R, drag)/d(rh_F, rh_R), in that order [N/m]."""
-    roll_arm: np.ndarray
-    """d = h_s - h_ra at the solved roll-centre heights [m]."""
-    clamped: np.ndarray
+    data: np.ndarray
+    """(k, 33): the quantities below, in the columns `_COLUMNS` gives (bool as 0 / 1)."""
+
+    @classmethod
+    def empty(cls, k: int) -> ChassisEvaluation:
+        """An evaluation of k points to write, laid out by column (column-major): written and
+        read a contiguous column at a time (a (k, 33) array in row order is looped row by
+        row)."""
+        return cls(np.empty((_EVALUATION_WIDTH, k)).T)
+
+    @property
+    def residual(self) -> np.ndarray:
+        """(k, 7) rows moment, heave_F, roll_F, heave_R, roll_R, ride_F, ride_R [N m, N, rad,
+        N, rad, m, m]."""
+        return self.data[:, _COLUMNS["residual"]]
+
+    @property
+    def downforce_front(self) -> np.ndarray:
+        """Aero downforce on the front axle [N]."""
+        return self.data[:, _COLUMNS["downforce_front"]]
+
+    @property
+    def downforce_rear(self) -> np.ndarray:
+        """Aero downforce on the rear axle [N]."""
+        return self.data[:, _COLUMNS["downforce_rear"]]
+
+    @property
+    def drag(self) -> np.ndarray:
+        """Aero drag along the velocity [N]."""
+        return self.data[:, _COLUMNS["drag"]]
+
+    @property
+    def longitudinal_transfer(self) -> np.ndarray:
+        """Load moved from the front to the rear axle [N]."""
+        return self.data[:, _COLUMNS["longitudinal_transfer"]]
+
+    @property
+    def load_change(self) -> np.ndarray:
+        """(k, 2) axle load change from static, front and rear [N]."""
+        return self.data[:, _COLUMNS["load_change"]]
+
+    @property
+    def moment(self) -> np.ndarray:
+        """(k, 2) elastic moment of springs and bar per axle [N m]."""
+        return self.data[:, _COLUMNS["moment"]]
+
+    @property
+    def roll_centre(self) -> np.ndarray:
+        """(k, 2) roll-centre height per axle [m]."""
+        return self.data[:, _COLUMNS["roll_centre"]]
+
+    @property
+    def roll_centre_slope(self) -> np.ndarray:
+        """(k, 2) d(roll-centre height)/d(heave) per axle [-]."""
+        return self.data[:, _COLUMNS["roll_centre_slope"]]
+
+    @property
+    def spring_slope_left(self) -> np.ndarray:
+        """(k, 2) left spring rate per axle at its travel [N/m]."""
+        return self.data[:, _COLUMNS["spring_slope_left"]]
+
+    @property
+    def spring_slope_right(self) -> np.ndarray:
+        """(k, 2) right spring rate per axle at its travel [N/m]."""
+        return self.data[:, _COLUMNS["spring_slope_right"]]
+
+    @property
+    def arb_slope(self) -> np.ndarray:
+        """(k, 2) anti-roll-bar rate per axle at its roll [N m/rad]."""
+        return self.data[:, _COLUMNS["arb_slope"]]
+
+    @property
+    def aero_slope(self) -> np.ndarray:
+        """(k, 6): d(downforce_F, downforce_R, drag)/d(rh_F, rh_R), in that order [N/m]."""
+        return self.data[:, _COLUMNS["aero_slope"]]
+
+    @property
+    def roll_arm(self) -> np.ndarray:
+        """d = h_s - h_ra at the solved roll-centre heights [m]."""
+        return self.data[:, _COLUMNS["roll_arm"]]
+
+    @property
+    def clamped(self) -> np.ndarray:
+        """True where a table was read outside its range."""
+        return self.data[:, _COLUMNS["clamped"]] != 0.0
 
 
-_WIDTHS = {
-    "residual": 7,
-    "load_change": 2,
-    "moment": 2,
-    "roll_centre": 2,
-    "roll_centre_slope": 2,
-    "spring_slope_left": 2,
-    "spring_slope_right": 2,
-    "arb_slope": 2,
-    "aero_slope": 6,
-}
-"""Columns of the ChassisEvaluation fields that are not one per point."""
-
-
-def _layout() -> tuple[dict[str, slice], slice]:
-    """Columns of each ChassisEvaluation field in `ChassisLinearisation.data`, after the
-    state's 7, and those of the inputs after them."""
-    layout: dict[str, slice] = {}
-    column = 7
-    for field in dataclasses.fields(ChassisEvaluation):
-        width = _WIDTHS.get(field.name, 1)
-        layout[field.name] = slice(column, column + width)
-        column += width
-    return layout, slice(column, column + 4)
-
-
-_LAYOUT, _INPUTS = _layout()
-"""Columns of the evaluation fields, and of the inputs: ax, ay, roll-centre forces F, R."""
+_INPUTS = slice(7 + _EVALUATION_WIDTH, 7 + _EVALUATION_WIDTH + 4)
+"""Columns of `ChassisLinearisation.data` holding the inputs: ax, ay, roll-centre forces F,
+R (after the state's 7 and the evaluation's)."""
 
 
 _WHEEL_OF_SETTING = np.array([0, 1, 0, 1, 2, 3, 0, 1, 2, 3])
@@ -666,10 +740,22 @@ class ChassisLinearisation:
         if np.asarray(index).dtype.kind not in "iu":  # a mask or a slice
             return records.take(self, index)
         kin = self.kinematics
-        return ChassisLinearisation(
+        taken = ChassisLinearisation(
             np.take(self.data, index, axis=0),
             None if kin is None else KinematicLinearisation(np.take(kin.data, index, axis=0)),
         )
+        m, size = self.data.shape[0], np.size(index)
+        if (
+            m
+            and size > m
+            and size % m == 0
+            and np.array_equal(index, np.tile(np.arange(m), size // m))
+        ):
+            # Copies of every point, block by block (the outer Jacobian's columns): the
+            # first-order response takes their chassis Jacobian once (`first_order_loads`).
+            # An attribute, not a field: a record taken or scattered from this one is not.
+            object.__setattr__(taken, "tiled", self)
+        return taken
 
     @classmethod
     def pack(
@@ -679,11 +765,7 @@ class ChassisLinearisation:
         inputs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     ) -> ChassisLinearisation:
         m = state.shape[0]
-        parts = [state]
-        parts += [
-            np.reshape(getattr(ev, name), (m, cut.stop - cut.start))
-            for name, cut in _LAYOUT.items()
-        ]
+        parts = [state, ev.data]
         parts += [np.broadcast_to(np.asarray(v, dtype=float), (m,))[:, None] for v in inputs]
         return cls(np.concatenate(parts, axis=1, dtype=float))
 
@@ -694,12 +776,7 @@ class ChassisLinearisation:
 
     def evaluation(self) -> ChassisEvaluation:
         """The chassis equations at the solution (their slopes give the Jacobian)."""
-        d = self.data
-        values = {
-            name: d[:, cut] if name in _WIDTHS else d[:, cut.start] for name, cut in _LAYOUT.items()
-        }
-        values["clamped"] = values["clamped"] != 0.0
-        return ChassisEvaluation(**values)
+        return ChassisEvaluation(self.data[:, 7 : 7 + _EVALUATION_WIDTH])
 
     @property
     def inputs(self) -> tuple[np.ndarray, ...]:
@@ -772,73 +849,80 @@ class ChassisSystem:
         )
 
     # -- aero ---------------------------------------------------------------------------------
-    def _aero(self, rh_f: np.ndarray, rh_r: np.ndarray, index: np.ndarray) -> tuple[Any, ...]:
-        """Downforce per axle, drag, their ride-height derivatives (k, 6), clamped mask."""
+    def _aero(
+        self,
+        rh_f: np.ndarray,
+        rh_r: np.ndarray,
+        index: np.ndarray,
+        slopes: np.ndarray | None = None,
+    ) -> tuple[Any, ...]:
+        """Downforce per axle, drag, their ride-height derivatives (k, 6) (written into
+        `slopes` where given), clamped mask."""
         aero = self.vehicle.aero
         q = self.q[index]
         n = index.size
+        if slopes is None:
+            slopes = np.empty((n, 6))
         if aero.map is None:
             dff = q * aero.downforce_area * aero.balance_front
             dfr = q * aero.downforce_area * (1.0 - aero.balance_front)
-            return dff, dfr, q * aero.drag_area, np.zeros((n, 6)), np.zeros(n, dtype=bool)
+            slopes[:] = 0.0
+            return dff, dfr, q * aero.drag_area, slopes, np.zeros(n, dtype=bool)
         amap = aero.map
         tables = [amap.downforce_area, amap.balance_front]
         if amap.drag_area is not None:
             tables.append(amap.drag_area)
         # One cell search and gather for the maps on shared breakpoints (as the examples'),
-        # else one per map; both give the same numbers.
+        # else one per map; both give the same numbers to rounding.
         if self.aero_stacked:
-            corners, out = locate_stack(tables, rh_f, rh_r)
-            value, (gx, gy) = corners.value(), corners.gradient()
+            value, gx, gy, out = bilinear_stack(tables)(rh_f, rh_r)
         else:
             located, out = locate_many(tables, rh_f, rh_r)
-            value = np.stack([c.value() for c in located], axis=-1)
+            value = np.stack([c.value() for c in located])
             grads = [c.gradient() for c in located]
-            gx = np.stack([g[0] for g in grads], axis=-1)
-            gy = np.stack([g[1] for g in grads], axis=-1)
-        cla, bal = value[:, 0], value[:, 1]
-        cda = value[:, 2] if amap.drag_area is not None else np.full(n, aero.drag_area)
-        # (k, 2) slopes against (rh_F, rh_R) of C_L A, balance and C_D A.
-        dcla = np.stack([gx[:, 0], gy[:, 0]], axis=-1)
-        dbal = np.stack([gx[:, 1], gy[:, 1]], axis=-1)
-        qc, cl, bl = q[:, None], cla[:, None], bal[:, None]
-        slopes = np.empty((n, 6))
-        slopes[:, 0:2] = qc * (dcla * bl + cl * dbal)
-        slopes[:, 2:4] = qc * (dcla * (1.0 - bl) - cl * dbal)
-        if amap.drag_area is not None:
-            slopes[:, 4] = q * gx[:, 2]
-            slopes[:, 5] = q * gy[:, 2]
-        else:
-            slopes[:, 4:] = 0.0 * qc * cl
-        return q * cla * bal, q * cla * (1.0 - bal), q * cda, slopes, out
+            gx = np.stack([g[0] for g in grads])
+            gy = np.stack([g[1] for g in grads])
+        # Rows per map (C_L A, balance, C_D A): values and slopes against rh_F, rh_R.
+        cla, bal = value[0], value[1]
+        cda = value[2] if amap.drag_area is not None else np.full(n, aero.drag_area)
+        # d(q C_L A bal) per ride height; the rear share's is the rest of d(q C_L A).
+        for col, g in ((0, gx), (1, gy)):
+            front = q * (g[0] * bal + cla * g[1])
+            slopes[:, col] = front
+            slopes[:, 2 + col] = q * g[0] - front
+            slopes[:, 4 + col] = q * g[2] if amap.drag_area is not None else 0.0 * front
+        lift = q * cla
+        front = lift * bal
+        return front, lift - front, q * cda, slopes, out
 
     def _characteristics(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The axles' characteristics at the state u, value, slope and clamped (k, 8): per
+        """The axles' characteristics at the state u, value, slope and clamped (8, k): per
         axle (front, then rear) the left and right springs at their travels z -+ t phi_s / 2,
         the anti-roll bar at phi_s and the roll centre at z. The tables among them are read in
-        one lookup (`TableSet1D`), the linear coefficients formed."""
+        one lookup (`TableSet1D`), the linear coefficients formed. A row per characteristic:
+        an (k, 8) array would be looped row by row, eight elements at a time."""
         n = u.shape[0]
-        x = np.empty((n, 8))
+        x = np.empty((8, n))
         for i in range(2):
             ps, z = u[:, 1 + 2 * i], u[:, 2 + 2 * i]
             half = 0.5 * self.tracks[i] * ps
-            x[:, 4 * i] = z - half
-            x[:, 4 * i + 1] = z + half
-            x[:, 4 * i + 2] = ps
-            x[:, 4 * i + 3] = z
+            x[4 * i] = z - half
+            x[4 * i + 1] = z + half
+            x[4 * i + 2] = ps
+            x[4 * i + 3] = z
         tabled, linear = self.tabled_columns, self.linear_columns
         if linear.size == 0:
             assert self.table_set is not None
-            return self.table_set.value_and_slope(x)
-        value = np.empty((n, 8))
-        slope = np.empty((n, 8))
-        out = np.zeros((n, 8), dtype=bool)
-        lx = x[:, linear]
-        value[:, linear] = self.linear_offset + self.linear_slope * lx
-        slope[:, linear] = self.linear_slope
+            return self.table_set.value_and_slope_rows(x)
+        value = np.empty((8, n))
+        slope = np.empty((8, n))
+        out = np.zeros((8, n), dtype=bool)
+        lx = x[linear]
+        value[linear] = self.linear_offset[:, None] + self.linear_slope[:, None] * lx
+        slope[linear] = self.linear_slope[:, None]
         if self.table_set is not None:
-            value[:, tabled], slope[:, tabled], out[:, tabled] = self.table_set.value_and_slope(
-                x[:, tabled]
+            value[tabled], slope[tabled], out[tabled] = self.table_set.value_and_slope_rows(
+                x[tabled]
             )
         return value, slope, out
 
@@ -885,18 +969,21 @@ class ChassisSystem:
         ay, cos_beta = self.ay[index], self.cos_beta[index]
         n = index.size
         phi = u[:, 0]
-        dff, dfr, drag, aero_slope, aero_out = self._aero(u[:, 5], u[:, 6], index)
+        ev = ChassisEvaluation.empty(n)
+        data = ev.data
+        dff, dfr, drag, _, aero_out = self._aero(
+            u[:, 5], u[:, 6], index, slopes=data[:, _COLUMNS["aero_slope"]]
+        )
         long_transfer = self.inertia_transfer[index] + drag * cos_beta * self.hp / length
         change = (dff - long_transfer, dfr + long_transfer)
-        res = np.empty((n, 7))
+        res = data[:, _COLUMNS["residual"]]
         value, slope, out = self._characteristics(u)
-        clamped = aero_out | np.any(out, axis=1)
         moments = []
         for i in range(2):
             t = self.tracks[i]
             ps, z = u[:, 1 + 2 * i], u[:, 2 + 2 * i]
             c = 4 * i
-            sl, sr, ab, h_rc = (value[:, c + k] for k in range(4))
+            sl, sr, ab, h_rc = value[c], value[c + 1], value[c + 2], value[c + 3]
             moment = (sr - sl) * t / 2.0 + ab
             row = 1 + 2 * i
             res[:, row] = sl + sr - change[i]
@@ -907,29 +994,34 @@ class ChassisSystem:
             # Ride height: static less suspension bump less tyre deflection.
             res[:, 5 + i] = u[:, 5 + i] - (self.rh_static[i] - z - change[i] / (2.0 * self.kt))
             moments.append(moment)
-        rc = (value[:, 3], value[:, 7])
+        rc = (value[3], value[7])
         h_ra = rc[0] + (rc[1] - rc[0]) * s.cg_to_front_axle / length
         d = s.cg_height - h_ra
         res[:, 0] = moments[0] + moments[1] - s.mass * GRAVITY * d * phi - s.mass * ay * d
-
-        return ChassisEvaluation(
-            residual=res,
-            downforce_front=dff,
-            downforce_rear=dfr,
-            drag=drag,
-            longitudinal_transfer=long_transfer,
-            load_change=np.stack(change, axis=-1),
-            moment=np.stack(moments, axis=-1),
-            # Per axle (front, rear): the characteristics' columns 4 apart (views, no copy).
-            roll_centre=value[:, 3::4],
-            roll_centre_slope=slope[:, 3::4],
-            spring_slope_left=slope[:, 0::4],
-            spring_slope_right=slope[:, 1::4],
-            arb_slope=slope[:, 2::4],
-            aero_slope=aero_slope,
-            roll_arm=d,
-            clamped=clamped,
+        columns = (
+            ("downforce_front", dff),
+            ("downforce_rear", dfr),
+            ("drag", drag),
+            ("longitudinal_transfer", long_transfer),
+            ("roll_arm", d),
+            ("clamped", aero_out | np.any(out, axis=0)),
         )
+        for name, column in columns:
+            data[:, _COLUMNS[name]] = column
+        for name, pair in (("load_change", change), ("moment", moments)):
+            first = _COLUMNS[name].start
+            data[:, first], data[:, first + 1] = pair
+        # Per axle (front, rear) the characteristics' rows 4 apart.
+        for name, rows in (
+            ("roll_centre", value[3::4]),
+            ("roll_centre_slope", slope[3::4]),
+            ("spring_slope_left", slope[0::4]),
+            ("spring_slope_right", slope[1::4]),
+            ("arb_slope", slope[2::4]),
+        ):
+            first = _COLUMNS[name].start
+            data[:, first], data[:, first + 1] = rows
+        return ev
 
     def norm(self, evaluation: ChassisEvaluation) -> np.ndarray:
         """The largest residual over its tolerance: below 1 exactly where every row is within
@@ -993,16 +1085,25 @@ class ChassisSystem:
         return Step(chassis_newton_step(self.jacobian(u, evaluation, index), -evaluation.residual))
 
     # -- outputs ------------------------------------------------------------------------------
-    def load_state(self, u: np.ndarray, ev: ChassisEvaluation) -> LoadState:
-        """Wheel loads and attitude at the state u with its evaluation `ev`."""
+    def load_state(
+        self, u: np.ndarray, ev: ChassisEvaluation, moved: dict[str, np.ndarray] | None = None
+    ) -> LoadState:
+        """Wheel loads and attitude at the state u with its evaluation `ev`, the quantities of
+        `moved` (by name) in place of ev's (no copy of the evaluation for a few)."""
         tf, tr = self.tracks
         n = u.shape[0]
-        change = ev.load_change
+        values = moved or {}
+
+        def get(name: str) -> np.ndarray:
+            value = values.get(name)
+            return getattr(ev, name) if value is None else value
+
+        change, moment, roll_centre = get("load_change"), get("moment"), get("roll_centre")
         fz_axle = (self.static[0] + change[:, 0], self.static[1] + change[:, 1])
-        elastic = (ev.moment[:, 0] / tf, ev.moment[:, 1] / tr)
+        elastic = (moment[:, 0] / tf, moment[:, 1] / tr)
         geometric = (
-            self.rc_force[0] * ev.roll_centre[:, 0] / tf,
-            self.rc_force[1] * ev.roll_centre[:, 1] / tr,
+            self.rc_force[0] * roll_centre[:, 0] / tf,
+            self.rc_force[1] * roll_centre[:, 1] / tr,
         )
         fz, lift, tipped = _distribute(
             fz_axle[0],
@@ -1036,15 +1137,15 @@ class ChassisSystem:
             geometric_rear=geometric[1],
             elastic_front=elastic[0],
             elastic_rear=elastic[1],
-            longitudinal_transfer=ev.longitudinal_transfer,
+            longitudinal_transfer=get("longitudinal_transfer"),
             axle_load_front=fz_axle[0],
             axle_load_rear=fz_axle[1],
             wheel_lift=lift,
             tipped=tipped,
             table_clamped=ev.clamped,
-            downforce_front=ev.downforce_front,
-            downforce_rear=ev.downforce_rear,
-            drag=ev.drag,
+            downforce_front=get("downforce_front"),
+            downforce_rear=get("downforce_rear"),
+            drag=get("drag"),
             ride_height_front=u[:, 5] if known else np.full(n, np.nan),
             ride_height_rear=u[:, 6] if known else np.full(n, np.nan),
         )
@@ -1290,7 +1391,7 @@ def first_order_loads(
     tracks, kt = base.tracks, base.kt
     d_transfer = new.inertia_transfer - base.inertia_transfer
     d_change = (-d_transfer, d_transfer)
-    d_res = np.empty((n, 7))
+    d_res = np.empty((7, n)).T  # by row, as `ChassisSystem.evaluate`'s residual
     d_res[:, 0] = -base.sprung.mass * (ay - ay0) * ev.roll_arm
     for i in range(2):
         d_direct = (new.unsprung[i] - base.unsprung[i]) + (
@@ -1299,7 +1400,26 @@ def first_order_loads(
         d_res[:, 1 + 2 * i] = -d_change[i]
         d_res[:, 2 + 2 * i] = base.tyre_roll_per_transfer[i] * d_direct
         d_res[:, 5 + i] = d_change[i] / (2.0 * kt)
-    du = chassis_newton_step(base.jacobian(u, ev, np.arange(n)), -d_res)
+    tiled: ChassisLinearisation | None = getattr(linearisation, "tiled", None)
+    m = n if tiled is None else tiled.data.shape[0]
+    if tiled is not None and _tiles(speed, m) and _tiles(cos_beta, m):
+        # Copies of m points: their Jacobian once, and every copy's step from it (the rows'
+        # blocks as a leading axis of the right-hand side).
+        ax_m, ay_m, rc_front_m, rc_rear_m = tiled.inputs
+        at_m = ChassisSystem(
+            vehicle,
+            ax_m,
+            ay_m,
+            speed[:m],
+            cos_beta[:m],
+            tyre_compliance,
+            (rc_front_m, rc_rear_m),
+        )
+        jac = at_m.jacobian(tiled.state, tiled.evaluation(), np.arange(m))
+        b = (-d_res.T).reshape(7, n // m, m).transpose(1, 2, 0)
+        du = chassis_newton_step(jac, b).transpose(2, 0, 1).reshape(7, n).T
+    else:
+        du = chassis_newton_step(base.jacobian(u, ev, np.arange(n)), -d_res)
     x = u + du
     moment = ev.moment.copy()
     roll_centre = ev.roll_centre.copy()
@@ -1317,17 +1437,16 @@ def first_order_loads(
     drag = ev.drag + slope[:, 4] * d_rh_f + slope[:, 5] * d_rh_r
     long_transfer = new.inertia_transfer + drag * cos_beta * new.hp / new.length
     # The slopes stay the solve's, and so does the residual: R + dR + J du = R to first order.
-    moved = dataclasses.replace(
-        ev,
-        downforce_front=dff,
-        downforce_rear=dfr,
-        drag=drag,
-        longitudinal_transfer=long_transfer,
-        load_change=np.stack([dff - long_transfer, dfr + long_transfer], axis=-1),
-        moment=moment,
-        roll_centre=roll_centre,
-    )
-    state = new.load_state(x, moved)
+    moved = {
+        "downforce_front": dff,
+        "downforce_rear": dfr,
+        "drag": drag,
+        "longitudinal_transfer": long_transfer,
+        "load_change": np.stack([dff - long_transfer, dfr + long_transfer], axis=-1),
+        "moment": moment,
+        "roll_centre": roll_centre,
+    }
+    state = new.load_state(x, ev, moved)
     singular = ~np.all(np.isfinite(du), axis=1)
     if np.any(singular):
         idx = np.flatnonzero(singular)
@@ -1344,6 +1463,12 @@ def first_order_loads(
         )
         state = records.scatter(state, idx, dataclasses.replace(solved, linearisation=None))
     return state
+
+
+def _tiles(values: np.ndarray, m: int) -> bool:
+    """True when `values` (n,) is its first m values repeated."""
+    n = values.size
+    return n % m == 0 and bool(np.all(values.reshape(n // m, m) == values[:m]))
 
 
 def _static_plus(static: float | None, change: np.ndarray) -> np.ndarray:

@@ -99,20 +99,97 @@ class TableSet1D:
         """Index in `x` of each table's last segment's start."""
         # Each segment's slope; a segment bridging two tables is never selected.
         self.slopes = np.diff(self.y) / np.where(np.diff(self.x) != 0.0, np.diff(self.x), 1.0)
+        # Per segment start i, the breakpoints x[i + 1] and x[i] the lookup compares with; the
+        # lower one -inf at each table's first segment, where no point goes below it.
+        self._upper = self.x[1:]
+        self._lower = self.x.copy()
+        self._lower[starts] = -np.inf
+        # A uniform grid of cells over each table, fine enough that any three neighbouring
+        # cells hold at most one breakpoint: a point's cell, found by arithmetic, names its
+        # segment to within one, which `_read`'s two comparisons settle (a search takes
+        # log2(breakpoints) steps per point, several times the cost). Per cell, the segment of
+        # its lower edge; none where a table's breakpoints are too uneven for a small grid.
+        spans = highs - lows
+        cells = np.ceil(4.0 * spans / np.array([np.min(np.diff(t.x)) for t in self.tables]))
+        self.cell_segment: np.ndarray | None = None
+        if np.sum(cells + 2) <= _MAX_CELLS:
+            lut = []
+            for t, count, start in zip(self.tables, cells, starts, strict=True):
+                edges = t.x[0] + np.arange(int(count) + 2) * ((t.x[-1] - t.x[0]) / count)
+                segment = np.clip(np.searchsorted(t.x, edges) - 1, 0, t.x.size - 2)
+                lut.append(segment + start)
+            self.cell_segment = np.concatenate(lut)
+            self.cell_scale = cells / spans
+            self.cell_first = np.cumsum(np.concatenate([[0.0], cells[:-1] + 2])).astype(np.intp)
+        else:
+            self.cell_scale = np.zeros(len(self.tables))
+            self.cell_first = np.zeros(len(self.tables), dtype=np.intp)
+        # The same per table as columns, for inputs (k, M) with table k in row k.
+        self._by_row = tuple(
+            a[:, None]
+            for a in (
+                self.low,
+                self.high,
+                self.offsets,
+                starts,
+                self.last_segment,
+                self.cell_scale,
+                self.cell_first,
+            )
+        )
 
     def value_and_slope(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Values, segment slopes and clamped masks (M, k) at x (M, k), column k read from
         table k."""
-        xc = np.minimum(np.maximum(x, self.low), self.high)
-        i = np.searchsorted(self.keys, xc + self.offsets) - 1
-        i = np.minimum(np.maximum(i, self.first_segment), self.last_segment)
-        # The shifted key rounds to a few ulps of the offset: within them of a breakpoint the
-        # search may pick the neighbouring segment. Table1D's own rule, x[i] < xc <= x[i + 1]
-        # inside the ends, puts it back (breakpoints are far more than one ulp apart).
-        i += (xc > self.x[i + 1]) & (i < self.last_segment)
-        i -= (xc <= self.x[i]) & (i > self.first_segment)
+        return self._read(
+            x,
+            self.low,
+            self.high,
+            self.offsets,
+            self.first_segment,
+            self.last_segment,
+            self.cell_scale,
+            self.cell_first,
+        )
+
+    def value_and_slope_rows(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`value_and_slope` for x (k, M), row k read from table k: the same numbers, and
+        several times faster for few tables (an (M, k) array's short rows are looped one by
+        one, a (k, M) array's long rows at vector speed)."""
+        return self._read(x, *self._by_row)
+
+    def _read(
+        self,
+        x: np.ndarray,
+        low: np.ndarray,
+        high: np.ndarray,
+        offsets: np.ndarray,
+        first: np.ndarray,
+        last: np.ndarray,
+        cell_scale: np.ndarray,
+        cell_first: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        xc = np.minimum(np.maximum(x, low), high)
+        if self.cell_segment is not None:
+            # xc >= low: the conversion to integers floors. A NaN (a diverged state) is read in
+            # the first cell (fmax), its value NaN as before.
+            cell = ((np.fmax(xc, low) - low) * cell_scale).astype(np.intp) + cell_first
+            i = np.take(self.cell_segment, cell)
+        else:
+            i = np.searchsorted(self.keys, xc + offsets) - 1
+            i = np.minimum(np.maximum(i, first), last)
+        # The cell (or the shifted search key, which rounds to a few ulps of the offset) names
+        # the segment to within one. Table1D's own rule, x[i] < xc <= x[i + 1] inside the
+        # ends, settles it (breakpoints are far more than one ulp apart): never past a table's
+        # ends (xc <= its last breakpoint, and its first compares as -inf).
+        i += xc > self._upper[i]
+        i -= xc <= self._lower[i]
         slope = self.slopes[i]
         return self.y[i] + slope * (xc - self.x[i]), slope, xc != x
+
+
+_MAX_CELLS = 4096
+"""The most cells of a TableSet1D's grid (`TableSet1D.cell_segment`): a few pages."""
 
 
 _SETS: dict[tuple[int, ...], tuple[tuple[Table1D, ...], TableSet1D]] = {}
@@ -442,61 +519,71 @@ def lookup_many(
     return [c.value() for c in located], clamped
 
 
-_STACKS: dict[tuple[int, ...], tuple[tuple[Table2D, ...], np.ndarray]] = {}
-"""Stacked grids of `locate_stack` by the tables' ids (the tables are kept with them, so an id
-is never reused while its entry lives)."""
+class BilinearStack:
+    """Several Table2D on the same breakpoints read at once in the cells' polynomial form
+    z = a + b X + c Y + d X Y (X, Y from the cell's lower corner): one cell search and one
+    gather of the k tables' coefficients per point, then a few products for the values and
+    both partial derivatives (the corner form `Corners` takes about twice as many array
+    operations). Equal to `Corners.value()` and `gradient()` to rounding."""
+
+    def __init__(self, tables: Sequence[Table2D]) -> None:
+        first = tables[0]
+        for table in tables[1:]:
+            if not (np.array_equal(table.x, first.x) and np.array_equal(table.y, first.y)):
+                raise ValueError("BilinearStack: the tables must share their breakpoints")
+        self.tables = tuple(tables)
+        self.x, self.y = first.x, first.y
+        z = np.stack([t.z for t in self.tables], axis=-1)  # (nx, ny, k)
+        dx = np.diff(self.x)[:, None, None]
+        dy = np.diff(self.y)[None, :, None]
+        z00, z10, z01, z11 = z[:-1, :-1], z[1:, :-1], z[:-1, 1:], z[1:, 1:]
+        coefficients = np.stack(
+            [z00, (z10 - z00) / dx, (z01 - z00) / dy, (z11 - z10 - z01 + z00) / (dx * dy)],
+            axis=2,
+        )  # (nx - 1, ny - 1, 4, k)
+        self.k = len(self.tables)
+        # Rows a (k), b, c, d; a column per cell (row-major): a gather of whole columns gives
+        # (4k, M) rows, on which the products below run at full vector speed (an (M, k) array
+        # with k small is looped row by row).
+        self.coefficients = np.ascontiguousarray(coefficients.reshape(-1, 4 * self.k).T)
+
+    def __call__(
+        self, x: np.ndarray, y: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Values, d/dx and d/dy (k, M) at (x, y) of shape (M,), table j in row j, and the
+        clamped mask (M,); a partial is zero across a clamped edge, as in `Corners.gradient`."""
+        ax, ay = self.x, self.y
+        # minimum(maximum()) is np.clip without its Python-level dispatch.
+        xc = np.minimum(np.maximum(x, ax[0]), ax[-1])
+        yc = np.minimum(np.maximum(y, ay[0]), ay[-1])
+        inside_x, inside_y = xc == x, yc == y
+        i = np.minimum(np.maximum(np.searchsorted(ax, xc) - 1, 0), ax.size - 2)
+        j = np.minimum(np.maximum(np.searchsorted(ay, yc) - 1, 0), ay.size - 2)
+        cx = xc - ax[i]
+        cy = yc - ay[j]
+        rows = np.take(self.coefficients, i * (ay.size - 1) + j, axis=1)
+        k = self.k
+        a, b, c, d = rows[:k], rows[k : 2 * k], rows[2 * k : 3 * k], rows[3 * k :]
+        gx = b + d * cy
+        gy = c + d * cx
+        value = a + gx * cx + c * cy
+        gx = np.where(inside_x, gx, 0.0)
+        gy = np.where(inside_y, gy, 0.0)
+        return value, gx, gy, ~(inside_x & inside_y)
 
 
-def _stacked(tables: tuple[Table2D, ...]) -> np.ndarray:
-    """The tables' grids as one (nx ny, k) array, row-major cells by table, formed once."""
+_BILINEAR: dict[tuple[int, ...], tuple[tuple[Table2D, ...], BilinearStack]] = {}
+"""`bilinear_stack`'s stacks by the tables' ids (the tables are kept with them)."""
+
+
+def bilinear_stack(tables: Sequence[Table2D]) -> BilinearStack:
+    """The BilinearStack of these tables, formed once."""
     key = tuple(id(t) for t in tables)
-    hit = _STACKS.get(key)
+    hit = _BILINEAR.get(key)
     if hit is not None:
         return hit[1]
-    first = tables[0]
-    for table in tables[1:]:
-        if not (np.array_equal(table.x, first.x) and np.array_equal(table.y, first.y)):
-            raise ValueError("locate_stack: the tables must share their breakpoints")
-    if len(_STACKS) >= 256:  # many setups in one process (a sweep): start again
-        _STACKS.clear()
-    grid = np.stack([t.z.reshape(-1) for t in tables], axis=-1)
-    _STACKS[key] = (tables, grid)
-    return grid
-
-
-def locate_stack(
-    tables: Sequence[Table2D], x: ArrayLike, y: ArrayLike
-) -> tuple[Corners, np.ndarray]:
-    """Several Table2D on the same breakpoints at the same (x, y) of shape (M,): one cell
-    search and one gather per corner for all of them. The `Corners` hold (M, k) corner values
-    (table j in column j) and (M, 1) fractions, so `value()` and `gradient()` give (M, k),
-    elementwise the numbers `locate_many` gives table by table. Returns them and the clamped
-    mask (M,)."""
-    grid = _stacked(tuple(tables))
-    table = tables[0]
-    xa, ya = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-    # minimum(maximum()) is np.clip without its Python-level dispatch.
-    xc = np.minimum(np.maximum(xa, table.x[0]), table.x[-1])
-    yc = np.minimum(np.maximum(ya, table.y[0]), table.y[-1])
-    inside_x, inside_y = xc == xa, yc == ya
-    i = np.minimum(np.maximum(np.searchsorted(table.x, xc) - 1, 0), table.x.size - 2)
-    j = np.minimum(np.maximum(np.searchsorted(table.y, yc) - 1, 0), table.y.size - 2)
-    x0, y0 = table.x[i], table.y[j]
-    dx = table.x[i + 1] - x0
-    dy = table.y[j + 1] - y0
-    flat = i * table.y.size + j
-    ny = table.y.size
-    # np.take gathers whole rows several times faster than fancy indexing.
-    corners = Corners(
-        np.take(grid, flat, axis=0),
-        np.take(grid, flat + ny, axis=0),
-        np.take(grid, flat + 1, axis=0),
-        np.take(grid, flat + ny + 1, axis=0),
-        ((xc - x0) / dx)[:, None],
-        ((yc - y0) / dy)[:, None],
-        dx[:, None],
-        dy[:, None],
-        inside_x[:, None],
-        inside_y[:, None],
-    )
-    return corners, ~(inside_x & inside_y)
+    if len(_BILINEAR) >= 256:  # many setups in one process (a sweep): start again
+        _BILINEAR.clear()
+    made = BilinearStack(tables)
+    _BILINEAR[key] = (tuple(tables), made)
+    return made
