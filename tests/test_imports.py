@@ -105,24 +105,22 @@ def test_help_and_an_unknown_command_get_the_whole_parser(
 START = ("OPENBLAS_NUM_THREADS", "PYDANTIC_DISABLE_PLUGINS")
 
 
-def _start_after(code: str, **given: str) -> tuple[dict[str, str], int, bool, bool]:
+def _start_after(code: str, **given: str) -> tuple[dict[str, str], int, bool]:
     """After `code` in a fresh interpreter whose environment has the START variables `given`
-    only: their values, the count of OS threads, whether pydantic looked for plugins and
-    whether importlib.metadata (what its plugin loader reads them with) was imported."""
+    only: their values, the count of OS threads and whether pydantic looked for plugins."""
     env = {k: v for k, v in os.environ.items() if k not in START}
     env.update(given)
     probe = (
         f"import os, sys, contextlib, io, json\n{code}\n"
         "loader = sys.modules.get('pydantic.plugin._loader')\n"
         f"print(json.dumps([{{k: os.environ[k] for k in {START!r} if k in os.environ}}, "
-        "len(os.listdir('/proc/self/task')), getattr(loader, '_plugins', None) is not None, "
-        "'importlib.metadata' in sys.modules]))"
+        "len(os.listdir('/proc/self/task')), getattr(loader, '_plugins', None) is not None]))"
     )
     run = [sys.executable, "-c", probe]
     done = subprocess.run(run, capture_output=True, text=True, timeout=300, env=env)
     assert done.returncode == 0, done.stderr
-    values, threads, looked, metadata = json.loads(done.stdout.strip().splitlines()[-1])
-    return values, threads, looked, metadata
+    values, threads, looked = json.loads(done.stdout.strip().splitlines()[-1])
+    return values, threads, looked
 
 
 def test_an_in_process_command_starts_numpy_on_one_thread_and_no_plugin_scan(
@@ -140,14 +138,14 @@ def test_an_in_process_command_starts_numpy_on_one_thread_and_no_plugin_scan(
         f"'--steer-deg', '2', '--out', {str(out)!r}]) == 0"
     )
     # OpenBLAS starts no pool (the process has its main thread only) and pydantic does not
-    # scan the installed distributions for plugins, nor import what it would scan them with.
-    values, threads, looked, metadata = _start_after(ymd)
+    # scan the installed distributions for plugins.
+    values, threads, looked = _start_after(ymd)
     assert values == {"OPENBLAS_NUM_THREADS": "1", "PYDANTIC_DISABLE_PLUGINS": "__all__"}
-    assert threads == 1 and not looked and not metadata
-    # A user's own settings are kept, and with plugins enabled pydantic's own loader runs.
+    assert threads == 1 and not looked
+    # A user's own settings are kept.
     mine = {"OPENBLAS_NUM_THREADS": "2", "PYDANTIC_DISABLE_PLUGINS": "none"}
-    values, _, looked, metadata = _start_after(ymd, **mine)
-    assert values == mine and looked and metadata
+    values, _, looked = _start_after(ymd, **mine)
+    assert values == mine and looked
     # A command that starts a server or workers keeps numpy's and pydantic's defaults.
     token = (
         "from cornerlab.cli import main\n"

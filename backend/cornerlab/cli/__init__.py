@@ -12,7 +12,6 @@ import argparse
 import importlib
 import os
 import sys
-import types
 from collections.abc import Sequence
 
 from cornerlab.cli.common import CliError
@@ -66,30 +65,6 @@ def _start_light() -> None:
         # its plugins (~8 ms); cornerlab uses none. A plugin installed beside it (tracing
         # validations) is then loaded only if PYDANTIC_DISABLE_PLUGINS is set otherwise.
         os.environ.setdefault("PYDANTIC_DISABLE_PLUGINS", "__all__")
-    _skip_plugin_loader()
-
-
-_PLUGIN_LOADER = "pydantic.plugin._loader"
-
-
-def _skip_plugin_loader() -> None:
-    """With pydantic's plugins disabled, its plugin loader in place of the real one: the
-    loader returns no plugins then, but its module imports importlib.metadata (and with it
-    email, socket, tempfile, zipfile: ~10 ms, 3 % of a one-point `cornerlab ymd`) as the first
-    model is built. Pydantic imports `get_plugins` from it, the one name it uses; a pydantic
-    that imports another fails loudly at its first model (tests/test_imports.py)."""
-    if _PLUGIN_LOADER in sys.modules:
-        return
-    if os.environ.get("PYDANTIC_DISABLE_PLUGINS") not in ("__all__", "1", "true"):
-        return
-    loader = types.ModuleType(_PLUGIN_LOADER, "Pydantic's plugin loader, plugins disabled.")
-    loader.get_plugins = _no_plugins  # type: ignore[attr-defined]
-    sys.modules[_PLUGIN_LOADER] = loader
-
-
-def _no_plugins() -> tuple[()]:
-    """What pydantic's own `get_plugins` returns with PYDANTIC_DISABLE_PLUGINS=__all__."""
-    return ()
 
 
 def build_parser(modules: Sequence[str] = COMMAND_MODULES) -> argparse.ArgumentParser:
