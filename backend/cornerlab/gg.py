@@ -878,6 +878,20 @@ def command_limited(
     return out
 
 
+def command_unseen(limit: LevelLimit, throttle: float) -> bool:
+    """Whether a level's grid cannot tell if the powertrain limits it: the trim needs
+    u >= CANDIDATE_COMMAND, yet no point of its grid fails with the throttle limit. The trim
+    line then leaves the grid before the throttle runs out (near the top speed the windows
+    are small and the trims need most of the power), so ten times the power solves the same
+    converged points to the same trim, and the grid's maximum is its edge, not the car's."""
+    return (
+        limit.trim is not None
+        and throttle >= CANDIDATE_COMMAND
+        and limit.points is not None
+        and not np.any(limit.points.status == THROTTLE_LIMIT)
+    )
+
+
 def gg_envelopes(
     vehicle: Vehicle,
     speed: ArrayLike,
@@ -921,13 +935,20 @@ def gg_envelopes(
         [row.rows[m][3] for row, m in lateral_rows],  # type: ignore[misc]
         [float(row.throttle[m]) for row, m in lateral_rows],
     )
-    powered = []
+    powered, unseen = [], []
     for (row, m), hit in zip(lateral_rows, by_command, strict=True):
         if hit:
             row.limit[m] = "powertrain" if row.throttle[m] > 0 else "brakes"
             if row.throttle[m] > 0:
                 powered.append((row, m))
-    _full_throttle_limits(model, powered)
+        elif command_unseen(row.rows[m][3], float(row.throttle[m])):  # type: ignore[arg-type]
+            unseen.append((row, m))
+    # A grid blind to the throttle limit: the point is the powertrain's where full throttle
+    # holds the level at more ay, on the side of the trim line where ay grows with u.
+    held = _full_throttle_limits(model, powered + unseen, checked=len(powered))
+    for (row, m), hit in zip(unseen, held[len(powered) :], strict=True):
+        if hit:
+            row.limit[m] = "powertrain"
     envelopes = []
     for k, row in enumerate(built):
         envelopes.append(
@@ -1024,7 +1045,15 @@ so the left and right limits of a symmetric car agree to ~1e-12 m/s^2, as the se
 Newton reaches it in one more iteration at most (the residuals fall to 1e-13..1e-16)."""
 
 
-def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) -> None:
+FULL_THROTTLE_SLOPE_STEP = 1e-3
+"""Command step [-] below u = 1 at which an unseen point's full-throttle root is checked: the
+root is the level's limit only where the trim at u = 1 - step holds less ay (ay grows with u
+there; past a fold of the trim line, where the tyres limit, it falls)."""
+
+
+def _full_throttle_limits(
+    model: VehicleModel, points: list[tuple[_Rows, int]], checked: int | None = None
+) -> list[bool]:
     """Powertrain-limited lateral limits where full throttle just holds the level: the ay at
     which the trim at u = 1 has a_t equal to the level. Along the trim line the throttle a
     level needs grows with ay (induced drag), so the grid's crossing sits where the points
@@ -1035,35 +1064,59 @@ def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) 
     one batch, kept within FULL_THROTTLE_RANGE of the grid's ay or above it. Where that
     Newton fails, secant steps in ay on trims at u = 1 look for the root; where it finds the
     root beyond the range there is none within it (a_t at u = 1 falls as ay grows), and the
-    point keeps the grid's value, as do points whose trims fail."""
+    point keeps the grid's value, as do points whose trims fail.
+
+    The points from index `checked` on are not known to be the powertrain's (`command_unseen`):
+    each takes its root only where that lies above the grid's ay and the trim at
+    u = 1 - FULL_THROTTLE_SLOPE_STEP holds less ay (no secant steps for them).
+
+    Returns
+    -------
+    Per point, whether it took a full-throttle root.
+    """
     if not points:
-        return
+        return []
+    n = len(points)
+    checked = n if checked is None else checked
+    unseen = np.arange(checked, n)
     speed = np.array([row.rows[m][3].speed for row, m in points])  # type: ignore[union-attr]
     level = np.array([row.rows[m][1] for row, m in points])
     ay0 = np.array([row.rows[m][2] for row, m in points])
     beta = np.array([row.beta[m] for row, m in points])
     steer = np.array([row.steer[m] for row, m in points])
+    # The unseen points' slope checks at u = 1 - step ride in the same batch.
+    every = np.concatenate([np.arange(n), unseen])
+    command = np.concatenate([np.ones(n), np.full(unseen.size, 1.0 - FULL_THROTTLE_SLOPE_STEP)])
     held = trim_tangential(
         model,
-        speed,
-        level,
-        throttle=1.0,
-        beta0=beta,
-        steer0=steer,
+        speed[every],
+        level[every],
+        throttle=command,
+        beta0=beta[every],
+        steer0=steer[every],
         tolerance=FULL_THROTTLE_NEWTON_TOLERANCE,
     )
-    ay = held.points.lateral_accel
+    ay = held.points.lateral_accel[:n]
+    converged = held.converged[:n]
     with np.errstate(invalid="ignore"):
         # A converged root above the grid's ay is a full-throttle trim with more ay, whatever
         # its distance: near the top speed the converged band is thin and the grid's crossing
         # can sit 30 % short of the root (the tabled GT at 281 km/h: 10.37 against 13.77 m/s^2).
         near = np.abs(ay - ay0) <= FULL_THROTTLE_RANGE * np.abs(ay0)
         above = (np.sign(ay) == np.sign(ay0)) & (np.abs(ay) > np.abs(ay0))
-        direct = held.converged & (near | above)
+        direct = converged & (near | above)
+        less = held.points.lateral_accel[n:]
+        direct[unseen] = (
+            converged[unseen]
+            & above[unseen]
+            & held.converged[n:]
+            & (np.sign(less) == np.sign(ay[unseen]))
+            & (np.abs(less) < np.abs(ay[unseen]))
+        )
     found: list[tuple[TrimResult, int, float] | None] = [
-        (held, j, float(ay[j])) if direct[j] else None for j in range(speed.size)
+        (held, j, float(ay[j])) if direct[j] else None for j in range(n)
     ]
-    rest = np.flatnonzero(~held.converged)
+    rest = np.flatnonzero(~converged[:checked])
     if rest.size:
         for j, hit in zip(
             rest.tolist(),
@@ -1084,6 +1137,7 @@ def _full_throttle_limits(model: VehicleModel, points: list[tuple[_Rows, int]]) 
         row.beta[m], row.steer[m] = float(res.beta[j]), float(res.steer[j])
         row.stability[m] = float(res.stability[j])
         row.tyre_warning[m] = bool(res.points.tyre_warning[j])
+    return [hit is not None for hit in found]
 
 
 def _secant_full_throttle(

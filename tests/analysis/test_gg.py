@@ -14,7 +14,7 @@ from cornerlab.aero import aero_loads
 from cornerlab.gg import CANDIDATE_COMMAND, STEER_LOCK_DEG, gg_envelopes, top_speed
 from cornerlab.solver import solve_points
 from cornerlab.vehicle import GRAVITY, Vehicle
-from tests.analysis.conftest import linear_car
+from tests.analysis.conftest import DEG, linear_car
 
 SPEEDS_KPH = [60.0, 160.0, 250.0]
 LEVELS = 5
@@ -329,3 +329,51 @@ def test_steer_beyond_a_steer_table_is_a_point_status() -> None:
     pts = solve_points(tabled, 20.0, 0.0, np.radians([2.0, 30.0]), tangential_accel=0.0)
     assert pts.converged.tolist() == [True, False]
     assert pts.status[1] == STEER_RANGE and np.isnan(pts.yaw_moment[1])
+
+
+def test_pure_lateral_limit_near_the_top_speed_is_the_powertrains() -> None:
+    from cornerlab.setup import vehicle_from_file
+    from cornerlab.ymd import ymd_metrics
+    from tests.analysis.conftest import EXAMPLES
+
+    tabled = vehicle_from_file(EXAMPLES / "gt-car-tabled.json")
+    kph = np.arange(285.0, 301.0)
+    envs = gg_envelopes(tabled, kph / 3.6, ax_levels=1)
+    left = np.array([env.lateral_accel[env.side.index("left")] for env in envs])
+    right = np.array([env.lateral_accel[env.side.index("right")] for env in envs])
+    for env in envs:
+        for side in ("left", "right"):
+            m = env.side.index(side)
+            # Holding a_t = 0 in a corner this close to the top speed takes all the power.
+            assert env.limit[m] == "powertrain" and env.throttle[m] == 1.0
+    # A symmetric car: the same limit both ways (full-throttle roots to ~1e-11 m/s^2).
+    np.testing.assert_allclose(right, -left, atol=1e-9)
+    # Falling with speed toward the top speed (the power left for cornering falls), and
+    # smooth: each 1 km/h step within 1.5x of the one before (they grow by at most 16 % here
+    # as the limit steepens toward the top speed; a level losing the powertrain's label fell
+    # 1.9 m/s^2 in one step and rose again in the next).
+    steps = np.diff(left)
+    assert np.all(steps < 0.0)
+    ratio = steps[1:] / steps[:-1]
+    assert np.all((ratio > 1 / 1.5) & (ratio < 1.5)), ratio
+    # A fine YMD (0.01 deg of beta, 0.004 deg of steer, off the root's own values) around the
+    # limit holds no trim above it and falls short of it by less than two steer columns' ay
+    # change along its trim line: its last crossing lies where the column beyond has a point
+    # failing with the throttle limit, and the root lies before the next column's crossing.
+    picked = [1, 6, 11, 15]
+    for k in picked:
+        env = envs[k]
+        m = env.side.index("left")
+        beta = env.beta[m] + (np.arange(-50, 51) * 0.01 + 0.0037) * DEG
+        steer = env.steer[m] + (np.arange(-25, 26) * 0.004 + 0.0013) * DEG
+        pts = solve_points(tabled, env.speed, beta[:, None], steer[None, :], tangential_accel=0.0)
+        metrics = ymd_metrics(beta, steer, pts, tabled, env.speed)
+        columns: dict[float, float] = {}
+        for t in metrics.trim_line:
+            if t.lateral_accel > 0:
+                columns[t.steer] = max(columns.get(t.steer, -np.inf), t.lateral_accel)
+        by_steer = [columns[s] for s in sorted(columns)]
+        j = int(np.argmax(by_steer))
+        column_step = by_steer[j] - by_steer[j - 1]
+        gap = left[k] - metrics.max_trim_ay
+        assert -1e-9 <= gap <= 2.0 * column_step, (kph[k], gap, column_step)
