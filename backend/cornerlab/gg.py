@@ -879,17 +879,17 @@ def command_limited(
 
 
 def command_unseen(limit: LevelLimit, throttle: float) -> bool:
-    """Whether a level's grid cannot tell if the powertrain limits it: the trim needs
-    u >= CANDIDATE_COMMAND, yet no point of its grid fails with the throttle limit. The trim
-    line then leaves the grid before the throttle runs out (near the top speed the windows
-    are small and the trims need most of the power), so ten times the power solves the same
-    converged points to the same trim, and the grid's maximum is its edge, not the car's."""
-    return (
-        limit.trim is not None
-        and throttle >= CANDIDATE_COMMAND
-        and limit.points is not None
-        and not np.any(limit.points.status == THROTTLE_LIMIT)
-    )
+    """Whether a level's grid cannot show if the powertrain limits its trimmed ay: the trim
+    needs u >= CANDIDATE_COMMAND, and it sits on the grid's first or last steer column (the
+    trim line leaves the grid there) or no point of the grid fails with the throttle limit.
+    Near the top speed the windows are small and the trims need most of the power: the trim
+    line leaves the window before the throttle runs out, ten times the power solves the same
+    trim line, and the grid's maximum is its edge, not the car's."""
+    if limit.trim is None or limit.points is None or throttle < CANDIDATE_COMMAND:
+        return False
+    j = int(np.argmin(np.abs(limit.steer_axis - limit.trim.steer)))
+    edge = j in (0, limit.steer_axis.size - 1)
+    return edge or not np.any(limit.points.status == THROTTLE_LIMIT)
 
 
 def gg_envelopes(
