@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from cornerlab.suspension import chassis_loads, sprung_mass, suspension_roll_stiffness
+from cornerlab.suspension import LoadState, chassis_loads, sprung_mass, suspension_roll_stiffness
 from cornerlab.tables import Table1D
 from cornerlab.vehicle import GRAVITY, Vehicle
 
@@ -137,12 +137,11 @@ def test_roll_centres_carry_each_axles_own_lateral_force(gt: Vehicle) -> None:
     np.testing.assert_allclose(front, direct - excess * gt.cg_to_rear_axle / gt.wheelbase)
 
 
-def test_first_order_loads_follow_the_solved_chassis() -> None:
-    """The first-order response of a tabled chassis (springs, bars, roll centres and aero map
-    read at the solution) to small changes of ax, ay and the roll-centre forces equals the
-    change of a full solve, as the Jacobian's columns need it."""
+def _tabled_base() -> tuple[Vehicle, np.ndarray, np.ndarray, LoadState]:
+    """The tabled example car, five body slips and roll-centre forces, and its chassis solved
+    there (with the linearisation the first-order loads start from)."""
     from cornerlab.setup import vehicle_from_file
-    from cornerlab.suspension import chassis_start, first_order_loads, roll_centre_forces
+    from cornerlab.suspension import roll_centre_forces
 
     car = vehicle_from_file(EXAMPLES / "gt-car-tabled.json")
     cos_beta = np.cos(np.radians([-5.0, 2.0, 0.0, 3.0, -1.0]))
@@ -151,6 +150,16 @@ def test_first_order_loads_follow_the_solved_chassis() -> None:
         car, AX, AY, SPEED, cos_beta, roll_centre_force=roll_centre_forces(car, AY, n)
     )
     assert base.linearisation is not None
+    return car, cos_beta, n, base
+
+
+def test_first_order_loads_follow_the_solved_chassis() -> None:
+    """The first-order response of a tabled chassis (springs, bars, roll centres and aero map
+    read at the solution) to small changes of ax, ay and the roll-centre forces equals the
+    change of a full solve, as the Jacobian's columns need it."""
+    from cornerlab.suspension import chassis_start, first_order_loads, roll_centre_forces
+
+    car, cos_beta, n, base = _tabled_base()
     # Steps of 1e-5 relative: the loads move by ~1e-2 N, the attitude by ~1e-7, far above the
     # chassis tolerance (1e-6 N, 1e-12 rad), while the second-order error stays ~1e-5 of the
     # change and no table breakpoint lies in between.
@@ -201,16 +210,9 @@ def test_first_order_loads_of_copies_equal_those_of_each_row() -> None:
     """The outer Jacobian's columns are copies of every point (rows 0..m-1, then again): their
     first-order loads, which take each point's chassis Jacobian once for all its copies, equal
     bit for bit those of the same rows taken one by one (no copy pattern)."""
-    from cornerlab.setup import vehicle_from_file
     from cornerlab.suspension import first_order_loads, roll_centre_forces
 
-    car = vehicle_from_file(EXAMPLES / "gt-car-tabled.json")
-    cos_beta = np.cos(np.radians([-5.0, 2.0, 0.0, 3.0, -1.0]))
-    n = np.array([800.0, -1500.0, 0.0, 2500.0, -300.0])
-    base = chassis_loads(
-        car, AX, AY, SPEED, cos_beta, roll_centre_force=roll_centre_forces(car, AY, n)
-    )
-    assert base.linearisation is not None
+    car, cos_beta, n, base = _tabled_base()
     m = AY.size
     rows = np.tile(np.arange(m), 3)
     copies = base.linearisation.rows(rows)
