@@ -233,8 +233,18 @@ def yaw_moment_diagram(
             )
     else:
         d = np.asarray(steer, dtype=float).reshape(-1)
-    rows = max(1, CHUNK_POINTS // max(d.size, 1))
+    # The fast path solves one grid: its knots once, by continuation over the whole grid, and
+    # the other points in Newton calls of CHUNK_POINTS (the memory of a call's arrays), not the
+    # knots' stage again for each block of rows; the reference path block by block.
+    fast = method == "fast"
+    rows = b.size if fast else max(1, CHUNK_POINTS // max(d.size, 1))
     parts: list[OperatingPoints] = []
+
+    def report(share: float) -> None:
+        check_cancelled(cancelled)
+        if progress is not None:
+            progress(share * 0.99)
+
     for start in range(0, b.size, rows):
         check_cancelled(cancelled)
         parts.append(
@@ -247,6 +257,8 @@ def yaw_moment_diagram(
                 throttle=throttle,
                 tangential_accel=tangential_accel,
                 method=method,
+                chunk=CHUNK_POINTS if fast else 0,
+                progress=report if fast else None,
             )
         )
         if progress is not None:

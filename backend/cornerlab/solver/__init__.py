@@ -8,6 +8,7 @@ never an exception.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -147,6 +148,8 @@ def solve_points(
     tangential_accel: ArrayLike | None = None,
     method: Method = "fast",
     restarts: bool = True,
+    chunk: int = 0,
+    progress: Callable[[float], None] | None = None,
 ) -> OperatingPoints:
     """Solve steady-state operating points.
 
@@ -164,6 +167,9 @@ def solve_points(
     restarts : False skips the yaw-rate-scan restart and the LSD slipping-state fallback for
         points the first solve did not converge: for straight-line points (beta = steer = 0)
         they have nothing to find, and a point without equilibrium then costs one Newton run.
+    chunk : A grid solved by continuation (`solve_flat`): the points other than its knots in
+        Newton calls of at most this many points (0: one), for the memory of a call's arrays.
+    progress : Called with the share of such a grid's first stage done, before each call.
 
     Returns
     -------
@@ -215,7 +221,15 @@ def solve_points(
     elif np.any(~np.isfinite(u)) or np.any(np.abs(u) > 1):
         raise ValueError("throttle must be within [-1, 1]")
     inputs = PointInputs(sp, be, de, ra, u, at, target_accel)
-    sol, ev = solve_flat(model, inputs, method, restarts=restarts, grid=_product_grid(shape, given))
+    sol, ev = solve_flat(
+        model,
+        inputs,
+        method,
+        restarts=restarts,
+        grid=_product_grid(shape, given),
+        chunk=chunk,
+        progress=progress,
+    )
     sol.status[outside] = STEER_RANGE
     sol.converged[outside] = False
 

@@ -28,6 +28,7 @@ start finds.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
 from typing import Literal
@@ -796,13 +797,19 @@ def grid_first_stage(
     x0: np.ndarray,
     state: np.ndarray,
     shape: tuple[int, int],
+    chunk: int = 0,
+    progress: Callable[[float], None] | None = None,
 ) -> RawSolution:
     """The fast first stage (`newton` with the LSD stages) of the points of a (n0, n1) grid,
     row-major, by continuation: the knots (`_knots`) from the generic starts x0, then the
     other points from `continuation_starts`, each falling back to its generic start in the
     same Newton call where that run fails. A smooth grid's points then take two or three
     iterations instead of five to eight. The starts are roots in the first-stage states (the
-    locked solution where an LSD went on to slip): every point runs its stages as from x0."""
+    locked solution where an LSD went on to slip): every point runs its stages as from x0.
+
+    `chunk` > 0: the other points in Newton calls of at most that many points each (the
+    memory of a call's arrays), after the knots of the whole grid in one; `progress` is
+    called with the share of the grid's points solved after each call."""
     m = x0.shape[0]
     rows, cols = (_knots(n) for n in shape)
     coarse = (rows[:, None] * shape[1] + cols[None, :]).reshape(-1)
@@ -817,15 +824,25 @@ def grid_first_stage(
     start = continuation_starts(shape, knots.first_root, labels)[fine]
     use = np.isfinite(start[:, 0])
     generic = x0[fine]
-    rest = newton(
-        model,
-        records.take(inputs, fine),
-        np.where(use[:, None], start, generic),
-        state[fine],
-        lsd_stages=True,
-        fallback=np.where(use[:, None], generic, np.nan),
-    )
-    return _join(m, [(coarse, knots), (fine, rest)])
+    begin = np.where(use[:, None], start, generic)
+    fallback = np.where(use[:, None], generic, np.nan)
+    parts = [(coarse, knots)]
+    size = fine.size if chunk <= 0 else chunk
+    for lo in range(0, fine.size, size):
+        if progress is not None:
+            progress((coarse.size + lo) / m)
+        part = slice(lo, lo + size)
+        index = fine[part]
+        rest = newton(
+            model,
+            records.take(inputs, index),
+            begin[part],
+            state[index],
+            lsd_stages=True,
+            fallback=fallback[part],
+        )
+        parts.append((index, rest))
+    return _join(m, parts)
 
 
 def solve_flat(
@@ -835,6 +852,8 @@ def solve_flat(
     *,
     restarts: bool = True,
     grid: tuple[int, int] | None = None,
+    chunk: int = 0,
+    progress: Callable[[float], None] | None = None,
 ) -> tuple[RawSolution, Evaluation]:
     """Solve flat inputs; returns the solution and a final evaluation (with moments).
 
@@ -846,7 +865,8 @@ def solve_flat(
     slipping states. `restarts=False` skips (2) and (4), which have nothing to find on the
     straight line (beta = steer = 0: r = 0 is the kinematic guess, no torque difference).
     `grid` (n0, n1): the points are a row-major grid over which the inputs vary smoothly; from
-    GRID_POINTS points the fast first stage runs by continuation (`grid_first_stage`).
+    GRID_POINTS points the fast first stage runs by continuation (`grid_first_stage`, which
+    takes `chunk` and `progress`).
     """
     m = inputs.speed.size
     x0 = model.initial_guess(inputs)
@@ -862,7 +882,7 @@ def solve_flat(
         return reference(model, sub, start, st)
 
     if method == "fast" and grid is not None and m >= GRID_POINTS:
-        sol = grid_first_stage(model, inputs, x0, state, grid)
+        sol = grid_first_stage(model, inputs, x0, state, grid, chunk, progress)
     else:
         sol = first_stage(inputs, x0, state)
     unsolved = ~sol.converged
