@@ -20,8 +20,9 @@ from cornerlab.solver.model import VehicleModel
 from cornerlab.vehicle import Vehicle
 
 CHUNK_POINTS = 2000
-"""Grid points solved per vectorised call: large enough to amortise numpy's per-call overhead,
-small enough to report progress and honour cancellation on big grids."""
+"""Grid points solved per vectorised call (the fast path: about as many per Newton call of the
+points other than the grid's knots): large enough to amortise numpy's per-call overhead, small
+enough to bound the memory, report progress and honour cancellation on big grids."""
 LINEAR_RANGE_SHARE = 0.5
 """Trim points below this share of the maximum trimmed ay count as the linear range."""
 

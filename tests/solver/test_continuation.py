@@ -153,7 +153,7 @@ def test_no_start_near_failed_knots_nor_in_a_grid_with_a_knot_unlike_its_region(
 def test_chunked_grid_solves_its_knots_once_and_gives_the_same_points(
     reference_vehicles: dict[str, Vehicle], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The other points in Newton calls of `chunk` points each (the YMD's memory bound) start
+    """The other points in Newton calls of about `chunk` points each (the YMD's memory bound) start
     from the same knots' interpolation: the same equilibria, and the knots' stage once."""
     model = VehicleModel(reference_vehicles["rwd-gt-car.json"])
     whole = solve_points(model, 100 / 3.6, GRID[:, None], GRID[None, :], tangential_accel=0.0)
@@ -178,7 +178,7 @@ def test_chunked_grid_solves_its_knots_once_and_gives_the_same_points(
     assert_same_points(whole, chunked)
     knots = core._knots(GRID.size).size ** 2
     fine = GRID.size**2 - knots
-    # The first stage: the knots once, then ceil(fine / 500) calls of at most 500 points.
-    calls = -(-fine // 500)
-    assert sizes[: 1 + calls] == [knots] + [500] * (calls - 1) + [fine - 500 * (calls - 1)]
+    # The first stage: the knots once, then round(fine / 500) calls of equal size.
+    calls = round(fine / 500)
+    assert sizes[: 1 + calls] == [knots] + [a.size for a in np.array_split(np.arange(fine), calls)]
     assert shares == sorted(shares) and len(shares) == calls and shares[-1] < 1.0

@@ -168,7 +168,7 @@ def solve_points(
         points the first solve did not converge: for straight-line points (beta = steer = 0)
         they have nothing to find, and a point without equilibrium then costs one Newton run.
     chunk : A grid solved by continuation (`solve_flat`): the points other than its knots in
-        Newton calls of at most this many points (0: one), for the memory of a call's arrays.
+        Newton calls of about this many points (0: one), for the memory of a call's arrays.
     progress : Called with the share of such a grid's first stage done, before each call.
 
     Returns

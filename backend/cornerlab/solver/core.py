@@ -807,9 +807,9 @@ def grid_first_stage(
     iterations instead of five to eight. The starts are roots in the first-stage states (the
     locked solution where an LSD went on to slip): every point runs its stages as from x0.
 
-    `chunk` > 0: the other points in Newton calls of at most that many points each (the
-    memory of a call's arrays), after the knots of the whole grid in one; `progress` is
-    called with the share of the grid's points solved after each call."""
+    `chunk` > 0: the other points in Newton calls of about that many points each (the memory
+    of a call's arrays; at most 1.5 times as many), after the knots of the whole grid in one;
+    `progress` is called with the share of the grid's points solved before each call."""
     m = x0.shape[0]
     rows, cols = (_knots(n) for n in shape)
     coarse = (rows[:, None] * shape[1] + cols[None, :]).reshape(-1)
@@ -827,11 +827,14 @@ def grid_first_stage(
     begin = np.where(use[:, None], start, generic)
     fallback = np.where(use[:, None], generic, np.nan)
     parts = [(coarse, knots)]
-    size = fine.size if chunk <= 0 else chunk
-    for lo in range(0, fine.size, size):
+    # Calls of equal size, their number rounded: a call of a few points left over would pay
+    # a whole Newton call's fixed cost (some 13 evaluations) for them.
+    calls = 1 if chunk <= 0 else max(1, round(fine.size / chunk))
+    lo = 0
+    for part in np.array_split(np.arange(fine.size), calls):
         if progress is not None:
             progress((coarse.size + lo) / m)
-        part = slice(lo, lo + size)
+        lo += part.size
         index = fine[part]
         rest = newton(
             model,
