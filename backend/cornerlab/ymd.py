@@ -238,7 +238,7 @@ def yaw_moment_diagram(
     # the other points in Newton calls of CHUNK_POINTS (the memory of a call's arrays), not the
     # knots' stage again for each block of rows; the reference path block by block.
     fast = method == "fast"
-    rows = b.size if fast else max(1, CHUNK_POINTS // max(d.size, 1))
+    rows = max(1, b.size) if fast else max(1, CHUNK_POINTS // max(d.size, 1))
     parts: list[OperatingPoints] = []
 
     def report(share: float) -> None:
