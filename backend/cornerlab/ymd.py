@@ -23,6 +23,11 @@ CHUNK_POINTS = 2000
 """Grid points solved per vectorised call (the fast path: about as many per Newton call of the
 points other than the grid's knots): large enough to amortise numpy's per-call overhead, small
 enough to bound the memory, report progress and honour cancellation on big grids."""
+BLOCK_POINTS = 8000
+"""The fast path: grid points solved in one `solve_points` call (its knots by continuation
+once, the others in Newton calls of CHUNK_POINTS): an 81 x 81 grid at once, while the
+stages after the first (restarts, final evaluation) on the whole block keep its memory
+bounded (about 32 MiB traced for 6,561 GT car points)."""
 LINEAR_RANGE_SHARE = 0.5
 """Trim points below this share of the maximum trimmed ay count as the linear range."""
 
@@ -234,20 +239,23 @@ def yaw_moment_diagram(
             )
     else:
         d = np.asarray(steer, dtype=float).reshape(-1)
-    # The fast path solves one grid: its knots once, by continuation over the whole grid, and
-    # the other points in Newton calls of CHUNK_POINTS (the memory of a call's arrays), not the
-    # knots' stage again for each block of rows; the reference path block by block.
+    # The fast path solves blocks of BLOCK_POINTS: the knots once per block, by continuation
+    # over it, and the other points in Newton calls of CHUNK_POINTS (the memory of a call's
+    # arrays), not the knots' stage again for each CHUNK_POINTS; the reference path by
+    # CHUNK_POINTS.
     fast = method == "fast"
-    rows = max(1, b.size) if fast else max(1, CHUNK_POINTS // max(d.size, 1))
+    rows = max(1, (BLOCK_POINTS if fast else CHUNK_POINTS) // max(d.size, 1))
     parts: list[OperatingPoints] = []
-
-    def report(share: float) -> None:
-        check_cancelled(cancelled)
-        if progress is not None:
-            progress(share * 0.99)
-
     for start in range(0, b.size, rows):
         check_cancelled(cancelled)
+        block = min(rows, b.size - start)
+
+        def report(share: float, start: int = start, block: int = block) -> None:
+            # The share of this block's first stage, as a share of the grid.
+            check_cancelled(cancelled)
+            if progress is not None:
+                progress((start + share * block) / b.size * 0.99)
+
         parts.append(
             solve_points(
                 model,

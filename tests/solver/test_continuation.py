@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from cornerlab import ymd
 from cornerlab.solver import OperatingPoints, core, solve_points
 from cornerlab.solver.model import PointInputs, VehicleModel
 from cornerlab.vehicle import Vehicle
@@ -182,3 +183,30 @@ def test_chunked_grid_solves_its_knots_once_and_gives_the_same_points(
     calls = round(fine / 500)
     assert sizes[: 1 + calls] == [knots] + [a.size for a in np.array_split(np.arange(fine), calls)]
     assert shares == sorted(shares) and len(shares) == calls and shares[-1] < 1.0
+
+
+def test_ymd_blocks_give_the_same_points_and_a_rising_progress(
+    reference_vehicles: dict[str, Vehicle], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A YMD's grid in one block (its knots once) or in two (each block's own knots): the
+    same equilibria, and the progress reported in order across the blocks and their calls."""
+    vehicle = reference_vehicles["rwd-gt-car.json"]
+    beta = np.linspace(-8.0, 8.0, 61) * DEG
+
+    def run() -> tuple[OperatingPoints, list[float]]:
+        shares: list[float] = []
+        pts, _ = ymd.yaw_moment_diagram(
+            vehicle, 100 / 3.6, beta, GRID, tangential_accel=0.0, progress=shares.append
+        )
+        return pts, shares
+
+    monkeypatch.setattr(ymd, "CHUNK_POINTS", 1000)
+    whole, whole_shares = run()
+    # 31 and 30 rows of 41 points: two blocks, each solved by continuation (>= GRID_POINTS).
+    monkeypatch.setattr(ymd, "BLOCK_POINTS", 1300)
+    blocks, block_shares = run()
+    assert_same_points(whole, blocks)
+    for shares in (whole_shares, block_shares):
+        assert shares == sorted(shares) and shares[-1] == pytest.approx(0.99)
+    # One block: the knots' share, then the other points' two calls; two blocks: each's own.
+    assert len(whole_shares) == 3 and len(block_shares) == 4
