@@ -145,6 +145,14 @@ class Evaluation:
     """True where any table (kinematics, springs, anti-roll bar, roll centre, aero map) was read
     outside its range (clamped)."""
     kinematics_clamped: np.ndarray
+    cos_beta: np.ndarray
+    """cos and sin of the body slip angle (M,), and of the wheel angles (M, 4), and each
+    wheel's speed along its own heading (M, 4) [m/s]: what `slip_response` and
+    `tyre_response` would otherwise form again from the same inputs."""
+    sin_beta: np.ndarray
+    cos_theta: np.ndarray
+    sin_theta: np.ndarray
+    wheel_vx: np.ndarray
     tyre: TyreLinearisation | None = None
     """The tyres' forces and partials, when the evaluation was asked for them (`partials`)."""
 
@@ -448,12 +456,13 @@ class VehicleModel:
         warm: LoadState | ChassisStart | None = None,
         *,
         first_order: bool = False,
+        beta_terms: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, LoadState]:
         """CG accelerations in vehicle axes, drag and the chassis equilibrium (wheel loads);
         with `first_order` the chassis to first order about `warm`'s solve where it has one
-        (`suspension.chassis_loads`)."""
+        (`suspension.chassis_loads`). `beta_terms`: cos and sin of inputs.beta, if formed."""
         speed, beta = inputs.speed, inputs.beta
-        cb, sb = np.cos(beta), np.sin(beta)
+        cb, sb = (np.cos(beta), np.sin(beta)) if beta_terms is None else beta_terms
         ay_perp = speed * yaw_rate
         ax = a_t * cb - ay_perp * sb
         ay = a_t * sb + ay_perp * cb
@@ -499,12 +508,19 @@ class VehicleModel:
             a_t, u = inputs.tangential_accel, q
         else:
             a_t, u = q, inputs.throttle
+        cos_beta, sin_beta = np.cos(inputs.beta), np.sin(inputs.beta)
         if cached is not None:
             # Same accelerations, so the same loads and the same kinematics.
             ax, ay, drag, loads, theta, gamma, kin_clamped = cached
         else:
             ax, ay, drag, loads = self.loads(
-                inputs, r, a_t, n, warm, first_order=linear is not None
+                inputs,
+                r,
+                a_t,
+                n,
+                warm,
+                first_order=linear is not None,
+                beta_terms=(cos_beta, sin_beta),
             )
             lin = loads.linearisation
             near = None if linear is None or warm is None else warm.linearisation
@@ -517,7 +533,9 @@ class VehicleModel:
                 theta, gamma, kin_clamped = self.kinematics(inputs, loads)
         fz = loads.fz
 
-        cb, sb, ct, st, vx, vy = self._velocity_terms(inputs, r, theta)
+        cb, sb = cos_beta[:, None], sin_beta[:, None]
+        ct, st = np.cos(theta), np.sin(theta)
+        vx, vy = self._wheel_velocity(inputs, r, cb, sb)
         vsx = vx * ct + vy * st
         vsy = -vx * st + vy * ct
         alpha = np.arctan(vsy / np.abs(vsx))
@@ -579,20 +597,22 @@ class VehicleModel:
             drive_rear=torques.drive_rear,
             table_clamped=kin_clamped | loads.table_clamped,
             kinematics_clamped=kin_clamped,
+            cos_beta=cos_beta,
+            sin_beta=sin_beta,
+            cos_theta=ct,
+            sin_theta=st,
+            wheel_vx=vsx,
             tyre=tyre,
         )
 
-    def _velocity_terms(
-        self, inputs: PointInputs, r: np.ndarray, theta: np.ndarray
-    ) -> tuple[np.ndarray, ...]:
-        """cos and sin of beta (M, 1) and of the wheel angles (M, 4), and the wheels' velocity
-        in vehicle axes, vx and vy (M, 4) [m/s]."""
+    def _wheel_velocity(
+        self, inputs: PointInputs, r: np.ndarray, cb: np.ndarray, sb: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The wheels' velocity in vehicle axes, vx and vy (M, 4) [m/s], from the yaw rate
+        [rad/s] and cos and sin of beta (M, 1)."""
         speed = inputs.speed[:, None]
-        beta = inputs.beta[:, None]
-        cb, sb = np.cos(beta), np.sin(beta)
-        vx = speed * cb - r[:, None] * self.y
-        vy = speed * sb + r[:, None] * self.x
-        return cb, sb, np.cos(theta), np.sin(theta), vx, vy
+        r_col = r[:, None]
+        return speed * cb - r_col * self.y, speed * sb + r_col * self.x
 
     def _wheel_terms(
         self,
@@ -631,11 +651,13 @@ class VehicleModel:
         The slip ratios move neither the loads nor the kinematics nor the slip angles, so only
         the wheels' own terms are formed, as `evaluate(cached=..., linear=...)` forms them; the
         brake torques depend on the command only. What the Jacobian's slip-ratio columns need.
+        The velocity terms are ev's own, so `inputs` (those ev was evaluated at) is not read.
         """
         assert ev.tyre is not None
         fz = ev.loads.fz
-        cb, sb, ct, st, vx, vy = self._velocity_terms(inputs, ev.yaw_rate, ev.theta)
-        vsx = vx * ct + vy * st
+        # ev's own velocity terms: kappa moves none of them.
+        cb, sb = ev.cos_beta[:, None], ev.sin_beta[:, None]
+        ct, st, vsx = ev.cos_theta, ev.sin_theta, ev.wheel_vx
         fxw, fyw, myw = ev.tyre.at_slip(kappa)
         torque_needed, omega = self._wheel_terms(fz, kappa, vsx, fxw, myw)
         brake = driveline.brake_torques(self.vehicle, ev.throttle)
@@ -651,7 +673,8 @@ class VehicleModel:
         evaluated; Mz zero without `moments`.
 
         As `evaluate(cached=...)` forms them: the slip ratios move neither the loads nor the
-        kinematics nor the slip angles, so only the tyres and the wheels' own terms are formed.
+        kinematics nor the slip angles, so only the tyres and the wheels' own terms are formed;
+        the wheel speeds are ev's own (`inputs`, those ev was evaluated at, is not read).
         """
         m = ev.residual.shape[0]
         blocks = kappa.shape[0] // m if m else 1
@@ -660,8 +683,7 @@ class VehicleModel:
             return a if blocks == 1 else np.tile(a, (blocks, 1))
 
         fz = tile(ev.loads.fz)
-        _, _, ct, st, vx, vy = self._velocity_terms(inputs, ev.yaw_rate, ev.theta)
-        vsx = tile(vx * ct + vy * st)
+        vsx = tile(ev.wheel_vx)
         fxw, _, myw, mzw, _ = self._tyres(fz, kappa, tile(ev.alpha), tile(ev.gamma), vsx, moments)
         torque_needed, _ = self._wheel_terms(fz, kappa, vsx, fxw, myw)
         brake = tile(driveline.brake_torques(self.vehicle, ev.throttle))
