@@ -236,14 +236,12 @@ def _distribute(
     """
     cap_f = 0.5 * np.maximum(fz_front, 0.0)
     cap_r = 0.5 * np.maximum(fz_rear, 0.0)
-    excess_f = np.sign(total_f) * np.maximum(np.abs(total_f) - cap_f, 0.0)
-    excess_r = np.sign(total_r) * np.maximum(np.abs(total_r) - cap_r, 0.0)
-    total_f = total_f - excess_f + excess_r * tr / tf
-    total_r = total_r - excess_r + excess_f * tf / tr
-    tipped = (np.abs(total_f) > cap_f * (1 + 1e-12)) | (np.abs(total_r) > cap_r * (1 + 1e-12))
-    # minimum(maximum()) is np.clip without its Python-level dispatch (two per evaluation).
-    total_f = np.minimum(np.maximum(total_f, -cap_f), cap_f)
-    total_r = np.minimum(np.maximum(total_r, -cap_r), cap_r)
+    if (np.abs(total_f) <= cap_f).all() and (np.abs(total_r) <= cap_r).all():
+        # No wheel lifts (and nothing is NaN): both excesses are zero, the caps clip nothing
+        # and nothing tips, so the transfers stand as they are.
+        tipped = np.zeros(total_f.shape, dtype=bool)
+    else:
+        total_f, total_r, tipped = _lift_transfers(total_f, total_r, cap_f, cap_r, tf, tr)
     fz = np.stack(
         [
             0.5 * fz_front - total_f,
@@ -259,6 +257,27 @@ def _distribute(
     lift[..., 2] = total_r >= cap_r * (1 - 1e-12)
     lift[..., 3] = total_r <= -cap_r * (1 - 1e-12)
     return np.maximum(fz, 0.0), lift, tipped
+
+
+def _lift_transfers(
+    total_f: np.ndarray,
+    total_r: np.ndarray,
+    cap_f: np.ndarray,
+    cap_r: np.ndarray,
+    tf: float,
+    tr: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`_distribute`'s lateral transfers capped at half their axle loads [N], the excess moved
+    to the other axle, and where even that leaves a transfer above its cap (tipped)."""
+    excess_f = np.sign(total_f) * np.maximum(np.abs(total_f) - cap_f, 0.0)
+    excess_r = np.sign(total_r) * np.maximum(np.abs(total_r) - cap_r, 0.0)
+    total_f = total_f - excess_f + excess_r * tr / tf
+    total_r = total_r - excess_r + excess_f * tf / tr
+    tipped = (np.abs(total_f) > cap_f * (1 + 1e-12)) | (np.abs(total_r) > cap_r * (1 + 1e-12))
+    # minimum(maximum()) is np.clip without its Python-level dispatch (two per evaluation).
+    total_f = np.minimum(np.maximum(total_f, -cap_f), cap_f)
+    total_r = np.minimum(np.maximum(total_r, -cap_r), cap_r)
+    return total_f, total_r, tipped
 
 
 def tyre_roll(
@@ -307,76 +326,164 @@ def wheel_loads(
     LoadState. Transfer terms are the load moved to the right wheels (the outer wheels in a left
     turn); loads sum to m g + downforce.
     """
+    ax_, ay_, dff, dfr, dx = np.broadcast_arrays(
+        *(np.asarray(v, dtype=float) for v in (ax, ay, downforce_front, downforce_rear, drag_x))
+    )
+    return _closed_form(vehicle, ax_, ay_, dff, dfr, dx, tyre_compliance, roll_centre_force)
+
+
+@dataclass(frozen=True)
+class _ClosedForm:
+    """The vehicle-only terms of `wheel_loads`, each formed as it writes them."""
+
+    mass: float
+    length: float
+    cg_height: float
+    centre_of_pressure_height: float
+    track_front: float
+    track_rear: float
+    static_front: float
+    """m g b / L [N]."""
+    static_rear: float
+    sprung: SprungMass
+    sprung_front: float
+    """Sprung mass' share on the front axle, m_s (L - a_s) / L [kg]."""
+    sprung_rear: float
+    stiffness: RollStiffness
+    roll_denominator: float
+    """K_F + K_R - m_s g d [N m/rad]."""
+    tyre_roll_front: float | None
+    """k_t t of `tyre_roll` [N] (None with rigid tyres)."""
+    tyre_roll_rear: float | None
+    heave_front: float
+    """Twice the corner's stiffness to the ground [N/m]."""
+    heave_rear: float
+    bump_front: float
+    """Twice the wheel rate [N/m]."""
+    bump_rear: float
+
+
+_CLOSED_FORM: dict[tuple[int, bool], tuple[Vehicle, _ClosedForm]] = {}
+"""`_closed_form_constants` by vehicle id and tyre compliance (the vehicle kept with them)."""
+
+
+def _closed_form_constants(vehicle: Vehicle, tyre_compliance: bool) -> _ClosedForm:
+    """`_ClosedForm` of a vehicle, formed once: the closed form runs on every evaluation."""
+    key = (id(vehicle), tyre_compliance)
+    hit = _CLOSED_FORM.get(key)
+    if hit is not None:
+        return hit[1]
     m = vehicle.mass
     length = vehicle.wheelbase
     a = m.cg_to_front_axle
     b = length - a
-    ax_, ay_, dff, dfr, dx = np.broadcast_arrays(
-        *(np.asarray(v, dtype=float) for v in (ax, ay, downforce_front, downforce_rear, drag_x))
-    )
     tf, tr = vehicle.front.track, vehicle.rear.track
-    hp = vehicle.aero.centre_of_pressure_height
+    s = sprung_mass(vehicle)
+    k = roll_stiffness(vehicle, tyre_compliance=tyre_compliance)
+    kt = vehicle.tyres.vertical_stiffness
+    constants = _ClosedForm(
+        mass=m.total,
+        length=length,
+        cg_height=m.cg_height,
+        centre_of_pressure_height=vehicle.aero.centre_of_pressure_height,
+        track_front=tf,
+        track_rear=tr,
+        static_front=m.total * GRAVITY * b / length,
+        static_rear=m.total * GRAVITY * a / length,
+        sprung=s,
+        sprung_front=s.mass * (length - s.cg_to_front_axle) / length,
+        sprung_rear=s.mass * s.cg_to_front_axle / length,
+        stiffness=k,
+        roll_denominator=k.front + k.rear - s.mass * GRAVITY * s.roll_arm,
+        tyre_roll_front=kt * tf if tyre_compliance else None,
+        tyre_roll_rear=kt * tr if tyre_compliance else None,
+        heave_front=2.0 * _ground_stiffness(vehicle, vehicle.front, tyre_compliance),
+        heave_rear=2.0 * _ground_stiffness(vehicle, vehicle.rear, tyre_compliance),
+        bump_front=2.0 * vehicle.front.wheel_rate,
+        bump_rear=2.0 * vehicle.rear.wheel_rate,
+    )
+    if len(_CLOSED_FORM) >= 256:  # many setups in one process (a sweep): start again
+        _CLOSED_FORM.clear()
+    _CLOSED_FORM[key] = (vehicle, constants)
+    return constants
+
+
+def _closed_form(
+    vehicle: Vehicle,
+    ax_: np.ndarray,
+    ay_: np.ndarray,
+    dff: np.ndarray,
+    dfr: np.ndarray,
+    dx: np.ndarray,
+    tyre_compliance: bool,
+    roll_centre_force: tuple[ArrayLike, ArrayLike] | None,
+    *,
+    drag: np.ndarray | None = None,
+    static_ride_heights: tuple[float | None, float | None] | None = None,
+) -> LoadState:
+    """`wheel_loads` on arrays of one shape; with the drag [N] and the static ride heights
+    [m] (the chassis solve's), the state's drag and ride heights (NaN without)."""
+    c = _closed_form_constants(vehicle, tyre_compliance)
+    m = vehicle.mass
+    length = c.length
+    tf, tr = c.track_front, c.track_rear
 
     # Pitch: inertia at the CG and drag at the centre of pressure move load rearward.
-    long_transfer = (m.total * ax_ * m.cg_height + dx * hp) / length
-    fz_front = m.total * GRAVITY * b / length + dff - long_transfer
-    fz_rear = m.total * GRAVITY * a / length + dfr + long_transfer
+    long_transfer = (c.mass * ax_ * c.cg_height + dx * c.centre_of_pressure_height) / length
+    fz_front = c.static_front + dff - long_transfer
+    fz_rear = c.static_rear + dfr + long_transfer
 
-    s = sprung_mass(vehicle)
-    ms_front = s.mass * (length - s.cg_to_front_axle) / length
-    ms_rear = s.mass * s.cg_to_front_axle / length
+    s = c.sprung
     unsprung_f = m.unsprung_front * ay_ * m.unsprung_cg_height_front / tf
     unsprung_r = m.unsprung_rear * ay_ * m.unsprung_cg_height_rear / tr
-    rc_f, rc_r = (ms_front * ay_, ms_rear * ay_) if roll_centre_force is None else roll_centre_force
+    rc_f, rc_r = (
+        (c.sprung_front * ay_, c.sprung_rear * ay_)
+        if roll_centre_force is None
+        else roll_centre_force
+    )
     geometric_f = np.asarray(rc_f, dtype=float) * vehicle.front.roll_centre_height / tf
     geometric_r = np.asarray(rc_r, dtype=float) * vehicle.rear.roll_centre_height / tr
 
-    k = roll_stiffness(vehicle, tyre_compliance=tyre_compliance)
+    k = c.stiffness
     d = s.roll_arm
     # Each tyre deflects by its wheel's whole load change (the paper's inner loop), so the
     # unsprung and geometric transfer roll the axle on its tyres too: per axle
-    # phi = M / K_eff + phi_0 with phi_0 = 2 (dF_u + dF_g) / (k_t t) and M the elastic moment.
-    phi0_f = tyre_roll(vehicle, tf, unsprung_f + geometric_f, tyre_compliance)
-    phi0_r = tyre_roll(vehicle, tr, unsprung_r + geometric_r, tyre_compliance)
-    roll = (s.mass * ay_ * d + k.front * phi0_f + k.rear * phi0_r) / (
-        k.front + k.rear - s.mass * GRAVITY * d
-    )
+    # phi = M / K_eff + phi_0 with phi_0 = 2 (dF_u + dF_g) / (k_t t) and M the elastic moment
+    # (`tyre_roll`).
+    transfer_f = unsprung_f + geometric_f
+    transfer_r = unsprung_r + geometric_r
+    if c.tyre_roll_front is None or c.tyre_roll_rear is None:
+        phi0_f, phi0_r = np.zeros_like(transfer_f), np.zeros_like(transfer_r)
+    else:
+        phi0_f = 2.0 * transfer_f / c.tyre_roll_front
+        phi0_r = 2.0 * transfer_r / c.tyre_roll_rear
+    roll = (s.mass * ay_ * d + k.front * phi0_f + k.rear * phi0_r) / c.roll_denominator
     elastic_f = k.front * (roll - phi0_f) / tf
     elastic_r = k.rear * (roll - phi0_r) / tr
 
     fz, lift, tipped = _distribute(
-        fz_front,
-        fz_rear,
-        unsprung_f + geometric_f + elastic_f,
-        unsprung_r + geometric_r + elastic_r,
-        tf,
-        tr,
+        fz_front, fz_rear, transfer_f + elastic_f, transfer_r + elastic_r, tf, tr
     )
 
     # Ride heights: each axle's load change over its corner stiffness to the ground.
-    static_f = m.total * GRAVITY * b / length
-    static_r = m.total * GRAVITY * a / length
-    heave_f = -(fz_front - static_f) / (
-        2.0 * _ground_stiffness(vehicle, vehicle.front, tyre_compliance)
-    )
-    heave_r = -(fz_rear - static_r) / (
-        2.0 * _ground_stiffness(vehicle, vehicle.rear, tyre_compliance)
-    )
+    change_f = fz_front - c.static_front
+    change_r = fz_rear - c.static_rear
+    heave_f = -change_f / c.heave_front
+    heave_r = -change_r / c.heave_rear
     # Suspension deflection relative to the axles (for kinematics): the elastic roll moment
     # over the springs' own roll stiffness, and the axle load change over the wheel rate.
     sroll_f = elastic_f * tf / k.suspension_front
     sroll_r = elastic_r * tr / k.suspension_rear
-    bump_f = (fz_front - static_f) / (2.0 * vehicle.front.wheel_rate)
-    bump_r = (fz_rear - static_r) / (2.0 * vehicle.rear.wheel_rate)
-    travel = np.stack(
-        [
-            bump_f - 0.5 * tf * sroll_f,
-            bump_f + 0.5 * tf * sroll_f,
-            bump_r - 0.5 * tr * sroll_r,
-            bump_r + 0.5 * tr * sroll_r,
-        ],
-        axis=-1,
-    )
+    bump_f = change_f / c.bump_front
+    bump_r = change_r / c.bump_rear
+    half_f = 0.5 * tf * sroll_f
+    half_r = 0.5 * tr * sroll_r
+    travel = np.stack([bump_f - half_f, bump_f + half_f, bump_r - half_r, bump_r + half_r], axis=-1)
+    if static_ride_heights is None:
+        ride_front = ride_rear = np.full(fz_front.shape, np.nan)
+    else:
+        ride_front = _static_plus(static_ride_heights[0], heave_f)
+        ride_rear = _static_plus(static_ride_heights[1], heave_r)
     return LoadState(
         fz=fz,
         roll=roll,
@@ -399,9 +506,9 @@ def wheel_loads(
         table_clamped=np.zeros(fz_front.shape, dtype=bool),
         downforce_front=dff,
         downforce_rear=dfr,
-        drag=np.full(fz_front.shape, np.nan),
-        ride_height_front=np.full(fz_front.shape, np.nan),
-        ride_height_rear=np.full(fz_front.shape, np.nan),
+        drag=np.full(fz_front.shape, np.nan) if drag is None else drag,
+        ride_height_front=ride_front,
+        ride_height_rear=ride_rear,
     )
 
 
@@ -1250,25 +1357,24 @@ def _linear_chassis(
     drag = q * aero.drag_area
     dff = q * aero.downforce_area * aero.balance_front
     dfr = q * aero.downforce_area * (1.0 - aero.balance_front)
-    state = wheel_loads(
+    arrays: tuple[np.ndarray, ...] = (ax, ay, dff, dfr, drag * cos_beta)
+    shape = ax.shape
+    if any(a.shape != shape for a in arrays):
+        arrays = tuple(np.broadcast_arrays(*arrays))
+    ax_, ay_, dff_, dfr_, dx = arrays
+    # The closed form with the aero terms in place: no placeholders, no copy of the state.
+    g = vehicle.geometry
+    return _closed_form(
         vehicle,
-        ax,
-        ay,
-        dff,
-        dfr,
-        drag * cos_beta,
-        tyre_compliance=tyre_compliance,
-        roll_centre_force=roll_centre_force,
-    )
-    return dataclasses.replace(
-        state,
-        downforce_front=dff,
-        downforce_rear=dfr,
+        ax_,
+        ay_,
+        dff_,
+        dfr_,
+        dx,
+        tyre_compliance,
+        roll_centre_force,
         drag=drag,
-        ride_height_front=_static_plus(
-            vehicle.geometry.static_ride_height_front, state.heave_front
-        ),
-        ride_height_rear=_static_plus(vehicle.geometry.static_ride_height_rear, state.heave_rear),
+        static_ride_heights=(g.static_ride_height_front, g.static_ride_height_rear),
     )
 
 
