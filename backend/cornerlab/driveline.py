@@ -99,7 +99,9 @@ def axle_torques(vehicle: Vehicle, throttle: ArrayLike, drive_spin: ArrayLike) -
     drive = np.maximum(u, 0.0) * drive_torque_limit(vehicle, drive_spin)
     # Closed throttle: the engine drags the driven wheels (overrun). Blended in over
     # u in [-OVERRUN_BLEND, 0] so the command-to-torque map stays continuous for Newton.
-    overrun = vehicle.powertrain.engine_braking_torque * np.clip(-u / OVERRUN_BLEND, 0.0, 1.0)
+    # minimum(maximum()) is np.clip without its Python-level dispatch (every evaluation).
+    blend = np.minimum(np.maximum(-u / OVERRUN_BLEND, 0.0), 1.0)
+    overrun = vehicle.powertrain.engine_braking_torque * blend
     drive = drive - overrun
     share = front_drive_share(vehicle)
     return AxleTorques(

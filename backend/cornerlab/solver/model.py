@@ -192,6 +192,7 @@ class VehicleModel:
             [tyres.front.has_rolling_resistance] * 2 + [tyres.rear.has_rolling_resistance] * 2
         )
         """Per wheel: True where the tyre model gives My (else the coefficient's)."""
+        self.all_rolling_resistance = bool(np.all(self.tyre_rolling_resistance))
         # ISO-W inclination is positive with the wheel top toward -y; chassis camber is
         # negative with the top inboard, so gamma = -camber on the left and +camber on the right.
         self.side_sign = np.array([-1.0, 1.0, -1.0, 1.0])
@@ -627,7 +628,7 @@ class VehicleModel:
         kt = v.tyres.vertical_stiffness
         r_loaded = np.maximum(self.radius - fz / kt, 0.5 * self.radius)
         has = self.tyre_rolling_resistance
-        if not np.all(has):
+        if not self.all_rolling_resistance:
             rr = -v.tyres.rolling_resistance_coefficient * fz * r_loaded * np.sign(vsx)
             myw = np.where(has, myw, rr)
         torque_needed = fxw * r_loaded - myw
@@ -873,6 +874,7 @@ class VehicleModel:
             res[:, MOMENT] += lateral_moment
         res[:, MOMENT] /= self.moment_scale
         ts = self.torque_scale
+        spin_scale = None
         for axle, drive in enumerate((drive_front, drive_rear)):
             i, j = 2 * axle, 2 * axle + 1
             row = 2 + 2 * axle
@@ -881,6 +883,8 @@ class VehicleModel:
                 res[:, row] = wheel_torque[:, i] / ts
                 res[:, row + 1] = wheel_torque[:, j] / ts
                 continue
+            if spin_scale is None:
+                spin_scale = np.maximum(speed, 0.1)
             total = wheel_torque[:, i] + wheel_torque[:, j]
             res[:, row] = (total if linear_only else total - drive) / ts
             state = diff_state[:, axle]
@@ -888,8 +892,8 @@ class VehicleModel:
             # Where every point shares one state, only that state's equation is formed (the
             # first stage has every LSD locked).
             locked = state == driveline.LOCKED
-            spin = (omega[:, i] - omega[:, j]) * self.radius / np.maximum(speed, 0.1)
-            if np.all(locked):
+            spin = (omega[:, i] - omega[:, j]) * self.radius / spin_scale
+            if locked.all():
                 res[:, row + 1] = spin
                 continue
             if linear_only:
