@@ -9,6 +9,7 @@ differentials carry the engine's overrun torque (if the setup gives one).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -113,10 +114,17 @@ def brake_torques(vehicle: Vehicle, throttle: ArrayLike) -> np.ndarray:
     """Brake torque per wheel from the command u, negative, last axis FL..RR [N m]."""
     u = np.asarray(throttle, dtype=float)
     braking = np.maximum(-u, 0.0) * vehicle.brakes.max_torque
-    fb = vehicle.brakes.front_share
-    # One product per wheel share: halving is exact, so b fb / 2 = b (fb / 2) to the bit.
-    shares = np.array([fb / 2, fb / 2, (1 - fb) / 2, (1 - fb) / 2])
-    return -(braking[..., None] * shares)
+    # One product per wheel share: halving is exact, so b fb / 2 = b (fb / 2) to the bit; and
+    # b (-s) = -(b s) to the bit, so the shares carry the sign.
+    return braking[..., None] * _negative_brake_shares(vehicle.brakes.front_share)
+
+
+@lru_cache(maxsize=64)
+def _negative_brake_shares(fb: float) -> np.ndarray:
+    """Minus each wheel's share of the brake torque, FL..RR [-] (read-only: it is shared)."""
+    shares = -np.array([fb / 2, fb / 2, (1 - fb) / 2, (1 - fb) / 2])
+    shares.flags.writeable = False
+    return shares
 
 
 def axle_torques_slope(

@@ -199,6 +199,15 @@ class VehicleModel:
         # Both axles in one tyre call when they run the same tyre: a call's cost is mostly its
         # ~180 array operations, whatever the number of wheels.
         self.shared_tyre = _same_tyre(vehicle.tyres.front, vehicle.tyres.rear)
+        calls: tuple[tuple[TyreModel, slice], ...] = (
+            ((tyres.front, slice(0, 4)),)
+            if self.shared_tyre
+            else ((tyres.front, slice(0, 2)), (tyres.rear, slice(2, 4)))
+        )
+        self.tyre_groups: tuple[tuple[TyreModel, slice, np.ndarray], ...] = tuple(
+            (model, cols, _MIRROR[cols]) for model, cols in calls
+        )
+        """(model, wheel columns, mirror sign per wheel) of each tyre call (`_tyres`)."""
         self.chassis_iterates = chassis_iterates(vehicle)
         """True when the chassis solve is an iteration that a warm start helps (tables or an
         aero map); the closed form ignores one, so none is prepared."""
@@ -709,19 +718,11 @@ class VehicleModel:
         keep their sign and its d/dFz and d/dkappa change it (Fx and My the other way round).
         Both axles are one call when they run the same tyre.
         """
-        front, rear = self.vehicle.tyres.front, self.vehicle.tyres.rear
-        groups: tuple[tuple[TyreModel, slice], ...] = (
-            ((front, slice(0, 4)),)
-            if self.shared_tyre
-            else ((front, slice(0, 2)), (rear, slice(2, 4)))
-        )
         m = fz.shape[0]
-        mirror = _MIRROR
         forces = np.empty((m, 4, 3))
         mz = np.empty((m, 4))
         slopes = np.empty((m, 4, 4, 3)) if partials else None
-        for model, cols in groups:
-            sign = mirror[cols]
+        for model, cols, sign in self.tyre_groups:
             args = (fz[:, cols], kappa[:, cols], alpha[:, cols] * sign, gamma[:, cols] * sign)
             wheel_speed = np.abs(speed[:, cols])
             if slopes is None:
