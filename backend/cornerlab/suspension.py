@@ -242,21 +242,20 @@ def _distribute(
         tipped = np.zeros(total_f.shape, dtype=bool)
     else:
         total_f, total_r, tipped = _lift_transfers(total_f, total_r, cap_f, cap_r, tf, tr)
-    fz = np.stack(
-        [
-            0.5 * fz_front - total_f,
-            0.5 * fz_front + total_f,
-            0.5 * fz_rear - total_r,
-            0.5 * fz_rear + total_r,
-        ],
-        axis=-1,
-    )
+    # Written column by column (np.stack costs some ten Python calls per evaluation).
+    fz = np.empty((*total_f.shape, 4))
+    half_f = 0.5 * fz_front
+    half_r = 0.5 * fz_rear
+    np.subtract(half_f, total_f, out=fz[..., 0])
+    np.add(half_f, total_f, out=fz[..., 1])
+    np.subtract(half_r, total_r, out=fz[..., 2])
+    np.add(half_r, total_r, out=fz[..., 3])
     lift = np.zeros(fz.shape, dtype=bool)
     lift[..., 0] = total_f >= cap_f * (1 - 1e-12)
     lift[..., 1] = total_f <= -cap_f * (1 - 1e-12)
     lift[..., 2] = total_r >= cap_r * (1 - 1e-12)
     lift[..., 3] = total_r <= -cap_r * (1 - 1e-12)
-    return np.maximum(fz, 0.0), lift, tipped
+    return np.maximum(fz, 0.0, out=fz), lift, tipped
 
 
 def _lift_transfers(
@@ -478,7 +477,11 @@ def _closed_form(
     bump_r = change_r / c.bump_rear
     half_f = 0.5 * tf * sroll_f
     half_r = 0.5 * tr * sroll_r
-    travel = np.stack([bump_f - half_f, bump_f + half_f, bump_r - half_r, bump_r + half_r], axis=-1)
+    travel = np.empty((*half_f.shape, 4))
+    np.subtract(bump_f, half_f, out=travel[..., 0])
+    np.add(bump_f, half_f, out=travel[..., 1])
+    np.subtract(bump_r, half_r, out=travel[..., 2])
+    np.add(bump_r, half_r, out=travel[..., 3])
     if static_ride_heights is None:
         ride_front = ride_rear = np.full(fz_front.shape, np.nan)
     else:

@@ -324,10 +324,12 @@ class VehicleModel:
             inputs.steer, v.wheelbase, v.front.track, v.steering.ackermann_percent
         )
         toe_l, toe_r = toe_angles(self.static_toe[0::2])
-        zero = np.zeros_like(left)
-        theta = np.stack(
-            [left + toe_l[0], right + toe_r[0], zero + toe_l[1], zero + toe_r[1]], axis=-1
-        )
+        # Column by column (np.stack's Python calls); 0.0 + toe as the zero column plus toe.
+        theta = np.empty((left.shape[0], 4))
+        np.add(left, toe_l[0], out=theta[:, 0])
+        np.add(right, toe_r[0], out=theta[:, 1])
+        theta[:, 2] = 0.0 + toe_l[1]
+        theta[:, 3] = 0.0 + toe_r[1]
         gamma = self.side_sign * self.static_camber + self.kinematic_gain * loads.roll[:, None]
         return theta, gamma, np.zeros(left.shape, dtype=bool)
 
@@ -743,7 +745,10 @@ class VehicleModel:
             mz[:, cols] = f.mz * sign
         linear = None
         if slopes is not None:
-            linear = TyreLinearisation(np.stack([fz, kappa, alpha, gamma], axis=-1), forces, slopes)
+            inputs = np.empty((m, 4, 4))
+            for k, value in enumerate((fz, kappa, alpha, gamma)):
+                inputs[..., k] = value
+            linear = TyreLinearisation(inputs, forces, slopes)
         return forces[..., 0], forces[..., 1], forces[..., 2], mz, linear
 
     def residual_at_command(
