@@ -531,13 +531,35 @@ def roll_centre_forces(
     ay : Lateral acceleration in vehicle axes [m/s^2].
     lateral_moment : Yaw moment of the tyres' lateral forces about the CG, sum x_i F_y,i [N m].
     """
-    s = sprung_mass(vehicle)
-    length = vehicle.wheelbase
+    length, sprung_front, sprung_rear = _sprung_shares(vehicle)
     a_y = np.asarray(ay, dtype=float)
     shift = np.asarray(lateral_moment, dtype=float) / length
-    front = s.mass * (length - s.cg_to_front_axle) / length * a_y + shift
-    rear = s.mass * s.cg_to_front_axle / length * a_y - shift
+    front = sprung_front * a_y + shift
+    rear = sprung_rear * a_y - shift
     return front, rear
+
+
+_SPRUNG_SHARES: dict[int, tuple[Vehicle, tuple[float, float, float]]] = {}
+"""`_sprung_shares` by vehicle id (the vehicle kept with them)."""
+
+
+def _sprung_shares(vehicle: Vehicle) -> tuple[float, float, float]:
+    """Wheelbase L [m] and the sprung mass' shares on the front and rear axles,
+    m_s (L - a_s) / L and m_s a_s / L [kg], formed once per vehicle (every evaluation asks)."""
+    hit = _SPRUNG_SHARES.get(id(vehicle))
+    if hit is not None:
+        return hit[1]
+    s = sprung_mass(vehicle)
+    length = vehicle.wheelbase
+    shares = (
+        length,
+        s.mass * (length - s.cg_to_front_axle) / length,
+        s.mass * s.cg_to_front_axle / length,
+    )
+    if len(_SPRUNG_SHARES) >= 256:  # many setups in one process (a sweep): start again
+        _SPRUNG_SHARES.clear()
+    _SPRUNG_SHARES[id(vehicle)] = (vehicle, shares)
+    return shares
 
 
 def has_suspension_tables(vehicle: Vehicle) -> bool:
