@@ -9,6 +9,7 @@ differentials carry the engine's overrun torque (if the setup gives one).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -99,7 +100,9 @@ def axle_torques(vehicle: Vehicle, throttle: ArrayLike, drive_spin: ArrayLike) -
     drive = np.maximum(u, 0.0) * drive_torque_limit(vehicle, drive_spin)
     # Closed throttle: the engine drags the driven wheels (overrun). Blended in over
     # u in [-OVERRUN_BLEND, 0] so the command-to-torque map stays continuous for Newton.
-    overrun = vehicle.powertrain.engine_braking_torque * np.clip(-u / OVERRUN_BLEND, 0.0, 1.0)
+    # minimum(maximum()) is np.clip without its Python-level dispatch (every evaluation).
+    blend = np.minimum(np.maximum(-u / OVERRUN_BLEND, 0.0), 1.0)
+    overrun = vehicle.powertrain.engine_braking_torque * blend
     drive = drive - overrun
     share = front_drive_share(vehicle)
     return AxleTorques(
@@ -111,10 +114,17 @@ def brake_torques(vehicle: Vehicle, throttle: ArrayLike) -> np.ndarray:
     """Brake torque per wheel from the command u, negative, last axis FL..RR [N m]."""
     u = np.asarray(throttle, dtype=float)
     braking = np.maximum(-u, 0.0) * vehicle.brakes.max_torque
-    fb = vehicle.brakes.front_share
-    # One product per wheel share: halving is exact, so b fb / 2 = b (fb / 2) to the bit.
-    shares = np.array([fb / 2, fb / 2, (1 - fb) / 2, (1 - fb) / 2])
-    return -(braking[..., None] * shares)
+    # One product per wheel share: halving is exact, so b fb / 2 = b (fb / 2) to the bit; and
+    # b (-s) = -(b s) to the bit, so the shares carry the sign.
+    return braking[..., None] * _negative_brake_shares(vehicle.brakes.front_share)
+
+
+@lru_cache(maxsize=64)
+def _negative_brake_shares(fb: float) -> np.ndarray:
+    """Minus each wheel's share of the brake torque, FL..RR [-] (read-only: it is shared)."""
+    shares = -np.array([fb / 2, fb / 2, (1 - fb) / 2, (1 - fb) / 2])
+    shares.flags.writeable = False
+    return shares
 
 
 def axle_torques_slope(

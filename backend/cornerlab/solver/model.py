@@ -145,6 +145,14 @@ class Evaluation:
     """True where any table (kinematics, springs, anti-roll bar, roll centre, aero map) was read
     outside its range (clamped)."""
     kinematics_clamped: np.ndarray
+    cos_beta: np.ndarray
+    """cos and sin of the body slip angle (M,), and of the wheel angles (M, 4), and each
+    wheel's speed along its own heading (M, 4) [m/s]: what `slip_response` and
+    `tyre_response` would otherwise form again from the same inputs."""
+    sin_beta: np.ndarray
+    cos_theta: np.ndarray
+    sin_theta: np.ndarray
+    wheel_vx: np.ndarray
     tyre: TyreLinearisation | None = None
     """The tyres' forces and partials, when the evaluation was asked for them (`partials`)."""
 
@@ -184,12 +192,22 @@ class VehicleModel:
             [tyres.front.has_rolling_resistance] * 2 + [tyres.rear.has_rolling_resistance] * 2
         )
         """Per wheel: True where the tyre model gives My (else the coefficient's)."""
+        self.all_rolling_resistance = bool(np.all(self.tyre_rolling_resistance))
         # ISO-W inclination is positive with the wheel top toward -y; chassis camber is
         # negative with the top inboard, so gamma = -camber on the left and +camber on the right.
         self.side_sign = np.array([-1.0, 1.0, -1.0, 1.0])
         # Both axles in one tyre call when they run the same tyre: a call's cost is mostly its
         # ~180 array operations, whatever the number of wheels.
         self.shared_tyre = _same_tyre(vehicle.tyres.front, vehicle.tyres.rear)
+        calls: tuple[tuple[TyreModel, slice], ...] = (
+            ((tyres.front, slice(0, 4)),)
+            if self.shared_tyre
+            else ((tyres.front, slice(0, 2)), (tyres.rear, slice(2, 4)))
+        )
+        self.tyre_groups: tuple[tuple[TyreModel, slice, np.ndarray], ...] = tuple(
+            (model, cols, _MIRROR[cols]) for model, cols in calls
+        )
+        """(model, wheel columns, mirror sign per wheel) of each tyre call (`_tyres`)."""
         self.chassis_iterates = chassis_iterates(vehicle)
         """True when the chassis solve is an iteration that a warm start helps (tables or an
         aero map); the closed form ignores one, so none is prepared."""
@@ -306,10 +324,12 @@ class VehicleModel:
             inputs.steer, v.wheelbase, v.front.track, v.steering.ackermann_percent
         )
         toe_l, toe_r = toe_angles(self.static_toe[0::2])
-        zero = np.zeros_like(left)
-        theta = np.stack(
-            [left + toe_l[0], right + toe_r[0], zero + toe_l[1], zero + toe_r[1]], axis=-1
-        )
+        # Column by column (np.stack's Python calls); 0.0 + toe as the zero column plus toe.
+        theta = np.empty((left.shape[0], 4))
+        np.add(left, toe_l[0], out=theta[:, 0])
+        np.add(right, toe_r[0], out=theta[:, 1])
+        theta[:, 2] = 0.0 + toe_l[1]
+        theta[:, 3] = 0.0 + toe_r[1]
         gamma = self.side_sign * self.static_camber + self.kinematic_gain * loads.roll[:, None]
         return theta, gamma, np.zeros(left.shape, dtype=bool)
 
@@ -448,12 +468,13 @@ class VehicleModel:
         warm: LoadState | ChassisStart | None = None,
         *,
         first_order: bool = False,
+        beta_terms: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, LoadState]:
         """CG accelerations in vehicle axes, drag and the chassis equilibrium (wheel loads);
         with `first_order` the chassis to first order about `warm`'s solve where it has one
-        (`suspension.chassis_loads`)."""
+        (`suspension.chassis_loads`). `beta_terms`: cos and sin of inputs.beta, if formed."""
         speed, beta = inputs.speed, inputs.beta
-        cb, sb = np.cos(beta), np.sin(beta)
+        cb, sb = (np.cos(beta), np.sin(beta)) if beta_terms is None else beta_terms
         ay_perp = speed * yaw_rate
         ax = a_t * cb - ay_perp * sb
         ay = a_t * sb + ay_perp * cb
@@ -499,12 +520,19 @@ class VehicleModel:
             a_t, u = inputs.tangential_accel, q
         else:
             a_t, u = q, inputs.throttle
+        cos_beta, sin_beta = np.cos(inputs.beta), np.sin(inputs.beta)
         if cached is not None:
             # Same accelerations, so the same loads and the same kinematics.
             ax, ay, drag, loads, theta, gamma, kin_clamped = cached
         else:
             ax, ay, drag, loads = self.loads(
-                inputs, r, a_t, n, warm, first_order=linear is not None
+                inputs,
+                r,
+                a_t,
+                n,
+                warm,
+                first_order=linear is not None,
+                beta_terms=(cos_beta, sin_beta),
             )
             lin = loads.linearisation
             near = None if linear is None or warm is None else warm.linearisation
@@ -517,7 +545,9 @@ class VehicleModel:
                 theta, gamma, kin_clamped = self.kinematics(inputs, loads)
         fz = loads.fz
 
-        cb, sb, ct, st, vx, vy = self._velocity_terms(inputs, r, theta)
+        cb, sb = cos_beta[:, None], sin_beta[:, None]
+        ct, st = np.cos(theta), np.sin(theta)
+        vx, vy = self._wheel_velocity(inputs, r, cb, sb)
         vsx = vx * ct + vy * st
         vsy = -vx * st + vy * ct
         alpha = np.arctan(vsy / np.abs(vsx))
@@ -579,20 +609,22 @@ class VehicleModel:
             drive_rear=torques.drive_rear,
             table_clamped=kin_clamped | loads.table_clamped,
             kinematics_clamped=kin_clamped,
+            cos_beta=cos_beta,
+            sin_beta=sin_beta,
+            cos_theta=ct,
+            sin_theta=st,
+            wheel_vx=vsx,
             tyre=tyre,
         )
 
-    def _velocity_terms(
-        self, inputs: PointInputs, r: np.ndarray, theta: np.ndarray
-    ) -> tuple[np.ndarray, ...]:
-        """cos and sin of beta (M, 1) and of the wheel angles (M, 4), and the wheels' velocity
-        in vehicle axes, vx and vy (M, 4) [m/s]."""
+    def _wheel_velocity(
+        self, inputs: PointInputs, r: np.ndarray, cb: np.ndarray, sb: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The wheels' velocity in vehicle axes, vx and vy (M, 4) [m/s], from the yaw rate
+        [rad/s] and cos and sin of beta (M, 1)."""
         speed = inputs.speed[:, None]
-        beta = inputs.beta[:, None]
-        cb, sb = np.cos(beta), np.sin(beta)
-        vx = speed * cb - r[:, None] * self.y
-        vy = speed * sb + r[:, None] * self.x
-        return cb, sb, np.cos(theta), np.sin(theta), vx, vy
+        r_col = r[:, None]
+        return speed * cb - r_col * self.y, speed * sb + r_col * self.x
 
     def _wheel_terms(
         self,
@@ -607,7 +639,7 @@ class VehicleModel:
         kt = v.tyres.vertical_stiffness
         r_loaded = np.maximum(self.radius - fz / kt, 0.5 * self.radius)
         has = self.tyre_rolling_resistance
-        if not np.all(has):
+        if not self.all_rolling_resistance:
             rr = -v.tyres.rolling_resistance_coefficient * fz * r_loaded * np.sign(vsx)
             myw = np.where(has, myw, rr)
         torque_needed = fxw * r_loaded - myw
@@ -631,11 +663,13 @@ class VehicleModel:
         The slip ratios move neither the loads nor the kinematics nor the slip angles, so only
         the wheels' own terms are formed, as `evaluate(cached=..., linear=...)` forms them; the
         brake torques depend on the command only. What the Jacobian's slip-ratio columns need.
+        The velocity terms are ev's own, so `inputs` (those ev was evaluated at) is not read.
         """
         assert ev.tyre is not None
         fz = ev.loads.fz
-        cb, sb, ct, st, vx, vy = self._velocity_terms(inputs, ev.yaw_rate, ev.theta)
-        vsx = vx * ct + vy * st
+        # ev's own velocity terms: kappa moves none of them.
+        cb, sb = ev.cos_beta[:, None], ev.sin_beta[:, None]
+        ct, st, vsx = ev.cos_theta, ev.sin_theta, ev.wheel_vx
         fxw, fyw, myw = ev.tyre.at_slip(kappa)
         torque_needed, omega = self._wheel_terms(fz, kappa, vsx, fxw, myw)
         brake = driveline.brake_torques(self.vehicle, ev.throttle)
@@ -651,7 +685,8 @@ class VehicleModel:
         evaluated; Mz zero without `moments`.
 
         As `evaluate(cached=...)` forms them: the slip ratios move neither the loads nor the
-        kinematics nor the slip angles, so only the tyres and the wheels' own terms are formed.
+        kinematics nor the slip angles, so only the tyres and the wheels' own terms are formed;
+        the wheel speeds are ev's own (`inputs`, those ev was evaluated at, is not read).
         """
         m = ev.residual.shape[0]
         blocks = kappa.shape[0] // m if m else 1
@@ -660,8 +695,7 @@ class VehicleModel:
             return a if blocks == 1 else np.tile(a, (blocks, 1))
 
         fz = tile(ev.loads.fz)
-        _, _, ct, st, vx, vy = self._velocity_terms(inputs, ev.yaw_rate, ev.theta)
-        vsx = tile(vx * ct + vy * st)
+        vsx = tile(ev.wheel_vx)
         fxw, _, myw, mzw, _ = self._tyres(fz, kappa, tile(ev.alpha), tile(ev.gamma), vsx, moments)
         torque_needed, _ = self._wheel_terms(fz, kappa, vsx, fxw, myw)
         brake = tile(driveline.brake_torques(self.vehicle, ev.throttle))
@@ -686,19 +720,11 @@ class VehicleModel:
         keep their sign and its d/dFz and d/dkappa change it (Fx and My the other way round).
         Both axles are one call when they run the same tyre.
         """
-        front, rear = self.vehicle.tyres.front, self.vehicle.tyres.rear
-        groups: tuple[tuple[TyreModel, slice], ...] = (
-            ((front, slice(0, 4)),)
-            if self.shared_tyre
-            else ((front, slice(0, 2)), (rear, slice(2, 4)))
-        )
         m = fz.shape[0]
-        mirror = _MIRROR
         forces = np.empty((m, 4, 3))
         mz = np.empty((m, 4))
         slopes = np.empty((m, 4, 4, 3)) if partials else None
-        for model, cols in groups:
-            sign = mirror[cols]
+        for model, cols, sign in self.tyre_groups:
             args = (fz[:, cols], kappa[:, cols], alpha[:, cols] * sign, gamma[:, cols] * sign)
             wheel_speed = np.abs(speed[:, cols])
             if slopes is None:
@@ -719,7 +745,10 @@ class VehicleModel:
             mz[:, cols] = f.mz * sign
         linear = None
         if slopes is not None:
-            linear = TyreLinearisation(np.stack([fz, kappa, alpha, gamma], axis=-1), forces, slopes)
+            inputs = np.empty((m, 4, 4))
+            for k, value in enumerate((fz, kappa, alpha, gamma)):
+                inputs[..., k] = value
+            linear = TyreLinearisation(inputs, forces, slopes)
         return forces[..., 0], forces[..., 1], forces[..., 2], mz, linear
 
     def residual_at_command(
@@ -851,6 +880,7 @@ class VehicleModel:
             res[:, MOMENT] += lateral_moment
         res[:, MOMENT] /= self.moment_scale
         ts = self.torque_scale
+        spin_scale = None
         for axle, drive in enumerate((drive_front, drive_rear)):
             i, j = 2 * axle, 2 * axle + 1
             row = 2 + 2 * axle
@@ -859,6 +889,8 @@ class VehicleModel:
                 res[:, row] = wheel_torque[:, i] / ts
                 res[:, row + 1] = wheel_torque[:, j] / ts
                 continue
+            if spin_scale is None:
+                spin_scale = np.maximum(speed, 0.1)
             total = wheel_torque[:, i] + wheel_torque[:, j]
             res[:, row] = (total if linear_only else total - drive) / ts
             state = diff_state[:, axle]
@@ -866,8 +898,8 @@ class VehicleModel:
             # Where every point shares one state, only that state's equation is formed (the
             # first stage has every LSD locked).
             locked = state == driveline.LOCKED
-            spin = (omega[:, i] - omega[:, j]) * self.radius / np.maximum(speed, 0.1)
-            if np.all(locked):
+            spin = (omega[:, i] - omega[:, j]) * self.radius / spin_scale
+            if locked.all():
                 res[:, row + 1] = spin
                 continue
             if linear_only:
