@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cornerlab import records
+from cornerlab.caching import by_identity
 from cornerlab.newton import Near, Step
 from cornerlab.newton import newton as solve_newton
 from cornerlab.tables import (
@@ -362,16 +363,9 @@ class _ClosedForm:
     bump_rear: float
 
 
-_CLOSED_FORM: dict[tuple[int, bool], tuple[Vehicle, _ClosedForm]] = {}
-"""`_closed_form_constants` by vehicle id and tyre compliance (the vehicle kept with them)."""
-
-
+@by_identity
 def _closed_form_constants(vehicle: Vehicle, tyre_compliance: bool) -> _ClosedForm:
     """`_ClosedForm` of a vehicle, formed once: the closed form runs on every evaluation."""
-    key = (id(vehicle), tyre_compliance)
-    hit = _CLOSED_FORM.get(key)
-    if hit is not None:
-        return hit[1]
     m = vehicle.mass
     length = vehicle.wheelbase
     a = m.cg_to_front_axle
@@ -401,9 +395,6 @@ def _closed_form_constants(vehicle: Vehicle, tyre_compliance: bool) -> _ClosedFo
         bump_front=2.0 * vehicle.front.wheel_rate,
         bump_rear=2.0 * vehicle.rear.wheel_rate,
     )
-    if len(_CLOSED_FORM) >= 256:  # many setups in one process (a sweep): start again
-        _CLOSED_FORM.clear()
-    _CLOSED_FORM[key] = (vehicle, constants)
     return constants
 
 
@@ -539,27 +530,17 @@ def roll_centre_forces(
     return front, rear
 
 
-_SPRUNG_SHARES: dict[int, tuple[Vehicle, tuple[float, float, float]]] = {}
-"""`_sprung_shares` by vehicle id (the vehicle kept with them)."""
-
-
+@by_identity
 def _sprung_shares(vehicle: Vehicle) -> tuple[float, float, float]:
     """Wheelbase L [m] and the sprung mass' shares on the front and rear axles,
     m_s (L - a_s) / L and m_s a_s / L [kg], formed once per vehicle (every evaluation asks)."""
-    hit = _SPRUNG_SHARES.get(id(vehicle))
-    if hit is not None:
-        return hit[1]
     s = sprung_mass(vehicle)
     length = vehicle.wheelbase
-    shares = (
+    return (
         length,
         s.mass * (length - s.cg_to_front_axle) / length,
         s.mass * s.cg_to_front_axle / length,
     )
-    if len(_SPRUNG_SHARES) >= 256:  # many setups in one process (a sweep): start again
-        _SPRUNG_SHARES.clear()
-    _SPRUNG_SHARES[id(vehicle)] = (vehicle, shares)
-    return shares
 
 
 def has_suspension_tables(vehicle: Vehicle) -> bool:
@@ -1283,16 +1264,9 @@ class ChassisSystem:
         )
 
 
-_CONSTANTS: dict[tuple[int, bool], tuple[Vehicle, dict[str, Any]]] = {}
-"""`_chassis_constants` by vehicle id and tyre compliance (the vehicle kept with them)."""
-
-
+@by_identity
 def _chassis_constants(vehicle: Vehicle, tyre_compliance: bool) -> dict[str, Any]:
     """The attributes of a `ChassisSystem` that depend on the vehicle only, formed once."""
-    key = (id(vehicle), tyre_compliance)
-    hit = _CONSTANTS.get(key)
-    if hit is not None:
-        return hit[1]
     m = vehicle.mass
     length = vehicle.wheelbase
     a = m.cg_to_front_axle
@@ -1354,9 +1328,6 @@ def _chassis_constants(vehicle: Vehicle, tyre_compliance: bool) -> dict[str, Any
             + ([amap.drag_area] if amap.drag_area is not None else [])
         ),
     }
-    if len(_CONSTANTS) >= 256:  # many setups in one process (a sweep): start again
-        _CONSTANTS.clear()
-    _CONSTANTS[key] = (vehicle, constants)
     return constants
 
 
@@ -1387,7 +1358,7 @@ def _linear_chassis(
     if any(a.shape != shape for a in arrays):
         arrays = tuple(np.broadcast_arrays(*arrays))
     ax_, ay_, dff_, dfr_, dx = arrays
-    # The closed form with the aero terms in place: no placeholders, no copy of the state.
+    # The closed form with the aero terms written in directly: no NaN fill, no copy of the state.
     g = vehicle.geometry
     return _closed_form(
         vehicle,

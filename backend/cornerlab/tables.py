@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cornerlab.caching import by_identity
+
 
 def _check_axis(axis: np.ndarray, name: str) -> None:
     if axis.ndim != 1 or axis.size < 2:
@@ -192,21 +194,10 @@ _MAX_CELLS = 4096
 """The most cells of a TableSet1D's grid (`TableSet1D.cell_segment`): a few pages."""
 
 
-_SETS: dict[tuple[int, ...], tuple[tuple[Table1D, ...], TableSet1D]] = {}
-"""`table_set`'s sets by the tables' ids (the tables are kept with them)."""
-
-
+@by_identity
 def table_set(tables: Sequence[Table1D]) -> TableSet1D:
     """The TableSet1D of these tables, formed once."""
-    key = tuple(id(t) for t in tables)
-    hit = _SETS.get(key)
-    if hit is not None:
-        return hit[1]
-    if len(_SETS) >= 256:  # many setups in one process (a sweep): start again
-        _SETS.clear()
-    made = TableSet1D(tables)
-    _SETS[key] = (tuple(tables), made)
-    return made
+    return TableSet1D(tables)
 
 
 @dataclass(frozen=True)
@@ -572,18 +563,7 @@ class BilinearStack:
         return value, gx, gy, ~(inside_x & inside_y)
 
 
-_BILINEAR: dict[tuple[int, ...], tuple[tuple[Table2D, ...], BilinearStack]] = {}
-"""`bilinear_stack`'s stacks by the tables' ids (the tables are kept with them)."""
-
-
+@by_identity
 def bilinear_stack(tables: Sequence[Table2D]) -> BilinearStack:
     """The BilinearStack of these tables, formed once."""
-    key = tuple(id(t) for t in tables)
-    hit = _BILINEAR.get(key)
-    if hit is not None:
-        return hit[1]
-    if len(_BILINEAR) >= 256:  # many setups in one process (a sweep): start again
-        _BILINEAR.clear()
-    made = BilinearStack(tables)
-    _BILINEAR[key] = (tuple(tables), made)
-    return made
+    return BilinearStack(tables)

@@ -57,11 +57,11 @@ def _class_docstrings(tree: ast.Module) -> ClassDocs:
 
 
 def _cache_path(source_file: str) -> Path | None:
-    # cache_from_source raises NotImplementedError where the interpreter keeps no byte-code
-    # cache (sys.implementation.cache_tag is None) and ValueError for a path it cannot map.
+    if sys.implementation.cache_tag is None:  # an interpreter that keeps no byte-code cache
+        return None
     try:
         return Path(importlib.util.cache_from_source(source_file)).with_suffix(".docstrings.json")
-    except (NotImplementedError, ValueError):
+    except ValueError:  # a path cache_from_source cannot map
         return None
 
 
