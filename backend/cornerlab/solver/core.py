@@ -197,7 +197,7 @@ def _jacobian(
         moved: tuple[np.ndarray, ...] = (ev.f_perp, ev.f_tan, ev.fy, ev.wheel_torque, ev.omega)
     else:
         # Only the wheels' own terms move with kappa: not a whole evaluation.
-        moved = model.slip_response(ev0, inputs, x[:, KAPPA] + hk)
+        moved = model.slip_response(ev0, x[:, KAPPA] + hk)
     d_perp, d_tan, d_fy, d_torque, d_omega = (
         (new - old) / hk
         for new, old in zip(
@@ -979,15 +979,15 @@ def _final_evaluation(
     else:
         # The Newton's forces, loads and residuals (a tyre's partials leave its forces as they
         # are) with the moments; the partials are not needed any more.
-        mz = model.tyre_response(last, inputs, last.kappa, moments=True)[1]
+        mz = model.tyre_response(last, last.kappa, moments=True)[1]
         final = dataclasses.replace(last, mz=mz, tyre=None)
     free = np.zeros((m, 4))
     if 2 * m <= BATCH_ROWS:
-        torque = model.tyre_response(final, inputs, np.concatenate([free, free + SLIP_STEP]))[0]
+        torque = model.tyre_response(final, np.concatenate([free, free + SLIP_STEP]))[0]
         base, stepped = torque[:m], torque[m:]
     else:
-        base = model.tyre_response(final, inputs, free)[0]
-        stepped = model.tyre_response(final, inputs, free + SLIP_STEP)[0]
+        base = model.tyre_response(final, free)[0]
+        stepped = model.tyre_response(final, free + SLIP_STEP)[0]
     return final, (stepped - base) / SLIP_STEP
 
 
@@ -1029,10 +1029,10 @@ def _final_checks(
     # and only the wheels' own terms: VehicleModel.slip_response), from its own torques.
     last = sol.evaluation
     if last is not None and last.tyre is not None:
-        stepped = model.slip_response(last, inputs, sol.x[:, KAPPA] + hk)[3]
+        stepped = model.slip_response(last, sol.x[:, KAPPA] + hk)[3]
         slope = (stepped - last.wheel_torque) / hk
     else:
-        stepped = model.tyre_response(ev, inputs, ev.kappa + hk)[0]
+        stepped = model.tyre_response(ev, ev.kappa + hk)[0]
         slope = (stepped - ev.wheel_torque) / hk
     loaded = ev.loads.fz > 0.0
     bad_tyre = loaded & (free_slope <= 0.0)

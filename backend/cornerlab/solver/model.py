@@ -654,16 +654,14 @@ class VehicleModel:
         # stay regular (the point is flagged as wheel-lift).
         return np.where(fz <= 0.0, self.torque_scale * kappa, torque_needed - brake)
 
-    def slip_response(
-        self, ev: Evaluation, inputs: PointInputs, kappa: np.ndarray
-    ) -> tuple[np.ndarray, ...]:
+    def slip_response(self, ev: Evaluation, kappa: np.ndarray) -> tuple[np.ndarray, ...]:
         """f_perp, f_tan, fy, wheel torque and spin (M, 4) of evaluation `ev` (which holds its
         tyre linearisation) with the slip ratios replaced by `kappa`, the tyres to first order.
 
         The slip ratios move neither the loads nor the kinematics nor the slip angles, so only
         the wheels' own terms are formed, as `evaluate(cached=..., linear=...)` forms them; the
-        brake torques depend on the command only. What the Jacobian's slip-ratio columns need.
-        The velocity terms are ev's own, so `inputs` (those ev was evaluated at) is not read.
+        brake torques depend on the command only, and the velocity terms are ev's own. What
+        the Jacobian's slip-ratio columns need.
         """
         assert ev.tyre is not None
         fz = ev.loads.fz
@@ -678,7 +676,7 @@ class VehicleModel:
         return f_perp, f_tan, fy, wheel_torque, omega
 
     def tyre_response(
-        self, ev: Evaluation, inputs: PointInputs, kappa: np.ndarray, *, moments: bool = False
+        self, ev: Evaluation, kappa: np.ndarray, *, moments: bool = False
     ) -> tuple[np.ndarray, np.ndarray]:
         """Wheel torques and aligning moments Mz (k M, 4) [N m] of evaluation `ev` (M rows) with
         the slip ratios replaced by `kappa` (k M, 4: k blocks of ev's rows), the tyres
@@ -686,7 +684,7 @@ class VehicleModel:
 
         As `evaluate(cached=...)` forms them: the slip ratios move neither the loads nor the
         kinematics nor the slip angles, so only the tyres and the wheels' own terms are formed;
-        the wheel speeds are ev's own (`inputs`, those ev was evaluated at, is not read).
+        the wheel speeds are ev's own.
         """
         m = ev.residual.shape[0]
         blocks = kappa.shape[0] // m if m else 1
